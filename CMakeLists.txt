@@ -1,0 +1,29 @@
+cmake_minimum_required(VERSION 3.20)
+project(myolive VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(MYOLIVE_TESTS "Build the tests and benchmarks" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Protobuf 3.21 REQUIRED)
+
+# Warnings for our own targets (generated Protobuf code is compiled without them).
+add_library(myolive_warnings INTERFACE)
+target_compile_options(myolive_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                       -Wnon-virtual-dtor -Wno-missing-field-initializers)
+
+add_subdirectory(proto)
+add_subdirectory(server)
+
+if(MYOLIVE_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Installs what myolive needs from Debian's packages, only what is missing (idempotent).
+# Usage: deploy/setup.sh [--tests]   (--tests adds the test-only dependencies)
+set -euo pipefail
+
+packages=(
+  cmake ninja-build g++ pkg-config
+  libeigen3-dev                      # all linear algebra
+  libprotobuf-dev protobuf-compiler  # schema: model files, config, wire frames, REST JSON
+)
+test_packages=(
+  libgtest-dev libgmock-dev          # unit and integration tests
+  libbenchmark-dev                   # tests/bench (built, not run by the tests)
+  libsimbody-dev                     # independent cross-check of inverse dynamics
+)
+[[ "${1:-}" == "--tests" ]] && packages+=("${test_packages[@]}")
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  echo "deploy/setup.sh: installing ${missing[*]}"
+  sudo=""; [[ $(id -u) -ne 0 ]] && sudo="sudo"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+else
+  echo "deploy/setup.sh: all ${#packages[@]} packages present"
+fi

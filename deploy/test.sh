@@ -1,0 +1,7 @@
+#!/usr/bin/env bash
+# Second README command: install what is missing (with test dependencies), build, run every test.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash deploy/setup.sh --tests
+bash deploy/build.sh -DMYOLIVE_TESTS=ON
+ctest --test-dir build --output-on-failure --timeout 600 -j "$(nproc)"

@@ -1,0 +1,23 @@
+# biomech: the estimation library. Pure: no I/O, no threads, no Protobuf; depends on Eigen only.
+add_library(myolive_biomech STATIC
+  biomech/model.cc
+  biomech/kinematics.cc
+  biomech/observability.cc)
+target_include_directories(myolive_biomech PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(myolive_biomech PUBLIC Eigen3::Eigen PRIVATE myolive_warnings)
+
+# models: model files (validated through the Protobuf schema) and the default model data.
+set(DEFAULT_MODEL_JSON ${CMAKE_CURRENT_SOURCE_DIR}/models/fullbody18.json)
+set(DEFAULT_MODEL_CC ${CMAKE_CURRENT_BINARY_DIR}/default_model_json.cc)
+add_custom_command(
+  OUTPUT ${DEFAULT_MODEL_CC}
+  COMMAND ${CMAKE_COMMAND} -DIN=${DEFAULT_MODEL_JSON} -DOUT=${DEFAULT_MODEL_CC}
+          -DSYMBOL=kDefaultModelJson -P ${PROJECT_SOURCE_DIR}/server/models/embed.cmake
+  DEPENDS ${DEFAULT_MODEL_JSON} ${PROJECT_SOURCE_DIR}/server/models/embed.cmake)
+add_library(myolive_models STATIC models/model_loader.cc ${DEFAULT_MODEL_CC})
+target_link_libraries(myolive_models PUBLIC myolive_biomech myolive_proto
+                      PRIVATE myolive_warnings)
+
+# app: the command-line entry point.
+add_executable(myolive app/main.cc app/model_info.cc)
+target_link_libraries(myolive PRIVATE myolive_models myolive_warnings)

@@ -1,0 +1,29 @@
+// Small helpers shared by the subcommands: argument parsing with clear errors.
+#pragma once
+
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace myolive::app {
+
+struct UsageError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Parses `--name value` and `--flag` options plus positional arguments. `flags` lists the
+// options that take no value; `options` those that take one. Anything else is a UsageError.
+struct Args {
+  std::vector<std::string> positional;
+  std::map<std::string, std::string> values;
+
+  Args(const std::vector<std::string>& argv, const std::vector<std::string>& options,
+       const std::vector<std::string>& flags);
+  bool has(const std::string& name) const { return values.count(name) != 0; }
+  std::string get(const std::string& name, const std::string& fallback = "") const;
+};
+
+int RunModelInfo(const std::vector<std::string>& argv);
+
+}  // namespace myolive::app

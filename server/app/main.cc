@@ -1,0 +1,71 @@
+// myolive: command-line entry point. The subcommands are the CLI contract of DESIGN.md.
+#include <algorithm>
+#include <exception>
+#include <iostream>
+
+#include "server/app/cli.h"
+#include "server/models/model_loader.h"
+
+namespace myolive::app {
+
+Args::Args(const std::vector<std::string>& argv, const std::vector<std::string>& options,
+           const std::vector<std::string>& flags) {
+  auto in = [](const std::vector<std::string>& v, const std::string& s) {
+    return std::find(v.begin(), v.end(), s) != v.end();
+  };
+  for (size_t i = 0; i < argv.size(); ++i) {
+    const std::string& a = argv[i];
+    if (a.rfind("--", 0) != 0) {
+      positional.push_back(a);
+    } else if (in(flags, a)) {
+      values[a] = "";
+    } else if (in(options, a)) {
+      if (i + 1 >= argv.size()) throw UsageError("option " + a + " needs a value");
+      values[a] = argv[++i];
+    } else {
+      throw UsageError("unknown option " + a);
+    }
+  }
+}
+
+std::string Args::get(const std::string& name, const std::string& fallback) const {
+  auto it = values.find(name);
+  return it == values.end() ? fallback : it->second;
+}
+
+}  // namespace myolive::app
+
+namespace {
+
+constexpr const char* kUsage = R"(usage: myolive <command> [options]
+
+commands:
+  model info [FILE] [--protocol NAME|FILE]   JSON summary of a model file (default: the
+                                             built-in full-body model) with a protocol
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace myolive;
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+    std::cout << kUsage;
+    return args.empty() ? 2 : 0;
+  }
+  try {
+    const std::string cmd = args[0];
+    if (cmd == "model" && args.size() >= 2 && args[1] == "info")
+      return app::RunModelInfo({args.begin() + 2, args.end()});
+    throw app::UsageError("unknown command '" + cmd + "'");
+  } catch (const app::UsageError& e) {
+    std::cerr << "myolive: " << e.what() << "\n\n" << kUsage;
+    return 2;
+  } catch (const models::ModelError& e) {
+    std::cerr << "myolive: model error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "myolive: error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,116 @@
+// The constant part of the musculoskeletal model: topology, scaled geometry, body-segment
+// parameters and the marker protocol in use. Built once (server/models validates and builds it
+// from a model file); everything per frame lives in workspaces. See notation.h.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <string>
+#include <vector>
+
+#include "server/biomech/notation.h"
+
+namespace myolive::biomech {
+
+// Distinct index types keep body, marker and coordinate indices apart at API boundaries.
+template <class Tag>
+struct Index {
+  int value = -1;
+  constexpr explicit Index(int v = -1) : value(v) {}
+  constexpr bool operator==(const Index&) const = default;
+};
+using BodyIndex = Index<struct BodyTag>;
+using MarkerIndex = Index<struct MarkerTag>;
+using DofIndex = Index<struct DofTag>;
+
+enum class JointType { kFree, kSpherical, kUniversal, kRevolute };
+
+constexpr int NumCoordinates(JointType t) {
+  switch (t) {
+    case JointType::kFree: return 6;
+    case JointType::kSpherical: return 3;
+    case JointType::kUniversal: return 2;
+    case JointType::kRevolute: return 1;
+  }
+  return 0;
+}
+// Free and spherical joints use absolute angles: the body's orientation does not follow its
+// parent's. Universal and revolute joints are relative to the parent.
+constexpr bool HasAbsoluteOrientation(JointType t) {
+  return t == JointType::kFree || t == JointType::kSpherical;
+}
+
+// Scale factor acting on one local axis: the mean of up to 4 independent factors (Table 2).
+struct ScaleAxis {
+  std::array<int, 4> factor{};  // 0-based indices into k
+  int count = 0;
+};
+
+struct Shape {
+  enum class Kind { kNone, kCapsule, kEllipsoid } kind = Kind::kNone;
+  Eigen::Vector3d from = Eigen::Vector3d::Zero(), to = Eigen::Vector3d::Zero();
+  double radius = 0;
+  Eigen::Vector3d radii = Eigen::Vector3d::Zero();
+};
+
+struct Body {
+  std::string name, label, joint_name;
+  int parent = -1;  // -1: attached to the world
+  JointType joint = JointType::kSpherical;
+  Eigen::Vector3d p_PJ_ref = Eigen::Vector3d::Zero();  // unscaled, parent frame
+  Eigen::Vector3d p_PJ = Eigen::Vector3d::Zero();      // scaled by the parent's factors
+  std::array<Eigen::Vector3d, 2> axis{Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY()};
+  int first_dof = 0, num_dofs = 0;
+  double mass_ref = 0, mass = 0;
+  Eigen::Vector3d p_BCm_ref = Eigen::Vector3d::Zero(), p_BCm = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d I_Bcm_ref = Eigen::Matrix3d::Zero(), I_Bcm = Eigen::Matrix3d::Zero();
+  std::array<ScaleAxis, 3> scale{};  // empty (count 0) when the model has no scale factors
+  Shape shape;
+};
+
+struct Marker {
+  std::string name, landmark;
+  int body = -1;
+  Eigen::Vector3d p_BM_ref = Eigen::Vector3d::Zero();  // unscaled, from the protocol
+  Eigen::Vector3d p_BM = Eigen::Vector3d::Zero();      // scaled (and adjusted after scaling)
+  double sigma = 0;                                    // 0: the filter's default
+};
+
+struct ForcePlate {
+  std::string name;
+  std::array<Eigen::Vector3d, 4> corners;  // lab frame, C3D order
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // moments are measured about it, lab frame
+};
+
+struct Model {
+  std::string name, version, protocol;
+  std::vector<Body> bodies;  // parents before children
+  std::vector<Marker> markers;
+  std::vector<ForcePlate> force_plates;
+  std::vector<std::string> dof_names;
+  std::vector<int> dof_body;  // body owning each coordinate
+  int num_dofs = 0;
+  int num_scale_factors = 0;
+  Eigen::VectorXd k;  // scale factors currently applied (all 1: the reference model)
+  Eigen::Vector3d gravity{0, 0, -9.81};
+
+  int num_markers() const { return static_cast<int>(markers.size()); }
+  int num_bodies() const { return static_cast<int>(bodies.size()); }
+  const Body& body(BodyIndex b) const { return bodies[b.value]; }
+  const Marker& marker(MarkerIndex m) const { return markers[m.value]; }
+  BodyIndex FindBody(const std::string& name) const;      // invalid index if absent
+  MarkerIndex FindMarker(const std::string& name) const;  // invalid index if absent
+  DofIndex FindDof(const std::string& name) const;        // invalid index if absent
+};
+
+// Value of scale axis `a` for factors k: the mean of its independent factors (1 if none).
+double ScaleValue(const ScaleAxis& a, const Eigen::VectorXd& k);
+// diag(k_x, k_y, k_z) of body b as a vector.
+Eigen::Vector3d BodyScale(const Body& b, const Eigen::VectorXd& k);
+
+// Scales joint locations and marker locations from their reference values (section 2.2.3):
+// p_PJ = diag(k_P) p_PJ_ref with the parent's factors, p_BM = diag(k_B) p_BM_ref.
+// Requires k.size() == num_scale_factors. Does not allocate.
+void ApplyScaleFactors(const Eigen::VectorXd& k, Model* model);
+
+}  // namespace myolive::biomech
