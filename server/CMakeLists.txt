@@ -2,7 +2,9 @@
 add_library(myolive_biomech STATIC
   biomech/model.cc
   biomech/kinematics.cc
-  biomech/observability.cc)
+  biomech/observability.cc
+  biomech/body_parameters.cc
+  biomech/dynamics.cc)
 target_include_directories(myolive_biomech PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(myolive_biomech PUBLIC Eigen3::Eigen PRIVATE myolive_warnings)
 

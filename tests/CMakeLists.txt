@@ -1,11 +1,23 @@
 find_package(GTest REQUIRED)
+find_package(Simbody REQUIRED CONFIG)
+
+# Simbody, the peer library of the dynamics cross-check. Its headers must be compiled without
+# NDEBUG (Debian's 3.7 crashes in realizeTopology otherwise), so they stay in this one library.
+add_library(simbody_tree STATIC biomech/simbody_tree.cc)
+target_include_directories(simbody_tree PRIVATE ${Simbody_INCLUDE_DIR})
+target_compile_options(simbody_tree PRIVATE -UNDEBUG -w)
+# Simbody 3.7's headers predate C++20's rewritten comparison operators.
+set_target_properties(simbody_tree PROPERTIES CXX_STANDARD 17)
+target_link_libraries(simbody_tree PUBLIC myolive_biomech PRIVATE ${Simbody_LIBRARIES})
 
 # One test executable per component; the source files mirror the source tree.
 add_executable(biomech_tests
   biomech/kinematics_test.cc
   biomech/model_test.cc
+  biomech/dynamics_test.cc
   alloc_counter.cc)
-target_link_libraries(biomech_tests PRIVATE myolive_models GTest::gtest_main myolive_warnings)
+target_link_libraries(biomech_tests PRIVATE myolive_models simbody_tree GTest::gtest_main
+                      myolive_warnings)
 gtest_discover_tests(biomech_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(models_tests models/model_loader_test.cc)

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross products everywhere
 #include <array>
 #include <string>
 #include <vector>
@@ -17,7 +18,8 @@ template <class Tag>
 struct Index {
   int value = -1;
   constexpr explicit Index(int v = -1) : value(v) {}
-  constexpr bool operator==(const Index&) const = default;
+  constexpr bool operator==(const Index& o) const { return value == o.value; }
+  constexpr bool operator!=(const Index& o) const { return value != o.value; }
 };
 using BodyIndex = Index<struct BodyTag>;
 using MarkerIndex = Index<struct MarkerTag>;

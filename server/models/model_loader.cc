@@ -1,5 +1,7 @@
 #include "server/models/model_loader.h"
 
+#include "server/biomech/body_parameters.h"
+
 #include <google/protobuf/util/json_util.h>
 
 #include <Eigen/Eigenvalues>
@@ -400,6 +402,7 @@ biomech::Model BuildValidated(const v1::ModelSpec& spec, const v1::MarkerProtoco
   model.protocol = protocol.name();
   model.markers = BuildMarkers(model, protocol, "protocol " + Quoted(protocol.name()));
   biomech::ApplyScaleFactors(model.k, &model);
+  biomech::ScaleBodySegmentParameters(0, &model);  // reference values, made physical
   return model;
 }
 }  // namespace

@@ -1,0 +1,284 @@
+#include "server/biomech/dynamics.h"
+
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <cassert>
+
+namespace myolive::biomech {
+
+namespace {
+
+// Rotational coordinates of a body in the order of its rotation chain from the parent
+// (or world) frame outwards: Rz(γ)Ry(β)Rx(α) applies γ first, so [γ, β, α].
+int ChainDofs(const Body& B, int out[3]) {
+  switch (B.joint) {
+    case JointType::kFree:
+      out[0] = B.first_dof + 5, out[1] = B.first_dof + 4, out[2] = B.first_dof + 3;
+      return 3;
+    case JointType::kSpherical:
+      out[0] = B.first_dof + 2, out[1] = B.first_dof + 1, out[2] = B.first_dof;
+      return 3;
+    case JointType::kUniversal:
+      out[0] = B.first_dof, out[1] = B.first_dof + 1;
+      return 2;
+    case JointType::kRevolute:
+      out[0] = B.first_dof;
+      return 1;
+  }
+  return 0;
+}
+
+bool FollowsParent(const Body& B) { return !HasAbsoluteOrientation(B.joint) && B.parent >= 0; }
+
+// Reference-pose directions of a universal joint's axes in the parent frame: u0 = a0,
+// u1 = a1 (both frames coincide at q = 0).
+void UniversalBasis(const Body& B, const Eigen::Matrix3d& R_WP, const Eigen::Matrix3Xd& e_W,
+                    Eigen::Matrix3d* U) {
+  U->col(0) = R_WP * B.axis[0];
+  U->col(1) = R_WP * B.axis[1];
+  U->col(2) = e_W.col(B.first_dof).cross(e_W.col(B.first_dof + 1));
+}
+
+}  // namespace
+
+DynamicsWorkspace::DynamicsWorkspace(const Model& model)
+    : a_WBo(model.num_bodies(), Eigen::Vector3d::Zero()),
+      alpha_WB(model.num_bodies(), Eigen::Vector3d::Zero()),
+      f_WJ(model.num_bodies(), Eigen::Vector3d::Zero()),
+      n_WJ(model.num_bodies(), Eigen::Vector3d::Zero()),
+      external(model.num_bodies()),
+      T(Eigen::VectorXd::Zero(model.num_dofs)) {}
+
+void CalcBodyAccelerations(const Model& model, const KinematicsWorkspace& kin,
+                           const Eigen::Ref<const Eigen::VectorXd>& zdot,
+                           const Eigen::Ref<const Eigen::VectorXd>& zddot, DynamicsWorkspace* ws) {
+  for (int b = 0; b < model.num_bodies(); ++b) {
+    const Body& B = model.bodies[b];
+    const int P = B.parent;
+    // Angular: α = α_base + Σ_j (e_j z̈_j + (ω_frame_j × e_j) ż_j) along the rotation chain,
+    // ω_frame_j being the angular velocity of the frame in which e_j is fixed.
+    Eigen::Vector3d w = FollowsParent(B) ? kin.w_WB[P] : Eigen::Vector3d::Zero();
+    Eigen::Vector3d alpha = FollowsParent(B) ? ws->alpha_WB[P] : Eigen::Vector3d::Zero();
+    int chain[3];
+    const int n = ChainDofs(B, chain);
+    for (int c = 0; c < n; ++c) {
+      const int j = chain[c];
+      const Eigen::Vector3d e = kin.e_W.col(j);
+      alpha += e * zddot[j] + w.cross(e) * zdot[j];
+      w += e * zdot[j];
+    }
+    ws->alpha_WB[b] = alpha;
+    if (B.joint == JointType::kFree) {
+      ws->a_WBo[b] = zddot.segment<3>(B.first_dof);
+    } else if (P < 0) {
+      ws->a_WBo[b].setZero();
+    } else {
+      const Eigen::Vector3d r = kin.p_WB[b] - kin.p_WB[P];
+      const Eigen::Vector3d& wP = kin.w_WB[P];
+      ws->a_WBo[b] = ws->a_WBo[P] + ws->alpha_WB[P].cross(r) + wP.cross(wP.cross(r));
+    }
+  }
+}
+
+void SolveInverseDynamics(const Model& model, const KinematicsWorkspace& kin,
+                          const Eigen::Ref<const Eigen::VectorXd>& zdot,
+                          const Eigen::Ref<const Eigen::VectorXd>& zddot, DynamicsWorkspace* ws) {
+  assert(zdot.size() == model.num_dofs && zddot.size() == model.num_dofs);
+  CalcBodyAccelerations(model, kin, zdot, zddot, ws);
+  const int nb = model.num_bodies();
+  // Newton–Euler per body: the wrench the joint must apply, about the body origin.
+  for (int b = 0; b < nb; ++b) {
+    const Body& B = model.bodies[b];
+    const Eigen::Matrix3d& R = kin.R_WB[b];
+    const Eigen::Vector3d& w = kin.w_WB[b];
+    const Eigen::Vector3d& alpha = ws->alpha_WB[b];
+    const Eigen::Vector3d r_G = R * B.p_BCm;
+    const Eigen::Vector3d a_G = ws->a_WBo[b] + alpha.cross(r_G) + w.cross(w.cross(r_G));
+    const Eigen::Matrix3d I_W = R * B.I_Bcm * R.transpose();
+    const Eigen::Vector3d F = B.mass * (a_G - model.gravity) - ws->external[b].f_W;
+    const Eigen::Vector3d N = I_W * alpha + w.cross(I_W * w) - ws->external[b].n_WG;
+    ws->f_WJ[b] = F;
+    ws->n_WJ[b] = N + r_G.cross(F);
+  }
+  // Backward: children's joint wrenches act on the parent with opposite sign.
+  for (int b = nb - 1; b >= 0; --b) {
+    const int P = model.bodies[b].parent;
+    if (P < 0) continue;
+    ws->f_WJ[P] += ws->f_WJ[b];
+    ws->n_WJ[P] += ws->n_WJ[b] + (kin.p_WB[b] - kin.p_WB[P]).cross(ws->f_WJ[b]);
+  }
+  for (int b = 0; b < nb; ++b) {
+    const Body& B = model.bodies[b];
+    const Eigen::Matrix3d& R_WP = B.parent < 0 ? Eigen::Matrix3d::Identity() : kin.R_WB[B.parent];
+    double* T = ws->T.data() + B.first_dof;
+    switch (B.joint) {
+      case JointType::kFree:
+        ws->T.segment<3>(B.first_dof) = ws->f_WJ[b];
+        ws->T.segment<3>(B.first_dof + 3) = ws->n_WJ[b];
+        break;
+      case JointType::kSpherical:
+        ws->T.segment<3>(B.first_dof) = R_WP.transpose() * ws->n_WJ[b];
+        break;
+      case JointType::kUniversal: {
+        Eigen::Matrix3d U;
+        UniversalBasis(B, R_WP, kin.e_W, &U);
+        const Eigen::Vector3d c = U.partialPivLu().solve(ws->n_WJ[b]);
+        T[0] = c[0];
+        T[1] = c[1];
+        break;
+      }
+      case JointType::kRevolute:
+        T[0] = kin.e_W.col(B.first_dof).dot(ws->n_WJ[b]);
+        break;
+    }
+  }
+}
+
+EquationsOfMotion::EquationsOfMotion(const Model& model)
+    : R(Eigen::MatrixXd::Zero(6 * model.num_bodies(), model.num_dofs)),
+      M(model.num_dofs, model.num_dofs),
+      B(Eigen::MatrixXd::Zero(model.num_dofs, model.num_dofs)),
+      Rdot_zdot(6 * model.num_bodies()),
+      Q0(model.num_dofs) {}
+
+namespace {
+
+// Angular-velocity Jacobian of body b (world): ω_WB = J ż, written into rows of `J`.
+void AngularJacobian(const Model& model, const KinematicsWorkspace& kin, int b,
+                     Eigen::Ref<Eigen::MatrixXd> J) {
+  J.setZero();
+  for (int a = b;; a = model.bodies[a].parent) {
+    const Body& A = model.bodies[a];
+    const int first = A.first_dof + (A.joint == JointType::kFree ? 3 : 0);
+    for (int j = first; j < A.first_dof + A.num_dofs; ++j) J.col(j) = kin.e_W.col(j);
+    if (!FollowsParent(A)) break;
+  }
+}
+
+// Jacobian of a point p_W fixed on body b (world): ṗ = J ż.
+void PointJacobian(const Model& model, const KinematicsWorkspace& kin, int b,
+                   const Eigen::Vector3d& p_W, Eigen::Ref<Eigen::MatrixXd> J) {
+  J.setZero();
+  Eigen::Vector3d lever = p_W;  // the point carried rigidly by the rotations met so far
+  for (int a = b; a >= 0; a = model.bodies[a].parent) {
+    const Body& A = model.bodies[a];
+    if (A.joint == JointType::kFree)
+      J.middleCols<3>(A.first_dof).setIdentity();
+    const int first = A.first_dof + (A.joint == JointType::kFree ? 3 : 0);
+    for (int j = first; j < A.first_dof + A.num_dofs; ++j)
+      J.col(j) = kin.e_W.col(j).cross(lever - kin.p_WB[a]);
+    // Above an absolute body its subtree only translates: the lever becomes its origin.
+    if (HasAbsoluteOrientation(A.joint)) lever = kin.p_WB[a];
+  }
+}
+
+}  // namespace
+
+void CalcInputMatrix(const Model& model, const KinematicsWorkspace& kin, Eigen::MatrixXd* B) {
+  const int nz = model.num_dofs;
+  B->setZero(nz, nz);
+  Eigen::MatrixXd Jc(3, nz), Jp(3, nz);
+  for (int b = 0; b < model.num_bodies(); ++b) {
+    const Body& Bd = model.bodies[b];
+    const int row = Bd.first_dof;
+    AngularJacobian(model, kin, b, Jc);
+    if (Bd.parent >= 0)
+      AngularJacobian(model, kin, Bd.parent, Jp);
+    else
+      Jp.setZero();
+    const Eigen::Matrix3d R_WP = Bd.parent < 0 ? Eigen::Matrix3d::Identity() : kin.R_WB[Bd.parent];
+    const Eigen::MatrixXd Jrel = Jc - Jp;  // ω_rel, world
+    switch (Bd.joint) {
+      case JointType::kFree:
+        B->block(row, Bd.first_dof, 3, 3).setIdentity();
+        B->middleRows(row + 3, 3) = Jc;
+        break;
+      case JointType::kSpherical:
+        B->middleRows(row, 3) = R_WP.transpose() * Jrel;
+        break;
+      case JointType::kUniversal: {
+        Eigen::Matrix3d U;
+        UniversalBasis(Bd, R_WP, kin.e_W, &U);
+        B->middleRows(row, 2) = U.leftCols<2>().transpose() * Jrel;
+        break;
+      }
+      case JointType::kRevolute:
+        B->row(row) = kin.e_W.col(Bd.first_dof).transpose() * Jrel;
+        break;
+    }
+  }
+}
+
+void CalcEquationsOfMotion(const Model& model, const KinematicsWorkspace& kin,
+                           const Eigen::Ref<const Eigen::VectorXd>& zdot,
+                           const std::vector<BodyWrench>& external, EquationsOfMotion* eom) {
+  const int nb = model.num_bodies();
+  const int nz = model.num_dofs;
+  // Ṙż: the accelerations with z̈ = 0.
+  DynamicsWorkspace acc(model);
+  CalcBodyAccelerations(model, kin, zdot, Eigen::VectorXd::Zero(nz), &acc);
+  Eigen::VectorXd Qbar(6 * nb);
+  Eigen::MatrixXd J(3, nz);
+  for (int b = 0; b < nb; ++b) {
+    const Body& B = model.bodies[b];
+    const Eigen::Matrix3d& R_WB = kin.R_WB[b];
+    const Eigen::Vector3d r_G = R_WB * B.p_BCm;
+    PointJacobian(model, kin, b, kin.p_WB[b] + r_G, J);
+    eom->R.middleRows(6 * b, 3) = J;
+    AngularJacobian(model, kin, b, J);
+    eom->R.middleRows(6 * b + 3, 3) = R_WB.transpose() * J;
+    const Eigen::Vector3d& w = kin.w_WB[b];
+    const Eigen::Vector3d& alpha = acc.alpha_WB[b];
+    eom->Rdot_zdot.segment<3>(6 * b) = acc.a_WBo[b] + alpha.cross(r_G) + w.cross(w.cross(r_G));
+    eom->Rdot_zdot.segment<3>(6 * b + 3) = R_WB.transpose() * alpha;  // d/dt ω̄ = Rᵀ α
+    const Eigen::Vector3d w_B = R_WB.transpose() * w;
+    Qbar.segment<3>(6 * b) = external[b].f_W + B.mass * model.gravity;  // Eq. (9)
+    Qbar.segment<3>(6 * b + 3) =
+        R_WB.transpose() * external[b].n_WG - w_B.cross(B.I_Bcm * w_B);
+  }
+  // M = Rᵀ M̄ R, Q0 = Rᵀ (Q̄ − M̄ Ṙż), M̄_i = diag(m I, Ī_G) (Eq. 8) applied block by block.
+  Eigen::MatrixXd MR(6 * nb, nz);
+  Eigen::VectorXd rhs(6 * nb);
+  for (int b = 0; b < nb; ++b) {
+    const Body& B = model.bodies[b];
+    MR.middleRows(6 * b, 3) = B.mass * eom->R.middleRows(6 * b, 3);
+    MR.middleRows(6 * b + 3, 3) = B.I_Bcm * eom->R.middleRows(6 * b + 3, 3);
+    rhs.segment<3>(6 * b) = Qbar.segment<3>(6 * b) - B.mass * eom->Rdot_zdot.segment<3>(6 * b);
+    rhs.segment<3>(6 * b + 3) =
+        Qbar.segment<3>(6 * b + 3) - B.I_Bcm * eom->Rdot_zdot.segment<3>(6 * b + 3);
+  }
+  eom->M.noalias() = eom->R.transpose() * MR;
+  eom->Q0.noalias() = eom->R.transpose() * rhs;
+  CalcInputMatrix(model, kin, &eom->B);
+}
+
+std::vector<std::string> EffortNames(const Model& model) {
+  std::vector<std::string> names;
+  auto axis_name = [](const Eigen::Vector3d& a, int i) {
+    for (int c = 0; c < 3; ++c)
+      if (std::abs(std::abs(a[c]) - 1.0) < 1e-12) return std::string(1, "xyz"[c]);
+    std::string s = "a";
+    s += std::to_string(i);
+    return s;
+  };
+  for (const Body& B : model.bodies) {
+    switch (B.joint) {
+      case JointType::kFree:
+        for (const char* s : {"fx", "fy", "fz", "mx", "my", "mz"})
+          names.push_back(B.name + "_residual_" + s);
+        break;
+      case JointType::kSpherical:
+        for (const char* s : {"x", "y", "z"}) names.push_back(B.joint_name + "_" + s);
+        break;
+      case JointType::kUniversal:
+        for (int i = 0; i < 2; ++i) names.push_back(B.joint_name + "_" + axis_name(B.axis[i], i));
+        break;
+      case JointType::kRevolute:
+        names.push_back(B.joint_name);
+        break;
+    }
+  }
+  return names;
+}
+
+}  // namespace myolive::biomech
