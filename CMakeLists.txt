@@ -21,6 +21,7 @@ target_compile_options(myolive_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsha
                        -Wnon-virtual-dtor -Wno-missing-field-initializers)
 
 add_subdirectory(proto)
+add_subdirectory(storage)
 add_subdirectory(server)
 
 if(MYOLIVE_TESTS)

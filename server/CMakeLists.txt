@@ -4,7 +4,8 @@ add_library(myolive_biomech STATIC
   biomech/kinematics.cc
   biomech/observability.cc
   biomech/body_parameters.cc
-  biomech/dynamics.cc)
+  biomech/dynamics.cc
+  biomech/force_plates.cc)
 target_include_directories(myolive_biomech PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(myolive_biomech PUBLIC Eigen3::Eigen PRIVATE myolive_warnings)
 

@@ -1,4 +1,9 @@
 find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Real recordings beside the project (tests/shared_data.h); MYOLIVE_SHARED_DATA overrides.
+add_compile_definitions(MYOLIVE_DEFAULT_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+include_directories(${PROJECT_SOURCE_DIR})
 find_package(Simbody REQUIRED CONFIG)
 
 # Simbody, the peer library of the dynamics cross-check. Its headers must be compiled without
@@ -23,6 +28,10 @@ gtest_discover_tests(biomech_tests DISCOVERY_TIMEOUT 60)
 add_executable(models_tests models/model_loader_test.cc)
 target_link_libraries(models_tests PRIVATE myolive_models GTest::gtest_main myolive_warnings)
 gtest_discover_tests(models_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(storage_tests storage/opensim_files_test.cc)
+target_link_libraries(storage_tests PRIVATE myolive_files GTest::gtest_main myolive_warnings)
+gtest_discover_tests(storage_tests DISCOVERY_TIMEOUT 60)
 
 add_test(NAME cli_model_info COMMAND ${CMAKE_COMMAND} -DMYOLIVE=$<TARGET_FILE:myolive>
          -P ${CMAKE_CURRENT_SOURCE_DIR}/app/model_info_test.cmake)

@@ -89,6 +89,7 @@ struct Model {
   std::vector<Body> bodies;  // parents before children
   std::vector<Marker> markers;
   std::vector<ForcePlate> force_plates;
+  std::vector<int> feet;  // bodies receiving the plates' ground reactions
   std::vector<std::string> dof_names;
   std::vector<int> dof_body;  // body owning each coordinate
   int num_dofs = 0;

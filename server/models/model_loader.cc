@@ -310,6 +310,11 @@ biomech::Model BuildSkeleton(const v1::ModelSpec& spec) {
     P.origin = Vec3(where + ".origin", f.origin());
     model.force_plates.push_back(P);
   }
+  for (int i = 0; i < spec.feet_size(); ++i) {
+    const int b = model.FindBody(spec.feet(i)).value;
+    if (b < 0) Fail("feet[" + std::to_string(i) + "]", "unknown body " + Quoted(spec.feet(i)));
+    model.feet.push_back(b);
+  }
   for (int i = 0; i < spec.muscles_size(); ++i) {
     const v1::Muscle& mu = spec.muscles(i);
     const std::string where = "muscles[" + std::to_string(i) + "]";

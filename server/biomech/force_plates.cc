@@ -1,0 +1,83 @@
+#include "server/biomech/force_plates.h"
+
+#include <cassert>
+#include <cmath>
+
+namespace myolive::biomech {
+
+PlateFrame CalcPlateFrame(const ForcePlate& p) {
+  const auto& C = p.corners;
+  const Eigen::Vector3d x = ((C[0] - C[1]) + (C[3] - C[2])).normalized();
+  Eigen::Vector3d y = (C[0] - C[3]) + (C[1] - C[2]);
+  y = (y - y.dot(x) * x).normalized();
+  PlateFrame f;
+  f.R_WP << x, y, x.cross(y);
+  f.center_W = 0.25 * (C[0] + C[1] + C[2] + C[3]);
+  return f;
+}
+
+PlateReading CalcPlateReading(const ForcePlate& plate, const PlateSample& s, double threshold) {
+  const PlateFrame frame = CalcPlateFrame(plate);
+  PlateReading r;
+  // In plate axes, about the origin O: M = a × F + (0, 0, τ) with a = (a_x, a_y, h) on the
+  // surface, h the surface's height above O along ẑ.
+  const Eigen::Vector3d F = frame.R_WP.transpose() * s.f_W;
+  const Eigen::Vector3d M = frame.R_WP.transpose() * s.n_WO;
+  const double h = (frame.center_W - plate.origin).dot(frame.R_WP.col(2));
+  r.normal_force = F.z();
+  r.loaded = F.z() > threshold;
+  if (!r.loaded) {
+    r.cop_W = frame.center_W;
+    return r;
+  }
+  const double ax = (h * F.x() - M.y()) / F.z();
+  const double ay = (M.x() + h * F.y()) / F.z();
+  r.free_moment = M.z() - ax * F.y() + ay * F.x();
+  r.cop_W = plate.origin + frame.R_WP * Eigen::Vector3d(ax, ay, h);
+  return r;
+}
+
+void AssignPlatesToFeet(const Model& model, const KinematicsWorkspace& kin,
+                        const PlateSample* samples, int n, double threshold,
+                        PlateAssignment* a, std::vector<BodyWrench>* external) {
+  assert(n <= kMaxPlates && n == static_cast<int>(model.force_plates.size()));
+  const int nf = static_cast<int>(model.feet.size());
+  for (int f = 0; f < nf; ++f) (*external)[model.feet[f]] = BodyWrench();
+  a->num_plates = n;
+  std::array<int, kMaxPlates> order{};
+  for (int i = 0; i < n; ++i) {
+    a->reading[i] = CalcPlateReading(model.force_plates[i], samples[i], threshold);
+    a->foot[i] = -1;
+    // Insertion by decreasing normal force.
+    int j = i;
+    while (j > 0 && a->reading[order[j - 1]].normal_force < a->reading[i].normal_force) {
+      order[j] = order[j - 1];
+      --j;
+    }
+    order[j] = i;
+  }
+  if (nf == 0) return;
+  auto nearest = [&](const Eigen::Vector3d& p) {
+    int best = 0;
+    double d_best = INFINITY;
+    for (int f = 0; f < nf; ++f) {
+      const double d = (CenterOfGravity(model, kin, model.feet[f]) - p).squaredNorm();
+      if (d < d_best) d_best = d, best = f;
+    }
+    return best;
+  };
+  for (int k = 0; k < n; ++k) {
+    const int plate = order[k];
+    if (k == 1 && nf == 2)
+      a->foot[plate] = 1 - a->foot[order[0]];  // the remaining foot
+    else
+      a->foot[plate] = nearest(a->reading[plate].cop_W);
+    const int body = model.feet[a->foot[plate]];
+    const Eigen::Vector3d G = CenterOfGravity(model, kin, body);
+    BodyWrench& w = (*external)[body];
+    w.f_W += samples[plate].f_W;
+    w.n_WG += samples[plate].n_WO + (model.force_plates[plate].origin - G).cross(samples[plate].f_W);
+  }
+}
+
+}  // namespace myolive::biomech
