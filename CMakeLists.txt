@@ -22,6 +22,7 @@ target_compile_options(myolive_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsha
 
 add_subdirectory(proto)
 add_subdirectory(storage)
+add_subdirectory(drivers)
 add_subdirectory(server)
 
 if(MYOLIVE_TESTS)

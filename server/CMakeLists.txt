@@ -5,7 +5,8 @@ add_library(myolive_biomech STATIC
   biomech/observability.cc
   biomech/body_parameters.cc
   biomech/dynamics.cc
-  biomech/force_plates.cc)
+  biomech/force_plates.cc
+  biomech/butterworth.cc)
 target_include_directories(myolive_biomech PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(myolive_biomech PUBLIC Eigen3::Eigen PRIVATE myolive_warnings)
 
@@ -22,5 +23,5 @@ target_link_libraries(myolive_models PUBLIC myolive_biomech myolive_proto
                       PRIVATE myolive_warnings)
 
 # app: the command-line entry point.
-add_executable(myolive app/main.cc app/model_info.cc)
-target_link_libraries(myolive PRIVATE myolive_models myolive_warnings)
+add_executable(myolive app/main.cc app/model_info.cc app/synth.cc app/id.cc app/subject_file.cc)
+target_link_libraries(myolive PRIVATE myolive_models myolive_drivers myolive_warnings)

@@ -25,5 +25,7 @@ struct Args {
 };
 
 int RunModelInfo(const std::vector<std::string>& argv);
+int RunSynth(const std::vector<std::string>& argv);
+int RunInverseDynamics(const std::vector<std::string>& argv);
 
 }  // namespace myolive::app

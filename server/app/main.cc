@@ -5,6 +5,7 @@
 
 #include "server/app/cli.h"
 #include "server/models/model_loader.h"
+#include "storage/opensim_files.h"
 
 namespace myolive::app {
 
@@ -42,6 +43,14 @@ constexpr const char* kUsage = R"(usage: myolive <command> [options]
 commands:
   model info [FILE] [--protocol NAME|FILE]   JSON summary of a model file (default: the
                                              built-in full-body model) with a protocol
+  synth --motion squat|gait|jump --duration S --seed N --out DIR
+        [--mass KG] [--height M] [--protocol NAME|FILE] [--rate HZ] [--occlusion FRACTION]
+        [--occlusion-burst S] [--occlusion-burst-at S] [--ghosts N] [--unlabeled] [--no-noise]
+        [--camera-noise MM] [--skin-noise MM] [--plate-noise N]
+                                             virtual-lab take with known truth: markers.trc,
+                                             forces.mot, truth.sto, subject.json (labels.csv)
+  id --kinematics FILE --forces FILE --out DIR [--subject FILE] [--forces-up y|z]
+                                             inverse dynamics: torques.sto
 )";
 
 }  // namespace
@@ -57,10 +66,15 @@ int main(int argc, char** argv) {
     const std::string cmd = args[0];
     if (cmd == "model" && args.size() >= 2 && args[1] == "info")
       return app::RunModelInfo({args.begin() + 2, args.end()});
+    if (cmd == "synth") return app::RunSynth({args.begin() + 1, args.end()});
+    if (cmd == "id") return app::RunInverseDynamics({args.begin() + 1, args.end()});
     throw app::UsageError("unknown command '" + cmd + "'");
   } catch (const app::UsageError& e) {
     std::cerr << "myolive: " << e.what() << "\n\n" << kUsage;
     return 2;
+  } catch (const files::FormatError& e) {
+    std::cerr << "myolive: file error: " << e.what() << "\n";
+    return 1;
   } catch (const models::ModelError& e) {
     std::cerr << "myolive: model error: " << e.what() << "\n";
     return 1;

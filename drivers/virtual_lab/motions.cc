@@ -1,0 +1,450 @@
+#include "drivers/virtual_lab/motions.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include "server/biomech/kinematics.h"
+
+namespace myolive::vlab {
+
+using biomech::Body;
+using biomech::Model;
+using Eigen::Vector3d;
+using Eigen::VectorXd;
+
+double SmoothStep(double u) {
+  if (u <= 0) return 0;
+  if (u >= 1) return 1;
+  return u * u * u * (10 + u * (-15 + 6 * u));
+}
+
+MotionKind ParseMotion(const std::string& name) {
+  if (name == "squat") return MotionKind::kSquat;
+  if (name == "gait") return MotionKind::kGait;
+  if (name == "jump") return MotionKind::kJump;
+  throw std::invalid_argument("unknown motion '" + name + "' (squat, gait, jump, pendulum)");
+}
+
+namespace {
+
+// 64 u³(1−u)³: a C2 bump from 0 to 1 (at u = ½) and back.
+double Bump(double u) {
+  if (u <= 0 || u >= 1) return 0;
+  const double v = u * (1 - u);
+  return 64 * v * v * v;
+}
+
+// Quintic Hermite segment through (t0, p0, v0, a0) and (t1, p1, v1, a1).
+struct Quintic {
+  double t0, t1, c[6];
+  Quintic(double ta, double p0, double v0, double a0, double tb, double p1, double v1, double a1)
+      : t0(ta), t1(tb) {
+    const double T = tb - ta;
+    const double P = p1 - (p0 + v0 * T + 0.5 * a0 * T * T);
+    const double V = v1 - (v0 + a0 * T), A = a1 - a0;
+    c[0] = p0, c[1] = v0, c[2] = 0.5 * a0;
+    c[3] = (10 * P - 4 * V * T + 0.5 * A * T * T) / (T * T * T);
+    c[4] = (-15 * P + 7 * V * T - A * T * T) / (T * T * T * T);
+    c[5] = (6 * P - 3 * V * T + 0.5 * A * T * T) / (T * T * T * T * T);
+  }
+  double operator()(double t) const {
+    const double s = t - t0;
+    return c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * c[5]))));
+  }
+};
+
+struct Knot {
+  double t, p, v, a;
+};
+
+// C2 piecewise quintic through knots; constant before the first and after the last.
+class Spline {
+ public:
+  Spline() = default;
+  explicit Spline(const std::vector<Knot>& k) : knots_(k) {
+    for (size_t i = 0; i + 1 < k.size(); ++i)
+      seg_.emplace_back(k[i].t, k[i].p, k[i].v, k[i].a, k[i + 1].t, k[i + 1].p, k[i + 1].v,
+                        k[i + 1].a);
+  }
+  double operator()(double t) const {
+    if (t <= knots_.front().t) return knots_.front().p;
+    for (const Quintic& q : seg_)
+      if (t <= q.t1) return q(t);
+    return knots_.back().p;
+  }
+
+ private:
+  std::vector<Knot> knots_;
+  std::vector<Quintic> seg_;
+};
+
+// Geometry of the scaled model that the motions need.
+struct Geometry {
+  int pelvis, trunk, neck, head, toes[2], thigh[2], shank[2], foot[2], arm[2], forearm[2], hand[2];
+  Vector3d hip[2];  // in the pelvis frame
+  double L1[2], L2[2], sole[2];
+  double stand_height;  // pelvis origin above the floor in the reference pose
+};
+
+Geometry Measure(const Model& m) {
+  Geometry g;
+  auto find = [&](const char* n) {
+    const int i = m.FindBody(n).value;
+    if (i < 0) throw std::invalid_argument(std::string("the virtual lab needs body '") + n + "'");
+    return i;
+  };
+  g.pelvis = find("pelvis"), g.trunk = find("trunk"), g.neck = find("neck"), g.head = find("head");
+  const char* sfx[2] = {"_r", "_l"};
+  for (int s = 0; s < 2; ++s) {
+    const std::string x = sfx[s];
+    g.thigh[s] = find(("thigh" + x).c_str()), g.shank[s] = find(("shank" + x).c_str());
+    g.foot[s] = find(("foot" + x).c_str()), g.toes[s] = find(("toes" + x).c_str());
+    g.arm[s] = find(("arm" + x).c_str()), g.forearm[s] = find(("forearm" + x).c_str());
+    g.hand[s] = find(("hand" + x).c_str());
+    g.hip[s] = m.bodies[g.thigh[s]].p_PJ;
+    g.L1[s] = m.bodies[g.shank[s]].p_PJ.norm();
+    g.L2[s] = m.bodies[g.foot[s]].p_PJ.norm();
+    g.sole[s] = kSoleDepth * biomech::BodyScale(m.bodies[g.foot[s]], m.k).z();
+  }
+  g.stand_height = g.sole[0] + g.L2[0] + g.L1[0] - g.hip[0].z();
+  return g;
+}
+
+// Absolute angles (α, β) with γ = 0 whose −z axis points along unit u: Rx then Ry of −z gives
+// (−cos α sin β, sin α, −cos α cos β).
+void DirectionAngles(const Vector3d& u, double* alpha, double* beta) {
+  *alpha = std::asin(std::clamp(u.y(), -1.0, 1.0));
+  *beta = std::atan2(-u.x(), -u.z());
+}
+
+void SetAngles(const Model& m, int body, double a, double b, double c, VectorXd* z) {
+  const Body& B = m.bodies[body];
+  const int o = B.first_dof + (B.joint == biomech::JointType::kFree ? 3 : 0);
+  (*z)[o] = a, (*z)[o + 1] = b, (*z)[o + 2] = c;
+}
+
+// Everything a motion prescribes at one instant.
+struct Posture {
+  Vector3d pelvis_pos{0, 0, 0};
+  Vector3d pelvis_ang{0, 0, 0};
+  Vector3d ankle[2];           // world
+  double foot_pitch[2] = {0, 0};
+  double toe_flexion[2] = {0, 0};
+  Vector3d trunk{0, 0, 0}, head{0, 0, 0};
+  double neck[2] = {0, 0};
+  double arm_pitch[2] = {0, 0}, elbow[2] = {0, 0};
+};
+
+class MotionBase : public Motion {
+ public:
+  explicit MotionBase(const Model& m) : m_(m), g_(Measure(m)) {}
+
+  void Pose(double t, VectorXd* z) const final {
+    if (t <= kHoldEnd) {
+      Reference(z);
+      return;
+    }
+    Build(PostureAt(std::max(t, kBlendEnd)), z);  // the motion starts at kBlendEnd
+    if (t < kBlendEnd) {
+      Build(PostureAt(t), z);
+      VectorXd ref(m_.num_dofs);
+      Reference(&ref);
+      const double s = SmoothStep((t - kHoldEnd) / (kBlendEnd - kHoldEnd));
+      *z = (1 - s) * ref + s * *z;
+    }
+  }
+
+ protected:
+  virtual Posture PostureAt(double t) const = 0;
+
+  // Reference pose: standing, every angle zero, soles on the floor.
+  void Reference(VectorXd* z) const {
+    z->setZero(m_.num_dofs);
+    (*z)[m_.bodies[g_.pelvis].first_dof + 2] = g_.stand_height;
+  }
+
+  // Standing footprint (ankle position) of side s with the pelvis at x.
+  Vector3d Footprint(int s, double x) const { return {x, g_.hip[s].y(), g_.sole[s]}; }
+
+  // Pelvis height with the hip–ankle distance at `reach` × leg length, ankle below the hip.
+  // (The shorter leg decides: the two legs' scale factors differ.)
+  double HeightForReach(double reach) const {
+    double z = INFINITY;
+    for (int s = 0; s < 2; ++s)
+      z = std::min(z, g_.sole[s] + reach * (g_.L1[s] + g_.L2[s]) - g_.hip[s].z());
+    return z;
+  }
+
+  void Build(const Posture& p, VectorXd* z) const {
+    z->setZero(m_.num_dofs);
+    const Body& P = m_.bodies[g_.pelvis];
+    z->segment<3>(P.first_dof) = p.pelvis_pos;
+    z->segment<3>(P.first_dof + 3) = p.pelvis_ang;
+    const Eigen::Matrix3d R_WP = biomech::EulerZYX(p.pelvis_ang[0], p.pelvis_ang[1], p.pelvis_ang[2]);
+    for (int s = 0; s < 2; ++s) {
+      const Vector3d hip = p.pelvis_pos + R_WP * g_.hip[s];
+      const Vector3d d = p.ankle[s] - hip;
+      const double L1 = g_.L1[s], L2 = g_.L2[s], D = d.norm();
+      if (D > 0.998 * (L1 + L2) || D < std::abs(L1 - L2) + 1e-3)
+        throw std::logic_error("virtual lab: leg " + std::to_string(s) + " out of reach (" +
+                               std::to_string(D / (L1 + L2)) + " of its length; hip-ankle " +
+                               std::to_string(d.x()) + " " + std::to_string(d.y()) + " " +
+                               std::to_string(d.z()) + ")");
+      const Vector3d e = d / D;
+      const double a = (L1 * L1 - L2 * L2 + D * D) / (2 * D);
+      const double h = std::sqrt(std::max(0.0, L1 * L1 - a * a));
+      Vector3d n = Vector3d::UnitX() - e.x() * e;  // knees bend forward
+      n.normalize();
+      const Vector3d knee = hip + a * e + h * n;
+      double al, be;
+      DirectionAngles((knee - hip) / L1, &al, &be);
+      SetAngles(m_, g_.thigh[s], al, be, 0, z);
+      DirectionAngles((p.ankle[s] - knee) / L2, &al, &be);
+      SetAngles(m_, g_.shank[s], al, be, 0, z);
+      SetAngles(m_, g_.foot[s], 0, p.foot_pitch[s], 0, z);
+      (*z)[m_.bodies[g_.toes[s]].first_dof] = p.toe_flexion[s];
+      SetAngles(m_, g_.arm[s], 0, p.arm_pitch[s], 0, z);
+      SetAngles(m_, g_.forearm[s], 0, p.arm_pitch[s] - p.elbow[s], 0, z);
+      SetAngles(m_, g_.hand[s], 0, p.arm_pitch[s] - p.elbow[s], 0, z);
+    }
+    SetAngles(m_, g_.trunk, p.trunk[0], p.trunk[1], p.trunk[2], z);
+    (*z)[m_.bodies[g_.neck].first_dof] = p.neck[0];
+    (*z)[m_.bodies[g_.neck].first_dof + 1] = p.neck[1];
+    SetAngles(m_, g_.head, p.head[0], p.head[1], p.head[2], z);
+  }
+
+  const Model& m_;
+  Geometry g_;
+};
+
+// Squats: 3 s each (down 1.5 s, up 1.5 s) to 0.3 m, trunk leaning, arms reaching forward.
+class Squat : public MotionBase {
+ public:
+  using MotionBase::MotionBase;
+  Contact ContactAt(double) const override { return {{true, true}, {0.5, 0.5}}; }
+
+ protected:
+  Posture PostureAt(double t) const override {
+    const double f = 0.5 * (1 - std::cos(2 * M_PI * (t - kBlendEnd) / 3.0));  // 0 … 1 … 0
+    Posture p;
+    p.pelvis_pos = {-0.12 * f, 0, HeightForReach(0.97) - 0.30 * f};
+    p.pelvis_ang = {0, 0.25 * f, 0};
+    for (int s = 0; s < 2; ++s) {
+      p.ankle[s] = Footprint(s, 0);
+      p.arm_pitch[s] = -0.05 - 0.95 * f;
+      p.elbow[s] = 0.1 + 0.2 * f;
+    }
+    p.trunk = {0, 0.05 + 0.35 * f, 0};
+    p.neck[0] = -0.3 * f;
+    return p;
+  }
+};
+
+// Vertical countermovement jumps, one every 3 s: crouch, push, the feet peel off the plates over
+// 0.12 s, flight with the posture frozen (a rigid body falling freely: zero ground reaction),
+// touchdown over 0.12 s with the landing impact, recovery.
+class Jump : public MotionBase {
+ public:
+  explicit Jump(const Model& m) : MotionBase(m) {
+    z_s_ = HeightForReach(0.91);
+    const double z2 = z_s_;  // take-off: legs at 91 % reach, rising at v
+    const double g = 9.81, v = 1.4;
+    t2_ = 0.80, t3_ = 0.92;  // take-off window: the feet peel off the plates
+    const double z3 = z2 + v * (t3_ - t2_) - 0.5 * g * (t3_ - t2_) * (t3_ - t2_) * 0.3;
+    const double v3 = v - g * (t3_ - t2_) * 0.5;
+    flight_ = 2 * v3 / g;
+    t4_ = t3_ + flight_;  // touchdown window begins at the same height, falling
+    t5_ = t4_ + 0.12;
+    z2_ = z2;
+    pelvis_ = Spline({{0, z_s_, 0, 0},
+                      {0.45, z_s_ - 0.20, 0, 0},
+                      {t2_, z2, v, 0},
+                      {t3_, z3, v3, -g},
+                      {t4_, z3, -v3, -g},
+                      {t5_, z3 - 0.11, -0.5, 12},
+                      {t5_ + 0.25, z_s_ - 0.13, 0, 0},
+                      {t5_ + 0.85, z_s_, 0, 0}});
+    arm_ = Spline({{0, -0.05, 0, 0}, {0.45, 0.6, 0, 0}, {t3_, -1.1, 0, 0}, {t4_, -1.1, 0, 0},
+                   {t5_ + 0.6, -0.05, 0, 0}});
+    trunk_ = Spline({{0, 0.05, 0, 0}, {0.45, 0.45, 0, 0}, {t3_, 0.1, 0, 0}, {t4_, 0.1, 0, 0},
+                     {t5_ + 0.25, 0.3, 0, 0}, {t5_ + 0.85, 0.05, 0, 0}});
+  }
+  Contact ContactAt(double t) const override {
+    const double u = Local(t);
+    // Flight, away from the knots by more than the derivative stencil (virtual_lab.cc).
+    const double margin = 2.5 * kStencilStep;
+    if (t > kBlendEnd && u > t3_ + margin && u < t4_ - margin) return {{false, false}, {0, 0}};
+    return {{true, true}, {0.5, 0.5}};
+  }
+
+ protected:
+  static constexpr double kPeriod = 3.0;
+  double Local(double t) const { return std::fmod(std::max(0.0, t - kBlendEnd), kPeriod); }
+
+  Posture PostureAt(double t) const override {
+    const double u = Local(t);
+    const double z = pelvis_(u);
+    // Ankle height: 0 on the ground, following the pelvis rigidly in flight, C2 in between.
+    double h = 0;
+    if (u > t2_ && u < t5_) {
+      const double rigid = z - z2_;
+      h = u < t3_   ? SmoothStep((u - t2_) / (t3_ - t2_)) * rigid
+          : u < t4_ ? rigid
+                    : (1 - SmoothStep((u - t4_) / (t5_ - t4_))) * rigid;
+    }
+    Posture p;
+    p.pelvis_pos = {0, 0, z};
+    const double lean = trunk_(u);
+    p.pelvis_ang = {0, 0.5 * lean, 0};
+    p.trunk = {0, lean, 0};
+    p.neck[0] = -0.5 * lean;
+    for (int s = 0; s < 2; ++s) {
+      p.ankle[s] = Footprint(s, 0) + Vector3d(0, 0, h);
+      p.arm_pitch[s] = arm_(u);
+      p.elbow[s] = 0.2;
+    }
+    return p;
+  }
+
+ private:
+  Spline pelvis_, arm_, trunk_;
+  double z_s_, z2_, t2_, t3_, t4_, t5_, flight_;
+};
+
+// Walking across the plates and back: a pause standing, a pass of kSteps steps (right foot
+// first; step 3 lands on plate 1 and step 4 on plate 2), then pause and pass played backwards
+// in time (walking backwards over the same footprints). Flat-footed stance, swing feet on C2 arcs, the
+// pelvis at constant speed with smooth start and stop. Load sharing in double support: a
+// smoothstep from the trailing foot to the leading one over the double-support time.
+class Gait : public MotionBase {
+ public:
+  explicit Gait(const Model& m) : MotionBase(m) {
+    step_ = 0.5 * (g_.L1[0] + g_.L2[0]) / 0.749;  // 0.5 m for the reference leg
+    x0_ = kPlateFootprint - (kFirstPlateStep - 0.5) * step_;
+    z_mid_ = HeightForReach(0.86);
+  }
+
+  Contact ContactAt(double t) const override {
+    const Phase ph = PhaseAt(t);
+    Contact c;
+    for (int s = 0; s < 2; ++s) c.on_ground[s] = ph.swing[s] < 0;
+    c.weight = {ph.w_right, 1 - ph.w_right};
+    return c;
+  }
+
+ protected:
+  static constexpr int kSteps = 8;
+  static constexpr int kFirstPlateStep = 3;
+  static constexpr double kPlateFootprint = -0.32;  // ankle x of step 3 (on plate 1)
+  static constexpr double kT = 0.55;                // s per step
+  static constexpr double kDS = 0.2;                // double support, fraction of a step
+  static constexpr double kPause = 1.0;             // s standing between passes
+  static constexpr double kRamp = 1.5 * kT;         // start and stop of the pelvis
+  static constexpr double kPass = (kSteps + 2) * kT;
+
+  struct Phase {
+    double tau = 0;                       // time in the (forward-running) pass
+    std::array<double, 2> swing{-1, -1};  // swing progress 0…1, −1 in stance
+    std::array<double, 2> from{}, to{};   // swing footprints, x
+    double w_right = 0.5;
+    double pelvis_x = 0;
+  };
+
+  // ∫₀ᵘ SmoothStep = 2.5u⁴ − 3u⁵ + u⁶ on [0, 1], continued linearly.
+  static double IntSmooth(double u) {
+    if (u <= 0) return 0;
+    if (u >= 1) return u - 0.5;
+    return u * u * u * u * (2.5 + u * (-3 + u));
+  }
+
+  // Footprint x of foot s after j swings: step k lands at x0 + (k − ½)·L, the last step
+  // brings the trailing foot beside the other.
+  double FootprintAfter(int s, int j) const {
+    if (j == 0) return x0_;
+    const int k = s == 0 ? 2 * j - 1 : 2 * j;
+    return x0_ + (std::min(k, kSteps - 1) - 0.5) * step_;
+  }
+
+  Phase PhaseAt(double t) const {
+    const double cycle = 2 * (kPass + kPause);
+    const double tc = std::fmod(std::max(0.0, t - kBlendEnd), cycle);
+    Phase ph;
+    // Forward: pause then the pass; backward: the same played in reverse.
+    ph.tau = tc < kPass + kPause ? tc - kPause : kPass - (tc - kPass - kPause);
+    const double tau = ph.tau;
+    for (int s = 0; s < 2; ++s) {
+      int done = 0;
+      for (int k = s + 1; k <= kSteps; k += 2) {
+        const double strike = k * kT, lift = strike - (1 - kDS) * kT;
+        if (tau >= strike) ++done;
+        else if (tau > lift) ph.swing[s] = (tau - lift) / (strike - lift);
+      }
+      ph.from[s] = FootprintAfter(s, done);
+      ph.to[s] = FootprintAfter(s, done + 1);
+    }
+    // Right foot's share of the load: ramps in sequence, each starting where the last ended.
+    double w = 0.5;
+    auto ramp = [&](double t0, double dur, double from, double to) {
+      if (tau >= t0) w = from + (to - from) * SmoothStep((tau - t0) / dur);
+    };
+    ramp(0, kDS * kT, 0.5, 0.0);  // unload the right foot before its first swing
+    for (int k = 1; k <= kSteps; ++k) ramp(k * kT, kDS * kT, k % 2 ? 0.0 : 1.0, k % 2 ? 1.0 : 0.0);
+    ramp((kSteps + kDS) * kT, 2 * kDS * kT, kSteps % 2 ? 1.0 : 0.0, 0.5);
+    ph.w_right = w;
+    // Pelvis: constant speed L/T between smooth ramps, from x0 to the final footprints; the
+    // leading foot strikes 0.6 L ahead of it.
+    const double v = step_ / kT, t_a = 0.35 * kT, D = (kSteps - 1.5) * kT + kRamp;
+    ph.pelvis_x = x0_ + v * kRamp * (IntSmooth((tau - t_a) / kRamp) -
+                                     IntSmooth((tau - t_a - D + kRamp) / kRamp));
+    return ph;
+  }
+
+  Posture PostureAt(double t) const override {
+    const Phase ph = PhaseAt(t);
+    // 0 standing, 1 walking: the gait's oscillations fade in and out.
+    const double active = SmoothStep((ph.tau + 0.2) / 0.5) *
+                          (1 - SmoothStep((ph.tau - (kSteps + kDS) * kT) / 0.6));
+    const double phase = M_PI * ph.tau / kT;  // right strikes at odd multiples of π
+    const double z_stand = HeightForReach(0.97);
+    Posture p;
+    p.pelvis_pos = {ph.pelvis_x, 0.02 * active * std::sin(phase),
+                    z_stand + active * (z_mid_ - z_stand - 0.02 * std::cos(2 * phase))};
+    p.pelvis_ang = {0.04 * active * std::sin(phase), 0.05 * active,
+                    0.08 * active * std::cos(phase)};
+    for (int s = 0; s < 2; ++s) {
+      if (ph.swing[s] < 0) {
+        p.ankle[s] = Footprint(s, ph.from[s]);
+      } else {
+        const double u = ph.swing[s];
+        p.ankle[s] = Footprint(s, ph.from[s] + (ph.to[s] - ph.from[s]) * SmoothStep(u)) +
+                     Vector3d(0, 0, 0.08 * Bump(u));
+        p.foot_pitch[s] = -0.3 * Bump(u);
+        p.toe_flexion[s] = 0.2 * Bump(u);
+      }
+      const double sgn = s == 0 ? 1 : -1;  // each arm swings with the opposite leg
+      p.arm_pitch[s] = -0.05 + 0.3 * active * sgn * std::cos(phase);
+      p.elbow[s] = 0.15 + 0.15 * active;
+    }
+    p.trunk = {0.02 * active * std::sin(phase), 0.06 * active, -0.05 * active * std::cos(phase)};
+    p.neck[0] = -0.06 * active;
+    return p;
+  }
+
+ private:
+  double step_, x0_, z_mid_;
+};
+
+}  // namespace
+
+std::unique_ptr<Motion> MakeMotion(MotionKind kind, const Model& model) {
+  switch (kind) {
+    case MotionKind::kSquat: return std::make_unique<Squat>(model);
+    case MotionKind::kGait: return std::make_unique<Gait>(model);
+    case MotionKind::kJump: return std::make_unique<Jump>(model);
+  }
+  return nullptr;
+}
+
+}  // namespace myolive::vlab

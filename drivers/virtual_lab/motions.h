@@ -1,0 +1,46 @@
+// Prescribed motions of the full model for the virtual lab: smooth (C2) coordinate trajectories
+// z(t) that start in the reference pose, with feet placed on the floor by leg inverse
+// kinematics, and the feet's contact with the ground. See README "Virtual lab".
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <memory>
+#include <string>
+
+#include "server/biomech/model.h"
+
+namespace myolive::vlab {
+
+enum class MotionKind { kSquat, kGait, kJump };
+MotionKind ParseMotion(const std::string& name);  // throws std::invalid_argument
+
+// Which feet touch the ground and how the ground reaction is shared (model.feet order: the
+// first foot is the right one). weight sums to 1 when any foot touches; 0 in flight.
+struct Contact {
+  std::array<bool, 2> on_ground{};
+  std::array<double, 2> weight{};
+};
+
+class Motion {
+ public:
+  virtual ~Motion() = default;
+  virtual void Pose(double t, Eigen::VectorXd* z) const = 0;
+  virtual Contact ContactAt(double t) const = 0;
+};
+
+// `model` must be scaled (its geometry sets step lengths and leg reach). Holds a reference.
+std::unique_ptr<Motion> MakeMotion(MotionKind kind, const biomech::Model& model);
+
+// Height of the sole below the ankle in the reference model, m (scaled by the foot's z factor).
+constexpr double kSoleDepth = 0.075;
+// The reference pose is held for this long, then blended into the motion by this time.
+constexpr double kHoldEnd = 0.5, kBlendEnd = 1.5;
+
+// Half-width of the stencil that differentiates poses (virtual_lab.cc) is 2 steps.
+constexpr double kStencilStep = 1e-3;
+
+// Quintic smoothstep on [0, 1] (zero first and second derivatives at both ends), clamped.
+double SmoothStep(double u);
+
+}  // namespace myolive::vlab

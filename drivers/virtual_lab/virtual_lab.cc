@@ -1,0 +1,227 @@
+#include "drivers/virtual_lab/virtual_lab.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+#include "drivers/virtual_lab/motions.h"
+#include "server/biomech/body_parameters.h"
+#include "server/biomech/butterworth.h"
+#include "server/biomech/dynamics.h"
+#include "server/biomech/kinematics.h"
+
+namespace myolive::vlab {
+
+using biomech::BodyWrench;
+using Eigen::Vector3d;
+using Eigen::VectorXd;
+
+namespace {
+
+void Check(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument(what);
+}
+
+// ż and z̈ by 4th-order central differences (step kStencilStep) of the C2 pose function: within
+// one quintic segment exact up to roundoff (~1e-9 m/s²); a stencil straddling a knot, where z⃛
+// jumps, errs by O(h·Δz⃛), which the feet's ground reaction absorbs (flight stays clear of knots).
+void Derivatives(const Motion& m, double t, VectorXd* z, VectorXd* zd, VectorXd* zdd) {
+  constexpr double h = kStencilStep;
+  VectorXd p1, p2, m1, m2;
+  m.Pose(t, z);
+  m.Pose(t + h, &p1), m.Pose(t + 2 * h, &p2), m.Pose(t - h, &m1), m.Pose(t - 2 * h, &m2);
+  if (t - 2 * h < 0) {  // the reference pose is held at the start: at rest
+    zd->setZero(z->size());
+    zdd->setZero(z->size());
+    return;
+  }
+  *zd = (-p2 + 8 * p1 - 8 * m1 + m2) / (12 * h);
+  *zdd = (-p2 + 16 * p1 - 30 * *z + 16 * m1 - m2) / (12 * h * h);
+}
+
+// Is the point (lab) over the plate's surface rectangle?
+bool OverPlate(const biomech::ForcePlate& p, const Vector3d& x) {
+  const biomech::PlateFrame f = biomech::CalcPlateFrame(p);
+  const Vector3d l = f.R_WP.transpose() * (x - f.center_W);
+  double hx = 0, hy = 0;
+  for (const Vector3d& c : p.corners) {
+    const Vector3d lc = f.R_WP.transpose() * (c - f.center_W);
+    hx = std::max(hx, std::abs(lc.x())), hy = std::max(hy, std::abs(lc.y()));
+  }
+  return std::abs(l.x()) <= hx && std::abs(l.y()) <= hy;
+}
+
+}  // namespace
+
+std::vector<biomech::PlateSample> PlateSamples(const Eigen::MatrixXd& plates, int frame) {
+  std::vector<biomech::PlateSample> s(plates.cols() / 6);
+  for (size_t j = 0; j < s.size(); ++j) {
+    s[j].f_W = plates.row(frame).segment<3>(6 * j).transpose();
+    s[j].n_WO = plates.row(frame).segment<3>(6 * j + 3).transpose();
+  }
+  return s;
+}
+
+Take GenerateTake(const biomech::Model& reference, const SynthOptions& o) {
+  Check(o.duration > 0 && o.duration <= 3600, "duration must be in (0, 3600] s");
+  Check(o.rate >= 10 && o.rate <= 2000, "rate must be in [10, 2000] Hz");
+  Check(o.mass >= 20 && o.mass <= 250, "mass must be in [20, 250] kg");
+  Check(o.height == 0 || (o.height >= 1.0 && o.height <= 2.3), "height must be in [1.0, 2.3] m");
+  Check(o.occlusion >= 0 && o.occlusion < 1, "occlusion must be in [0, 1)");
+  Check(o.occlusion_burst >= 0 && o.occlusion_burst < o.duration, "occlusion burst too long");
+  Check(o.ghosts >= 0 && o.ghosts <= 1000, "ghosts must be in [0, 1000]");
+  Check(reference.feet.size() == 2, "the virtual lab needs a model with two feet");
+  std::mt19937_64 rng(o.seed);
+  std::normal_distribution<double> normal(0, 1);
+  std::uniform_real_distribution<double> uniform(0, 1);
+
+  Take take;
+  take.model = reference;
+  biomech::Model& model = take.model;
+  take.height = o.height > 0 ? o.height : 1.55 + 0.35 * uniform(rng);
+  take.mass = o.mass;
+  VectorXd k(model.num_scale_factors);
+  for (int i = 0; i < k.size(); ++i)
+    k[i] = take.height / kReferenceHeight * (1 + 0.03 * std::clamp(normal(rng), -2.5, 2.5));
+  biomech::ApplyScaleFactors(k, &model);
+  biomech::ScaleBodySegmentParameters(o.mass, &model);
+
+  const auto motion = MakeMotion(ParseMotion(o.motion), model);
+  const int n = static_cast<int>(std::floor(o.duration * o.rate)) + 1;
+  const int nz = model.num_dofs, nm = model.num_markers(), np = model.force_plates.size();
+  take.time.resize(n);
+  take.z.resize(n, nz), take.zd.resize(n, nz), take.zdd.resize(n, nz), take.T.resize(n, nz);
+  take.feet.resize(n);
+  take.plates_true = Eigen::MatrixXd::Zero(n, 6 * np);
+  Eigen::MatrixXd m_true(n, 3 * nm);
+
+  biomech::KinematicsWorkspace kin(model);
+  biomech::DynamicsWorkspace dyn(model);
+  VectorXd z, zd, zdd;
+  for (int f = 0; f < n; ++f) {
+    const double t = f / o.rate;
+    take.time[f] = t;
+    Derivatives(*motion, t, &z, &zd, &zdd);
+    take.z.row(f) = z, take.zd.row(f) = zd, take.zdd.row(f) = zdd;
+    biomech::CalcBodyPoses(model, z, &kin);
+    biomech::CalcBodyVelocities(model, zd, &kin);
+    biomech::CalcMarkerPositions(model, &kin);
+    m_true.row(f) = kin.m;
+    // The ground's wrench that the motion needs: the root's residual with no external load.
+    for (auto& w : dyn.external) w = BodyWrench();
+    biomech::SolveInverseDynamics(model, kin, zd, zdd, &dyn);
+    const Vector3d F = dyn.T.head<3>(), M_P = dyn.T.segment<3>(3);  // about the pelvis origin
+    const Vector3d O = kin.p_WB[0];
+    const Contact c = motion->ContactAt(t);
+    std::array<FootTruth, 2>& feet = take.feet[f];
+    if (c.on_ground[0] || c.on_ground[1]) {
+      // Whole-body centre of pressure on the floor z = 0 and free moment about z.
+      const double h = -O.z();
+      const double ax = (h * F.x() - M_P.y()) / F.z(), ay = (M_P.x() + h * F.y()) / F.z();
+      const Vector3d cop = O + Vector3d(ax, ay, h);
+      const double tau = M_P.z() - ax * F.y() + ay * F.x();
+      // Each foot's share: force by weight, centre of pressure at its mid-foot point shifted by
+      // the common δ that reproduces the whole-body moment, free moment by weight.
+      Vector3d nominal[2], mean = Vector3d::Zero();
+      for (int s = 0; s < 2; ++s) {
+        const int b = model.feet[s];
+        nominal[s] = kin.p_WB[b] + kin.R_WB[b] * Vector3d(0.05, 0, 0);
+        nominal[s].z() = 0;
+        mean += c.weight[s] * nominal[s];
+      }
+      for (int s = 0; s < 2; ++s) {
+        if (c.weight[s] <= 0) continue;
+        FootTruth& ft = feet[s];
+        ft.force = c.weight[s] * F;
+        ft.cop = nominal[s] + (cop - mean);
+        ft.free_moment = c.weight[s] * tau;
+        for (int j = 0; j < np; ++j)
+          if (OverPlate(model.force_plates[j], nominal[s])) ft.plate = j;
+      }
+    }
+    for (int s = 0; s < 2; ++s) {
+      const FootTruth& ft = feet[s];
+      const int b = model.feet[s];
+      const Vector3d G = biomech::CenterOfGravity(model, kin, b);
+      dyn.external[b].f_W = ft.force;
+      dyn.external[b].n_WG = (ft.cop - G).cross(ft.force) + Vector3d(0, 0, ft.free_moment);
+      if (ft.plate >= 0) {
+        const Vector3d Oj = model.force_plates[ft.plate].origin;
+        take.plates_true.row(f).segment<3>(6 * ft.plate) += ft.force.transpose();
+        take.plates_true.row(f).segment<3>(6 * ft.plate + 3) +=
+            ((ft.cop - Oj).cross(ft.force) + Vector3d(0, 0, ft.free_moment)).transpose();
+      }
+    }
+    biomech::SolveInverseDynamics(model, kin, zd, zdd, &dyn);
+    take.T.row(f) = dyn.T;
+  }
+
+  // Sensors. Plates: white noise on every component.
+  take.plates = take.plates_true;
+  if (o.noise)
+    for (int i = 0; i < take.plates.size(); ++i) take.plates.data()[i] += o.plate_noise * normal(rng);
+  // Markers: skin artefact (Gaussian, low-pass at skin_cutoff, scaled to σ) + camera noise.
+  Eigen::MatrixXd m = m_true;
+  if (o.noise && nm > 0) {
+    const int pad = static_cast<int>(3 * o.rate / o.skin_cutoff);
+    Eigen::MatrixXd skin(n + 2 * pad, 3 * nm);
+    for (int i = 0; i < skin.size(); ++i) skin.data()[i] = normal(rng);
+    biomech::FilterForwardBackward(biomech::ButterworthLowPass(o.skin_cutoff, o.rate), skin);
+    Eigen::MatrixXd core = skin.middleRows(pad, n);
+    for (int c = 0; c < core.cols(); ++c) {
+      const double mean = core.col(c).mean();
+      const double sd = std::sqrt((core.col(c).array() - mean).square().mean());
+      core.col(c) = (core.col(c).array() - mean) * (o.skin_noise / sd);
+    }
+    m += core;
+    for (int i = 0; i < m.size(); ++i) m.data()[i] += o.camera_noise * normal(rng);
+  }
+  // Occlusions.
+  const double burst_at = o.occlusion_burst_at >= 0 ? o.occlusion_burst_at : 0.5 * o.duration;
+  for (int f = 0; f < n; ++f) {
+    const bool burst = o.occlusion_burst > 0 && take.time[f] >= burst_at &&
+                       take.time[f] < burst_at + o.occlusion_burst;
+    for (int i = 0; i < nm; ++i)
+      if (burst || (o.occlusion > 0 && uniform(rng) < o.occlusion))
+        m.row(f).segment<3>(3 * i).setConstant(NAN);
+  }
+  // Ghosts and labels.
+  files::MarkerTable& out = take.markers;
+  out.rate = o.rate;
+  out.time = take.time;
+  const int cols = nm + o.ghosts;
+  out.xyz = Eigen::MatrixXd::Constant(n, 3 * cols, NAN);
+  if (o.unlabeled) {
+    for (int i = 0; i < cols; ++i) out.names.push_back("P" + std::to_string(i + 1));
+    take.labels.assign(n, std::vector<std::string>(cols));
+  } else {
+    for (const auto& mk : model.markers) out.names.push_back(mk.name);
+    for (int g = 0; g < o.ghosts; ++g) out.names.push_back("ghost" + std::to_string(g + 1));
+  }
+  std::vector<int> order(cols);
+  for (int f = 0; f < n; ++f) {
+    const Vector3d center = take.z.row(f).head<3>().transpose();
+    std::vector<std::pair<Vector3d, std::string>> points;
+    for (int i = 0; i < nm; ++i) points.emplace_back(m.row(f).segment<3>(3 * i), model.markers[i].name);
+    for (int g = 0; g < o.ghosts; ++g)
+      points.emplace_back(Vector3d(center.x() + 2 * uniform(rng) - 1,
+                                   center.y() + 2 * uniform(rng) - 1, 2 * uniform(rng)),
+                          "ghost");
+    if (!o.unlabeled) {
+      for (int i = 0; i < cols; ++i) out.xyz.row(f).segment<3>(3 * i) = points[i].first;
+      continue;
+    }
+    points.erase(std::remove_if(points.begin(), points.end(),
+                                [](const auto& p) { return !p.first.allFinite(); }),
+                 points.end());
+    std::shuffle(points.begin(), points.end(), rng);
+    for (size_t i = 0; i < points.size(); ++i) {
+      out.xyz.row(f).segment<3>(3 * i) = points[i].first;
+      take.labels[f][i] = points[i].second;
+    }
+  }
+  return take;
+}
+
+}  // namespace myolive::vlab

@@ -1,0 +1,66 @@
+// The virtual lab: a synthetic subject performing a prescribed motion in front of virtual
+// cameras and force plates, with the noise of the 2025 paper (Table 1), and the truth.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "server/biomech/force_plates.h"
+#include "server/biomech/model.h"
+#include "storage/opensim_files.h"
+
+namespace myolive::vlab {
+
+struct SynthOptions {
+  std::string motion = "squat";
+  double duration = 10;  // s
+  double rate = 100;     // Hz
+  uint64_t seed = 1;
+  double mass = 70;    // kg
+  double height = 0;   // m; 0: drawn from the seed (1.55–1.90 m)
+  bool noise = true;   // false: noise-free markers and plates
+  double camera_noise = 0.02e-3;  // σ, m (Table 1)
+  double skin_noise = 10e-3;      // σ, m, low-pass filtered (Table 1)
+  double skin_cutoff = 1.0;       // Hz
+  double plate_noise = 0.3;       // σ, N and N·m
+  double occlusion = 0;           // probability that a marker is hidden in a frame
+  double occlusion_burst = 0;     // s with every marker hidden, once
+  double occlusion_burst_at = -1; // start of the burst, s (default: the middle of the take)
+  int ghosts = 0;                 // spurious points per frame
+  bool unlabeled = false;         // shuffled unlabeled points (and labels.csv)
+};
+
+// Reference standing height of the default model (sole to vertex), m.
+constexpr double kReferenceHeight = 1.65;
+
+struct FootTruth {
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();  // on the foot, world
+  Eigen::Vector3d cop = Eigen::Vector3d::Zero();    // on the floor
+  double free_moment = 0;                           // about z at the CoP
+  int plate = -1;                                   // plate under the foot, −1 none
+};
+
+struct Take {
+  biomech::Model model;  // the scaled subject
+  double mass = 0, height = 0;
+  std::vector<double> time;
+  Eigen::MatrixXd z, zd, zdd, T;  // frames × n_z: truth
+  std::vector<std::array<FootTruth, 2>> feet;
+  // frames × (6 · plates): per plate force then moment about its origin, lab axes.
+  Eigen::MatrixXd plates_true, plates;
+  files::MarkerTable markers;                   // what the cameras saw
+  std::vector<std::vector<std::string>> labels;  // unlabeled: true marker, "ghost" or ""
+  int num_frames() const { return static_cast<int>(time.size()); }
+};
+
+// `reference` is the unscaled model with its protocol and plates. Throws std::invalid_argument
+// on bad options.
+Take GenerateTake(const biomech::Model& reference, const SynthOptions& options);
+
+// The plates' samples of one frame of a take (noisy or true).
+std::vector<biomech::PlateSample> PlateSamples(const Eigen::MatrixXd& plates, int frame);
+
+}  // namespace myolive::vlab

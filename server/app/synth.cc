@@ -1,0 +1,161 @@
+// `myolive synth --motion squat|gait|jump|pendulum --duration S --seed N [options] --out DIR`
+#include <google/protobuf/util/json_util.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "drivers/replay/forces_file.h"
+#include "drivers/replay/kinematics_file.h"
+#include "drivers/virtual_lab/virtual_lab.h"
+#include "myolive/v1/subject.pb.h"
+#include "server/app/cli.h"
+#include "server/biomech/dynamics.h"
+#include "server/models/model_loader.h"
+
+namespace myolive::app {
+
+namespace {
+
+double ParseDouble(const Args& a, const std::string& name, double fallback) {
+  if (!a.has(name)) return fallback;
+  try {
+    size_t used = 0;
+    const double v = std::stod(a.get(name), &used);
+    if (used != a.get(name).size()) throw std::invalid_argument("trailing");
+    return v;
+  } catch (const std::exception&) {
+    throw UsageError(name + " expects a number, got '" + a.get(name) + "'");
+  }
+}
+
+void WriteJson(const std::string& path, const google::protobuf::Message& msg) {
+  google::protobuf::util::JsonPrintOptions opt;
+  opt.add_whitespace = true;
+  opt.preserve_proto_field_names = true;
+  opt.always_print_primitive_fields = true;
+  std::string json;
+  (void)google::protobuf::util::MessageToJsonString(msg, &json, opt);
+  std::ofstream f(path);
+  f << json;
+  if (!f) throw std::runtime_error(path + ": write failed");
+}
+
+}  // namespace
+
+int RunSynth(const std::vector<std::string>& argv) {
+  const Args a(argv,
+               {"--motion", "--duration", "--seed", "--out", "--mass", "--height", "--protocol",
+                "--model", "--rate", "--occlusion", "--occlusion-burst", "--occlusion-burst-at",
+                "--ghosts", "--camera-noise", "--skin-noise", "--plate-noise"},
+               {"--unlabeled", "--no-noise"});
+  if (!a.positional.empty()) throw UsageError("unexpected argument '" + a.positional[0] + "'");
+  if (!a.has("--motion") || !a.has("--out")) throw UsageError("synth needs --motion and --out");
+  vlab::SynthOptions o;
+  o.motion = a.get("--motion");
+  o.duration = ParseDouble(a, "--duration", 10);
+  o.seed = static_cast<uint64_t>(ParseDouble(a, "--seed", 1));
+  o.mass = ParseDouble(a, "--mass", 70);
+  o.height = ParseDouble(a, "--height", 0);
+  o.rate = ParseDouble(a, "--rate", 100);
+  o.occlusion = ParseDouble(a, "--occlusion", 0);
+  o.occlusion_burst = ParseDouble(a, "--occlusion-burst", 0);
+  o.occlusion_burst_at = ParseDouble(a, "--occlusion-burst-at", -1);
+  o.ghosts = static_cast<int>(ParseDouble(a, "--ghosts", 0));
+  o.camera_noise = ParseDouble(a, "--camera-noise", o.camera_noise * 1e3) * 1e-3;
+  o.skin_noise = ParseDouble(a, "--skin-noise", o.skin_noise * 1e3) * 1e-3;
+  o.plate_noise = ParseDouble(a, "--plate-noise", o.plate_noise);
+  o.unlabeled = a.has("--unlabeled");
+  o.noise = !a.has("--no-noise");
+  if (o.motion == "pendulum")
+    throw UsageError("--motion pendulum is not available yet (the EKF-D issue adds it)");
+
+  const v1::ModelSpec spec =
+      a.has("--model") ? models::LoadModelSpecFile(a.get("--model")) : models::DefaultModelSpec();
+  const biomech::Model reference = models::BuildModelWithProtocolArg(spec, a.get("--protocol"));
+  vlab::Take take;
+  try {
+    take = vlab::GenerateTake(reference, o);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  const biomech::Model& model = take.model;
+  const std::string dir = a.get("--out");
+  std::filesystem::create_directories(dir);
+
+  files::WriteTrcFile(dir + "/markers.trc", take.markers);
+  std::vector<std::vector<biomech::PlateSample>> plates;
+  for (int f = 0; f < take.num_frames(); ++f) plates.push_back(vlab::PlateSamples(take.plates, f));
+  files::WriteStorageFile(dir + "/forces.mot",
+                          replay::PlateForcesToStorage(model, take.time, plates));
+
+  // Truth: z, ż, z̈, T and the ground reaction under each foot (myolive's z-up axes).
+  files::TimeSeries truth = replay::KinematicsToStorage(model, take.time, take.z, take.zd, take.zdd);
+  truth.name = "truth";
+  for (const auto& n : biomech::EffortNames(model)) truth.labels.push_back(n);
+  const int nf = 2 * 8;
+  for (int s = 0; s < 2; ++s) {
+    const std::string foot = model.bodies[model.feet[s]].name;
+    for (const char* c : {"_force_x", "_force_y", "_force_z", "_cop_x", "_cop_y", "_cop_z",
+                          "_free_moment", "_plate"})
+      truth.labels.push_back(foot + c);
+  }
+  Eigen::MatrixXd extra(take.num_frames(), take.T.cols() + nf);
+  for (int f = 0; f < take.num_frames(); ++f) {
+    extra.row(f).head(take.T.cols()) = take.T.row(f);
+    for (int s = 0; s < 2; ++s) {
+      const vlab::FootTruth& ft = take.feet[f][s];
+      extra.row(f).segment(take.T.cols() + 8 * s, 8) << ft.force.transpose(), ft.cop.transpose(),
+          ft.free_moment, ft.plate + 1;
+    }
+  }
+  Eigen::MatrixXd all(take.num_frames(), truth.data.cols() + extra.cols());
+  all << truth.data, extra;
+  truth.data = all;
+  truth.metadata.push_back({"foot_plate", "1-based index of the plate under the foot, 0: none"});
+  files::WriteStorageFile(dir + "/truth.sto", truth);
+
+  if (o.unlabeled) {
+    std::ofstream f(dir + "/labels.csv");
+    f << "frame,time";
+    for (const auto& n : take.markers.names) f << "," << n;
+    f << "\n";
+    for (int r = 0; r < take.num_frames(); ++r) {
+      f << r + 1 << "," << take.time[r];
+      for (const auto& l : take.labels[r]) f << "," << l;
+      f << "\n";
+    }
+  }
+  v1::SynthInfo info;
+  v1::Subject* subject = info.mutable_subject();
+  subject->set_code("synth-" + std::to_string(o.seed));
+  subject->set_mass(take.mass);
+  subject->set_height(take.height);
+  for (int i = 0; i < model.k.size(); ++i) subject->add_scale_factors(model.k[i]);
+  subject->set_model(model.name + " " + model.version);
+  subject->set_protocol(model.protocol);
+  info.set_motion(o.motion);
+  info.set_duration(o.duration);
+  info.set_rate(o.rate);
+  info.set_seed(o.seed);
+  info.set_camera_noise(o.noise ? o.camera_noise : 0);
+  info.set_skin_noise(o.noise ? o.skin_noise : 0);
+  info.set_skin_cutoff(o.skin_cutoff);
+  info.set_plate_noise(o.noise ? o.plate_noise : 0);
+  info.set_occlusion(o.occlusion);
+  info.set_occlusion_burst(o.occlusion_burst);
+  info.set_occlusion_burst_at(o.occlusion_burst > 0 ? (o.occlusion_burst_at >= 0
+                                                           ? o.occlusion_burst_at
+                                                           : 0.5 * o.duration)
+                                                    : 0);
+  info.set_ghosts(o.ghosts);
+  info.set_unlabeled(o.unlabeled);
+  info.set_frames(take.num_frames());
+  WriteJson(dir + "/subject.json", info);
+  std::cerr << "synth: " << take.num_frames() << " frames of " << o.motion << " ("
+            << model.num_markers() << " markers, " << model.force_plates.size() << " plates) in "
+            << dir << "\n";
+  return 0;
+}
+
+}  // namespace myolive::app
