@@ -33,6 +33,11 @@ add_executable(storage_tests storage/opensim_files_test.cc)
 target_link_libraries(storage_tests PRIVATE myolive_files GTest::gtest_main myolive_warnings)
 gtest_discover_tests(storage_tests DISCOVERY_TIMEOUT 60)
 
+add_executable(drivers_tests drivers/virtual_lab_test.cc drivers/force_plates_test.cc)
+target_link_libraries(drivers_tests PRIVATE myolive_drivers myolive_models GTest::gtest_main
+                      myolive_warnings)
+gtest_discover_tests(drivers_tests DISCOVERY_TIMEOUT 60)
+
 add_test(NAME cli_model_info COMMAND ${CMAKE_COMMAND} -DMYOLIVE=$<TARGET_FILE:myolive>
          -P ${CMAKE_CURRENT_SOURCE_DIR}/app/model_info_test.cmake)
 

@@ -274,7 +274,7 @@ class Jump : public MotionBase {
   Contact ContactAt(double t) const override {
     const double u = Local(t);
     // Flight, away from the knots by more than the derivative stencil (virtual_lab.cc).
-    const double margin = 2.5 * kStencilStep;
+    const double margin = kStencilHalfWidth + 0.5 * kStencilStep;
     if (t > kBlendEnd && u > t3_ + margin && u < t4_ - margin) return {{false, false}, {0, 0}};
     return {{true, true}, {0.5, 0.5}};
   }
@@ -315,15 +315,17 @@ class Jump : public MotionBase {
 
 // Walking across the plates and back: a pause standing, a pass of kSteps steps (right foot
 // first; step 3 lands on plate 1 and step 4 on plate 2), then pause and pass played backwards
-// in time (walking backwards over the same footprints). Flat-footed stance, swing feet on C2 arcs, the
-// pelvis at constant speed with smooth start and stop. Load sharing in double support: a
+// in time (walking backwards over the same footprints). Flat-footed stance, swing feet on C2 arcs,
+// the centre of mass moving as a linear inverted pendulum over a heel-to-toe centre of pressure. Load sharing in double support: a
 // smoothstep from the trailing foot to the leading one over the double-support time.
 class Gait : public MotionBase {
  public:
-  explicit Gait(const Model& m) : MotionBase(m) {
-    step_ = 0.5 * (g_.L1[0] + g_.L2[0]) / 0.749;  // 0.5 m for the reference leg
+  explicit Gait(const Model& m) : MotionBase(m), kin_(m) {
+    step_ = 0.45 * (g_.L1[0] + g_.L2[0]) / 0.749;  // 0.45 m for the reference leg
     x0_ = kPlateFootprint - (kFirstPlateStep - 0.5) * step_;
-    z_mid_ = HeightForReach(0.86);
+    z_mid_ = HeightForReach(0.84);
+    foot_scale_ = biomech::BodyScale(m.bodies[g_.foot[0]], m.k).x();
+    SolveCenterOfMass();
   }
 
   Contact ContactAt(double t) const override {
@@ -341,7 +343,6 @@ class Gait : public MotionBase {
   static constexpr double kT = 0.55;                // s per step
   static constexpr double kDS = 0.2;                // double support, fraction of a step
   static constexpr double kPause = 1.0;             // s standing between passes
-  static constexpr double kRamp = 1.5 * kT;         // start and stop of the pelvis
   static constexpr double kPass = (kSteps + 2) * kT;
 
   struct Phase {
@@ -349,15 +350,7 @@ class Gait : public MotionBase {
     std::array<double, 2> swing{-1, -1};  // swing progress 0…1, −1 in stance
     std::array<double, 2> from{}, to{};   // swing footprints, x
     double w_right = 0.5;
-    double pelvis_x = 0;
   };
-
-  // ∫₀ᵘ SmoothStep = 2.5u⁴ − 3u⁵ + u⁶ on [0, 1], continued linearly.
-  static double IntSmooth(double u) {
-    if (u <= 0) return 0;
-    if (u >= 1) return u - 0.5;
-    return u * u * u * u * (2.5 + u * (-3 + u));
-  }
 
   // Footprint x of foot s after j swings: step k lands at x0 + (k − ½)·L, the last step
   // brings the trailing foot beside the other.
@@ -393,11 +386,6 @@ class Gait : public MotionBase {
     for (int k = 1; k <= kSteps; ++k) ramp(k * kT, kDS * kT, k % 2 ? 0.0 : 1.0, k % 2 ? 1.0 : 0.0);
     ramp((kSteps + kDS) * kT, 2 * kDS * kT, kSteps % 2 ? 1.0 : 0.0, 0.5);
     ph.w_right = w;
-    // Pelvis: constant speed L/T between smooth ramps, from x0 to the final footprints; the
-    // leading foot strikes 0.6 L ahead of it.
-    const double v = step_ / kT, t_a = 0.35 * kT, D = (kSteps - 1.5) * kT + kRamp;
-    ph.pelvis_x = x0_ + v * kRamp * (IntSmooth((tau - t_a) / kRamp) -
-                                     IntSmooth((tau - t_a - D + kRamp) / kRamp));
     return ph;
   }
 
@@ -409,7 +397,7 @@ class Gait : public MotionBase {
     const double phase = M_PI * ph.tau / kT;  // right strikes at odd multiples of π
     const double z_stand = HeightForReach(0.97);
     Posture p;
-    p.pelvis_pos = {ph.pelvis_x, 0.02 * active * std::sin(phase),
+    p.pelvis_pos = {0, 0.02 * active * std::sin(phase),
                     z_stand + active * (z_mid_ - z_stand - 0.02 * std::cos(2 * phase))};
     p.pelvis_ang = {0.04 * active * std::sin(phase), 0.05 * active,
                     0.08 * active * std::cos(phase)};
@@ -429,11 +417,117 @@ class Gait : public MotionBase {
     }
     p.trunk = {0.02 * active * std::sin(phase), 0.06 * active, -0.05 * active * std::cos(phase)};
     p.neck[0] = -0.06 * active;
+    // Pelvis x such that the whole-body centre of mass is on its target: a fixed point (the
+    // centre of mass moves by ~0.8 of the pelvis, the rest through the legs' IK), converged to
+    // roundoff so that the poses can be differentiated numerically.
+    const double target = CenterOfMassTarget(ph.tau);
+    double x = target;
+    VectorXd z;
+    for (int it = 0; it < 200; ++it) {
+      p.pelvis_pos.x() = x;
+      Build(p, &z);
+      biomech::CalcBodyPoses(m_, z, &kin_);
+      double mx = 0, mass = 0;
+      for (int b = 0; b < m_.num_bodies(); ++b) {
+        mx += m_.bodies[b].mass * (kin_.p_WB[b] + kin_.R_WB[b] * m_.bodies[b].p_BCm).x();
+        mass += m_.bodies[b].mass;
+      }
+      const double step = target - mx / mass;
+      x += step;
+      if (std::abs(step) < 1e-15) break;
+    }
+    p.pelvis_pos.x() = x;
     return p;
   }
 
+  // Centre-of-pressure reference along x: heel to toe of the support foot in single support,
+  // a smoothstep from one foot to the next in double support, mid-foot when standing.
+  double CopReference(double tau) const {
+    const double heel = -0.02 * foot_scale_, toe = 0.12 * foot_scale_, mid = 0.05 * foot_scale_;
+    auto support = [&](int i, double* foot) {  // support foot of single support i (1-based)
+      const int swinging = i % 2 ? 0 : 1;      // step i swings the right foot when i is odd
+      const int s = 1 - swinging;
+      *foot = FootprintAfter(s, s == 0 ? i / 2 : (i - 1) / 2);
+    };
+    const double ds = kDS * kT;
+    double f;
+    if (tau < 0) return x0_ + mid;
+    if (tau < ds) {
+      support(1, &f);
+      return (1 - SmoothStep(tau / ds)) * (x0_ + mid) + SmoothStep(tau / ds) * (f + heel);
+    }
+    for (int i = 1; i <= kSteps; ++i) {
+      const double a = i * kT - (1 - kDS) * kT, b = i * kT;
+      if (tau < a) break;
+      support(i, &f);
+      if (tau < b) return f + heel + (toe - heel) * (tau - a) / (b - a);
+      double next;
+      if (i < kSteps) {
+        support(i + 1, &next);
+        if (tau < b + ds) {
+          const double u = SmoothStep((tau - b) / ds);
+          return (1 - u) * (f + toe) + u * (next + heel);
+        }
+      } else {
+        const double end = FootprintAfter(0, kSteps) + mid;
+        const double u = SmoothStep((tau - b) / (3 * ds));
+        return (1 - u) * (f + toe) + u * end;
+      }
+    }
+    return FootprintAfter(0, kSteps) + mid;
+  }
+
+  // The centre of mass as a linear inverted pendulum over the CoP reference,
+  // ẍ = (g / h) (x − p), solved as a boundary-value problem over the pass (standing at both
+  // ends), on a 5 ms grid.
+  void SolveCenterOfMass() {
+    const double h_com = z_mid_ - 0.05, w2 = 9.81 / h_com;
+    t_min_ = -kPause;
+    const double t_max = kPass;
+    const int n = static_cast<int>(std::round((t_max - t_min_) / kGrid)) + 1;
+    std::vector<double> p(n), x(n), c(n), d(n);
+    for (int i = 0; i < n; ++i) p[i] = CopReference(t_min_ + i * kGrid);
+    // (x[i−1] − (2 + w² dt²) x[i] + x[i+1]) = −w² dt² p[i], x[0] = p[0], x[n−1] = p[n−1].
+    const double k2 = w2 * kGrid * kGrid;
+    x[0] = p[0], x[n - 1] = p[n - 1];
+    c[0] = 0, d[0] = x[0];
+    for (int i = 1; i < n - 1; ++i) {  // Thomas algorithm
+      const double diag = -(2 + k2) - c[i - 1];
+      c[i] = 1 / diag;
+      d[i] = (-k2 * p[i] - d[i - 1]) / diag;
+    }
+    for (int i = n - 2; i >= 1; --i) x[i] = d[i] - c[i] * x[i + 1];
+    // Settle onto the standing positions over the pauses so that passes join in C2.
+    for (int i = 0; i < n; ++i) {
+      const double t = t_min_ + i * kGrid;
+      const double w = SmoothStep((t - t_min_) / kPause) * (1 - SmoothStep((t - t_max + 0.7) / 0.7));
+      x[i] = (1 - w) * (t < 0.5 * (t_min_ + t_max) ? p[0] : p[n - 1]) + w * x[i];
+    }
+    com_ = x;
+  }
+
+  // Kernel average of the grid with w = (1 − r²)⁶ over ±40 ms: C5 everywhere (the kernel
+  // vanishes smoothly at its edges), so numerical derivatives of the poses stay exact.
+  double CenterOfMassTarget(double tau) const {
+    const int n = static_cast<int>(com_.size());
+    const double s = (tau - t_min_) / kGrid, R = 0.04 / kGrid;
+    const int lo = std::max(0, static_cast<int>(std::ceil(s - R))),
+              hi = std::min(n - 1, static_cast<int>(std::floor(s + R)));
+    double sw = 0, sx = 0;
+    for (int i = lo; i <= hi; ++i) {
+      const double r2 = (i - s) * (i - s) / (R * R);
+      if (r2 >= 1) continue;
+      const double w = std::pow(1 - r2, 6);
+      sw += w, sx += w * com_[i];
+    }
+    return sw > 0 ? sx / sw : com_[std::clamp(static_cast<int>(s), 0, n - 1)];
+  }
+
  private:
-  double step_, x0_, z_mid_;
+  static constexpr double kGrid = 0.005;
+  mutable biomech::KinematicsWorkspace kin_;  // Pose() is not thread-safe
+  double step_, x0_, z_mid_, foot_scale_, t_min_ = 0;
+  std::vector<double> com_;
 };
 
 }  // namespace

@@ -37,8 +37,9 @@ constexpr double kSoleDepth = 0.075;
 // The reference pose is held for this long, then blended into the motion by this time.
 constexpr double kHoldEnd = 0.5, kBlendEnd = 1.5;
 
-// Half-width of the stencil that differentiates poses (virtual_lab.cc) is 2 steps.
+// The stencil that differentiates poses (virtual_lab.cc): step and half-width.
 constexpr double kStencilStep = 1e-3;
+constexpr double kStencilHalfWidth = 3 * kStencilStep;
 
 // Quintic smoothstep on [0, 1] (zero first and second derivatives at both ends), clamped.
 double SmoothStep(double u);

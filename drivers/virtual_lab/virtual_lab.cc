@@ -23,21 +23,22 @@ void Check(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument(what);
 }
 
-// ż and z̈ by 4th-order central differences (step kStencilStep) of the C2 pose function: within
-// one quintic segment exact up to roundoff (~1e-9 m/s²); a stencil straddling a knot, where z⃛
-// jumps, errs by O(h·Δz⃛), which the feet's ground reaction absorbs (flight stays clear of knots).
+// ż and z̈ by 6th-order central differences (step kStencilStep) of the C2 pose function: within
+// one smooth piece exact to ~1e-9 (roundoff); a stencil straddling a knot of a piecewise
+// quintic, where z⃛ jumps, errs by O(h·Δz⃛), which the feet's ground reaction absorbs (flight
+// stays clear of knots).
 void Derivatives(const Motion& m, double t, VectorXd* z, VectorXd* zd, VectorXd* zdd) {
   constexpr double h = kStencilStep;
-  VectorXd p1, p2, m1, m2;
   m.Pose(t, z);
-  m.Pose(t + h, &p1), m.Pose(t + 2 * h, &p2), m.Pose(t - h, &m1), m.Pose(t - 2 * h, &m2);
-  if (t - 2 * h < 0) {  // the reference pose is held at the start: at rest
+  if (t - kStencilHalfWidth < 0) {  // the reference pose is held at the start: at rest
     zd->setZero(z->size());
     zdd->setZero(z->size());
     return;
   }
-  *zd = (-p2 + 8 * p1 - 8 * m1 + m2) / (12 * h);
-  *zdd = (-p2 + 16 * p1 - 30 * *z + 16 * m1 - m2) / (12 * h * h);
+  VectorXd p[3], q[3];
+  for (int i = 0; i < 3; ++i) m.Pose(t + (i + 1) * h, &p[i]), m.Pose(t - (i + 1) * h, &q[i]);
+  *zd = (45 * (p[0] - q[0]) - 9 * (p[1] - q[1]) + (p[2] - q[2])) / (60 * h);
+  *zdd = (270 * (p[0] + q[0]) - 27 * (p[1] + q[1]) + 2 * (p[2] + q[2]) - 490 * *z) / (180 * h * h);
 }
 
 // Is the point (lab) over the plate's surface rectangle?
@@ -61,6 +62,56 @@ std::vector<biomech::PlateSample> PlateSamples(const Eigen::MatrixXd& plates, in
     s[j].n_WO = plates.row(frame).segment<3>(6 * j + 3).transpose();
   }
   return s;
+}
+
+void CalcFrameTruth(const biomech::Model& model, const Motion& motion, double t,
+                    biomech::KinematicsWorkspace* kin, biomech::DynamicsWorkspace* dyn,
+                    FrameTruth* out) {
+  Derivatives(motion, t, &out->z, &out->zd, &out->zdd);
+  const VectorXd &zd = out->zd, &zdd = out->zdd;
+  biomech::CalcBodyPoses(model, out->z, kin);
+  biomech::CalcBodyVelocities(model, zd, kin);
+  // The ground's wrench that the motion needs: the root's residual with no external load.
+  for (auto& w : dyn->external) w = BodyWrench();
+  biomech::SolveInverseDynamics(model, *kin, zd, zdd, dyn);
+  const Vector3d F = dyn->T.head<3>(), M_P = dyn->T.segment<3>(3);  // about the pelvis origin
+  const Vector3d O = kin->p_WB[0];
+  const Contact c = motion.ContactAt(t);
+  out->feet = {};
+  if (c.on_ground[0] || c.on_ground[1]) {
+    // Whole-body centre of pressure on the floor z = 0 and free moment about z.
+    const double h = -O.z();
+    const double ax = (h * F.x() - M_P.y()) / F.z(), ay = (M_P.x() + h * F.y()) / F.z();
+    const Vector3d cop = O + Vector3d(ax, ay, h);
+    const double tau = M_P.z() - ax * F.y() + ay * F.x();
+    // Each foot's share: force by weight, centre of pressure at its mid-foot point shifted by
+    // the common δ that reproduces the whole-body moment, free moment by weight.
+    Vector3d nominal[2], mean = Vector3d::Zero();
+    for (int s = 0; s < 2; ++s) {
+      const int b = model.feet[s];
+      nominal[s] = kin->p_WB[b] + kin->R_WB[b] * Vector3d(0.05, 0, 0);
+      nominal[s].z() = 0;
+      mean += c.weight[s] * nominal[s];
+    }
+    for (int s = 0; s < 2; ++s) {
+      if (c.weight[s] <= 0) continue;
+      FootTruth& foot = out->feet[s];
+      foot.force = c.weight[s] * F;
+      foot.cop = nominal[s] + (cop - mean);
+      foot.free_moment = c.weight[s] * tau;
+      for (int j = 0; j < static_cast<int>(model.force_plates.size()); ++j)
+        if (OverPlate(model.force_plates[j], nominal[s])) foot.plate = j;
+    }
+  }
+  for (int s = 0; s < 2; ++s) {
+    const FootTruth& foot = out->feet[s];
+    const int b = model.feet[s];
+    const Vector3d G = biomech::CenterOfGravity(model, *kin, b);
+    dyn->external[b].f_W = foot.force;
+    dyn->external[b].n_WG = (foot.cop - G).cross(foot.force) + Vector3d(0, 0, foot.free_moment);
+  }
+  biomech::SolveInverseDynamics(model, *kin, zd, zdd, dyn);
+  out->T = dyn->T;
 }
 
 Take GenerateTake(const biomech::Model& reference, const SynthOptions& o) {
@@ -98,63 +149,23 @@ Take GenerateTake(const biomech::Model& reference, const SynthOptions& o) {
 
   biomech::KinematicsWorkspace kin(model);
   biomech::DynamicsWorkspace dyn(model);
-  VectorXd z, zd, zdd;
+  FrameTruth ft;
   for (int f = 0; f < n; ++f) {
     const double t = f / o.rate;
     take.time[f] = t;
-    Derivatives(*motion, t, &z, &zd, &zdd);
-    take.z.row(f) = z, take.zd.row(f) = zd, take.zdd.row(f) = zdd;
-    biomech::CalcBodyPoses(model, z, &kin);
-    biomech::CalcBodyVelocities(model, zd, &kin);
+    CalcFrameTruth(model, *motion, t, &kin, &dyn, &ft);
+    take.z.row(f) = ft.z, take.zd.row(f) = ft.zd, take.zdd.row(f) = ft.zdd, take.T.row(f) = ft.T;
+    take.feet[f] = ft.feet;
     biomech::CalcMarkerPositions(model, &kin);
     m_true.row(f) = kin.m;
-    // The ground's wrench that the motion needs: the root's residual with no external load.
-    for (auto& w : dyn.external) w = BodyWrench();
-    biomech::SolveInverseDynamics(model, kin, zd, zdd, &dyn);
-    const Vector3d F = dyn.T.head<3>(), M_P = dyn.T.segment<3>(3);  // about the pelvis origin
-    const Vector3d O = kin.p_WB[0];
-    const Contact c = motion->ContactAt(t);
-    std::array<FootTruth, 2>& feet = take.feet[f];
-    if (c.on_ground[0] || c.on_ground[1]) {
-      // Whole-body centre of pressure on the floor z = 0 and free moment about z.
-      const double h = -O.z();
-      const double ax = (h * F.x() - M_P.y()) / F.z(), ay = (M_P.x() + h * F.y()) / F.z();
-      const Vector3d cop = O + Vector3d(ax, ay, h);
-      const double tau = M_P.z() - ax * F.y() + ay * F.x();
-      // Each foot's share: force by weight, centre of pressure at its mid-foot point shifted by
-      // the common δ that reproduces the whole-body moment, free moment by weight.
-      Vector3d nominal[2], mean = Vector3d::Zero();
-      for (int s = 0; s < 2; ++s) {
-        const int b = model.feet[s];
-        nominal[s] = kin.p_WB[b] + kin.R_WB[b] * Vector3d(0.05, 0, 0);
-        nominal[s].z() = 0;
-        mean += c.weight[s] * nominal[s];
-      }
-      for (int s = 0; s < 2; ++s) {
-        if (c.weight[s] <= 0) continue;
-        FootTruth& ft = feet[s];
-        ft.force = c.weight[s] * F;
-        ft.cop = nominal[s] + (cop - mean);
-        ft.free_moment = c.weight[s] * tau;
-        for (int j = 0; j < np; ++j)
-          if (OverPlate(model.force_plates[j], nominal[s])) ft.plate = j;
-      }
-    }
     for (int s = 0; s < 2; ++s) {
-      const FootTruth& ft = feet[s];
-      const int b = model.feet[s];
-      const Vector3d G = biomech::CenterOfGravity(model, kin, b);
-      dyn.external[b].f_W = ft.force;
-      dyn.external[b].n_WG = (ft.cop - G).cross(ft.force) + Vector3d(0, 0, ft.free_moment);
-      if (ft.plate >= 0) {
-        const Vector3d Oj = model.force_plates[ft.plate].origin;
-        take.plates_true.row(f).segment<3>(6 * ft.plate) += ft.force.transpose();
-        take.plates_true.row(f).segment<3>(6 * ft.plate + 3) +=
-            ((ft.cop - Oj).cross(ft.force) + Vector3d(0, 0, ft.free_moment)).transpose();
-      }
+      const FootTruth& foot = ft.feet[s];
+      if (foot.plate < 0) continue;
+      const Vector3d Oj = model.force_plates[foot.plate].origin;
+      take.plates_true.row(f).segment<3>(6 * foot.plate) += foot.force.transpose();
+      take.plates_true.row(f).segment<3>(6 * foot.plate + 3) +=
+          ((foot.cop - Oj).cross(foot.force) + Vector3d(0, 0, foot.free_moment)).transpose();
     }
-    biomech::SolveInverseDynamics(model, kin, zd, zdd, &dyn);
-    take.T.row(f) = dyn.T;
   }
 
   // Sensors. Plates: white noise on every component.

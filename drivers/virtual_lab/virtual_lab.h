@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "server/biomech/dynamics.h"
 #include "server/biomech/force_plates.h"
 #include "server/biomech/model.h"
 #include "storage/opensim_files.h"
@@ -55,6 +56,18 @@ struct Take {
   std::vector<std::vector<std::string>> labels;  // unlabeled: true marker, "ghost" or ""
   int num_frames() const { return static_cast<int>(time.size()); }
 };
+
+// The truth of one instant: state, each foot's ground reaction and the efforts (the pelvis
+// residual is zero but in free flight, where it is the numerical error of the motion).
+struct FrameTruth {
+  Eigen::VectorXd z, zd, zdd, T;
+  std::array<FootTruth, 2> feet;
+};
+class Motion;
+// Leaves kin with the poses and velocities and dyn->external with the feet's wrenches.
+void CalcFrameTruth(const biomech::Model& model, const Motion& motion, double t,
+                    biomech::KinematicsWorkspace* kin, biomech::DynamicsWorkspace* dyn,
+                    FrameTruth* out);
 
 // `reference` is the unscaled model with its protocol and plates. Throws std::invalid_argument
 // on bad options.

@@ -1,0 +1,200 @@
+#include "drivers/virtual_lab/virtual_lab.h"
+
+#include <gtest/gtest.h>
+
+#include "drivers/virtual_lab/motions.h"
+#include "server/biomech/body_parameters.h"
+#include "server/biomech/kinematics.h"
+#include "tests/biomech/test_util.h"
+
+namespace myolive::vlab {
+namespace {
+
+using Eigen::Vector3d;
+
+SynthOptions Clean(const std::string& motion, double duration) {
+  SynthOptions o;
+  o.motion = motion;
+  o.duration = duration;
+  o.noise = false;
+  o.seed = 11;
+  return o;
+}
+
+// Pelvis residual of the truth: zero, the ground reactions carry the whole external load.
+double MaxResidual(const Take& take) {
+  return take.T.leftCols<6>().cwiseAbs().maxCoeff();
+}
+
+class EveryMotion : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(EveryMotion, TruthIsConsistent) {
+  const double duration = std::string(GetParam()) == "gait" ? 16 : 7;
+  const Take take = GenerateTake(testing::DefaultModel(), Clean(GetParam(), duration));
+  const biomech::Model& m = take.model;
+  EXPECT_LT(MaxResidual(take), 1e-6);
+  // Starts in the reference pose: every angle zero, soles on the floor.
+  EXPECT_EQ(take.z.row(0).tail(m.num_dofs - 3).cwiseAbs().maxCoeff(), 0.0);
+  biomech::KinematicsWorkspace kin(m);
+  int stance = 0;
+  double worst_sliding = 0, lowest_sole = 1;
+  for (int f = 0; f < take.num_frames(); ++f) {
+    biomech::CalcBodyPoses(m, take.z.row(f).transpose(), &kin);
+    biomech::CalcBodyVelocities(m, take.zd.row(f).transpose(), &kin);
+    biomech::CalcMarkerPositions(m, &kin);
+    // Noise-free cameras see h(z).
+    for (int i = 0; i < m.num_markers(); ++i)
+      ASSERT_LT((take.markers.xyz.row(f).segment<3>(3 * i) - kin.m.segment<3>(3 * i).transpose())
+                    .norm(),
+                1e-12);
+    for (int s = 0; s < 2; ++s) {
+      const int b = m.feet[s];
+      lowest_sole = std::min(lowest_sole, kin.p_WB[b].z());
+      // A foot that carries load after the blend into the motion does not slide.
+      if (take.time[f] > kBlendEnd && take.feet[f][s].force.z() > 1) {
+        ++stance;
+        worst_sliding = std::max(worst_sliding, kin.v_WBo[b].norm());
+      }
+    }
+  }
+  EXPECT_GT(stance, 0);
+  const std::string motion = GetParam();
+  // Loaded feet stand still (the jump's feet peel off and land over 0.12 s while loaded).
+  if (motion != "jump") {
+    EXPECT_LT(worst_sliding, 1e-5);
+  }
+  EXPECT_GT(lowest_sole, 0.03);  // the ankle never goes through the floor
+}
+
+INSTANTIATE_TEST_SUITE_P(VirtualLab, EveryMotion, ::testing::Values("squat", "gait", "jump"));
+
+TEST(VirtualLab, JumpHasFreeFlightWithZeroGroundReaction) {
+  const Take take = GenerateTake(testing::DefaultModel(), Clean("jump", 7));
+  int flight = 0;
+  for (int f = 0; f < take.num_frames(); ++f) {
+    const double load = take.feet[f][0].force.norm() + take.feet[f][1].force.norm();
+    if (load == 0 && take.time[f] > kBlendEnd) {
+      ++flight;
+      EXPECT_LT(take.T.row(f).head<6>().norm(), 1e-6) << "t = " << take.time[f];
+      EXPECT_GT(take.z(f, 2), take.z(0, 2) - 0.1);
+    }
+  }
+  EXPECT_GT(flight, 20);  // two jumps of about 0.16 s each
+}
+
+TEST(VirtualLab, SameSeedSameTake) {
+  SynthOptions o = Clean("squat", 3);
+  o.noise = true;
+  o.ghosts = 3;
+  o.occlusion = 0.1;
+  const Take a = GenerateTake(testing::DefaultModel(), o);
+  const Take b = GenerateTake(testing::DefaultModel(), o);
+  EXPECT_TRUE(a.markers.xyz.isApprox(b.markers.xyz) ||
+              (a.markers.xyz.array().isNaN() == b.markers.xyz.array().isNaN()).all());
+  EXPECT_EQ(a.plates, b.plates);
+  o.seed = 12;
+  const Take c = GenerateTake(testing::DefaultModel(), o);
+  EXPECT_NE(a.plates, c.plates);
+}
+
+TEST(VirtualLab, NoiseHasThePaperStatistics) {
+  SynthOptions o = Clean("squat", 30);
+  o.noise = true;
+  const Take noisy = GenerateTake(testing::DefaultModel(), o);
+  const Take clean = GenerateTake(testing::DefaultModel(), Clean("squat", 30));
+  const Eigen::MatrixXd dm = noisy.markers.xyz - clean.markers.xyz;
+  const double sd = std::sqrt(dm.array().square().mean());
+  EXPECT_NEAR(sd, 10e-3, 0.2e-3);  // skin artefact σ 10 mm (+ 0.02 mm camera)
+  // Low-passed at 1 Hz: successive frames differ by far less than σ.
+  const double step = std::sqrt((dm.bottomRows(dm.rows() - 1) - dm.topRows(dm.rows() - 1))
+                                    .array().square().mean());
+  EXPECT_LT(step, 1e-3);
+  const Eigen::MatrixXd dp = noisy.plates - clean.plates;
+  EXPECT_NEAR(std::sqrt(dp.array().square().mean()), 0.3, 0.02);
+}
+
+TEST(VirtualLab, OcclusionGhostsAndUnlabeled) {
+  SynthOptions o = Clean("gait", 5);
+  o.occlusion = 0.1;
+  o.ghosts = 5;
+  o.unlabeled = true;
+  o.occlusion_burst = 0.5;
+  o.occlusion_burst_at = 2.0;
+  const Take t = GenerateTake(testing::DefaultModel(), o);
+  const int nm = t.model.num_markers();
+  ASSERT_EQ(t.markers.num_markers(), nm + 5);
+  int hidden = 0, ghosts = 0, total = 0;
+  for (int f = 0; f < t.num_frames(); ++f) {
+    int seen = 0;
+    for (const auto& l : t.labels[f]) {
+      seen += !l.empty() && l != "ghost";
+      ghosts += l == "ghost";
+    }
+    const bool burst = t.time[f] >= 2.0 && t.time[f] < 2.5;
+    if (burst) EXPECT_EQ(seen, 0);
+    else hidden += nm - seen, total += nm;
+    // Points sit in the first columns; the rest are empty.
+    for (int c = 0; c < nm + 5; ++c)
+      EXPECT_EQ(t.labels[f][c].empty(), std::isnan(t.markers.xyz(f, 3 * c)));
+  }
+  EXPECT_NEAR(static_cast<double>(hidden) / total, 0.1, 0.01);
+  EXPECT_EQ(ghosts, 5 * t.num_frames());
+}
+
+TEST(VirtualLab, BadOptionsAreRejected) {
+  SynthOptions o = Clean("squat", 1);
+  o.motion = "dance";
+  EXPECT_THROW(GenerateTake(testing::DefaultModel(), o), std::invalid_argument);
+  o = Clean("squat", -1);
+  EXPECT_THROW(GenerateTake(testing::DefaultModel(), o), std::invalid_argument);
+  o = Clean("squat", 1);
+  o.occlusion = 1.5;
+  EXPECT_THROW(GenerateTake(testing::DefaultModel(), o), std::invalid_argument);
+}
+
+// Power balance along the virtual lab's motions: Tᵀẏ plus the ground reactions' power equals
+// d/dt (kinetic + potential energy), the derivative by central differences of the energy.
+TEST(VirtualLab, PowerBalance) {
+  biomech::Model model = testing::DefaultModel();
+  for (const char* name : {"squat", "gait", "jump"}) {
+    const auto motion = MakeMotion(ParseMotion(name), model);
+    biomech::KinematicsWorkspace kin(model);
+    biomech::DynamicsWorkspace dyn(model);
+    biomech::EquationsOfMotion eom(model);
+    FrameTruth ft;
+    auto energy = [&](double t) {
+      CalcFrameTruth(model, *motion, t, &kin, &dyn, &ft);
+      double E = 0;
+      for (int b = 0; b < model.num_bodies(); ++b) {
+        const biomech::Body& B = model.bodies[b];
+        const Vector3d rG = kin.R_WB[b] * B.p_BCm;
+        const Vector3d vG = kin.v_WBo[b] + kin.w_WB[b].cross(rG);
+        const Eigen::Matrix3d I = kin.R_WB[b] * B.I_Bcm * kin.R_WB[b].transpose();
+        E += 0.5 * B.mass * vG.squaredNorm() + 0.5 * kin.w_WB[b].dot(I * kin.w_WB[b]) -
+             B.mass * model.gravity.dot(kin.p_WB[b] + rG);
+      }
+      return E;
+    };
+    for (double t = 1.7; t < 6; t += 0.37) {
+      CalcFrameTruth(model, *motion, t, &kin, &dyn, &ft);
+      biomech::CalcEquationsOfMotion(model, kin, ft.zd, dyn.external, &eom);
+      double P = ft.T.dot(eom.B * ft.zd);
+      for (int b = 0; b < model.num_bodies(); ++b) {
+        const Vector3d vG = kin.v_WBo[b] + kin.w_WB[b].cross(kin.R_WB[b] * model.bodies[b].p_BCm);
+        P += dyn.external[b].f_W.dot(vG) + dyn.external[b].n_WG.dot(kin.w_WB[b]);
+      }
+      // 4th-order stencil: the gait's energy has a large third derivative (swinging legs).
+      const double h = 3e-4;
+      const double dE =
+          (8 * (energy(t + h) - energy(t - h)) - (energy(t + 2 * h) - energy(t - 2 * h))) /
+          (12 * h);
+      // The gait's centre-of-mass target is a kernel-smoothed grid whose high derivatives
+      // limit this finite-difference check to ~3e-7 of the power scale m·g·(1 m/s).
+      const double scale = std::string(name) == "gait" ? biomech::TotalMass(model) * 9.81 : 10;
+      EXPECT_NEAR(P, dE, 1e-6 * (scale + std::abs(dE))) << name << " t = " << t;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace myolive::vlab
