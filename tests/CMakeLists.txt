@@ -38,6 +38,12 @@ target_link_libraries(drivers_tests PRIVATE myolive_drivers myolive_models GTest
                       myolive_warnings)
 gtest_discover_tests(drivers_tests DISCOVERY_TIMEOUT 60)
 
+add_executable(app_tests app/synth_id_test.cc)
+target_compile_definitions(app_tests PRIVATE MYOLIVE_BIN="$<TARGET_FILE:myolive>")
+target_link_libraries(app_tests PRIVATE myolive_files GTest::gtest_main myolive_warnings)
+add_dependencies(app_tests myolive)
+gtest_discover_tests(app_tests DISCOVERY_TIMEOUT 60)
+
 add_test(NAME cli_model_info COMMAND ${CMAKE_COMMAND} -DMYOLIVE=$<TARGET_FILE:myolive>
          -P ${CMAKE_CURRENT_SOURCE_DIR}/app/model_info_test.cmake)
 

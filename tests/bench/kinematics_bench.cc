@@ -6,6 +6,7 @@
 #include "server/biomech/kinematics.h"
 #include "server/biomech/observability.h"
 #include "server/models/model_loader.h"
+#include "tests/bench/bench_util.h"
 
 namespace {
 
@@ -23,7 +24,7 @@ void BM_ObservationAndJacobian(benchmark::State& state) {
   state.counters["markers"] = model.num_markers();
   state.counters["groups"] = static_cast<double>(ws.groups.size());
 }
-BENCHMARK(BM_ObservationAndJacobian)->Repetitions(10)->ReportAggregatesOnly(true);
+BENCHMARK(BM_ObservationAndJacobian)->Apply(bench::Configure);
 
 void BM_ObservationOnly(benchmark::State& state) {
   const biomech::Model model = models::BuildModel(models::DefaultModelSpec());
@@ -35,6 +36,6 @@ void BM_ObservationOnly(benchmark::State& state) {
     benchmark::DoNotOptimize(ws.m.data());
   }
 }
-BENCHMARK(BM_ObservationOnly)->Repetitions(10)->ReportAggregatesOnly(true);
+BENCHMARK(BM_ObservationOnly)->Apply(bench::Configure);
 
 }  // namespace

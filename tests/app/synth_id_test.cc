@@ -1,0 +1,93 @@
+// CLI contract: `myolive synth` then `myolive id` on its truth kinematics and plate data gives
+// back the true joint torques (noise-free plates) or torques with a noise-level residual.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include "storage/opensim_files.h"
+
+namespace myolive {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string RunCli(const std::string& args) {
+  const std::string cmd = std::string(MYOLIVE_BIN) + " " + args + " 2>&1";
+  const int rc = std::system(cmd.c_str());
+  return rc == 0 ? "" : "command failed (" + std::to_string(rc) + "): " + cmd;
+}
+
+struct Result {
+  files::TimeSeries truth, torques;
+};
+
+Result SynthAndId(const std::string& motion, double duration, bool noise) {
+  const fs::path dir = fs::temp_directory_path() / ("myolive_id_" + motion + (noise ? "_n" : ""));
+  fs::remove_all(dir);
+  const std::string out = dir.string();
+  EXPECT_EQ(RunCli("synth --motion " + motion + " --duration " + std::to_string(duration) +
+                " --seed 7 --out " + out + (noise ? "" : " --no-noise")),
+            "");
+  EXPECT_EQ(RunCli("id --kinematics " + out + "/truth.sto --forces " + out + "/forces.mot --subject " +
+                out + "/subject.json --out " + out),
+            "");
+  return {files::ReadStorageFile(out + "/truth.sto"), files::ReadStorageFile(out + "/torques.sto")};
+}
+
+TEST(SynthId, NoiseFreePlatesGiveTheTrueTorques) {
+  for (const char* motion : {"squat", "jump", "gait"}) {
+    const Result r = SynthAndId(motion, std::string(motion) == "gait" ? 16 : 6, false);
+    ASSERT_EQ(r.truth.num_rows(), r.torques.num_rows());
+    double worst_residual = 0, worst_torque = 0;
+    int frames = 0;
+    const int plate_r = r.truth.Column("foot_r_plate"), plate_l = r.truth.Column("foot_l_plate");
+    const int fz_r = r.truth.Column("foot_r_force_z"), fz_l = r.truth.Column("foot_l_force_z");
+    for (int f = 0; f < r.truth.num_rows(); ++f) {
+      // Frames where every loaded foot stands on a plate (the gait also steps on the floor).
+      const bool measured = (r.truth.data(f, fz_r) == 0 || r.truth.data(f, plate_r) > 0) &&
+                            (r.truth.data(f, fz_l) == 0 || r.truth.data(f, plate_l) > 0);
+      if (!measured) continue;
+      ++frames;
+      for (const auto& label : r.torques.labels) {
+        const double ours = r.torques.data(f, r.torques.Column(label));
+        const double truth = r.truth.data(f, r.truth.Column(label));
+        if (label.find("residual") != std::string::npos)
+          worst_residual = std::max(worst_residual, std::abs(ours));
+        else
+          worst_torque = std::max(worst_torque, std::abs(ours - truth));
+      }
+    }
+    EXPECT_GT(frames, std::string(motion) == "gait" ? 150 : 550) << motion;
+    EXPECT_LT(worst_residual, 1e-6) << motion;
+    EXPECT_LT(worst_torque, 1e-6) << motion;
+  }
+}
+
+TEST(SynthId, PlateNoiseGivesANoiseLevelResidual) {
+  const Result r = SynthAndId("squat", 10, true);
+  double sum_f = 0, sum_m = 0;
+  for (int f = 0; f < r.torques.num_rows(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      sum_f += std::pow(r.torques.data(f, r.torques.Column(std::string("pelvis_residual_f") + "xyz"[c])), 2);
+      sum_m += std::pow(r.torques.data(f, r.torques.Column(std::string("pelvis_residual_m") + "xyz"[c])), 2);
+    }
+  const double rms_f = std::sqrt(sum_f / (3 * r.torques.num_rows()));
+  const double rms_m = std::sqrt(sum_m / (3 * r.torques.num_rows()));
+  // Two plates with σ = 0.3 N per component: the residual force is √2 · 0.3 ≈ 0.42 N; the
+  // moment adds the force noise times the lever from the plates to the pelvis (≈ 1 m).
+  EXPECT_NEAR(rms_f, 0.42, 0.06);
+  EXPECT_GT(rms_m, 0.3);
+  EXPECT_LT(rms_m, 1.5);
+  RecordProperty("residual_force_rms", std::to_string(rms_f));
+  RecordProperty("residual_moment_rms", std::to_string(rms_m));
+}
+
+TEST(SynthId, BadInputFailsCleanly) {
+  EXPECT_NE(RunCli("synth --motion dance --duration 1 --out /tmp/x"), "");
+  EXPECT_NE(RunCli("id --kinematics /nonexistent.sto --out /tmp/x"), "");
+  EXPECT_NE(RunCli("synth --motion squat --duration abc --out /tmp/x"), "");
+}
+
+}  // namespace
+}  // namespace myolive
