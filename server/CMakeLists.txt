@@ -6,7 +6,11 @@ add_library(myolive_biomech STATIC
   biomech/body_parameters.cc
   biomech/dynamics.cc
   biomech/force_plates.cc
-  biomech/butterworth.cc)
+  biomech/butterworth.cc
+  biomech/ekf_k.cc
+  biomech/assignment.cc
+  biomech/labeling.cc
+  biomech/scaling.cc)
 target_include_directories(myolive_biomech PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(myolive_biomech PUBLIC Eigen3::Eigen PRIVATE myolive_warnings)
 
@@ -25,3 +29,7 @@ target_link_libraries(myolive_models PUBLIC myolive_biomech myolive_proto
 # app: the command-line entry point.
 add_executable(myolive app/main.cc app/model_info.cc app/synth.cc app/id.cc app/subject_file.cc)
 target_link_libraries(myolive PRIVATE myolive_models myolive_drivers myolive_warnings)
+
+# pipeline: the real-time loop's estimation state machine (tracker) on top of biomech.
+add_library(myolive_pipeline STATIC pipeline/tracker.cc)
+target_link_libraries(myolive_pipeline PUBLIC myolive_biomech PRIVATE myolive_warnings)

@@ -1,0 +1,124 @@
+#include "server/biomech/ekf_k.h"
+
+#include <cmath>
+
+namespace myolive::biomech {
+
+EkfK::EkfK(const Model& model, const EkfKOptions& options)
+    : n_(model.num_dofs), nm_(model.num_markers()), order_(options.order == 2 ? 2 : 3),
+      opt_(options), x_(Eigen::VectorXd::Zero(order_ * n_)),
+      q_(Eigen::VectorXd::Constant(n_, options.sigma_w2)),
+      P_(Eigen::MatrixXd::Zero(order_ * n_, order_ * n_)), rotational_(n_, true),
+      marker_w_(nm_), Hv_(3 * nm_, n_), G_(n_, n_), Ginv_(n_, n_), A_(n_, n_),
+      V_(order_ * n_, n_),
+      I_(Eigen::MatrixXd::Identity(n_, n_)), b_(n_), v_(3 * nm_), dx_(3 * n_), llt_G_(n_),
+      llt_A_(n_) {
+  if (options.sigma_w2_per_dof.size() == n_) q_ = options.sigma_w2_per_dof;
+  for (const Body& b : model.bodies)
+    if (b.joint == JointType::kFree)
+      for (int i = 0; i < 3; ++i) rotational_[b.first_dof + i] = false;
+  for (int i = 0; i < nm_; ++i) {
+    const double s = model.markers[i].sigma;
+    marker_w_[i] = 1.0 / (s > 0 ? s * s : options.sigma_m2);
+  }
+}
+
+void EkfK::Initialize(const Eigen::Ref<const Eigen::VectorXd>& z0) {
+  x_.setZero();
+  x_.head(n_) = z0;
+  P_.setZero();
+  P_.diagonal().head(n_).setConstant(opt_.p0_position);
+  P_.diagonal().segment(n_, n_).setConstant(opt_.p0_velocity);
+  if (order_ == 3) P_.diagonal().tail(n_).setConstant(opt_.p0_acceleration);
+}
+
+void EkfK::Predict(double dt) {
+  const double h = 0.5 * dt * dt;
+  if (order_ == 2) {  // Φ = [1 Δt; 0 1], Γ = [½Δt², Δt]: w is the acceleration over the step
+    x_.head(n_) += dt * x_.tail(n_);
+    P_.topRows(n_) += dt * P_.bottomRows(n_);
+    P_.leftCols(n_) += dt * P_.rightCols(n_);
+    const double g[2] = {h, dt};
+    for (int i = 0; i < n_; ++i)
+      for (int a = 0; a < 2; ++a)
+        for (int c = 0; c < 2; ++c) P_(a * n_ + i, c * n_ + i) += q_[i] * g[a] * g[c];
+    return;
+  }
+  // x ← Φ x (Eq. 2), per coordinate.
+  x_.head(n_) += dt * x_.segment(n_, n_) + h * x_.tail(n_);
+  x_.segment(n_, n_) += dt * x_.tail(n_);
+  // P ← Φ P Φᵀ: Φ acts on 52-row (then 52-column) blocks with scalars, one block pass each.
+  P_.topRows(n_) += dt * P_.middleRows(n_, n_) + h * P_.bottomRows(n_);
+  P_.middleRows(n_, n_) += dt * P_.bottomRows(n_);
+  P_.leftCols(n_) += dt * P_.middleCols(n_, n_) + h * P_.rightCols(n_);
+  P_.middleCols(n_, n_) += dt * P_.rightCols(n_);
+  // Q = σ_w² Γ Γᵀ with Γ = [½Δt², Δt, 1] (Eq. 3).
+  const double g[3] = {h, dt, 1.0};
+  for (int i = 0; i < n_; ++i)
+    for (int a = 0; a < 3; ++a)
+      for (int c = 0; c < 3; ++c) P_(a * n_ + i, c * n_ + i) += q_[i] * g[a] * g[c];
+}
+
+CorrectStatus EkfK::Correct(const Model& model, const KinematicsWorkspace& kin,
+                            const Eigen::Ref<const Eigen::VectorXd>& y) {
+  (void)model;
+  // Visible markers: rows of H and innovations, scaled by 1/σ (R^{-1/2}).
+  int m = 0;
+  for (int i = 0; i < nm_; ++i) {
+    const auto yi = y.segment<3>(3 * i);
+    if (!yi.allFinite()) continue;
+    const double s = std::sqrt(marker_w_[i]);
+    Hv_.middleRows(3 * m, 3) = s * kin.H.middleRows(3 * i, 3);
+    v_.segment<3>(3 * m) = s * (yi - kin.m.segment<3>(3 * i));
+    ++m;
+  }
+  last_used_ = m;
+  if (m == 0) return CorrectStatus::kNoMarkers;
+  const auto H = Hv_.topRows(3 * m);
+  const auto nu = v_.head(3 * m);
+  // G = Hᵀ R⁻¹ H, b = Hᵀ R⁻¹ ν, plus the weak prior z_j ~ N(0, σ_p²) on rotations.
+  G_.setZero();
+  G_.selfadjointView<Eigen::Lower>().rankUpdate(H.transpose());
+  b_.noalias() = H.transpose() * nu;
+  const auto z = x_.head(n_);
+  for (int j = 0; j < n_; ++j)
+    if (rotational_[j]) {
+      G_(j, j) += 1.0 / opt_.prior_sigma2;
+      b_[j] -= z[j] / opt_.prior_sigma2;
+    }
+  llt_G_.compute(G_);  // reads the lower triangle
+  if (llt_G_.info() != Eigen::Success) return CorrectStatus::kNumericalFailure;
+  Ginv_ = I_;
+  llt_G_.solveInPlace(Ginv_);
+  A_ = P_.topLeftCorner(n_, n_) + Ginv_;
+  llt_A_.compute(A_);
+  if (llt_A_.info() != Eigen::Success) return CorrectStatus::kNumericalFailure;
+  // Normalized innovation squared: νᵀ S⁻¹ ν = νᵀν − bᵀ (P⁻¹ + G)⁻¹ b, and with Woodbury
+  // (P⁻¹ + G)⁻¹ = G⁻¹ − G⁻¹ A⁻¹ G⁻¹ (prior rows excluded from ν; a diagnostic only).
+  Eigen::Map<Eigen::VectorXd> gb(dx_.data(), n_);  // scratch: G⁻¹ b
+  gb.noalias() = Ginv_ * b_;
+  Eigen::Map<Eigen::VectorXd> agb(dx_.data() + n_, n_);  // scratch: A⁻¹ G⁻¹ b
+  agb = llt_A_.solve(gb);
+  last_nis_ = (nu.squaredNorm() - b_.dot(gb) + gb.dot(agb)) / (3 * m);
+  // V = P_{·z} C⁻ᵀ with A = C Cᵀ: then P_{·z} A⁻¹ P_{z·} = V Vᵀ.
+  V_ = P_.leftCols(n_);
+  llt_A_.matrixU().solveInPlace<Eigen::OnTheRight>(V_);
+  // x ← x + P_{·z} A⁻¹ G⁻¹ b.
+  x_.noalias() += P_.leftCols(n_) * agb;
+  P_.selfadjointView<Eigen::Lower>().rankUpdate(V_, -1.0);
+  P_.triangularView<Eigen::StrictlyUpper>() = P_.transpose();
+  return CorrectStatus::kUpdated;
+}
+
+double EkfK::CorrectionMultiplyAdds(int markers) const {
+  const double n = n_, m = 3.0 * markers, N = 1.0 * order_ * n_;
+  return m * n * n / 2        // G = Hᵀ H (lower)
+         + n * n * n / 6      // Cholesky of G
+         + n * n * n / 2      // G⁻¹ (two triangular solves against I, half used)
+         + n * n * n / 6      // Cholesky of A
+         + N * n * n / 2      // V = P_{·z} C⁻ᵀ
+         + N * N * n / 2      // P −= V Vᵀ (lower)
+         + m * n + 3 * n * n + N * n;  // b, G⁻¹b, solves, x update
+}
+
+}  // namespace myolive::biomech

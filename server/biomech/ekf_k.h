@@ -1,0 +1,77 @@
+// EKF-K: the kinematic extended Kalman filter of the 2023 paper (§2.2.1, Eqs. 1–3) and the
+// 2025 paper (§2.1): per coordinate a third-order discrete Wiener-process-acceleration model,
+// markers as sensors.
+//
+// State x = [z; ż; z̈] (3·n_z; positions, then velocities, then accelerations), or [z; ż] for
+// the second-order variant. Φ is the same
+// 3×3 block for every coordinate, H = [∂m/∂z 0 0]. The correction uses the information form on
+// the position block (Woodbury): with G = Hᵀ R⁻¹ H and b = Hᵀ R⁻¹ ν (plus a weak prior that
+// holds every rotational coordinate near 0, so that coordinates the visible markers cannot
+// determine never diverge and G stays positive definite),
+//   A = P_zz + G⁻¹,   x ← x + P_{·z} A⁻¹ G⁻¹ b,   P ← P − P_{·z} A⁻¹ P_{z·},
+// two n_z × n_z Cholesky factorizations and a symmetric rank-n_z update instead of a
+// (3·n_markers)² factorization. Markers that are NaN are left out. No allocation per frame.
+#pragma once
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include "server/biomech/kinematics.h"
+#include "server/biomech/model.h"
+
+namespace myolive::biomech {
+
+struct EkfKOptions {
+  int order = 3;            // 3: [z, ż, z̈] (EKF-K); 2: [z, ż] (the offline reference of §3.2)
+  double sigma_m2 = 1e-4;   // marker noise variance, m² (the paper's tuned value)
+  double sigma_w2 = 625;    // acceleration-increment variance per step, (m/s²)² or (rad/s²)²
+  Eigen::VectorXd sigma_w2_per_dof;  // optional override, size n_z
+  double prior_sigma2 = 10;          // weak prior on rotational coordinates: z_j ~ N(0, σ²), rad²
+  double p0_position = 1e-4, p0_velocity = 1.0, p0_acceleration = 100.0;  // initial variances
+};
+
+enum class CorrectStatus { kUpdated, kNoMarkers, kNumericalFailure };
+
+class EkfK {
+ public:
+  EkfK(const Model& model, const EkfKOptions& options);
+
+  // z0 with zero velocities and accelerations, P = diag(p0_*).
+  void Initialize(const Eigen::Ref<const Eigen::VectorXd>& z0);
+  // x ← Φ x, P ← Φ P Φᵀ + Q for a step of dt seconds (the actual camera interval).
+  void Predict(double dt);
+  // Correction with measured markers y (3·n_m, NaN for lost markers), given kin evaluated at
+  // the predicted state (CalcObservation(model, z(), kin)). Leaves the state unchanged on
+  // failure.
+  CorrectStatus Correct(const Model& model, const KinematicsWorkspace& kin,
+                        const Eigen::Ref<const Eigen::VectorXd>& y);
+
+  auto z() const { return x_.head(n_); }
+  auto zd() const { return x_.segment(n_, n_); }
+  auto zdd() const { return x_.segment(order_ == 3 ? 2 * n_ : n_, n_); }  // order 3 only
+  const Eigen::VectorXd& x() const { return x_; }
+  const Eigen::MatrixXd& P() const { return P_; }
+  int num_dofs() const { return n_; }
+  // Normalized innovation squared of the last correction, per visible coordinate (≈ 1 when the
+  // noise model fits), and how many markers it used.
+  double last_nis() const { return last_nis_; }
+  int last_markers_used() const { return last_used_; }
+  // Multiply–adds of one correction with every marker visible (for the benchmark's report).
+  double CorrectionMultiplyAdds(int markers) const;
+
+ private:
+  int n_, nm_, order_;
+  EkfKOptions opt_;
+  Eigen::VectorXd x_, q_;  // q_: per-dof σ_w²
+  Eigen::MatrixXd P_;
+  std::vector<bool> rotational_;
+  std::vector<double> marker_w_;  // 1/σ² per marker
+  // Workspace.
+  Eigen::MatrixXd Hv_, G_, Ginv_, A_, V_, I_;
+  Eigen::VectorXd b_, v_, dx_;
+  Eigen::LLT<Eigen::MatrixXd> llt_G_, llt_A_;
+  double last_nis_ = 0;
+  int last_used_ = 0;
+};
+
+}  // namespace myolive::biomech

@@ -1,0 +1,104 @@
+// Marker labeling (2023 paper §2.2.4).
+// - Pose-based initial labeling: with the subject near the reference pose, the protocol's
+//   template (markers in the reference pose) is aligned to the cloud by a yaw search and a
+//   similarity ICP (scale, rotation, translation), then points are assigned to markers by a
+//   globally optimal assignment; ghosts and missing markers go to dummies.
+// - On-the-fly labeling: markers predicted by the filter, each gated by its innovation
+//   covariance S_i = H_i P_zz H_iᵀ + R_i (Mahalanobis distance) within a search radius, and a
+//   globally consistent assignment: two markers never take the same point (components of the
+//   gating graph with conflicts are solved by the Hungarian method). Beyond the paper, each
+//   marker's last posterior residual r_i = y_i − h_i(ẑ⁺) is kept: the skin artefact is slow
+//   (≈1 Hz), so the predicted point m̂_i + r_i is far closer than m̂_i alone, and its gate is
+//   tight (what the prediction added to P, plus the artefact's drift) while the marker keeps
+//   being seen, widening with every frame it is lost. Close markers (a hand's
+//   two metacarpal heads, 4.5 cm apart with 1 cm of artefact each) stay apart this way.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "server/biomech/assignment.h"
+#include "server/biomech/kinematics.h"
+#include "server/biomech/model.h"
+
+namespace myolive::biomech {
+
+// Points: 3 × n columns, finite (the caller drops NaN and caps the count at kMaxPoints).
+constexpr int kMaxPoints = 512;
+
+struct OnlineLabelingOptions {
+  double gate_chi2 = 21.1;   // χ²(3) at 0.9999
+  double max_radius = 0.08;  // m, never accept a point farther than this
+  double sigma_m2 = 1e-4;    // R_i = σ² I for a marker with no recent innovation
+  double sigma_track2 = 4e-6;  // R_i right after the marker was seen (2 mm)…
+  double sigma_drift2 = 1e-6;  // …growing by this per frame it is not seen, up to sigma_m2
+};
+
+struct LabelingStats {
+  int assigned = 0, lost = 0, unassigned_points = 0, conflicts = 0;
+};
+
+class OnlineLabeler {
+ public:
+  OnlineLabeler(const Model& model, const KinematicsWorkspace& kin, const OnlineLabelingOptions& o);
+  // kin: predicted markers and H at the predicted state; P_zz: position block of the filter's
+  // predicted covariance; dP_zz: what the last prediction added to it (P_zz minus the previous
+  // posterior): the uncertainty of a marker's innovation relative to its last one. Writes y
+  // (3·n_m; NaN where lost) and, per point, its marker or −1. Allocates nothing.
+  LabelingStats Label(const Model& model, const KinematicsWorkspace& kin,
+                      const Eigen::Ref<const Eigen::MatrixXd>& P_zz,
+                      const Eigen::Ref<const Eigen::MatrixXd>& dP_zz,
+                      const Eigen::Ref<const Eigen::Matrix3Xd>& points, Eigen::VectorXd* y,
+                      int* marker_of_point);
+  // After the correction: residuals y − m of the markers seen (m: h at the corrected state);
+  // markers not seen age by one frame. `reset` forgets every residual first.
+  void Remember(const Eigen::Ref<const Eigen::VectorXd>& y, const Eigen::Ref<const Eigen::VectorXd>& m,
+                bool reset = false);
+
+ private:
+  struct Edge {
+    int marker, point;
+    double d2;
+  };
+  OnlineLabelingOptions opt_;
+  int nm_;
+  std::vector<std::vector<int>> dofs_;  // coordinates each marker depends on
+  std::vector<Eigen::Matrix3d> Sinv_;
+  std::vector<double> log_det_;
+  Eigen::Matrix3Xd offset_;   // last posterior residual of each marker
+  std::vector<int> age_;      // frames since it was last seen (large: never)
+  std::vector<Edge> edges_;
+  std::vector<int> parent_, comp_rows_, comp_cols_, row_of_, col_of_, count_m_, count_p_, sol_;
+  Eigen::MatrixXd cost_;
+  Eigen::MatrixXd Hs_;  // 3 × dofs scratch
+  Assignment hungarian_;
+  int Find(int a);
+};
+
+struct InitialLabelingOptions {
+  double gate = 0.12;        // m: a template marker farther than this from any point is missing
+  double max_rms = 0.05;     // m: alignment residual of the matched markers
+  double min_matched = 0.8;  // fraction of the protocol's markers that must be found
+  int yaw_steps = 12;        // yaw hypotheses over 360°
+};
+
+struct InitialLabeling {
+  bool ok = false;
+  std::vector<int> point_of_marker;  // −1: missing
+  double rms = 0, scale = 1, yaw = 0;
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+  int matched = 0;
+};
+
+// `model`: the model whose reference pose is the template (the reference model for a first
+// labeling, the scaled and adjusted one for a reboot).
+InitialLabeling LabelFromReferencePose(const Model& model,
+                                       const Eigen::Ref<const Eigen::Matrix3Xd>& points,
+                                       const InitialLabelingOptions& options = {});
+
+// The reference pose used as the template: every angle zero, soles on the floor (root height
+// such that the lowest marker of the feet is ~2 cm above the floor is not known: the root is
+// placed at the origin and the template is centred instead).
+Eigen::Matrix3Xd ReferencePoseMarkers(const Model& model);
+
+}  // namespace myolive::biomech

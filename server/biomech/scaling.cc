@@ -1,0 +1,121 @@
+#include "server/biomech/scaling.h"
+
+#include <Eigen/Cholesky>
+#include <cmath>
+
+namespace myolive::biomech {
+
+const char* ToString(ScalingStatus s) {
+  switch (s) {
+    case ScalingStatus::kConverged: return "converged";
+    case ScalingStatus::kIterationLimit: return "iteration limit";
+    case ScalingStatus::kResidualTooLarge: return "residual too large";
+    case ScalingStatus::kImplausibleScale: return "implausible scale factors";
+    case ScalingStatus::kTooFewMarkers: return "too few markers";
+  }
+  return "?";
+}
+
+ScalingResult SolveScaling(const Model& reference, const Eigen::Ref<const Eigen::VectorXd>& y,
+                           const Eigen::Ref<const Eigen::VectorXd>& z0,
+                           const Eigen::Ref<const Eigen::VectorXd>& k0,
+                           const ScalingOptions& o) {
+  const int nz = reference.num_dofs, nk = o.solve_scale ? reference.num_scale_factors : 0;
+  const int nm = reference.num_markers(), n = nz + nk;
+  ScalingResult r;
+  r.z = z0, r.k = k0;
+  std::vector<int> vis;
+  for (int i = 0; i < nm; ++i)
+    if (y.segment<3>(3 * i).allFinite()) vis.push_back(i);
+  if (static_cast<int>(vis.size()) < 4) return r;
+  Model model = reference;
+  if (o.solve_scale) ApplyScaleFactors(k0, &model);  // positions only: keep adjusted markers
+  KinematicsWorkspace kin(model);
+  Eigen::MatrixXd dm_dk(3 * nm, reference.num_scale_factors);
+  std::vector<bool> rot(nz, true);
+  for (const Body& b : model.bodies)
+    if (b.joint == JointType::kFree)
+      for (int i = 0; i < 3; ++i) rot[b.first_dof + i] = false;
+  const double wk = 1.0 / (o.k_prior_sigma * o.k_prior_sigma);
+  const double wz = 1.0 / (o.z_prior_sigma * o.z_prior_sigma);
+  // Cost and normal equations at (z, k); the priors are scaled to metres² by 1e-4 so that they
+  // stay weak against centimetre residuals.
+  auto evaluate = [&](const Eigen::VectorXd& z, const Eigen::VectorXd& k, Eigen::MatrixXd* JtJ,
+                      Eigen::VectorXd* Jtr) {
+    if (o.solve_scale) ApplyScaleFactors(k, &model);
+    CalcObservation(model, z, &kin);
+    double cost = 0;
+    if (JtJ) {
+      if (o.solve_scale) CalcMarkerScaleJacobian(reference, kin, dm_dk);
+      JtJ->setZero(n, n);
+      Jtr->setZero(n);
+    }
+    Eigen::MatrixXd J(3, n);
+    for (int i : vis) {
+      const Eigen::Vector3d e = y.segment<3>(3 * i) - kin.m.segment<3>(3 * i);
+      cost += e.squaredNorm();
+      if (!JtJ) continue;
+      J.leftCols(nz) = kin.H.middleRows(3 * i, 3);
+      if (nk) J.rightCols(nk) = dm_dk.middleRows(3 * i, 3);
+      JtJ->noalias() += J.transpose() * J;
+      Jtr->noalias() += J.transpose() * e;
+    }
+    const double prior = 1e-4;
+    for (int j = 0; j < nz; ++j)
+      if (rot[j]) {
+        cost += prior * wz * z[j] * z[j];
+        if (JtJ) (*JtJ)(j, j) += prior * wz, (*Jtr)[j] -= prior * wz * z[j];
+      }
+    for (int f = 0; f < nk; ++f) {
+      const double d = k[f] - k0[f];
+      cost += prior * wk * d * d;
+      if (JtJ) (*JtJ)(nz + f, nz + f) += prior * wk, (*Jtr)[nz + f] -= prior * wk * d;
+    }
+    return cost;
+  };
+  Eigen::MatrixXd JtJ;
+  Eigen::VectorXd Jtr;
+  double cost = evaluate(r.z, r.k, &JtJ, &Jtr), lambda = 1e-3;
+  bool converged = false;
+  for (r.iterations = 0; r.iterations < o.max_iterations && !converged; ++r.iterations) {
+    Eigen::MatrixXd A = JtJ;
+    A.diagonal() += lambda * JtJ.diagonal().cwiseMax(1e-9);
+    const Eigen::VectorXd step = A.llt().solve(Jtr);
+    Eigen::VectorXd z = r.z + step.head(nz), k = r.k;
+    if (nk) k += step.tail(nk);
+    const double c = evaluate(z, k, nullptr, nullptr);
+    if (c < cost) {
+      converged = (cost - c) < 1e-12 * (1 + cost) || step.norm() < 1e-9;
+      r.z = z, r.k = k, cost = c, lambda = std::max(1e-9, lambda / 3);
+      evaluate(r.z, r.k, &JtJ, &Jtr);
+    } else {
+      lambda *= 4;
+      converged = lambda > 1e8;
+    }
+  }
+  if (o.solve_scale) ApplyScaleFactors(r.k, &model);
+  CalcObservation(model, r.z, &kin);
+  double ss = 0;
+  for (int i : vis) ss += (y.segment<3>(3 * i) - kin.m.segment<3>(3 * i)).squaredNorm();
+  r.rms = std::sqrt(ss / vis.size());
+  if (!converged) r.status = ScalingStatus::kIterationLimit;
+  else if (r.rms > o.max_rms) r.status = ScalingStatus::kResidualTooLarge;
+  else if ((r.k.array() < o.k_min).any() || (r.k.array() > o.k_max).any())
+    r.status = ScalingStatus::kImplausibleScale;
+  else r.status = ScalingStatus::kConverged;
+  return r;
+}
+
+void AdjustMarkers(const Eigen::Ref<const Eigen::VectorXd>& z,
+                   const Eigen::Ref<const Eigen::VectorXd>& y, Model* model) {
+  KinematicsWorkspace kin(*model);
+  CalcBodyPoses(*model, z, &kin);
+  for (int i = 0; i < model->num_markers(); ++i) {
+    const auto yi = y.segment<3>(3 * i);
+    if (!yi.allFinite()) continue;
+    const int b = model->markers[i].body;
+    model->markers[i].p_BM = kin.R_WB[b].transpose() * (yi - kin.p_WB[b]);
+  }
+}
+
+}  // namespace myolive::biomech

@@ -1,0 +1,214 @@
+#include "server/pipeline/tracker.h"
+
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+#include <chrono>
+#include <cmath>
+
+#include "server/biomech/body_parameters.h"
+
+namespace myolive::pipeline {
+
+using Clock = std::chrono::steady_clock;
+using biomech::Model;
+
+namespace {
+double Micros(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::micro>(b - a).count();
+}
+}  // namespace
+
+Tracker::Tracker(const Model& reference, const TrackerOptions& options, const Model* calibrated)
+    : reference_(reference), opt_(options), model_(calibrated ? *calibrated : reference),
+      scaled_(calibrated != nullptr), dyn_(reference), points_(3, biomech::kMaxPoints),
+      y_(3 * reference.num_markers()), marker_of_point_(kMaxInputColumns, -1),
+      index_of_point_(biomech::kMaxPoints) {
+  ekf_ = std::make_unique<biomech::EkfK>(model_, opt_.ekf);
+  kin_ = std::make_unique<biomech::KinematicsWorkspace>(model_);
+  labeler_ = std::make_unique<biomech::OnlineLabeler>(model_, *kin_, opt_.online);
+}
+
+bool Tracker::Initialize(double t, const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool labeled) {
+  (void)t;
+  const Model& templ = scaled_ ? model_ : reference_;
+  const int nm = templ.num_markers(), np = static_cast<int>(pts.cols());
+  double s = 1, yaw = 0;
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+  y_.setConstant(NAN);
+  if (labeled) {
+    // Known correspondences: a similarity fit of the reference pose, yaw only.
+    const Eigen::Matrix3Xd T = biomech::ReferencePoseMarkers(templ);
+    std::vector<int> vis;
+    for (int i = 0; i < std::min(nm, np); ++i)
+      if (pts.col(i).allFinite()) vis.push_back(i), y_.segment<3>(3 * i) = pts.col(i);
+    if (vis.size() < 4) return false;
+    Eigen::Matrix3Xd a(3, vis.size()), b(3, vis.size());
+    for (size_t c = 0; c < vis.size(); ++c) a.col(c) = T.col(vis[c]), b.col(c) = pts.col(vis[c]);
+    const Eigen::Vector3d ca = a.rowwise().mean(), cb = b.rowwise().mean();
+    double sxx = 0, sxy = 0;
+    for (int c = 0; c < a.cols(); ++c) {
+      const Eigen::Vector3d u = a.col(c) - ca, v = b.col(c) - cb;
+      sxx += u.x() * v.x() + u.y() * v.y(), sxy += u.x() * v.y() - u.y() * v.x();
+    }
+    yaw = std::atan2(sxy, sxx);
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const double var = (a.colwise() - ca).squaredNorm();
+    s = std::clamp(((R * (a.colwise() - ca)).cwiseProduct(b.colwise() - cb)).sum() / var, 0.6, 1.6);
+    translation = cb - s * R * ca;
+  } else {
+    const biomech::InitialLabeling lab = biomech::LabelFromReferencePose(templ, pts, opt_.initial);
+    if (!lab.ok) return false;
+    for (int i = 0; i < nm; ++i)
+      if (lab.point_of_marker[i] >= 0) {
+        y_.segment<3>(3 * i) = pts.col(lab.point_of_marker[i]);
+        marker_of_point_[lab.point_of_marker[i]] = i;
+      }
+    s = lab.scale, yaw = lab.yaw, translation = lab.translation;
+  }
+  // Starting pose: the reference pose turned by yaw and placed; every absolute body shares it.
+  Eigen::VectorXd z0 = Eigen::VectorXd::Zero(templ.num_dofs);
+  for (const biomech::Body& b : templ.bodies) {
+    if (b.joint == biomech::JointType::kFree) {
+      z0.segment<3>(b.first_dof) = translation;
+      z0[b.first_dof + 5] = yaw;
+    } else if (b.joint == biomech::JointType::kSpherical) {
+      z0[b.first_dof + 2] = yaw;
+    }
+  }
+  biomech::ScalingOptions so = opt_.scaling;
+  so.solve_scale = !scaled_;
+  const Eigen::VectorXd k0 = scaled_ ? model_.k : Eigen::VectorXd::Constant(templ.num_scale_factors, s);
+  scaling_ = biomech::SolveScaling(templ, y_, z0, k0, so);
+  if (!scaling_.ok()) return false;
+  if (!scaled_) {
+    model_ = reference_;
+    biomech::ApplyScaleFactors(scaling_.k, &model_);
+    biomech::ScaleBodySegmentParameters(opt_.subject_mass, &model_);
+    biomech::AdjustMarkers(scaling_.z, y_, &model_);
+    scaled_ = true;
+  }
+  ekf_->Initialize(scaling_.z);
+  P_post_ = ekf_->P().topLeftCorner(model_.num_dofs, model_.num_dofs);
+  biomech::CalcObservation(model_, ekf_->z(), kin_.get());
+  labeler_->Remember(y_, kin_->m, /*reset=*/true);
+  return true;
+}
+
+void Tracker::InverseDynamics(const std::vector<biomech::PlateSample>& plates) {
+  biomech::CalcBodyPoses(model_, ekf_->z(), kin_.get());
+  biomech::CalcBodyVelocities(model_, ekf_->zd(), kin_.get());
+  if (!plates.empty() && plates.size() == model_.force_plates.size())
+    biomech::AssignPlatesToFeet(model_, *kin_, plates.data(), static_cast<int>(plates.size()), 1.0,
+                                &assignment_, &dyn_.external);
+  biomech::SolveInverseDynamics(model_, *kin_, ekf_->zd(), ekf_->zdd(), &dyn_);
+}
+
+const TrackResult& Tracker::Step(double t, const Eigen::Ref<const Eigen::Matrix3Xd>& in,
+                                 bool labeled, const std::vector<biomech::PlateSample>& plates) {
+  TrackResult& r = result_;
+  r = TrackResult();
+  const int nm = model_.num_markers();
+  // Finite points only, at most kMaxPoints (the rest are dropped and counted).
+  int np = 0;
+  for (int j = 0; j < in.cols(); ++j) {
+    if (j >= kMaxInputColumns) {
+      ++r.dropped_points;
+      continue;
+    }
+    if (labeled) {
+      if (j >= nm) break;
+      points_.col(j) = in.col(j);  // keep marker order; NaN = missing
+      index_of_point_[j] = j;
+      np = j + 1;
+      continue;
+    }
+    if (!in.col(j).allFinite() || (in.col(j).array().abs() > 1e4).any()) continue;
+    if (np == biomech::kMaxPoints) {
+      ++r.dropped_points;
+      continue;
+    }
+    index_of_point_[np] = j;
+    points_.col(np++) = in.col(j);
+  }
+  std::fill(marker_of_point_.begin(), marker_of_point_.end(), -1);
+  const auto pts = points_.leftCols(np);
+  const auto t0 = Clock::now();
+  if (state_ == TrackState::kTracking) {
+    const double dt = t - t_prev_;
+    if (!(dt > 0) || dt > opt_.max_gap) {
+      state_ = TrackState::kWaiting;
+      r.rebooted = true;
+      ++reboots_;
+    }
+  }
+  if (state_ == TrackState::kWaiting) {
+    if (np >= 4 && Initialize(t, pts, labeled)) {
+      state_ = TrackState::kTracking;
+      r.initialized = r.tracked = true;
+      r.markers_used = 0;
+      for (int i = 0; i < nm; ++i) r.markers_used += y_.segment<3>(3 * i).allFinite();
+      r.lost = nm - r.markers_used;
+      bad_frames_ = 0;
+    }
+    r.times.init_us = Micros(t0, Clock::now());
+  } else {
+    ekf_->Predict(t - t_prev_);
+    biomech::CalcObservation(model_, ekf_->z(), kin_.get());
+    const auto t1 = Clock::now();
+    if (labeled) {
+      y_.setConstant(NAN);
+      for (int i = 0; i < np; ++i) {
+        y_.segment<3>(3 * i) = pts.col(i);
+        if (pts.col(i).allFinite()) marker_of_point_[i] = i;
+      }
+    } else {
+      const int n = model_.num_dofs;
+      dP_ = ekf_->P().topLeftCorner(n, n) - P_post_;
+      const biomech::LabelingStats st = labeler_->Label(
+          model_, *kin_, ekf_->P().topLeftCorner(n, n), dP_, pts, &y_, marker_of_point_.data());
+      r.unassigned_points = st.unassigned_points;
+    }
+    const auto t2 = Clock::now();
+    const biomech::CorrectStatus cs = ekf_->Correct(model_, *kin_, y_);
+    P_post_ = ekf_->P().topLeftCorner(model_.num_dofs, model_.num_dofs);
+    if (!labeled) {  // residuals at the corrected state, for the next frame's labeling
+      biomech::CalcBodyPoses(model_, ekf_->z(), kin_.get());
+      biomech::CalcMarkerPositions(model_, kin_.get());
+      labeler_->Remember(y_, kin_->m);
+    }
+    const auto t3 = Clock::now();
+    r.times.label_us = Micros(t1, t2);
+    r.times.ekf_us = Micros(t0, t1) + Micros(t2, t3);
+    r.markers_used = ekf_->last_markers_used();
+    r.lost = nm - r.markers_used;
+    r.nis = ekf_->last_nis();
+    r.tracked = cs == biomech::CorrectStatus::kUpdated || cs == biomech::CorrectStatus::kNoMarkers;
+    const bool bad = r.lost > opt_.reboot_lost_fraction * nm || r.nis > opt_.reboot_nis ||
+                     cs == biomech::CorrectStatus::kNumericalFailure || !ekf_->x().allFinite();
+    bad_frames_ = bad ? bad_frames_ + 1 : 0;
+    if (bad_frames_ >= opt_.reboot_frames || !ekf_->x().allFinite()) {
+      state_ = TrackState::kWaiting;
+      r.rebooted = true;
+      r.tracked = false;
+      ++reboots_;
+    }
+  }
+  if (r.tracked) {
+    const auto t4 = Clock::now();
+    InverseDynamics(plates);
+    r.times.id_us = Micros(t4, Clock::now());
+  }
+  // Labels back to the caller's point indices.
+  if (!labeled) {
+    for (int j = np - 1; j >= 0; --j) {
+      const int m = marker_of_point_[j];
+      marker_of_point_[j] = -1;
+      marker_of_point_[index_of_point_[j]] = m;
+    }
+  }
+  r.state = state_;
+  t_prev_ = t;
+  return r;
+}
+
+}  // namespace myolive::pipeline

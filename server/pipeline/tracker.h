@@ -1,0 +1,101 @@
+// The tracking state machine of the real-time pipeline (2023 paper §3.1): waiting for markers →
+// pose-based labeling and scaling → tracking with the EKF-K and on-the-fly labeling → reboot
+// (labeling again, scale factors kept) when too many markers are lost or the innovation grows
+// too large. One instance per pipeline thread; Step() allocates nothing while tracking.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "server/biomech/dynamics.h"
+#include "server/biomech/ekf_k.h"
+#include "server/biomech/force_plates.h"
+#include "server/biomech/kinematics.h"
+#include "server/biomech/labeling.h"
+#include "server/biomech/scaling.h"
+
+namespace myolive::pipeline {
+
+struct TrackerOptions {
+  biomech::EkfKOptions ekf;
+  biomech::OnlineLabelingOptions online;
+  biomech::InitialLabelingOptions initial;
+  biomech::ScalingOptions scaling;
+  double subject_mass = 0;          // kg, for the body-segment parameters (0: reference)
+  double reboot_lost_fraction = 0.5;  // reboot when more markers than this are lost…
+  double reboot_nis = 50;             // …or the normalized innovation exceeds this…
+  int reboot_frames = 5;              // …for this many frames in a row
+  double max_gap = 0.5;               // s between frames before the filter is restarted
+};
+
+enum class TrackState { kWaiting, kTracking };
+
+// Input columns beyond this are ignored (counted as dropped points).
+constexpr int kMaxInputColumns = 4 * biomech::kMaxPoints;
+
+struct StageTimes {
+  double label_us = 0, ekf_us = 0, id_us = 0, init_us = 0;
+};
+
+struct TrackResult {
+  TrackState state = TrackState::kWaiting;
+  bool tracked = false;     // this frame produced an estimate
+  bool initialized = false; // labeling and scaling (or a reboot) succeeded on this frame
+  bool rebooted = false;    // tracking was lost on this frame
+  int markers_used = 0, lost = 0, unassigned_points = 0, dropped_points = 0;
+  double nis = 0;
+  StageTimes times;
+};
+
+class Tracker {
+ public:
+  // `reference`: the unscaled model with its protocol and plates. `calibrated`: a model already
+  // scaled and adjusted (stored subject or static trial): scaling is skipped, only the pose is
+  // labeled, as in a reboot.
+  Tracker(const biomech::Model& reference, const TrackerOptions& options,
+          const biomech::Model* calibrated = nullptr);
+
+  // One camera frame: unlabeled points (3 × n; NaN columns are ignored). With `labeled`, the
+  // columns are the protocol's markers in order (NaN = missing) and no labeling is needed.
+  // plates: one sample per model plate, or empty.
+  const TrackResult& Step(double t, const Eigen::Ref<const Eigen::Matrix3Xd>& points, bool labeled,
+                          const std::vector<biomech::PlateSample>& plates);
+
+  bool scaled() const { return scaled_; }
+  const biomech::Model& model() const { return model_; }
+  const biomech::EkfK& filter() const { return *ekf_; }
+  const Eigen::VectorXd& efforts() const { return dyn_.T; }
+  const biomech::PlateAssignment& plate_assignment() const { return assignment_; }
+  const std::vector<biomech::BodyWrench>& foot_wrenches() const { return dyn_.external; }
+  // Marker of each input point in the last frame (−1: unlabeled / ghost).
+  const std::vector<int>& marker_of_point() const { return marker_of_point_; }
+  const biomech::ScalingResult& last_scaling() const { return scaling_; }
+  int reboots() const { return reboots_; }
+
+ private:
+  bool Initialize(double t, const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool labeled);
+  void InverseDynamics(const std::vector<biomech::PlateSample>& plates);
+
+  const biomech::Model& reference_;
+  TrackerOptions opt_;
+  biomech::Model model_;
+  bool scaled_ = false;
+  std::unique_ptr<biomech::EkfK> ekf_;
+  std::unique_ptr<biomech::KinematicsWorkspace> kin_;
+  std::unique_ptr<biomech::OnlineLabeler> labeler_;
+  biomech::DynamicsWorkspace dyn_;
+  biomech::PlateAssignment assignment_;
+  biomech::ScalingResult scaling_;
+  Eigen::Matrix3Xd points_;
+  Eigen::MatrixXd P_post_, dP_;  // position block of the last posterior; what prediction added
+  Eigen::VectorXd y_;
+  std::vector<int> marker_of_point_, index_of_point_;
+  TrackResult result_;
+  TrackState state_ = TrackState::kWaiting;
+  double t_prev_ = 0;
+  int bad_frames_ = 0, reboots_ = 0;
+};
+
+}  // namespace myolive::pipeline
