@@ -11,6 +11,10 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(MYOLIVE_TESTS "Build the tests and benchmarks" OFF)
+option(MYOLIVE_NATIVE "Compile for this machine's CPU (-march=native)" OFF)
+if(MYOLIVE_NATIVE)
+  add_compile_options(-march=native)
+endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Protobuf 3.21 REQUIRED)

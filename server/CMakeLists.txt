@@ -27,9 +27,13 @@ target_link_libraries(myolive_models PUBLIC myolive_biomech myolive_proto
                       PRIVATE myolive_warnings)
 
 # app: the command-line entry point.
-add_executable(myolive app/main.cc app/model_info.cc app/synth.cc app/id.cc app/subject_file.cc)
-target_link_libraries(myolive PRIVATE myolive_models myolive_drivers myolive_warnings)
+
 
 # pipeline: the real-time loop's estimation state machine (tracker) on top of biomech.
 add_library(myolive_pipeline STATIC pipeline/tracker.cc)
 target_link_libraries(myolive_pipeline PUBLIC myolive_biomech PRIVATE myolive_warnings)
+
+add_executable(myolive app/main.cc app/model_info.cc app/synth.cc app/id.cc app/subject_file.cc
+               app/offline.cc app/process.cc app/bench.cc)
+target_link_libraries(myolive PRIVATE myolive_models myolive_drivers myolive_pipeline
+                      myolive_warnings)

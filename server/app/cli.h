@@ -27,5 +27,7 @@ struct Args {
 int RunModelInfo(const std::vector<std::string>& argv);
 int RunSynth(const std::vector<std::string>& argv);
 int RunInverseDynamics(const std::vector<std::string>& argv);
+int RunProcess(const std::vector<std::string>& argv);
+int RunBench(const std::vector<std::string>& argv);
 
 }  // namespace myolive::app

@@ -51,6 +51,12 @@ commands:
                                              forces.mot, truth.sto, subject.json (labels.csv)
   id --kinematics FILE --forces FILE --out DIR [--subject FILE] [--forces-up y|z]
                                              inverse dynamics: torques.sto
+  process --markers FILE [--forces FILE] [--static FILE] [--mass KG] [--protocol NAME|FILE]
+          [--filter ekf-k|reference] [--unlabeled] [--subject FILE] [--up y|z] --out DIR
+                                             the causal pipeline over a recording:
+                                             kinematics.mot, torques.sto, grf.sto, summary.json
+  bench [--json] [--duration S]              per-stage timings (median, p99) on a standard
+                                             virtual-lab take
 )";
 
 }  // namespace
@@ -68,6 +74,8 @@ int main(int argc, char** argv) {
       return app::RunModelInfo({args.begin() + 2, args.end()});
     if (cmd == "synth") return app::RunSynth({args.begin() + 1, args.end()});
     if (cmd == "id") return app::RunInverseDynamics({args.begin() + 1, args.end()});
+    if (cmd == "process") return app::RunProcess({args.begin() + 1, args.end()});
+    if (cmd == "bench") return app::RunBench({args.begin() + 1, args.end()});
     throw app::UsageError("unknown command '" + cmd + "'");
   } catch (const app::UsageError& e) {
     std::cerr << "myolive: " << e.what() << "\n\n" << kUsage;

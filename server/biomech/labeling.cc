@@ -13,7 +13,8 @@ OnlineLabeler::OnlineLabeler(const Model& model, const KinematicsWorkspace& kin,
     : opt_(o), nm_(model.num_markers()), dofs_(nm_), Sinv_(nm_), log_det_(nm_),
       offset_(Eigen::Matrix3Xd::Zero(3, nm_)), age_(nm_, 1 << 20),
       parent_(nm_ + kMaxPoints), count_m_(nm_), count_p_(kMaxPoints), sol_(nm_),
-      cost_(nm_, kMaxPoints + nm_), Hs_(3, model.num_dofs),
+      cost_(nm_, kMaxPoints + nm_), Hs_(3, model.num_dofs), HP_(3, model.num_dofs),
+      Pjj_(model.num_dofs, model.num_dofs),
       hungarian_(nm_, kMaxPoints + nm_) {
   edges_.reserve(static_cast<size_t>(nm_) * 32);
   comp_rows_.reserve(nm_), comp_cols_.reserve(kMaxPoints);
@@ -73,9 +74,13 @@ LabelingStats OnlineLabeler::Label(const Model& model, const KinematicsWorkspace
     const double recent = opt_.sigma_track2 + age_[i] * opt_.sigma_drift2;
     const bool memory = recent < base;
     const Eigen::Ref<const Eigen::MatrixXd>& P = memory ? dP : P_pred;
-    Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
-    for (int a = 0; a < k; ++a)
-      for (int b = 0; b < k; ++b) S.noalias() += P(d[a], d[b]) * Hs_.col(a) * Hs_.col(b).transpose();
+    auto Pjj = Pjj_.topLeftCorner(k, k);
+    for (int b = 0; b < k; ++b)
+      for (int a = 0; a < k; ++a) Pjj(a, b) = P(d[a], d[b]);
+    auto HP = HP_.leftCols(k);
+    HP.noalias() = Hs_.leftCols(k) * Pjj;
+    Eigen::Matrix3d S;
+    S.noalias() = HP * Hs_.leftCols(k).transpose();
     S.diagonal().array() += memory ? recent : base;
     Sinv_[i] = S.inverse();
     log_det_[i] = std::log(S.determinant());

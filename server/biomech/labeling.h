@@ -70,7 +70,7 @@ class OnlineLabeler {
   std::vector<Edge> edges_;
   std::vector<int> parent_, comp_rows_, comp_cols_, row_of_, col_of_, count_m_, count_p_, sol_;
   Eigen::MatrixXd cost_;
-  Eigen::MatrixXd Hs_;  // 3 × dofs scratch
+  Eigen::MatrixXd Hs_, HP_, Pjj_;  // scratch: H_i and P over the marker's coordinates
   Assignment hungarian_;
   int Find(int a);
 };

@@ -83,6 +83,7 @@ inline TrackingScore Evaluate(const vlab::Take& take, bool unlabeled,
     s.mean_angle_rms_deg += rms;
     ++n_rot;
     if (rms > s.worst_angle_rms_deg) s.worst_angle_rms_deg = rms, s.worst_dof = reference.dof_names[j];
+    if (std::getenv("PERDOF")) printf("  %-18s %6.2f\n", reference.dof_names[j].c_str(), rms);
   }
   s.mean_angle_rms_deg /= std::max(1, n_rot);
   (void)nm;

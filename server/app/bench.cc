@@ -1,0 +1,47 @@
+// `myolive bench [--json] [--duration S]`: per-stage timings of the pipeline on a standard
+// virtual-lab take (gait, unlabeled, 10 % occlusion, 5 ghosts, seed 1).
+#include <iostream>
+
+#include "drivers/virtual_lab/virtual_lab.h"
+#include "server/app/cli.h"
+#include "server/app/offline.h"
+#include "server/models/model_loader.h"
+
+namespace myolive::app {
+
+int RunBench(const std::vector<std::string>& argv) {
+  const Args a(argv, {"--duration"}, {"--json"});
+  vlab::SynthOptions o;
+  o.motion = "gait";
+  o.duration = a.has("--duration") ? std::stod(a.get("--duration")) : 20;
+  o.occlusion = 0.1;
+  o.ghosts = 5;
+  o.unlabeled = true;
+  const biomech::Model reference = models::BuildModel(models::DefaultModelSpec());
+  const vlab::Take take = vlab::GenerateTake(reference, o);
+  std::vector<InputFrame> frames(take.num_frames());
+  for (int f = 0; f < take.num_frames(); ++f) {
+    frames[f].time = take.time[f];
+    frames[f].points = Eigen::Map<const Eigen::Matrix<double, 3, Eigen::Dynamic>>(
+        Eigen::VectorXd(take.markers.xyz.row(f).transpose()).data(), 3, take.markers.num_markers());
+    frames[f].plates = vlab::PlateSamples(take.plates, f);
+  }
+  const OfflineOutput out = RunOffline(reference, pipeline::TrackerOptions(), frames, false);
+  if (a.has("--json")) {
+    v1::ProcessSummary s;
+    *s.mutable_timings() = out.summary.timings();
+    std::string json = ToJson(s, false);
+    // Only the timings object: {"label":{"median_us":…,"p99_us":…},…}
+    const auto b = json.find("\"timings\":");
+    std::cout << (b == std::string::npos ? json : json.substr(b + 10, json.size() - b - 11)) << "\n";
+    return 0;
+  }
+  std::cout << "stage      median_us   p99_us   (" << out.summary.tracked_frames() << " frames of "
+            << o.duration << " s gait, 36 markers, 10 % occlusion, 5 ghosts)\n";
+  for (const auto& [name, t] : out.summary.timings())
+    std::cout << "  " << name << std::string(10 - std::min<size_t>(9, name.size()), ' ')
+              << t.median_us() << "\t" << t.p99_us() << "\n";
+  return 0;
+}
+
+}  // namespace myolive::app

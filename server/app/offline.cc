@@ -1,0 +1,107 @@
+#include "server/app/offline.h"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace myolive::app {
+
+v1::StageTiming Timing(std::vector<double> v) {
+  v1::StageTiming t;
+  t.set_samples(v.size());
+  if (v.empty()) return t;
+  std::sort(v.begin(), v.end());
+  t.set_median_us(v[v.size() / 2]);
+  t.set_p99_us(v[std::min(v.size() - 1, static_cast<size_t>(0.99 * v.size()))]);
+  return t;
+}
+
+std::string ToJson(const google::protobuf::Message& m, bool pretty) {
+  google::protobuf::util::JsonPrintOptions opt;
+  opt.add_whitespace = pretty;
+  opt.preserve_proto_field_names = true;
+  opt.always_print_primitive_fields = true;
+  std::string out;
+  (void)google::protobuf::util::MessageToJsonString(m, &out, opt);
+  return out;
+}
+
+OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::TrackerOptions& options,
+                         const std::vector<InputFrame>& frames, bool labeled,
+                         const biomech::Model* calibrated) {
+  pipeline::Tracker tracker(reference, options, calibrated);
+  OfflineOutput out;
+  v1::ProcessSummary& s = out.summary;
+  const int nz = reference.num_dofs, nm = reference.num_markers();
+  std::vector<Eigen::VectorXd> z, zd, zdd, T, feet;
+  std::vector<double> label_us, ekf_us, id_us, pipe_us, init_us;
+  double lost = 0, res2 = 0;
+  long res_n = 0;
+  s.set_frames(frames.size());
+  s.set_first_tracked_time(-1);
+  for (const InputFrame& f : frames) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const pipeline::TrackResult& r = tracker.Step(f.time, f.points, labeled, f.plates);
+    pipe_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+    s.set_initializations(s.initializations() + r.initialized);
+    s.set_unassigned_points(s.unassigned_points() + r.unassigned_points);
+    s.set_dropped_points(s.dropped_points() + r.dropped_points);
+    if (r.initialized) init_us.push_back(r.times.init_us);
+    if (!r.tracked) continue;
+    if (s.first_tracked_time() < 0) s.set_first_tracked_time(f.time);
+    s.set_tracked_frames(s.tracked_frames() + 1);
+    lost += r.lost;
+    s.set_frames_with_lost_markers(s.frames_with_lost_markers() + (r.lost > 0));
+    if (!r.initialized) {
+      label_us.push_back(r.times.label_us);
+      ekf_us.push_back(r.times.ekf_us);
+    }
+    id_us.push_back(r.times.id_us);
+    out.time.push_back(f.time);
+    const biomech::EkfK& ekf = tracker.filter();
+    z.push_back(ekf.z()), zd.push_back(ekf.zd()), zdd.push_back(ekf.zdd());
+    T.push_back(tracker.efforts());
+    Eigen::VectorXd w(12);
+    const auto& model = tracker.model();
+    for (int s2 = 0; s2 < 2 && s2 < static_cast<int>(model.feet.size()); ++s2)
+      w.segment<6>(6 * s2) << tracker.foot_wrenches()[model.feet[s2]].f_W,
+          tracker.foot_wrenches()[model.feet[s2]].n_WG;
+    feet.push_back(w);
+    // Residuals of the labeled points against the estimated markers.
+    biomech::KinematicsWorkspace kin(model);
+    biomech::CalcBodyPoses(model, ekf.z(), &kin);
+    biomech::CalcMarkerPositions(model, &kin);
+    const auto& mop = tracker.marker_of_point();
+    for (int c = 0; c < f.points.cols() && c < pipeline::kMaxInputColumns; ++c)
+      if (mop[c] >= 0 && f.points.col(c).allFinite()) {
+        res2 += (f.points.col(c) - kin.m.segment<3>(3 * mop[c])).squaredNorm();
+        ++res_n;
+      }
+  }
+  auto stack = [](const std::vector<Eigen::VectorXd>& v, int cols) {
+    Eigen::MatrixXd m(v.size(), cols);
+    for (size_t i = 0; i < v.size(); ++i) m.row(i) = v[i];
+    return m;
+  };
+  out.z = stack(z, nz), out.zd = stack(zd, nz), out.zdd = stack(zdd, nz), out.T = stack(T, nz);
+  out.feet = stack(feet, 12);
+  s.set_reboots(tracker.reboots());
+  s.set_lost_markers_mean(s.tracked_frames() ? lost / s.tracked_frames() : 0);
+  s.set_marker_residual_rms(res_n ? std::sqrt(res2 / res_n) : 0);
+  s.set_protocol(reference.protocol);
+  s.set_filter(options.ekf.order == 2 ? "reference" : "ekf-k");
+  for (int i = 0; i < tracker.model().k.size(); ++i) s.add_scale_factors(tracker.model().k[i]);
+  s.set_scaling_rms(tracker.last_scaling().rms);
+  auto& t = *s.mutable_timings();
+  t["label"] = Timing(label_us);
+  t["ekf_k"] = Timing(ekf_us);
+  t["id"] = Timing(id_us);
+  t["pipeline"] = Timing(pipe_us);
+  t["init"] = Timing(init_us);
+  (void)nm;
+  return out;
+}
+
+}  // namespace myolive::app

@@ -1,0 +1,39 @@
+// The causal real-time pipeline run frame by frame over recorded (or synthetic) data: what
+// `process` and `bench` share.
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "myolive/v1/summary.pb.h"
+#include "server/biomech/force_plates.h"
+#include "server/pipeline/tracker.h"
+
+namespace myolive::app {
+
+// One input frame: points (3 × n; labeled: the protocol's markers in order) and plate samples.
+struct InputFrame {
+  double time = 0;
+  Eigen::Matrix3Xd points;
+  std::vector<biomech::PlateSample> plates;
+};
+
+struct OfflineOutput {
+  std::vector<double> time;  // tracked frames only
+  Eigen::MatrixXd z, zd, zdd, T;
+  Eigen::MatrixXd feet;  // per tracked frame, per foot: force (3), moment about its CoG (3)
+  v1::ProcessSummary summary;
+};
+
+// Runs the tracker over every frame; `labeled` as in Tracker::Step. `calibrated` skips scaling.
+OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::TrackerOptions& options,
+                         const std::vector<InputFrame>& frames, bool labeled,
+                         const biomech::Model* calibrated = nullptr);
+
+v1::StageTiming Timing(std::vector<double> samples);
+
+std::string ToJson(const google::protobuf::Message& m, bool pretty);
+
+}  // namespace myolive::app

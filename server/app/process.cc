@@ -1,0 +1,201 @@
+// `myolive process --markers FILE [--forces FILE] [--static FILE] [--mass KG]
+//   [--protocol NAME|FILE] [--filter ekf-k|reference] [--unlabeled] [--subject FILE] --out DIR`
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <random>
+
+#include "drivers/replay/forces_file.h"
+#include "drivers/replay/kinematics_file.h"
+#include "server/app/cli.h"
+#include "server/app/offline.h"
+#include "server/app/subject_file.h"
+#include "server/biomech/butterworth.h"
+#include "server/biomech/dynamics.h"
+#include "server/models/model_loader.h"
+
+namespace myolive::app {
+
+namespace {
+
+// Frames from a TRC: labeled (columns matched to the protocol by name) or unlabeled (every
+// column a point, order shuffled per frame so that nothing depends on it).
+std::vector<InputFrame> FramesFromTrc(const files::MarkerTable& t, const biomech::Model& model,
+                                      bool unlabeled, uint64_t seed, const std::string& source) {
+  std::vector<InputFrame> frames(t.num_frames());
+  std::vector<int> column(model.num_markers(), -1);
+  int matched = 0;
+  for (int i = 0; i < model.num_markers(); ++i)
+    for (int c = 0; c < t.num_markers(); ++c)
+      if (t.names[c] == model.markers[i].name) column[i] = c, ++matched;
+  if (!unlabeled && matched == 0)
+    throw UsageError(source + ": no column is named like a marker of protocol '" + model.protocol +
+                     "'; pass --unlabeled or another --protocol");
+  if (!unlabeled && matched < model.num_markers())
+    std::cerr << "process: " << source << ": " << model.num_markers() - matched << " of "
+              << model.num_markers() << " protocol markers have no column (treated as lost)\n";
+  std::mt19937_64 rng(seed);
+  std::vector<int> order(t.num_markers());
+  for (int f = 0; f < t.num_frames(); ++f) {
+    InputFrame& in = frames[f];
+    in.time = t.time[f];
+    if (unlabeled) {
+      for (int c = 0; c < t.num_markers(); ++c) order[c] = c;
+      std::shuffle(order.begin(), order.end(), rng);
+      in.points.resize(3, t.num_markers());
+      for (int c = 0; c < t.num_markers(); ++c)
+        in.points.col(c) = t.xyz.row(f).segment<3>(3 * order[c]).transpose();
+    } else {
+      in.points.setConstant(3, model.num_markers(), NAN);
+      for (int i = 0; i < model.num_markers(); ++i)
+        if (column[i] >= 0) in.points.col(i) = t.xyz.row(f).segment<3>(3 * column[i]).transpose();
+    }
+  }
+  return frames;
+}
+
+double Number(const Args& a, const std::string& k, double fallback) {
+  if (!a.has(k)) return fallback;
+  try {
+    return std::stod(a.get(k));
+  } catch (const std::exception&) {
+    throw UsageError(k + " expects a number, got '" + a.get(k) + "'");
+  }
+}
+
+files::UpAxis Up(const Args& a, const std::string& k) {
+  const std::string v = a.get(k, "y");
+  if (v != "y" && v != "z") throw UsageError(k + " takes y or z");
+  return v == "y" ? files::UpAxis::kY : files::UpAxis::kZ;
+}
+
+// The paper's offline reference (§3.2): second-order EKF positions, forward–backward
+// second-order Butterworth at 20 Hz, then central differences. Recomputes z, ż, z̈ and T.
+void ApplyReference(const biomech::Model& model, const std::vector<InputFrame>& frames,
+                    OfflineOutput* out) {
+  const int n = static_cast<int>(out->time.size());
+  if (n < 5) return;
+  const double dt = (out->time.back() - out->time.front()) / (n - 1);
+  biomech::FilterForwardBackward(biomech::ButterworthLowPass(20.0, 1.0 / dt), out->z);
+  out->zd.setZero(n, model.num_dofs), out->zdd.setZero(n, model.num_dofs);
+  for (int i = 1; i + 1 < n; ++i) {
+    const double h = out->time[i + 1] - out->time[i - 1];
+    out->zd.row(i) = (out->z.row(i + 1) - out->z.row(i - 1)) / h;
+    out->zdd.row(i) = 4 * (out->z.row(i + 1) - 2 * out->z.row(i) + out->z.row(i - 1)) / (h * h);
+  }
+  out->zd.row(0) = out->zd.row(1), out->zd.row(n - 1) = out->zd.row(n - 2);
+  out->zdd.row(0) = out->zdd.row(1), out->zdd.row(n - 1) = out->zdd.row(n - 2);
+  biomech::KinematicsWorkspace kin(model);
+  biomech::DynamicsWorkspace dyn(model);
+  biomech::PlateAssignment a;
+  size_t f = 0;
+  for (int i = 0; i < n; ++i) {
+    while (f < frames.size() && frames[f].time < out->time[i]) ++f;
+    biomech::CalcBodyPoses(model, out->z.row(i).transpose(), &kin);
+    biomech::CalcBodyVelocities(model, out->zd.row(i).transpose(), &kin);
+    for (auto& w : dyn.external) w = biomech::BodyWrench();
+    if (f < frames.size() && frames[f].plates.size() == model.force_plates.size())
+      biomech::AssignPlatesToFeet(model, kin, frames[f].plates.data(),
+                                  static_cast<int>(frames[f].plates.size()), 1.0, &a, &dyn.external);
+    biomech::SolveInverseDynamics(model, kin, out->zd.row(i).transpose(), out->zdd.row(i).transpose(),
+                                  &dyn);
+    out->T.row(i) = dyn.T;
+  }
+}
+
+}  // namespace
+
+int RunProcess(const std::vector<std::string>& argv) {
+  const Args a(argv,
+               {"--markers", "--forces", "--static", "--mass", "--protocol", "--filter", "--out",
+                "--subject", "--model", "--seed", "--up", "--forces-up"},
+               {"--unlabeled"});
+  if (!a.positional.empty()) throw UsageError("unexpected argument '" + a.positional[0] + "'");
+  if (!a.has("--markers") || !a.has("--out")) throw UsageError("process needs --markers and --out");
+  const std::string filter = a.get("--filter", "ekf-k");
+  if (filter != "ekf-k" && filter != "reference")
+    throw UsageError("--filter takes ekf-k or reference (ekf-d comes with the EKF-D issue)");
+  const bool unlabeled = a.has("--unlabeled");
+  const uint64_t seed = static_cast<uint64_t>(Number(a, "--seed", 1));
+  const v1::ModelSpec spec =
+      a.has("--model") ? models::LoadModelSpecFile(a.get("--model")) : models::DefaultModelSpec();
+  const biomech::Model reference = models::BuildModelWithProtocolArg(spec, a.get("--protocol"));
+
+  pipeline::TrackerOptions opt;
+  opt.subject_mass = Number(a, "--mass", 0);
+  if (filter == "reference") {
+    opt.ekf.order = 2;
+    opt.ekf.sigma_m2 = 1e-6;
+    opt.ekf.sigma_w2 = 1;
+  }
+  // Calibration: a stored subject, or a static trial.
+  std::optional<biomech::Model> calibrated;
+  if (a.has("--subject")) {
+    const v1::Subject subject = LoadSubjectFile(a.get("--subject"));
+    calibrated = reference;
+    ApplySubject(subject, &*calibrated);
+    if (!a.has("--mass")) opt.subject_mass = subject.mass();
+  }
+  if (a.has("--static")) {
+    const files::MarkerTable st = files::ReadTrcFile(a.get("--static"), Up(a, "--up"));
+    const auto frames = FramesFromTrc(st, reference, unlabeled, seed, a.get("--static"));
+    pipeline::Tracker tracker(reference, opt, calibrated ? &*calibrated : nullptr);
+    bool ok = false;
+    for (const InputFrame& f : frames)
+      if (tracker.Step(f.time, f.points, !unlabeled, {}).initialized) {
+        ok = true;
+        break;
+      }
+    if (!ok)
+      throw std::runtime_error(a.get("--static") + ": labeling and scaling failed on every frame "
+                               "(last: " + biomech::ToString(tracker.last_scaling().status) + ")");
+    calibrated = tracker.model();
+    std::cerr << "process: static trial scaled (rms " << tracker.last_scaling().rms * 1e3
+              << " mm)\n";
+  }
+  const files::MarkerTable markers = files::ReadTrcFile(a.get("--markers"), Up(a, "--up"));
+  std::vector<InputFrame> frames = FramesFromTrc(markers, reference, unlabeled, seed, a.get("--markers"));
+  if (a.has("--forces")) {
+    const replay::PlateForces forces = replay::PlateForcesFromStorage(
+        reference, files::ReadStorageFile(a.get("--forces")), Up(a, "--forces-up"));
+    for (InputFrame& f : frames) forces.At(f.time, &f.plates);
+  }
+  OfflineOutput out = RunOffline(reference, opt, frames, !unlabeled, calibrated ? &*calibrated : nullptr);
+  // The scaled model the run ended with, for the outputs' names and the reference's dynamics.
+  biomech::Model model = calibrated ? *calibrated : reference;
+  if (!calibrated && out.summary.scale_factors_size() == model.num_scale_factors) {
+    Eigen::VectorXd k(model.num_scale_factors);
+    for (int i = 0; i < k.size(); ++i) k[i] = out.summary.scale_factors(i);
+    biomech::ApplyScaleFactors(k, &model);
+  }
+  if (filter == "reference") ApplyReference(model, frames, &out);
+
+  const std::string dir = a.get("--out");
+  std::filesystem::create_directories(dir);
+  files::WriteStorageFile(dir + "/kinematics.mot",
+                          replay::KinematicsToStorage(model, out.time, out.z, out.zd, out.zdd));
+  if (a.has("--forces")) {
+    files::TimeSeries t;
+    t.name = "torques";
+    t.time = out.time;
+    t.labels = biomech::EffortNames(model);
+    t.data = out.T;
+    t.metadata = {{"units", "N*m (joint moments, parent axes); residual force N and moment N*m"}};
+    files::WriteStorageFile(dir + "/torques.sto", t);
+    files::TimeSeries g;
+    g.name = "ground_reactions_per_foot";
+    g.time = out.time;
+    for (int s = 0; s < 2 && s < static_cast<int>(model.feet.size()); ++s)
+      for (const char* c : {"_force_x", "_force_y", "_force_z", "_moment_x", "_moment_y", "_moment_z"})
+        g.labels.push_back(model.bodies[model.feet[s]].name + c);
+    g.data = out.feet.leftCols(g.labels.size());
+    g.metadata = {{"units", "N; N*m about the foot's centre of gravity; z-up world axes"}};
+    files::WriteStorageFile(dir + "/grf.sto", g);
+  }
+  std::ofstream(dir + "/summary.json") << ToJson(out.summary, true) << "\n";
+  std::cerr << "process: " << out.summary.tracked_frames() << " of " << out.summary.frames()
+            << " frames tracked, " << out.summary.reboots() << " reboots; " << dir << "\n";
+  return 0;
+}
+
+}  // namespace myolive::app
