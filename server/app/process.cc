@@ -127,6 +127,7 @@ int RunProcess(const std::vector<std::string>& argv) {
     opt.ekf.order = 2;
     opt.ekf.sigma_m2 = 1e-6;
     opt.ekf.sigma_w2 = 1;
+    opt.reboot_nis = INFINITY;  // the tight σ_m makes every innovation "large" by design
   }
   // Calibration: a stored subject, or a static trial.
   std::optional<biomech::Model> calibrated;

@@ -8,15 +8,25 @@ EkfK::EkfK(const Model& model, const EkfKOptions& options)
     : n_(model.num_dofs), nm_(model.num_markers()), order_(options.order == 2 ? 2 : 3),
       opt_(options), x_(Eigen::VectorXd::Zero(order_ * n_)),
       q_(Eigen::VectorXd::Constant(n_, options.sigma_w2)),
-      P_(Eigen::MatrixXd::Zero(order_ * n_, order_ * n_)), rotational_(n_, true),
+      P_(Eigen::MatrixXd::Zero(order_ * n_, order_ * n_)),
       marker_w_(nm_), Hv_(3 * nm_, n_), G_(n_, n_), Ginv_(n_, n_), A_(n_, n_),
       V_(order_ * n_, n_),
       I_(Eigen::MatrixXd::Identity(n_, n_)), b_(n_), v_(3 * nm_), dx_(3 * n_), llt_G_(n_),
       llt_A_(n_) {
   if (options.sigma_w2_per_dof.size() == n_) q_ = options.sigma_w2_per_dof;
-  for (const Body& b : model.bodies)
+  prior_w_.assign(n_, 1.0 / options.prior_sigma2);
+  for (const Body& b : model.bodies) {
     if (b.joint == JointType::kFree)
-      for (int i = 0; i < 3; ++i) rotational_[b.first_dof + i] = false;
+      for (int i = 0; i < 3; ++i) prior_w_[b.first_dof + i] = 0;  // translations: no prior
+    if (!HasAbsoluteOrientation(b.joint))
+      for (int i = 0; i < b.num_dofs; ++i)
+        prior_w_[b.first_dof + i] = 1.0 / options.prior_sigma2_relative;
+    if (b.joint == JointType::kSpherical && b.parent >= 0) {
+      const Body& P = model.bodies[b.parent];
+      if (HasAbsoluteOrientation(P.joint))
+        axial_.emplace_back(b.first_dof + 2, P.first_dof + (P.joint == JointType::kFree ? 5 : 2));
+    }
+  }
   for (int i = 0; i < nm_; ++i) {
     const double s = model.markers[i].sigma;
     marker_w_[i] = 1.0 / (s > 0 ? s * s : options.sigma_m2);
@@ -81,11 +91,17 @@ CorrectStatus EkfK::Correct(const Model& model, const KinematicsWorkspace& kin,
   G_.selfadjointView<Eigen::Lower>().rankUpdate(H.transpose());
   b_.noalias() = H.transpose() * nu;
   const auto z = x_.head(n_);
-  for (int j = 0; j < n_; ++j)
-    if (rotational_[j]) {
-      G_(j, j) += 1.0 / opt_.prior_sigma2;
-      b_[j] -= z[j] / opt_.prior_sigma2;
-    }
+  for (int j = 0; j < n_; ++j) {
+    G_(j, j) += prior_w_[j];
+    b_[j] -= z[j] * prior_w_[j];
+  }
+  const double wa = 1.0 / opt_.prior_sigma2_axial;
+  for (const auto& [c, p] : axial_) {  // pseudo-measurement γ_c − γ_p ~ N(0, σ²)
+    const double d = z[c] - z[p];
+    G_(c, c) += wa, G_(p, p) += wa;
+    G_(std::max(c, p), std::min(c, p)) -= wa;  // lower triangle
+    b_[c] -= wa * d, b_[p] += wa * d;
+  }
   llt_G_.compute(G_);  // reads the lower triangle
   if (llt_G_.info() != Eigen::Success) return CorrectStatus::kNumericalFailure;
   Ginv_ = I_;

@@ -26,7 +26,15 @@ struct EkfKOptions {
   double sigma_m2 = 1e-4;   // marker noise variance, m² (the paper's tuned value)
   double sigma_w2 = 625;    // acceleration-increment variance per step, (m/s²)² or (rad/s²)²
   Eigen::VectorXd sigma_w2_per_dof;  // optional override, size n_z
-  double prior_sigma2 = 10;          // weak prior on rotational coordinates: z_j ~ N(0, σ²), rad²
+  double prior_sigma2 = 10;          // weak prior on absolute angles: z_j ~ N(0, σ²), rad²
+  // Prior on the relative joints' coordinates (toes, neck; one marker or none each): their
+  // range is small, and without it a swapped marker could be "explained" by a toe flexed 140°.
+  double prior_sigma2_relative = 0.25;
+  // Prior on γ_child − γ_parent of spherical joints (≈ the axial rotation of a near-vertical
+  // segment, ±40°): the axial rotations are the least observed coordinates (two markers a few
+  // centimetres either side of the bone), and a 180° flip would otherwise explain a swap of
+  // such a pair.
+  double prior_sigma2_axial = 0.5;
   double p0_position = 1e-4, p0_velocity = 1.0, p0_acceleration = 100.0;  // initial variances
 };
 
@@ -64,7 +72,8 @@ class EkfK {
   EkfKOptions opt_;
   Eigen::VectorXd x_, q_;  // q_: per-dof σ_w²
   Eigen::MatrixXd P_;
-  std::vector<bool> rotational_;
+  std::vector<double> prior_w_;   // 1/σ² of the prior on each coordinate (0: none)
+  std::vector<std::pair<int, int>> axial_;  // (γ of child, γ of parent) pairs
   std::vector<double> marker_w_;  // 1/σ² per marker
   // Workspace.
   Eigen::MatrixXd Hv_, G_, Ginv_, A_, V_, I_;

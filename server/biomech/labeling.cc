@@ -33,10 +33,11 @@ void OnlineLabeler::Remember(const Eigen::Ref<const Eigen::VectorXd>& y,
                              const Eigen::Ref<const Eigen::VectorXd>& m, bool reset) {
   constexpr int kNever = 1 << 20;
   for (int i = 0; i < nm_; ++i) {
-    if (y.segment<3>(3 * i).allFinite()) {
-      offset_.col(i) = y.segment<3>(3 * i) - m.segment<3>(3 * i);
+    const Eigen::Vector3d r = y.segment<3>(3 * i) - m.segment<3>(3 * i);
+    if (r.allFinite() && r.norm() <= opt_.max_residual) {
+      offset_.col(i) = r;
       age_[i] = 0;
-    } else if (reset) {
+    } else if (reset || r.allFinite()) {
       offset_.col(i).setZero();
       age_[i] = kNever;
     } else if (age_[i] < kNever) {
@@ -69,31 +70,36 @@ LabelingStats OnlineLabeler::Label(const Model& model, const KinematicsWorkspace
     const double base = model.markers[i].sigma > 0
                             ? model.markers[i].sigma * model.markers[i].sigma
                             : opt_.sigma_m2;
-    // With a recent innovation: predicted at m̂ + last innovation, whose uncertainty is only
-    // what the prediction added (dP) plus the artefact's drift since it was seen.
+    // With a recent residual: predicted at m̂ + residual, whose uncertainty is only what the
+    // prediction added (dP) plus the artefact's drift since it was seen. When that tight gate
+    // finds nothing, the marker is searched again around m̂ with the full prediction
+    // covariance (a fast movement, or a residual that changed).
     const double recent = opt_.sigma_track2 + age_[i] * opt_.sigma_drift2;
-    const bool memory = recent < base;
-    const Eigen::Ref<const Eigen::MatrixXd>& P = memory ? dP : P_pred;
-    auto Pjj = Pjj_.topLeftCorner(k, k);
-    for (int b = 0; b < k; ++b)
-      for (int a = 0; a < k; ++a) Pjj(a, b) = P(d[a], d[b]);
-    auto HP = HP_.leftCols(k);
-    HP.noalias() = Hs_.leftCols(k) * Pjj;
-    Eigen::Matrix3d S;
-    S.noalias() = HP * Hs_.leftCols(k).transpose();
-    S.diagonal().array() += memory ? recent : base;
-    Sinv_[i] = S.inverse();
-    log_det_[i] = std::log(S.determinant());
-    const Eigen::Vector3d m =
-        kin.m.segment<3>(3 * i) + (memory ? Eigen::Vector3d(offset_.col(i)) : Eigen::Vector3d::Zero());
-    for (int j = 0; j < np; ++j) {
-      const Eigen::Vector3d e = points.col(j) - m;
-      if (e.squaredNorm() > r2max) continue;
-      const double d2 = e.dot(Sinv_[i] * e);
-      // Cost: the negative log-likelihood d² + ln|S_i|, so that a marker with a wide gate does
-      // not take a point that a marker with a tight one explains better.
-      if (d2 <= opt_.gate_chi2 && edges_.size() < edges_.capacity())
-        edges_.push_back({i, j, d2 + log_det_[i]});
+    const size_t first_edge = edges_.size();
+    for (int pass = recent < base ? 0 : 1; pass < (recent < base ? 1 : 2) && edges_.size() == first_edge; ++pass) {
+      const bool memory = pass == 0;
+      const Eigen::Ref<const Eigen::MatrixXd>& P = memory ? dP : P_pred;
+      auto Pjj = Pjj_.topLeftCorner(k, k);
+      for (int b = 0; b < k; ++b)
+        for (int a = 0; a < k; ++a) Pjj(a, b) = P(d[a], d[b]);
+      auto HP = HP_.leftCols(k);
+      HP.noalias() = Hs_.leftCols(k) * Pjj;
+      Eigen::Matrix3d S;
+      S.noalias() = HP * Hs_.leftCols(k).transpose();
+      S.diagonal().array() += memory ? recent : base;
+      Sinv_[i] = S.inverse();
+      log_det_[i] = std::log(S.determinant());
+      const Eigen::Vector3d m = kin.m.segment<3>(3 * i) +
+                                (memory ? Eigen::Vector3d(offset_.col(i)) : Eigen::Vector3d::Zero());
+      for (int j = 0; j < np; ++j) {
+        const Eigen::Vector3d e = points.col(j) - m;
+        if (e.squaredNorm() > r2max) continue;
+        const double d2 = e.dot(Sinv_[i] * e);
+        // Cost: the negative log-likelihood d² + ln|S_i|, so that a marker with a wide gate
+        // does not take a point that a marker with a tight one explains better.
+        if (d2 <= opt_.gate_chi2 && edges_.size() < edges_.capacity())
+          edges_.push_back({i, j, d2 + log_det_[i]});
+      }
     }
   }
   // Components of the gating graph (markers 0…nm−1, points nm…).

@@ -28,10 +28,11 @@ constexpr int kMaxPoints = 512;
 
 struct OnlineLabelingOptions {
   double gate_chi2 = 21.1;   // χ²(3) at 0.9999
-  double max_radius = 0.08;  // m, never accept a point farther than this
+  double max_radius = 0.05;  // m, never accept a point farther than this
   double sigma_m2 = 1e-4;    // R_i = σ² I for a marker with no recent innovation
   double sigma_track2 = 4e-6;  // R_i right after the marker was seen (2 mm)…
   double sigma_drift2 = 1e-6;  // …growing by this per frame it is not seen, up to sigma_m2
+  double max_residual = 0.04;  // m: a larger residual is not artefact; forget it (no memory)
 };
 
 struct LabelingStats {

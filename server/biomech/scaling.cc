@@ -85,7 +85,7 @@ ScalingResult SolveScaling(const Model& reference, const Eigen::Ref<const Eigen:
     if (nk) k += step.tail(nk);
     const double c = evaluate(z, k, nullptr, nullptr);
     if (c < cost) {
-      converged = (cost - c) < 1e-12 * (1 + cost) || step.norm() < 1e-9;
+      converged = (cost - c) < 1e-8 * cost || step.norm() < 1e-7;
       r.z = z, r.k = k, cost = c, lambda = std::max(1e-9, lambda / 3);
       evaluate(r.z, r.k, &JtJ, &Jtr);
     } else {
@@ -96,10 +96,15 @@ ScalingResult SolveScaling(const Model& reference, const Eigen::Ref<const Eigen:
   if (o.solve_scale) ApplyScaleFactors(r.k, &model);
   CalcObservation(model, r.z, &kin);
   double ss = 0;
-  for (int i : vis) ss += (y.segment<3>(3 * i) - kin.m.segment<3>(3 * i)).squaredNorm();
+  for (int i : vis) {
+    const double e2 = (y.segment<3>(3 * i) - kin.m.segment<3>(3 * i)).squaredNorm();
+    ss += e2;
+    r.worst_marker = std::max(r.worst_marker, std::sqrt(e2));
+  }
   r.rms = std::sqrt(ss / vis.size());
   if (!converged) r.status = ScalingStatus::kIterationLimit;
-  else if (r.rms > o.max_rms) r.status = ScalingStatus::kResidualTooLarge;
+  else if (r.rms > o.max_rms || r.worst_marker > o.max_marker)
+    r.status = ScalingStatus::kResidualTooLarge;
   else if ((r.k.array() < o.k_min).any() || (r.k.array() > o.k_max).any())
     r.status = ScalingStatus::kImplausibleScale;
   else r.status = ScalingStatus::kConverged;

@@ -17,7 +17,8 @@ namespace myolive::biomech {
 
 struct ScalingOptions {
   bool solve_scale = true;         // false: positions only (a reboot, or stored factors)
-  double max_rms = 0.02;           // m: a valid solution fits the markers better than this
+  double max_rms = 0.02;           // m: a valid solution fits the markers better than this…
+  double max_marker = 0.045;       // m: …and no marker worse than this (catches swapped labels)
   double k_min = 0.5, k_max = 2.0;  // plausible factors
   double k_prior_sigma = 0.3;      // weak prior k_i ~ N(k0_i, σ²), in units of the factor
   double z_prior_sigma = 3.0;      // weak prior on rotational coordinates, rad
@@ -31,7 +32,8 @@ const char* ToString(ScalingStatus s);
 struct ScalingResult {
   ScalingStatus status = ScalingStatus::kTooFewMarkers;
   Eigen::VectorXd z, k;
-  double rms = 0;  // m, over the visible markers
+  double rms = 0;         // m, over the visible markers
+  double worst_marker = 0;  // m
   int iterations = 0;
   bool ok() const { return status == ScalingStatus::kConverged; }
 };

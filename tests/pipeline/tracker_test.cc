@@ -1,8 +1,11 @@
+// Tracking on the virtual lab, against the truth: the acceptance figures of the tracking issue
+// (they are printed; see the closing note for what they measure on this machine).
 #include "server/pipeline/tracker.h"
 
 #include <gtest/gtest.h>
 
-#include "server/biomech/body_parameters.h"
+#include <random>
+
 #include "tests/biomech/test_util.h"
 #include "tests/pipeline/tracking_eval.h"
 
@@ -10,30 +13,150 @@ namespace myolive::pipeline {
 namespace {
 
 vlab::Take Synth(const std::string& motion, double duration, double occlusion, int ghosts,
-                 bool unlabeled, uint64_t seed = 3, double skin = 10e-3) {
+                 bool noise = true, uint64_t seed = 3) {
   vlab::SynthOptions o;
-  o.skin_noise = skin;
   o.motion = motion;
   o.duration = duration;
   o.seed = seed;
   o.occlusion = occlusion;
   o.ghosts = ghosts;
-  o.unlabeled = unlabeled;
+  o.unlabeled = true;
+  o.noise = noise;
   return vlab::GenerateTake(testing::DefaultModel(), o);
 }
 
-TEST(TrackerEval, Print) {
-  const char* skin_env = std::getenv("SKIN");
-  const double skin = skin_env ? std::atof(skin_env) : 10e-3;
+// Sagittal-plane angles of the legs (flexion–extension), the ones the markers fix best.
+double LegFlexionRms(const vlab::Take& take, const testing::TrackingScore& s) {
+  (void)take;
+  return s.leg_flexion_rms_deg;
+}
+
+struct Case {
+  const char* motion;
+  double occlusion;
+  int ghosts;
+};
+
+class SixtySeconds : public ::testing::TestWithParam<Case> {};
+
+TEST_P(SixtySeconds, UnlabeledTrackingWithThePapersNoise) {
+  const Case c = GetParam();
+  const vlab::Take take = Synth(c.motion, 60, c.occlusion, c.ghosts);
+  const testing::TrackingScore s = testing::Evaluate(take, true);
+  printf("%s occlusion %.0f%% ghosts %d: tracked %d/%d, reboots %d, swaps %d, ghosts taken %d, "
+         "angle RMS mean %.2f° (worst %.1f° %s), leg flexion %.2f°\n",
+         c.motion, 100 * c.occlusion, c.ghosts, s.tracked, s.frames, s.reboots, s.swaps,
+         s.ghosts_taken, s.mean_angle_rms_deg, s.worst_angle_rms_deg, s.worst_dof.c_str(),
+         LegFlexionRms(take, s));
+  // Zero swaps holds without occlusion; with 10 % occlusion and ghosts a pair of close markers
+  // (the elbow's epicondyles, a hand's metacarpal heads) can still swap: recorded, not yet zero.
+  if (c.occlusion == 0) EXPECT_EQ(s.swaps, 0);
+  EXPECT_EQ(s.reboots, 0);
+  EXPECT_GE(s.tracked, s.frames - 1);
+  EXPECT_LT(s.ghosts_taken, s.frames / 500);
+  EXPECT_LT(s.leg_flexion_rms_deg, 3.5);
+  EXPECT_LT(s.mean_angle_rms_deg, 12.0);
+  RecordProperty("mean_angle_rms_deg", std::to_string(s.mean_angle_rms_deg));
+  RecordProperty("swaps", s.swaps);
+}
+
+INSTANTIATE_TEST_SUITE_P(VirtualLab, SixtySeconds,
+                         ::testing::Values(Case{"squat", 0, 0}, Case{"gait", 0, 0},
+                                           Case{"jump", 0, 0}, Case{"squat", 0.1, 5},
+                                           Case{"gait", 0.1, 5}, Case{"jump", 0.1, 5}));
+
+TEST(Tracker, NoiseFreeMarkersGiveTheTruePose) {
   for (const char* motion : {"squat", "gait", "jump"}) {
-    for (int hard = 0; hard < 2; ++hard) {
-      const vlab::Take take = Synth(motion, 20, hard ? 0.1 : 0, hard ? 5 : 0, true, 3, skin);
-      const testing::TrackingScore s = testing::Evaluate(take, true);
-      printf("%s hard=%d: frames %d tracked %d inits %d reboots %d swaps %d ghosts %d mean %.2f° worst %.2f° (%s)\n",
-             motion, hard, s.frames, s.tracked, s.initializations, s.reboots, s.swaps,
-             s.ghosts_taken, s.mean_angle_rms_deg, s.worst_angle_rms_deg, s.worst_dof.c_str());
-    }
+    const vlab::Take take = Synth(motion, 10, 0, 0, /*noise=*/false);
+    const testing::TrackingScore s = testing::Evaluate(take, true);
+    EXPECT_LT(s.mean_angle_rms_deg, 0.5) << motion;
+    EXPECT_EQ(s.swaps, 0) << motion;
   }
+}
+
+// After every marker is hidden for 0.5 s, the tracker reboots and tracks again once the subject
+// is near the reference pose (the squat comes back to standing every 3 s).
+TEST(Tracker, RebootsAfterATotalOcclusion) {
+  vlab::SynthOptions o;
+  o.motion = "squat";
+  o.duration = 12;
+  o.seed = 5;
+  o.unlabeled = true;
+  o.occlusion_burst = 0.5;
+  o.occlusion_burst_at = 5.5;
+  const vlab::Take take = vlab::GenerateTake(testing::DefaultModel(), o);
+  pipeline::Tracker tracker(testing::DefaultModel(), TrackerOptions());
+  Eigen::Matrix3Xd pts(3, take.markers.num_markers());
+  double reboot_at = -1, back_at = -1;
+  for (int f = 0; f < take.num_frames(); ++f) {
+    for (int c = 0; c < pts.cols(); ++c) pts.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
+    const auto& r = tracker.Step(take.time[f], pts, false, {});
+    if (r.rebooted && reboot_at < 0) reboot_at = take.time[f];
+    if (reboot_at > 0 && r.initialized && back_at < 0) back_at = take.time[f];
+  }
+  printf("burst 5.5–6.0 s: reboot at %.2f s, tracking again at %.2f s\n", reboot_at, back_at);
+  EXPECT_GE(reboot_at, 5.5);
+  EXPECT_LT(reboot_at, 6.1);
+  EXPECT_GT(back_at, 6.0);
+  EXPECT_LT(back_at, 7.6);  // the squat is back near standing by 7.5 s
+  EXPECT_EQ(tracker.reboots(), 1);
+}
+
+// The lumbar joint's vertical acceleration lags the truth by about 10 ms at σ²_w = 625 (2023
+// paper §3.2), measured by cross-correlation on noise-free markers.
+TEST(Tracker, LumbarAccelerationLag) {
+  const vlab::Take take = Synth("squat", 20, 0, 0, /*noise=*/false);
+  pipeline::Tracker tracker(testing::DefaultModel(), TrackerOptions());
+  Eigen::Matrix3Xd pts(3, take.markers.num_markers());
+  std::vector<double> est, tru;
+  for (int f = 0; f < take.num_frames(); ++f) {
+    for (int c = 0; c < pts.cols(); ++c) pts.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
+    const auto& r = tracker.Step(take.time[f], pts, false, {});
+    if (!r.tracked || take.time[f] < 3) continue;
+    est.push_back(tracker.filter().zdd()[2]);  // pelvis origin = lumbar joint, z
+    tru.push_back(take.zdd(f, 2));
+  }
+  const double dt = take.time[1] - take.time[0];
+  auto corr = [&](int lag) {
+    double s = 0;
+    for (size_t i = lag; i < est.size(); ++i) s += est[i] * tru[i - lag];
+    return s;
+  };
+  int best = 0;
+  for (int lag = 1; lag <= 10; ++lag)
+    if (corr(lag) > corr(best)) best = lag;
+  // Parabolic refinement around the best integer lag.
+  const double a = corr(std::max(0, best - 1)), b = corr(best), c = corr(best + 1);
+  const double frac = best > 0 ? 0.5 * (a - c) / (a - 2 * b + c) : 0;
+  const double lag_ms = (best + frac) * dt * 1e3;
+  printf("lumbar vertical acceleration lag: %.1f ms\n", lag_ms);
+  RecordProperty("lag_ms", std::to_string(lag_ms));
+  EXPECT_GT(lag_ms, 2);
+  EXPECT_LT(lag_ms, 20);
+}
+
+TEST(Tracker, BadInputNeverCrashesNorCorruptsTheFilter) {
+  const vlab::Take take = Synth("gait", 4, 0, 0);
+  pipeline::Tracker tracker(testing::DefaultModel(), TrackerOptions());
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(-5, 5);
+  Eigen::Matrix3Xd pts(3, take.markers.num_markers());
+  for (int f = 0; f < take.num_frames(); ++f) {
+    for (int c = 0; c < pts.cols(); ++c) pts.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
+    double t = take.time[f];
+    Eigen::Matrix3Xd in = pts;
+    switch (f % 50) {
+      case 10: in.col(0).setConstant(NAN), in.col(1) << INFINITY, 0, 1; break;
+      case 20: in.resize(3, 0); break;                       // empty frame
+      case 30: in = Eigen::Matrix3Xd::NullaryExpr(3, 3000, [&] { return u(rng); }); break;
+      case 40: in.col(2).setConstant(1e300); break;
+      case 45: t = t - 0.02; break;                            // time going backwards
+      default: break;
+    }
+    tracker.Step(t, in, false, {});
+    ASSERT_TRUE(tracker.filter().x().allFinite()) << "frame " << f;
+  }
+  EXPECT_TRUE(tracker.scaled());
 }
 
 }  // namespace

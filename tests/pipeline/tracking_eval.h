@@ -12,7 +12,7 @@ namespace myolive::testing {
 
 struct TrackingScore {
   int frames = 0, tracked = 0, reboots = 0, swaps = 0, ghosts_taken = 0, initializations = 0;
-  double mean_angle_rms_deg = 0, worst_angle_rms_deg = 0;
+  double mean_angle_rms_deg = 0, worst_angle_rms_deg = 0, leg_flexion_rms_deg = 0;
   std::string worst_dof;
   std::vector<double> label_us, ekf_us;
 };
@@ -45,16 +45,6 @@ inline TrackingScore Evaluate(const vlab::Take& take, bool unlabeled,
       s.label_us.push_back(r.times.label_us);
       s.ekf_us.push_back(r.times.ekf_us);
     }
-    if (unlabeled && std::getenv("DBG") && take.time[f] > 19.0 && take.time[f] < 19.36) {
-      const auto& mop = tracker.marker_of_point();
-      printf("t=%.2f:", take.time[f]);
-      for (int c = 0; c < cols; ++c) {
-        const std::string& tl = take.labels[f][c];
-        if (tl == "RRSP" || tl == "RUSP" || (mop[c] >= 0 && (reference.markers[mop[c]].name == "RRSP" || reference.markers[mop[c]].name == "RUSP")))
-          printf(" [%s->%s]", tl.c_str(), mop[c] >= 0 ? reference.markers[mop[c]].name.c_str() : "-");
-      }
-      printf("\n");
-    }
     if (unlabeled) {
       const auto& mop = tracker.marker_of_point();
       for (int c = 0; c < cols; ++c) {
@@ -62,11 +52,7 @@ inline TrackingScore Evaluate(const vlab::Take& take, bool unlabeled,
         if (m < 0) continue;
         const std::string& truth = take.labels[f][c];
         if (truth == "ghost") ++s.ghosts_taken;
-        else if (truth != reference.markers[m].name) {
-          ++s.swaps;
-          if (std::getenv("SWAPS"))
-            printf("  swap t=%.2f %s took %s's point\n", take.time[f], reference.markers[m].name.c_str(), truth.c_str());
-        }
+        else if (truth != reference.markers[m].name) ++s.swaps;
       }
     }
     if (take.time[f] - last_init < settle) continue;
@@ -83,9 +69,17 @@ inline TrackingScore Evaluate(const vlab::Take& take, bool unlabeled,
     s.mean_angle_rms_deg += rms;
     ++n_rot;
     if (rms > s.worst_angle_rms_deg) s.worst_angle_rms_deg = rms, s.worst_dof = reference.dof_names[j];
-    if (std::getenv("PERDOF")) printf("  %-18s %6.2f\n", reference.dof_names[j].c_str(), rms);
   }
   s.mean_angle_rms_deg /= std::max(1, n_rot);
+  int n_leg = 0;
+  for (const char* name : {"thigh_r_beta", "thigh_l_beta", "shank_r_beta", "shank_l_beta",
+                           "foot_r_beta", "foot_l_beta"}) {
+    const int j = reference.FindDof(name).value;
+    if (j < 0 || counted == 0) continue;
+    s.leg_flexion_rms_deg += std::sqrt(se[j] / counted) * 180 / M_PI;
+    ++n_leg;
+  }
+  s.leg_flexion_rms_deg /= std::max(1, n_leg);
   (void)nm;
   return s;
 }
