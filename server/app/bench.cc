@@ -28,12 +28,13 @@ int RunBench(const std::vector<std::string>& argv) {
   }
   const OfflineOutput out = RunOffline(reference, pipeline::TrackerOptions(), frames, false);
   if (a.has("--json")) {
-    v1::ProcessSummary s;
-    *s.mutable_timings() = out.summary.timings();
-    std::string json = ToJson(s, false);
-    // Only the timings object: {"label":{"median_us":…,"p99_us":…},…}
-    const auto b = json.find("\"timings\":");
-    std::cout << (b == std::string::npos ? json : json.substr(b + 10, json.size() - b - 11)) << "\n";
+    // {"label":{"median_us":…,"p99_us":…,"samples":…},"ekf_k":…,"id":…,"pipeline":…,"init":…}
+    std::string json = "{";
+    for (const char* stage : {"label", "ekf_k", "id", "pipeline", "init"}) {
+      if (json.size() > 1) json += ",";
+      json += "\"" + std::string(stage) + "\":" + ToJson(out.summary.timings().at(stage), false);
+    }
+    std::cout << json << "}\n";
     return 0;
   }
   std::cout << "stage      median_us   p99_us   (" << out.summary.tracked_frames() << " frames of "

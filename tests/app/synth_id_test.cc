@@ -4,6 +4,8 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "storage/opensim_files.h"
 
@@ -87,6 +89,52 @@ TEST(SynthId, BadInputFailsCleanly) {
   EXPECT_NE(RunCli("synth --motion dance --duration 1 --out /tmp/x"), "");
   EXPECT_NE(RunCli("id --kinematics /nonexistent.sto --out /tmp/x"), "");
   EXPECT_NE(RunCli("synth --motion squat --duration abc --out /tmp/x"), "");
+}
+
+}  // namespace
+}  // namespace myolive
+
+namespace myolive {
+namespace {
+
+std::string ReadAll(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+TEST(Process, UnlabeledVirtualLabTakeEndToEnd) {
+  const fs::path dir = fs::temp_directory_path() / "myolive_process";
+  fs::remove_all(dir);
+  const std::string d = dir.string();
+  ASSERT_EQ(RunCli("synth --motion gait --duration 8 --seed 2 --ghosts 3 --occlusion 0.05 "
+                   "--unlabeled --out " + d),
+            "");
+  ASSERT_EQ(RunCli("process --markers " + d + "/markers.trc --forces " + d +
+                   "/forces.mot --unlabeled --mass 70 --out " + d + "/out"),
+            "");
+  for (const char* f : {"kinematics.mot", "torques.sto", "grf.sto", "summary.json"})
+    EXPECT_TRUE(fs::exists(d + "/out/" + f)) << f;
+  const std::string summary = ReadAll(d + "/out/summary.json");
+  EXPECT_NE(summary.find("\"frames\": 801"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"tracked_frames\": 801"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"reboots\": 0"), std::string::npos) << summary;
+  // The kinematics file is the `id` input format: the pipeline's torques can be recomputed.
+  const files::TimeSeries k = files::ReadStorageFile(d + "/out/kinematics.mot");
+  EXPECT_EQ(k.num_rows(), 801);
+  EXPECT_GE(k.Column("knee_r_y"), -1);
+  // Bad input: a TRC that does not exist, names matching no protocol marker.
+  EXPECT_NE(RunCli("process --markers /nonexistent.trc --out " + d), "");
+  EXPECT_NE(RunCli("process --markers " + d + "/markers.trc --out " + d + "/x"), "");
+}
+
+TEST(Bench, JsonHasEveryStage) {
+  const std::string out = (fs::temp_directory_path() / "myolive_bench.json").string();
+  ASSERT_EQ(RunCli("bench --json --duration 3 > " + out), "");
+  const std::string json = ReadAll(out);
+  for (const char* k : {"\"label\"", "\"ekf_k\"", "\"id\"", "\"pipeline\"", "\"median_us\"", "\"p99_us\""})
+    EXPECT_NE(json.find(k), std::string::npos) << k << " in " << json;
 }
 
 }  // namespace
