@@ -31,10 +31,11 @@ struct EkfKOptions {
   // range is small, and without it a swapped marker could be "explained" by a toe flexed 140°.
   double prior_sigma2_relative = 0.25;
   // Prior on γ_child − γ_parent of spherical joints (≈ the axial rotation of a near-vertical
-  // segment, ±40°): the axial rotations are the least observed coordinates (two markers a few
-  // centimetres either side of the bone), and a 180° flip would otherwise explain a swap of
-  // such a pair.
-  double prior_sigma2_axial = 0.5;
+  // segment; σ² 0.15 rad², 22°): the axial rotations are the least observed coordinates (two
+  // markers a few centimetres either side of the bone), and a 180° flip would otherwise explain
+  // a swap of such a pair. (A twist about the child's own long axis was tried: no fewer swaps,
+  // larger errors.)
+  double prior_sigma2_axial = 0.15;
   double p0_position = 1e-4, p0_velocity = 1.0, p0_acceleration = 100.0;  // initial variances
 };
 
