@@ -139,17 +139,24 @@ int RunProcess(const std::vector<std::string>& argv) {
   }
   if (a.has("--static")) {
     const files::MarkerTable st = files::ReadTrcFile(a.get("--static"), Up(a, "--up"));
-    const auto frames = FramesFromTrc(st, reference, unlabeled, seed, a.get("--static"));
+    // A static trial is used labeled when its columns carry the protocol's names (it is
+    // recorded for calibration, usually labeled, and its pose need not be the reference one).
+    bool static_labeled = false;
+    for (const auto& n : st.names) static_labeled |= reference.FindMarker(n).value >= 0;
+    const auto frames = FramesFromTrc(st, reference, !static_labeled, seed, a.get("--static"));
     pipeline::Tracker tracker(reference, opt, calibrated ? &*calibrated : nullptr);
     bool ok = false;
     for (const InputFrame& f : frames)
-      if (tracker.Step(f.time, f.points, !unlabeled, {}).initialized) {
+      if (tracker.Step(f.time, f.points, static_labeled, {}).initialized) {
         ok = true;
         break;
       }
     if (!ok)
-      throw std::runtime_error(a.get("--static") + ": labeling and scaling failed on every frame "
-                               "(last: " + biomech::ToString(tracker.last_scaling().status) + ")");
+      throw std::runtime_error(
+          a.get("--static") + ": labeling and scaling failed on every frame (last: " +
+          biomech::ToString(tracker.last_scaling().status) + ", rms " +
+          std::to_string(tracker.last_scaling().rms * 1e3) + " mm, worst marker " +
+          std::to_string(tracker.last_scaling().worst_marker * 1e3) + " mm)");
     calibrated = tracker.model();
     std::cerr << "process: static trial scaled (rms " << tracker.last_scaling().rms * 1e3
               << " mm)\n";

@@ -77,6 +77,13 @@ bool Tracker::Initialize(double t, const Eigen::Ref<const Eigen::Matrix3Xd>& pts
   }
   biomech::ScalingOptions so = opt_.scaling;
   so.solve_scale = !scaled_;
+  if (labeled && !scaled_) {
+    // Labels given: a large residual means this lab placed markers differently from the
+    // protocol's nominal positions (the adjustment below fixes that), not a swap.
+    so.max_rms = std::max(so.max_rms, opt_.labeled_max_rms);
+    so.max_marker = std::max(so.max_marker, opt_.labeled_max_marker);
+    so.max_iterations = std::max(so.max_iterations, 150);  // far from the reference pose
+  }
   const Eigen::VectorXd k0 = scaled_ ? model_.k : Eigen::VectorXd::Constant(templ.num_scale_factors, s);
   scaling_ = biomech::SolveScaling(templ, y_, z0, k0, so);
   if (!scaling_.ok()) return false;

@@ -28,6 +28,8 @@ struct TrackerOptions {
   double reboot_nis = 50;             // …or the normalized innovation exceeds this…
   int reboot_frames = 5;              // …for this many frames in a row
   double max_gap = 0.5;               // s between frames before the filter is restarted
+  double labeled_max_rms = 0.05;      // m: scaling thresholds when the labels are given
+  double labeled_max_marker = 0.12;
 };
 
 enum class TrackState { kWaiting, kTracking };

@@ -139,3 +139,28 @@ TEST(Bench, JsonHasEveryStage) {
 
 }  // namespace
 }  // namespace myolive
+
+#include "tests/shared_data.h"
+
+namespace myolive {
+namespace {
+
+// Real data: OpenSim's Rajagopal walking example, labeled, scaled on its static trial.
+TEST(RealData, RajagopalWalkLabeledWithStatic) {
+  MYOLIVE_REQUIRE_SHARED_DATA(walk, "opensim/rajagopal/motion_capture_walk.trc");
+  MYOLIVE_REQUIRE_SHARED_DATA(still, "opensim/rajagopal/static_walk_1.trc");
+  const std::string d = (fs::temp_directory_path() / "myolive_rajagopal").string();
+  fs::remove_all(d);
+  ASSERT_EQ(RunCli("process --markers " + walk + " --static " + still +
+                   " --protocol rajagopal_walk --mass 72 --out " + d),
+            "");
+  const std::string summary = ReadAll(d + "/summary.json");
+  EXPECT_NE(summary.find("\"tracked_frames\": 238"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"reboots\": 0"), std::string::npos) << summary;
+  const auto pos = summary.find("\"marker_residual_rms\": ");
+  ASSERT_NE(pos, std::string::npos);
+  EXPECT_LT(std::stod(summary.substr(pos + 23)), 0.03) << summary;
+}
+
+}  // namespace
+}  // namespace myolive
