@@ -12,6 +12,7 @@ test_packages=(
   libgtest-dev libgmock-dev          # unit and integration tests
   libbenchmark-dev                   # tests/bench (built, not run by the tests)
   libsimbody-dev                     # independent cross-check of inverse dynamics
+  clang libclang-rt-14-dev           # libFuzzer targets for the parsers (deploy/fuzz.sh)
 )
 [[ "${1:-}" == "--tests" ]] && packages+=("${test_packages[@]}")
 
