@@ -9,9 +9,8 @@ EkfK::EkfK(const Model& model, const EkfKOptions& options)
       opt_(options), x_(Eigen::VectorXd::Zero(order_ * n_)),
       q_(Eigen::VectorXd::Constant(n_, options.sigma_w2)),
       P_(Eigen::MatrixXd::Zero(order_ * n_, order_ * n_)),
-      marker_w_(nm_), Hv_(3 * nm_, n_), G_(n_, n_), Ginv_(n_, n_), A_(n_, n_),
-      V_(order_ * n_, n_),
-      I_(Eigen::MatrixXd::Identity(n_, n_)), b_(n_), v_(3 * nm_), dx_(3 * n_), llt_G_(n_),
+      marker_w_(nm_), Hv_(3 * nm_, n_), G_(n_, n_), A_(n_, n_), V_(order_ * n_, n_),
+      b_(n_), v_(3 * nm_), dx_(3 * n_), llt_G_(n_),
       llt_A_(n_) {
   if (options.sigma_w2_per_dof.size() == n_) q_ = options.sigma_w2_per_dof;
   prior_w_.assign(n_, 1.0 / options.prior_sigma2);
@@ -102,25 +101,30 @@ CorrectStatus EkfK::Correct(const Model& model, const KinematicsWorkspace& kin,
     G_(std::max(c, p), std::min(c, p)) -= wa;  // lower triangle
     b_[c] -= wa * d, b_[p] += wa * d;
   }
-  llt_G_.compute(G_);  // reads the lower triangle
+  llt_G_.compute(G_);  // reads the lower triangle; G = L Lᵀ
   if (llt_G_.info() != Eigen::Success) return CorrectStatus::kNumericalFailure;
-  Ginv_ = I_;
-  llt_G_.solveInPlace(Ginv_);
-  A_ = P_.topLeftCorner(n_, n_) + Ginv_;
+  // (P_zz + G⁻¹)⁻¹ = L (I + Lᵀ P_zz L)⁻¹ Lᵀ: no explicit G⁻¹. With W = P_{·z} L and
+  // M = I + Lᵀ W_z = C Cᵀ: P_{·z} (P_zz + G⁻¹)⁻¹ P_{z·} = V Vᵀ, V = W C⁻ᵀ.
+  const auto L = llt_G_.matrixL();
+  V_.noalias() = P_.leftCols(n_) * L;  // W (the triangular product)
+  A_.noalias() = L.transpose() * V_.topRows(n_);
+  A_.diagonal().array() += 1.0;
   llt_A_.compute(A_);
   if (llt_A_.info() != Eigen::Success) return CorrectStatus::kNumericalFailure;
-  // Normalized innovation squared: νᵀ S⁻¹ ν = νᵀν − bᵀ (P⁻¹ + G)⁻¹ b, and with Woodbury
-  // (P⁻¹ + G)⁻¹ = G⁻¹ − G⁻¹ A⁻¹ G⁻¹ (prior rows excluded from ν; a diagnostic only).
-  Eigen::Map<Eigen::VectorXd> gb(dx_.data(), n_);  // scratch: G⁻¹ b
-  gb.noalias() = Ginv_ * b_;
-  Eigen::Map<Eigen::VectorXd> agb(dx_.data() + n_, n_);  // scratch: A⁻¹ G⁻¹ b
-  agb = llt_A_.solve(gb);
-  last_nis_ = (nu.squaredNorm() - b_.dot(gb) + gb.dot(agb)) / (3 * m);
-  // V = P_{·z} C⁻ᵀ with A = C Cᵀ: then P_{·z} A⁻¹ P_{z·} = V Vᵀ.
-  V_ = P_.leftCols(n_);
-  llt_A_.matrixU().solveInPlace<Eigen::OnTheRight>(V_);
-  // x ← x + P_{·z} A⁻¹ G⁻¹ b.
-  x_.noalias() += P_.leftCols(n_) * agb;
+  // State: Δx = P_{·z} (P_zz + G⁻¹)⁻¹ G⁻¹ b = W C⁻ᵀ C⁻¹ L⁻¹ b  (since G⁻¹ = L⁻ᵀ L⁻¹).
+  Eigen::Map<Eigen::VectorXd> u(dx_.data(), n_);
+  u = b_;
+  L.solveInPlace(u);          // L⁻¹ b
+  llt_A_.solveInPlace(u);     // M⁻¹ L⁻¹ b
+  // Normalized innovation squared (a diagnostic; the priors' rows are left out of ν):
+  // νᵀS⁻¹ν = νᵀν − bᵀ(P⁻¹ + G)⁻¹b, and (P⁻¹ + G)⁻¹ = L⁻ᵀ (I − M⁻¹) L⁻¹, so with w = L⁻¹ b
+  // it is νᵀν − wᵀw + wᵀM⁻¹w.
+  Eigen::Map<Eigen::VectorXd> w(dx_.data() + n_, n_);
+  w = b_;
+  L.solveInPlace(w);
+  last_nis_ = (nu.squaredNorm() - (w.squaredNorm() - w.dot(u))) / (3 * m);
+  x_.noalias() += V_ * u;     // W M⁻¹ L⁻¹ b
+  llt_A_.matrixU().solveInPlace<Eigen::OnTheRight>(V_);  // V = W C⁻ᵀ
   P_.selfadjointView<Eigen::Lower>().rankUpdate(V_, -1.0);
   P_.triangularView<Eigen::StrictlyUpper>() = P_.transpose();
   return CorrectStatus::kUpdated;
@@ -129,12 +133,13 @@ CorrectStatus EkfK::Correct(const Model& model, const KinematicsWorkspace& kin,
 double EkfK::CorrectionMultiplyAdds(int markers) const {
   const double n = n_, m = 3.0 * markers, N = 1.0 * order_ * n_;
   return m * n * n / 2        // G = Hᵀ H (lower)
-         + n * n * n / 6      // Cholesky of G
-         + n * n * n / 2      // G⁻¹ (two triangular solves against I, half used)
-         + n * n * n / 6      // Cholesky of A
-         + N * n * n / 2      // V = P_{·z} C⁻ᵀ
+         + n * n * n / 6      // Cholesky of G = L Lᵀ
+         + N * n * n / 2      // W = P_{·z} L
+         + n * n * n / 2      // M = I + Lᵀ W_z
+         + n * n * n / 6      // Cholesky of M = C Cᵀ
+         + N * n * n / 2      // V = W C⁻ᵀ
          + N * N * n / 2      // P −= V Vᵀ (lower)
-         + m * n + 3 * n * n + N * n;  // b, G⁻¹b, solves, x update
+         + m * n + 3 * n * n + N * n;  // b, solves, x update
 }
 
 }  // namespace myolive::biomech

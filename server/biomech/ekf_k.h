@@ -5,12 +5,13 @@
 // State x = [z; ż; z̈] (3·n_z; positions, then velocities, then accelerations), or [z; ż] for
 // the second-order variant. Φ is the same
 // 3×3 block for every coordinate, H = [∂m/∂z 0 0]. The correction uses the information form on
-// the position block (Woodbury): with G = Hᵀ R⁻¹ H and b = Hᵀ R⁻¹ ν (plus a weak prior that
-// holds every rotational coordinate near 0, so that coordinates the visible markers cannot
+// the position block (Woodbury): with G = Hᵀ R⁻¹ H and b = Hᵀ R⁻¹ ν (plus weak priors that
+// hold the rotations near plausible values, so that coordinates the visible markers cannot
 // determine never diverge and G stays positive definite),
 //   A = P_zz + G⁻¹,   x ← x + P_{·z} A⁻¹ G⁻¹ b,   P ← P − P_{·z} A⁻¹ P_{z·},
-// two n_z × n_z Cholesky factorizations and a symmetric rank-n_z update instead of a
-// (3·n_markers)² factorization. Markers that are NaN are left out. No allocation per frame.
+// computed without G⁻¹ as A⁻¹ = L (I + Lᵀ P_zz L)⁻¹ Lᵀ with G = L Lᵀ: two n_z × n_z Cholesky
+// factorizations and a symmetric rank-n_z update instead of a (3·n_markers)² factorization.
+// Markers that are NaN are left out. No allocation per frame.
 #pragma once
 
 #include <Eigen/Cholesky>
@@ -77,7 +78,7 @@ class EkfK {
   std::vector<std::pair<int, int>> axial_;  // (γ of child, γ of parent) pairs
   std::vector<double> marker_w_;  // 1/σ² per marker
   // Workspace.
-  Eigen::MatrixXd Hv_, G_, Ginv_, A_, V_, I_;
+  Eigen::MatrixXd Hv_, G_, A_, V_;
   Eigen::VectorXd b_, v_, dx_;
   Eigen::LLT<Eigen::MatrixXd> llt_G_, llt_A_;
   double last_nis_ = 0;
