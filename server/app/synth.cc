@@ -1,6 +1,4 @@
 // `myolive synth --motion squat|gait|jump|pendulum --duration S --seed N [options] --out DIR`
-#include <google/protobuf/util/json_util.h>
-
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -10,6 +8,7 @@
 #include "drivers/virtual_lab/virtual_lab.h"
 #include "myolive/v1/subject.pb.h"
 #include "server/app/cli.h"
+#include "server/app/offline.h"
 #include "server/biomech/dynamics.h"
 #include "server/models/model_loader.h"
 
@@ -30,14 +29,8 @@ double ParseDouble(const Args& a, const std::string& name, double fallback) {
 }
 
 void WriteJson(const std::string& path, const google::protobuf::Message& msg) {
-  google::protobuf::util::JsonPrintOptions opt;
-  opt.add_whitespace = true;
-  opt.preserve_proto_field_names = true;
-  opt.always_print_primitive_fields = true;
-  std::string json;
-  (void)google::protobuf::util::MessageToJsonString(msg, &json, opt);
   std::ofstream f(path);
-  f << json;
+  f << ToJson(msg, true);
   if (!f) throw std::runtime_error(path + ": write failed");
 }
 

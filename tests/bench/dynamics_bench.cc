@@ -67,17 +67,24 @@ void BM_InverseDynamicsExplicit(benchmark::State& state) {
 }
 BENCHMARK(BM_InverseDynamicsExplicit)->Apply(bench::Configure);
 
+// Our kinematics and accelerations at the fixture's state, and Simbody's tree of the model.
+struct SimbodyFixture : Fixture {
+  biomech::KinematicsWorkspace kin{model};
+  biomech::DynamicsWorkspace dyn{model};
+  testing::SimbodyTree simbody{model};
+  SimbodyFixture() {
+    biomech::CalcBodyPoses(model, z, &kin);
+    biomech::CalcBodyVelocities(model, zd, &kin);
+    biomech::CalcBodyAccelerations(model, kin, zd, zdd, &dyn);
+  }
+  Eigen::VectorXd Solve() { return simbody.InverseDynamics(kin, dyn, z, zd, zdd, dyn.external); }
+};
+
 // Simbody: setting its state from ours, realizing to velocity, and its O(n) inverse dynamics.
 void BM_SimbodyInverseDynamics(benchmark::State& state) {
-  Fixture f;
-  biomech::KinematicsWorkspace kin(f.model);
-  biomech::DynamicsWorkspace dyn(f.model);
-  biomech::CalcBodyPoses(f.model, f.z, &kin);
-  biomech::CalcBodyVelocities(f.model, f.zd, &kin);
-  biomech::CalcBodyAccelerations(f.model, kin, f.zd, f.zdd, &dyn);
-  testing::SimbodyTree simbody(f.model);
+  SimbodyFixture f;
   for (auto _ : state) {
-    const Eigen::VectorXd T = simbody.InverseDynamics(kin, dyn, f.z, f.zd, f.zdd, dyn.external);
+    const Eigen::VectorXd T = f.Solve();
     benchmark::DoNotOptimize(T.data());
   }
 }
@@ -85,15 +92,9 @@ BENCHMARK(BM_SimbodyInverseDynamics)->Apply(bench::Configure);
 
 // Simbody's calcResidualForceIgnoringConstraints alone, state already realized.
 void BM_SimbodyResidualOnly(benchmark::State& state) {
-  Fixture f;
-  biomech::KinematicsWorkspace kin(f.model);
-  biomech::DynamicsWorkspace dyn(f.model);
-  biomech::CalcBodyPoses(f.model, f.z, &kin);
-  biomech::CalcBodyVelocities(f.model, f.zd, &kin);
-  biomech::CalcBodyAccelerations(f.model, kin, f.zd, f.zdd, &dyn);
-  testing::SimbodyTree simbody(f.model);
-  simbody.InverseDynamics(kin, dyn, f.z, f.zd, f.zdd, dyn.external);
-  for (auto _ : state) simbody.ResidualOnly();
+  SimbodyFixture f;
+  f.Solve();
+  for (auto _ : state) f.simbody.ResidualOnly();
 }
 BENCHMARK(BM_SimbodyResidualOnly)->Apply(bench::Configure);
 
