@@ -26,8 +26,8 @@ target_compile_options(myolive_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsha
 
 add_subdirectory(proto)
 add_subdirectory(storage)
-add_subdirectory(drivers)
 add_subdirectory(server)
+add_subdirectory(drivers)
 
 if(MYOLIVE_TESTS)
   enable_testing()

@@ -7,6 +7,7 @@ packages=(
   cmake ninja-build g++ pkg-config
   libeigen3-dev                      # all linear algebra
   libprotobuf-dev protobuf-compiler  # schema: model files, config, wire frames, REST JSON
+  libboost-dev                       # Boost.Beast/Asio 1.74: HTTP and WebSocket server
 )
 test_packages=(
   libgtest-dev libgmock-dev          # unit and integration tests

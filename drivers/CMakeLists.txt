@@ -3,6 +3,8 @@ add_library(myolive_drivers STATIC
   virtual_lab/motions.cc
   virtual_lab/virtual_lab.cc
   replay/forces_file.cc
-  replay/kinematics_file.cc)
+  replay/kinematics_file.cc
+  virtual_lab/live_source.cc)
 target_include_directories(myolive_drivers PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(myolive_drivers PUBLIC myolive_biomech myolive_files PRIVATE myolive_warnings)
+target_link_libraries(myolive_drivers PUBLIC myolive_biomech myolive_files myolive_pipeline
+                      PRIVATE myolive_warnings)

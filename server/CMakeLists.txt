@@ -30,10 +30,17 @@ target_link_libraries(myolive_models PUBLIC myolive_biomech myolive_proto
 
 
 # pipeline: the real-time loop's estimation state machine (tracker) on top of biomech.
-add_library(myolive_pipeline STATIC pipeline/tracker.cc)
-target_link_libraries(myolive_pipeline PUBLIC myolive_biomech PRIVATE myolive_warnings)
+find_package(Threads REQUIRED)
+add_library(myolive_pipeline STATIC pipeline/tracker.cc pipeline/runtime.cc)
+target_link_libraries(myolive_pipeline PUBLIC myolive_biomech myolive_proto Threads::Threads
+                      PRIVATE myolive_warnings)
+
+# api: the HTTP/WebSocket server (Boost.Beast, header-only).
+find_package(Boost 1.74 REQUIRED)
+add_library(myolive_api STATIC api/server.cc)
+target_link_libraries(myolive_api PUBLIC myolive_pipeline Boost::boost PRIVATE myolive_warnings)
 
 add_executable(myolive app/main.cc app/model_info.cc app/synth.cc app/id.cc app/subject_file.cc
-               app/offline.cc app/process.cc app/bench.cc)
-target_link_libraries(myolive PRIVATE myolive_models myolive_drivers myolive_pipeline
+               app/offline.cc app/process.cc app/bench.cc app/serve.cc)
+target_link_libraries(myolive PRIVATE myolive_models myolive_drivers myolive_pipeline myolive_api
                       myolive_warnings)

@@ -45,6 +45,11 @@ target_link_libraries(pipeline_tests PRIVATE myolive_pipeline myolive_drivers my
                       GTest::gtest_main myolive_warnings)
 gtest_discover_tests(pipeline_tests DISCOVERY_TIMEOUT 60)
 
+add_executable(api_tests api/server_test.cc)
+target_link_libraries(api_tests PRIVATE myolive_api myolive_drivers myolive_models
+                      GTest::gtest_main myolive_warnings)
+gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60)
+
 add_executable(app_tests app/synth_id_test.cc)
 target_compile_definitions(app_tests PRIVATE MYOLIVE_BIN="$<TARGET_FILE:myolive>")
 target_link_libraries(app_tests PRIVATE myolive_files GTest::gtest_main myolive_warnings)

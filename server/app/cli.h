@@ -29,5 +29,6 @@ int RunSynth(const std::vector<std::string>& argv);
 int RunInverseDynamics(const std::vector<std::string>& argv);
 int RunProcess(const std::vector<std::string>& argv);
 int RunBench(const std::vector<std::string>& argv);
+int RunServe(const std::vector<std::string>& argv);
 
 }  // namespace myolive::app

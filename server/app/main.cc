@@ -41,6 +41,8 @@ namespace {
 constexpr const char* kUsage = R"(usage: myolive <command> [options]
 
 commands:
+  serve --demo [--port N] [--bind 127.0.0.1]  the server on a virtual-lab subject (loopback,
+                                             no login): WebSocket /ws/live, REST /api/v1
   model info [FILE] [--protocol NAME|FILE]   JSON summary of a model file (default: the
                                              built-in full-body model) with a protocol
   synth --motion squat|gait|jump --duration S --seed N --out DIR
@@ -76,6 +78,7 @@ int main(int argc, char** argv) {
     if (cmd == "id") return app::RunInverseDynamics({args.begin() + 1, args.end()});
     if (cmd == "process") return app::RunProcess({args.begin() + 1, args.end()});
     if (cmd == "bench") return app::RunBench({args.begin() + 1, args.end()});
+    if (cmd == "serve") return app::RunServe({args.begin() + 1, args.end()});
     throw app::UsageError("unknown command '" + cmd + "'");
   } catch (const app::UsageError& e) {
     std::cerr << "myolive: " << e.what() << "\n\n" << kUsage;

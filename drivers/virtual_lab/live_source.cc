@@ -1,0 +1,50 @@
+#include "drivers/virtual_lab/live_source.h"
+
+#include <thread>
+
+namespace myolive::vlab {
+
+LiveSource::LiveSource(const biomech::Model& reference, uint64_t seed) {
+  double t0 = 0;
+  for (const auto& [motion, duration] : {std::pair<const char*, double>{"gait", 28.0},
+                                         {"squat", 10.0}, {"jump", 10.0}}) {
+    SynthOptions o;
+    o.motion = motion;
+    o.duration = duration;
+    o.seed = seed++;
+    o.unlabeled = true;
+    o.ghosts = 2;
+    o.occlusion = 0.02;
+    const Take take = GenerateTake(reference, o);
+    rate_ = o.rate;
+    for (int f = 0; f < take.num_frames(); ++f) {
+      pipeline::SourceFrame sf;
+      sf.time = t0 + take.time[f];
+      sf.points.resize(3, take.markers.num_markers());
+      for (int c = 0; c < sf.points.cols(); ++c)
+        sf.points.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
+      sf.plates = PlateSamples(take.plates, f);
+      frames_.push_back(std::move(sf));
+    }
+    t0 = frames_.back().time + 1.0 / rate_;
+  }
+}
+
+bool LiveSource::Next(pipeline::SourceFrame* frame) {
+  if (count_ == 0) start_ = std::chrono::steady_clock::now();
+  const auto due = start_ + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                std::chrono::duration<double>(count_ / rate_));
+  // Sleep in short steps so that Stop() is honoured promptly.
+  while (!stop_ && std::chrono::steady_clock::now() < due)
+    std::this_thread::sleep_until(std::min(due, std::chrono::steady_clock::now() +
+                                                    std::chrono::milliseconds(50)));
+  if (stop_) return false;
+  const double loop = frames_.back().time + 1.0 / rate_;
+  *frame = frames_[next_];
+  frame->time += loop * static_cast<double>(count_ / frames_.size());
+  next_ = (next_ + 1) % frames_.size();
+  ++count_;
+  return true;
+}
+
+}  // namespace myolive::vlab

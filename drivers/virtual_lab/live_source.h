@@ -1,0 +1,32 @@
+// The virtual lab as a live source for `serve --demo`: a synthetic subject walking, squatting
+// and jumping in a loop, streamed in real time at the take's rate (unlabeled points with a few
+// ghosts and occlusions, noisy plates).
+#pragma once
+
+#include <atomic>
+#include <chrono>
+
+#include "drivers/virtual_lab/virtual_lab.h"
+#include "server/pipeline/runtime.h"
+
+namespace myolive::vlab {
+
+class LiveSource : public pipeline::FrameSource {
+ public:
+  // Generates the takes now (a few hundred milliseconds).
+  LiveSource(const biomech::Model& reference, uint64_t seed = 1);
+  std::string name() const override { return "virtual lab (gait, squat, jump)"; }
+  double rate() const override { return rate_; }
+  bool Next(pipeline::SourceFrame* frame) override;
+  void Stop() override { stop_ = true; }
+
+ private:
+  std::vector<pipeline::SourceFrame> frames_;
+  double rate_ = 100;
+  size_t next_ = 0;
+  uint64_t count_ = 0;
+  std::chrono::steady_clock::time_point start_;
+  std::atomic<bool> stop_{false};
+};
+
+}  // namespace myolive::vlab

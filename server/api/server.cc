@@ -1,0 +1,305 @@
+#include "server/api/server.h"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <boost/asio.hpp>
+#include <boost/beast.hpp>
+#include <boost/beast/websocket.hpp>
+#include <deque>
+#include <iostream>
+#include <mutex>
+#include <set>
+#include <thread>
+
+namespace myolive::api {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+
+class WebSocketSession;
+
+struct Server::State {
+  pipeline::Runtime* runtime;
+  ServerOptions options;
+  net::io_context ioc;
+  std::vector<std::thread> threads;
+  std::unique_ptr<tcp::acceptor> acceptor;
+  std::mutex mu;
+  std::set<WebSocketSession*> sessions;
+  std::atomic<uint64_t> dropped{0};
+};
+
+namespace {
+
+std::string Json(const google::protobuf::Message& m) {
+  google::protobuf::util::JsonPrintOptions o;
+  o.always_print_primitive_fields = true;
+  std::string s;
+  (void)google::protobuf::util::MessageToJsonString(m, &s, o);
+  return s;
+}
+
+http::response<http::string_body> Problem(const http::request<http::string_body>& req,
+                                          http::status status, const std::string& detail) {
+  http::response<http::string_body> res{status, req.version()};
+  res.set(http::field::content_type, "application/problem+json");
+  res.keep_alive(req.keep_alive());
+  res.body() = "{\"title\":\"" + std::string(http::obsolete_reason(status)) + "\",\"status\":" +
+               std::to_string(static_cast<int>(status)) + ",\"detail\":\"" + detail + "\"}";
+  res.prepare_payload();
+  return res;
+}
+
+http::response<http::string_body> Ok(const http::request<http::string_body>& req,
+                                     const std::string& type, std::string body) {
+  http::response<http::string_body> res{http::status::ok, req.version()};
+  res.set(http::field::content_type, type);
+  res.set(http::field::cache_control, "no-store");
+  res.keep_alive(req.keep_alive());
+  res.body() = std::move(body);
+  res.prepare_payload();
+  return res;
+}
+
+constexpr const char* kIndex = R"(<!doctype html><html><head><meta charset="utf-8">
+<title>myolive</title></head><body><h1>myolive</h1>
+<p>Live frames: WebSocket <code>/ws/live</code> (binary <code>myolive.v1.ServerMessage</code>).
+REST: <a href="/api/v1/status">/api/v1/status</a>, <a href="/api/v1/model">/api/v1/model</a>,
+<a href="/api/v1/live/frame">/api/v1/live/frame</a>.</p>
+<pre id="s"></pre><script>
+setInterval(()=>fetch('/api/v1/status').then(r=>r.json()).then(j=>{
+document.getElementById('s').textContent=JSON.stringify(j,null,1)}),1000);</script>
+</body></html>)";
+
+}  // namespace
+
+class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
+ public:
+  WebSocketSession(tcp::socket&& socket, std::shared_ptr<Server::State> state)
+      : ws_(std::move(socket)), state_(std::move(state)) {}
+  ~WebSocketSession() {
+    std::lock_guard<std::mutex> lock(state_->mu);
+    state_->sessions.erase(this);
+  }
+
+  void Run(http::request<http::string_body> req) {
+    ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+    ws_.read_message_max(64 * 1024);
+    ws_.binary(true);
+    ws_.async_accept(req, beast::bind_front_handler(&WebSocketSession::OnAccept, shared_from_this()));
+  }
+
+  // Called from any thread: hands the message to this session's strand.
+  void Send(std::shared_ptr<const std::string> msg) {
+    net::post(ws_.get_executor(), [self = shared_from_this(), msg = std::move(msg)]() mutable {
+      self->Enqueue(std::move(msg));
+    });
+  }
+
+ private:
+  void OnAccept(beast::error_code ec) {
+    if (ec) return;
+    {
+      std::lock_guard<std::mutex> lock(state_->mu);
+      state_->sessions.insert(this);
+    }
+    Enqueue(state_->runtime->hello());
+    Read();
+  }
+
+  void Read() {
+    ws_.async_read(buffer_, beast::bind_front_handler(&WebSocketSession::OnRead, shared_from_this()));
+  }
+
+  void OnRead(beast::error_code ec, size_t) {
+    if (ec) return;  // closed, timed out, or a message over read_message_max
+    v1::ClientMessage m;
+    const bool ok = ws_.got_binary() &&
+                    m.ParseFromArray(buffer_.data().data(), static_cast<int>(buffer_.size()));
+    buffer_.consume(buffer_.size());
+    if (!ok) {  // garbage or a text message: close cleanly, the server goes on
+      ws_.async_close(websocket::close_reason(websocket::close_code::policy_error, "expected a binary myolive.v1.ClientMessage"),
+                      [self = shared_from_this()](beast::error_code) {});
+      return;
+    }
+    if (m.has_command() && m.command().has_reinitialize()) state_->runtime->Reinitialize();
+    Read();
+  }
+
+  void Enqueue(std::shared_ptr<const std::string> msg) {
+    // Keep the newest: drop the oldest waiting frame (never the one being written).
+    if (queue_.size() >= state_->options.client_queue) {
+      queue_.erase(queue_.begin() + (writing_ ? 1 : 0));
+      ++state_->dropped;
+    }
+    queue_.push_back(std::move(msg));
+    if (!writing_) Write();
+  }
+
+  void Write() {
+    writing_ = true;
+    ws_.async_write(net::buffer(*queue_.front()),
+                    beast::bind_front_handler(&WebSocketSession::OnWrite, shared_from_this()));
+  }
+
+  void OnWrite(beast::error_code ec, size_t) {
+    writing_ = false;
+    if (ec) return;
+    queue_.pop_front();
+    if (!queue_.empty()) Write();
+  }
+
+  websocket::stream<beast::tcp_stream> ws_;
+  std::shared_ptr<Server::State> state_;
+  beast::flat_buffer buffer_;
+  std::deque<std::shared_ptr<const std::string>> queue_;
+  bool writing_ = false;
+};
+
+class HttpSession : public std::enable_shared_from_this<HttpSession> {
+ public:
+  HttpSession(tcp::socket&& socket, std::shared_ptr<Server::State> state)
+      : stream_(std::move(socket)), state_(std::move(state)) {}
+
+  void Run() { Read(); }
+
+ private:
+  void Read() {
+    parser_.emplace();
+    parser_->body_limit(64 * 1024);
+    stream_.expires_after(std::chrono::seconds(30));
+    http::async_read(stream_, buffer_, *parser_,
+                     beast::bind_front_handler(&HttpSession::OnRead, shared_from_this()));
+  }
+
+  void OnRead(beast::error_code ec, size_t) {
+    if (ec == http::error::end_of_stream) {
+      stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+      return;
+    }
+    if (ec) {  // malformed HTTP, too large, timeout: answer 400 when possible, then close
+      if (ec != beast::error::timeout && stream_.socket().is_open()) {
+        http::request<http::string_body> dummy;
+        dummy.version(11);
+        Send(Problem(dummy, http::status::bad_request, ec.message()), true);
+      }
+      return;
+    }
+    http::request<http::string_body> req = parser_->release();
+    if (websocket::is_upgrade(req)) {
+      if (req.target() != "/ws/live") return Send(Problem(req, http::status::not_found, "no WebSocket at this path"), true);
+      std::make_shared<WebSocketSession>(stream_.release_socket(), state_)->Run(std::move(req));
+      return;
+    }
+    Send(Handle(req), !req.keep_alive());
+  }
+
+  http::response<http::string_body> Handle(const http::request<http::string_body>& req) {
+    const std::string target(req.target());
+    if (target.empty() || target[0] != '/' || target.find("..") != std::string::npos ||
+        target.find('\\') != std::string::npos)
+      return Problem(req, http::status::bad_request, "bad request target");
+    const std::string path = target.substr(0, target.find('?'));
+    pipeline::Runtime& rt = *state_->runtime;
+    if (req.method() == http::verb::get) {
+      if (path == "/" || path == "/index.html") return Ok(req, "text/html; charset=utf-8", kIndex);
+      if (path == "/api/v1/status") {
+        v1::Status s = rt.status();
+        {
+          std::lock_guard<std::mutex> lock(state_->mu);
+          s.set_clients(state_->sessions.size());
+        }
+        s.set_client_frames_dropped(state_->dropped);
+        return Ok(req, "application/json", Json(s));
+      }
+      if (path == "/api/v1/model") {
+        v1::ServerMessage m;
+        m.ParseFromString(*rt.hello());
+        return Ok(req, "application/json", Json(m.hello().model()));
+      }
+      if (path == "/api/v1/live/frame") return Ok(req, "application/json", Json(rt.latest_frame()));
+      return Problem(req, http::status::not_found, "no resource " + path);
+    }
+    if (req.method() == http::verb::post && path == "/api/v1/live/commands") {
+      v1::Command c;
+      const auto st = google::protobuf::util::JsonStringToMessage(req.body(), &c);
+      if (!st.ok())
+        return Problem(req, http::status::bad_request,
+                       "expected the JSON of myolive.v1.Command, e.g. {\\\"reinitialize\\\":{}}");
+      if (c.has_reinitialize()) {
+        rt.Reinitialize();
+        return Ok(req, "application/json", "{}");
+      }
+      return Problem(req, http::status::not_implemented, "this command comes with the storage issue");
+    }
+    return Problem(req, http::status::method_not_allowed, "method not allowed");
+  }
+
+  void Send(http::response<http::string_body> res, bool close) {
+    auto sp = std::make_shared<http::response<http::string_body>>(std::move(res));
+    http::async_write(stream_, *sp, [self = shared_from_this(), sp, close](beast::error_code ec, size_t) {
+      if (ec || close) {
+        self->stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+        return;
+      }
+      self->Read();
+    });
+  }
+
+  beast::tcp_stream stream_;
+  beast::flat_buffer buffer_;
+  std::shared_ptr<Server::State> state_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+};
+
+namespace {
+void Accept(std::shared_ptr<Server::State> state) {
+  state->acceptor->async_accept(net::make_strand(state->ioc), [state](beast::error_code ec, tcp::socket s) {
+    if (!state->acceptor->is_open()) return;
+    if (!ec) std::make_shared<HttpSession>(std::move(s), state)->Run();
+    Accept(state);
+  });
+}
+}  // namespace
+
+Server::Server(pipeline::Runtime* runtime, const ServerOptions& options)
+    : state_(std::make_shared<State>()) {
+  state_->runtime = runtime;
+  state_->options = options;
+}
+
+Server::~Server() { Stop(); }
+
+uint16_t Server::Start() {
+  const tcp::endpoint ep(net::ip::make_address(state_->options.bind), state_->options.port);
+  state_->acceptor = std::make_unique<tcp::acceptor>(net::make_strand(state_->ioc));
+  state_->acceptor->open(ep.protocol());
+  state_->acceptor->set_option(net::socket_base::reuse_address(true));
+  state_->acceptor->bind(ep);
+  state_->acceptor->listen(net::socket_base::max_listen_connections);
+  Accept(state_);
+  for (int i = 0; i < std::max(1, state_->options.threads); ++i)
+    state_->threads.emplace_back([s = state_] { s->ioc.run(); });
+  return state_->acceptor->local_endpoint().port();
+}
+
+void Server::Stop() {
+  if (state_->threads.empty()) return;
+  net::post(state_->ioc, [s = state_] {
+    beast::error_code ec;
+    s->acceptor->close(ec);
+  });
+  state_->ioc.stop();
+  for (auto& t : state_->threads) t.join();
+  state_->threads.clear();
+}
+
+void Server::Broadcast(std::shared_ptr<const std::string> message) {
+  std::lock_guard<std::mutex> lock(state_->mu);
+  for (WebSocketSession* s : state_->sessions) s->Send(message);
+}
+
+}  // namespace myolive::api

@@ -1,0 +1,38 @@
+// The HTTP and WebSocket server (Boost.Beast 1.74), shaped like Beast's chat-multi example:
+// a listener, an HTTP session per connection (REST under /api/v1, a built-in page at /), and a
+// WebSocket session per live client at /ws/live with its own strand and a bounded queue that
+// keeps the newest frames. Every frame is serialized once by the pipeline and shared.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "server/pipeline/runtime.h"
+
+namespace myolive::api {
+
+struct ServerOptions {
+  std::string bind = "127.0.0.1";
+  uint16_t port = 8080;  // 0: any free port
+  int threads = 1;
+  size_t client_queue = 16;  // frames buffered per client before the oldest are dropped
+};
+
+class Server {
+ public:
+  Server(pipeline::Runtime* runtime, const ServerOptions& options);
+  ~Server();
+  // Binds and starts the network threads; returns the bound port. Throws on bind errors.
+  uint16_t Start();
+  void Stop();
+  // For the runtime's publish callback: shares one serialized message with every client.
+  void Broadcast(std::shared_ptr<const std::string> message);
+
+  struct State;
+
+ private:
+  std::shared_ptr<State> state_;
+};
+
+}  // namespace myolive::api

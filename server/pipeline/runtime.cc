@@ -1,0 +1,179 @@
+#include "server/pipeline/runtime.h"
+
+#include <Eigen/Geometry>
+
+namespace myolive::pipeline {
+
+using Clock = std::chrono::steady_clock;
+
+v1::ModelDrawing MakeDrawing(const biomech::Model& m) {
+  v1::ModelDrawing d;
+  d.set_name(m.name);
+  for (const biomech::Body& b : m.bodies) {
+    v1::DrawBody* db = d.add_bodies();
+    db->set_name(b.name);
+    db->set_parent(b.parent);
+    for (int i = 0; i < 3; ++i) db->add_joint(static_cast<float>(b.p_PJ[i]));
+    const Eigen::Vector3d k = biomech::BodyScale(b, m.k);
+    v1::Shape* s = db->mutable_shape();
+    if (b.shape.kind == biomech::Shape::Kind::kCapsule) {
+      s->set_kind(v1::Shape::CAPSULE);
+      for (int i = 0; i < 3; ++i) s->add_from(k[i] * b.shape.from[i]), s->add_to(k[i] * b.shape.to[i]);
+      s->set_radius(b.shape.radius * k.mean());
+    } else if (b.shape.kind == biomech::Shape::Kind::kEllipsoid) {
+      s->set_kind(v1::Shape::ELLIPSOID);
+      for (int i = 0; i < 3; ++i) s->add_from(k[i] * b.shape.from[i]), s->add_radii(k[i] * b.shape.radii[i]);
+    }
+  }
+  for (const auto& mk : m.markers) d.add_marker_names(mk.name), d.add_marker_bodies(mk.body);
+  for (const auto& n : m.dof_names) d.add_coordinate_names(n);
+  for (const auto& n : biomech::EffortNames(m)) d.add_effort_names(n);
+  for (const auto& p : m.force_plates) {
+    v1::ForcePlate* fp = d.add_force_plates();
+    fp->set_name(p.name);
+    for (const auto& c : p.corners)
+      for (int i = 0; i < 3; ++i) fp->add_corners(c[i]);
+    for (int i = 0; i < 3; ++i) fp->add_origin(p.origin[i]);
+  }
+  for (int f : m.feet) d.add_feet(m.bodies[f].name);
+  return d;
+}
+
+Runtime::Runtime(const biomech::Model& reference, const TrackerOptions& options,
+                 std::unique_ptr<FrameSource> source, bool demo)
+    : reference_(reference), options_(options), source_(std::move(source)),
+      tracker_(std::make_unique<Tracker>(reference, options)),
+      kin_(std::make_unique<biomech::KinematicsWorkspace>(reference)), demo_(demo) {
+  v1::ServerMessage msg;
+  v1::Hello* h = msg.mutable_hello();
+  h->set_server_version("myolive 0.1.0");
+  *h->mutable_model() = MakeDrawing(reference_);
+  h->set_camera_rate(source_->rate());
+  h->set_demo(demo_);
+  hello_ = std::make_shared<const std::string>(msg.SerializeAsString());
+}
+
+Runtime::~Runtime() { Stop(); }
+
+void Runtime::Start(Publish publish) {
+  publish_ = std::move(publish);
+  running_ = true;
+  started_ = Clock::now();
+  pipeline_thread_ = std::thread([this] { PipelineLoop(); });
+  source_thread_ = std::thread([this] { SourceLoop(); });
+}
+
+void Runtime::Stop() {
+  if (!running_.exchange(false)) return;
+  source_->Stop();
+  queue_.Close();
+  if (source_thread_.joinable()) source_thread_.join();
+  if (pipeline_thread_.joinable()) pipeline_thread_.join();
+}
+
+void Runtime::SourceLoop() {
+  SourceFrame f;
+  while (running_ && source_->Next(&f)) {
+    f.arrival = Clock::now();
+    queue_.Push(f);
+  }
+}
+
+void Runtime::Fill(const SourceFrame& in, const TrackResult& r, v1::Frame* f) {
+  const biomech::Model& m = tracker_->model();
+  f->set_time(in.time);
+  f->set_state(r.state == TrackState::kTracking ? v1::TRACKING
+               : r.rebooted                      ? v1::REBOOTING
+               : in.points.cols() > 0            ? v1::LABELING
+                                                 : v1::WAITING_FOR_MARKERS);
+  for (int c = 0; c < in.points.cols(); ++c) {
+    if (!in.points.col(c).allFinite()) continue;
+    for (int i = 0; i < 3; ++i) f->add_points(static_cast<float>(in.points(i, c)));
+    f->add_point_labels(c < kMaxInputColumns ? tracker_->marker_of_point()[c] : -1);
+  }
+  if (r.tracked) {
+    biomech::KinematicsWorkspace& kin = *kin_;
+    biomech::CalcBodyPoses(m, tracker_->filter().z(), &kin);
+    biomech::CalcMarkerPositions(m, &kin);
+    for (int b = 0; b < m.num_bodies(); ++b) {
+      const Eigen::Quaterniond q(kin.R_WB[b]);
+      for (int i = 0; i < 3; ++i) f->add_body_positions(static_cast<float>(kin.p_WB[b][i]));
+      f->add_body_rotations(q.w()), f->add_body_rotations(q.x()), f->add_body_rotations(q.y()),
+          f->add_body_rotations(q.z());
+    }
+    for (int i = 0; i < kin.m.size(); ++i) f->add_markers(static_cast<float>(kin.m[i]));
+    const auto z = tracker_->filter().z();
+    for (int j = 0; j < z.size(); ++j) f->add_coordinates(static_cast<float>(z[j]));
+    const Eigen::VectorXd& T = tracker_->efforts();
+    for (int j = 0; j < T.size(); ++j) f->add_efforts(static_cast<float>(T[j]));
+    for (size_t s = 0; s < m.feet.size(); ++s) {
+      const biomech::BodyWrench& w = tracker_->foot_wrenches()[m.feet[s]];
+      v1::FootReaction* fr = f->add_feet();
+      fr->set_body(m.feet[s]);
+      for (int i = 0; i < 3; ++i) fr->add_force(static_cast<float>(w.f_W[i]));
+      const auto& a = tracker_->plate_assignment();
+      int plate = -1;
+      for (int p = 0; p < a.num_plates; ++p)
+        if (a.foot[p] == static_cast<int>(s) && a.reading[p].loaded) plate = p;
+      fr->set_plate(plate);
+      if (plate >= 0)
+        for (int i = 0; i < 3; ++i) fr->add_cop(static_cast<float>(a.reading[plate].cop_W[i]));
+    }
+    v1::Quality* q = f->mutable_quality();
+    q->set_residual_force(static_cast<float>(T.head<3>().norm()));
+    q->set_residual_moment(static_cast<float>(T.segment<3>(3).norm()));
+  }
+  v1::Quality* q = f->mutable_quality();
+  q->set_markers_seen(r.markers_used);
+  q->set_markers_lost(r.lost);
+  q->set_unassigned_points(r.unassigned_points);
+  q->set_innovation(static_cast<float>(r.nis));
+  q->set_reboots(tracker_->reboots());
+  v1::StageTimes* t = f->mutable_timings();
+  t->set_label_us(r.times.label_us), t->set_ekf_us(r.times.ekf_us), t->set_id_us(r.times.id_us);
+}
+
+void Runtime::PipelineLoop() {
+  SourceFrame in;
+  v1::ServerMessage msg;
+  while (running_) {
+    if (!queue_.Pop(&in, std::chrono::milliseconds(100))) continue;
+    if (reinitialize_.exchange(false)) tracker_ = std::make_unique<Tracker>(reference_, options_);
+    const auto t0 = Clock::now();
+    const TrackResult& r = tracker_->Step(in.time, in.points, false, in.plates);
+    state_ = r.state == TrackState::kTracking ? v1::TRACKING : v1::LABELING;
+    msg.Clear();
+    v1::Frame* f = msg.mutable_frame();
+    f->set_number(frames_++);
+    Fill(in, r, f);
+    const auto t1 = Clock::now();
+    f->mutable_timings()->set_pipeline_us(
+        std::chrono::duration<float, std::micro>(t1 - t0).count());
+    f->set_latency_us(std::chrono::duration<float, std::micro>(t1 - in.arrival).count());
+    auto bytes = std::make_shared<const std::string>(msg.SerializeAsString());
+    {
+      std::lock_guard<std::mutex> lock(latest_mu_);
+      latest_.Swap(f);
+    }
+    if (publish_) publish_(std::move(bytes));
+  }
+}
+
+v1::Status Runtime::status() const {
+  v1::Status s;
+  s.set_server_version("myolive 0.1.0");
+  s.set_state(static_cast<v1::PipelineState>(state_.load()));
+  s.set_frames(frames_);
+  s.set_frames_dropped(queue_.dropped());
+  s.set_uptime(std::chrono::duration<double>(Clock::now() - started_).count());
+  s.set_demo(demo_);
+  s.set_source(source_->name());
+  return s;
+}
+
+v1::Frame Runtime::latest_frame() const {
+  std::lock_guard<std::mutex> lock(latest_mu_);
+  return latest_;
+}
+
+}  // namespace myolive::pipeline

@@ -1,0 +1,129 @@
+// The real-time pipeline runtime: a frame source on its own thread feeds a bounded queue; one
+// pipeline thread runs the tracker and serializes each result once; the result goes to a
+// publish callback that must not block (the fan-out posts it to the network threads).
+#pragma once
+
+#include <Eigen/Core>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "myolive/v1/live.pb.h"
+#include "server/biomech/force_plates.h"
+#include "server/pipeline/tracker.h"
+
+namespace myolive::pipeline {
+
+struct SourceFrame {
+  double time = 0;  // s, the source's clock
+  std::chrono::steady_clock::time_point arrival;
+  Eigen::Matrix3Xd points;
+  std::vector<biomech::PlateSample> plates;
+};
+
+// A source of frames. Next() blocks until the next frame is due (a replay paces itself, a
+// device waits for data) and returns false at the end or when asked to stop.
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  virtual std::string name() const = 0;
+  virtual double rate() const = 0;
+  virtual bool Next(SourceFrame* frame) = 0;
+  virtual void Stop() = 0;
+};
+
+// Bounded queue between threads that keeps the newest items: a push on a full queue drops the
+// oldest (counted).
+template <class T>
+class DropOldestQueue {
+ public:
+  explicit DropOldestQueue(size_t capacity) : capacity_(capacity) {}
+  void Push(T item) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (items_.size() == capacity_) items_.pop_front(), ++dropped_;
+      items_.push_back(std::move(item));
+    }
+    cv_.notify_one();
+  }
+  // Waits up to `timeout`; false when nothing came or the queue is closed.
+  bool Pop(T* out, std::chrono::milliseconds timeout) {
+    std::unique_lock<std::mutex> lock(mu_);
+    if (!cv_.wait_for(lock, timeout, [&] { return !items_.empty() || closed_; })) return false;
+    if (items_.empty()) return false;
+    *out = std::move(items_.front());
+    items_.pop_front();
+    return true;
+  }
+  void Close() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      closed_ = true;
+    }
+    cv_.notify_all();
+  }
+  uint64_t dropped() const {
+    std::lock_guard<std::mutex> lock(mu_);
+    return dropped_;
+  }
+
+ private:
+  mutable std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<T> items_;
+  size_t capacity_;
+  uint64_t dropped_ = 0;
+  bool closed_ = false;
+};
+
+class Runtime {
+ public:
+  // Serialized ServerMessage bytes; called on the pipeline thread, must not block.
+  using Publish = std::function<void(std::shared_ptr<const std::string>)>;
+
+  Runtime(const biomech::Model& reference, const TrackerOptions& options,
+          std::unique_ptr<FrameSource> source, bool demo);
+  ~Runtime();
+  void Start(Publish publish);
+  void Stop();
+
+  std::shared_ptr<const std::string> hello() const { return hello_; }  // serialized Hello
+  v1::Status status() const;
+  // The latest frame as a message (for REST), empty before the first one.
+  v1::Frame latest_frame() const;
+  void Reinitialize() { reinitialize_ = true; }
+
+ private:
+  void SourceLoop();
+  void PipelineLoop();
+  void Fill(const SourceFrame& in, const TrackResult& r, v1::Frame* f);
+
+  const biomech::Model& reference_;
+  TrackerOptions options_;
+  std::unique_ptr<FrameSource> source_;
+  std::unique_ptr<Tracker> tracker_;
+  std::unique_ptr<biomech::KinematicsWorkspace> kin_;  // the estimate's poses, for the frame
+  DropOldestQueue<SourceFrame> queue_{64};
+  Publish publish_;
+  std::thread source_thread_, pipeline_thread_;
+  std::atomic<bool> running_{false}, reinitialize_{false};
+  std::shared_ptr<const std::string> hello_;
+  mutable std::mutex latest_mu_;
+  v1::Frame latest_;
+  std::atomic<uint64_t> frames_{0};
+  std::atomic<int> state_{v1::WAITING_FOR_MARKERS};
+  std::chrono::steady_clock::time_point started_;
+  bool demo_;
+};
+
+// The scaled model as the client draws it.
+v1::ModelDrawing MakeDrawing(const biomech::Model& model);
+
+}  // namespace myolive::pipeline

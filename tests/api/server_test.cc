@@ -1,0 +1,169 @@
+// The demo server on loopback with WebSocket clients written here (Beast): frames arrive at the
+// camera rate, a client that never reads does not slow the others, bad input is rejected and
+// the server keeps running.
+#include "server/api/server.h"
+
+#include <gtest/gtest.h>
+
+#include <boost/asio.hpp>
+#include <boost/beast.hpp>
+#include <boost/beast/websocket.hpp>
+#include <thread>
+
+#include "drivers/virtual_lab/live_source.h"
+#include "tests/biomech/test_util.h"
+
+namespace myolive::api {
+namespace {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+
+struct DemoServer {
+  pipeline::Runtime runtime;
+  Server server;
+  uint16_t port;
+  DemoServer()
+      : runtime(testing::DefaultModel(), [] {
+          pipeline::TrackerOptions o;
+          o.subject_mass = 70;
+          return o;
+        }(),
+                std::make_unique<vlab::LiveSource>(testing::DefaultModel()), true),
+        server(&runtime, [] {
+          ServerOptions o;
+          o.port = 0;
+          return o;
+        }()) {
+    port = server.Start();
+    runtime.Start([this](std::shared_ptr<const std::string> m) { server.Broadcast(std::move(m)); });
+  }
+  ~DemoServer() {
+    runtime.Stop();
+    server.Stop();
+  }
+};
+
+struct Client {
+  net::io_context ioc;
+  websocket::stream<tcp::socket> ws{ioc};
+  explicit Client(uint16_t port) {
+    tcp::resolver r(ioc);
+    net::connect(ws.next_layer(), r.resolve("127.0.0.1", std::to_string(port)));
+    ws.handshake("127.0.0.1", "/ws/live");
+  }
+  v1::ServerMessage Read() {
+    beast::flat_buffer b;
+    ws.read(b);
+    v1::ServerMessage m;
+    EXPECT_TRUE(m.ParseFromArray(b.data().data(), static_cast<int>(b.size())));
+    return m;
+  }
+};
+
+std::string Get(uint16_t port, const std::string& target, http::verb verb = http::verb::get,
+                const std::string& body = "", int* status = nullptr) {
+  net::io_context ioc;
+  beast::tcp_stream s(ioc);
+  tcp::resolver r(ioc);
+  s.connect(r.resolve("127.0.0.1", std::to_string(port)));
+  http::request<http::string_body> req{verb, target, 11};
+  req.set(http::field::host, "127.0.0.1");
+  req.body() = body;
+  req.prepare_payload();
+  http::write(s, req);
+  beast::flat_buffer b;
+  http::response<http::string_body> res;
+  http::read(s, b, res);
+  if (status) *status = res.result_int();
+  return res.body();
+}
+
+TEST(Server, StreamsFramesAtTheCameraRateAndASlowClientDoesNotHurt) {
+  DemoServer demo;
+  Client fast(demo.port), slow(demo.port);  // `slow` never reads after its handshake
+  const v1::ServerMessage hello = fast.Read();
+  ASSERT_TRUE(hello.has_hello());
+  EXPECT_EQ(hello.hello().model().bodies_size(), 18);
+  EXPECT_EQ(hello.hello().model().marker_names_size(), 36);
+  // 4 s of frames.
+  uint64_t first = 0, last = 0;
+  int frames = 0, tracked = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(4)) {
+    const v1::ServerMessage m = fast.Read();
+    if (!m.has_frame()) continue;
+    if (frames == 0) first = m.frame().number();
+    last = m.frame().number();
+    ++frames;
+    tracked += m.frame().state() == v1::TRACKING;
+    if (m.frame().state() == v1::TRACKING) {
+      ASSERT_EQ(m.frame().body_positions_size(), 3 * 18);
+      ASSERT_EQ(m.frame().coordinates_size(), 52);
+      ASSERT_EQ(m.frame().efforts_size(), 52);
+    }
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  printf("fast client: %d frames in %.2f s (%.1f Hz), numbers %llu–%llu, %d tracked\n", frames,
+         seconds, frames / seconds, (unsigned long long)first, (unsigned long long)last, tracked);
+  EXPECT_GE(frames, 0.99 * (last - first + 1));  // none missing for the reading client
+  EXPECT_GE(frames / seconds, 95.0);
+  EXPECT_GT(tracked, frames / 2);
+  int status = 0;
+  const std::string s = Get(demo.port, "/api/v1/status", http::verb::get, "", &status);
+  EXPECT_EQ(status, 200);
+  EXPECT_NE(s.find("\"clients\":2"), std::string::npos) << s;
+  EXPECT_NE(s.find("\"framesDropped\":\"0\""), std::string::npos) << s;  // the pipeline kept up
+}
+
+TEST(Server, RejectsBadInputAndKeepsRunning) {
+  DemoServer demo;
+  int status = 0;
+  Get(demo.port, "/../etc/passwd", http::verb::get, "", &status);
+  EXPECT_EQ(status, 400);
+  Get(demo.port, "/nope", http::verb::get, "", &status);
+  EXPECT_EQ(status, 404);
+  Get(demo.port, "/api/v1/live/commands", http::verb::post, "{not json", &status);
+  EXPECT_EQ(status, 400);
+  Get(demo.port, "/api/v1/live/commands", http::verb::post, "{\"reinitialize\":{}}", &status);
+  EXPECT_EQ(status, 200);
+  {  // Garbage on the WebSocket: the server closes that connection.
+    Client c(demo.port);
+    c.Read();  // hello
+    c.ws.text(true);
+    c.ws.write(net::buffer(std::string("hello?")));
+    beast::error_code ec;
+    beast::flat_buffer b;
+    for (int i = 0; i < 1000 && !ec; ++i) c.ws.read(b, ec), b.consume(b.size());
+    EXPECT_EQ(ec, websocket::error::closed);
+  }
+  {  // Oversized message (beyond read_message_max).
+    Client c(demo.port);
+    c.Read();
+    c.ws.binary(true);
+    beast::error_code ec;
+    c.ws.write(net::buffer(std::string(200000, 'x')), ec);
+    beast::flat_buffer b;
+    for (int i = 0; i < 1000 && !ec; ++i) c.ws.read(b, ec), b.consume(b.size());
+    EXPECT_TRUE(ec);
+  }
+  // Malformed HTTP.
+  {
+    net::io_context ioc;
+    tcp::socket s(ioc);
+    s.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), demo.port));
+    net::write(s, net::buffer(std::string("NOT HTTP AT ALL\r\n\r\n")));
+    char buf[256];
+    beast::error_code ec;
+    const size_t n = s.read_some(net::buffer(buf), ec);
+    EXPECT_NE(std::string(buf, n).find("400"), std::string::npos);
+  }
+  Get(demo.port, "/api/v1/status", http::verb::get, "", &status);
+  EXPECT_EQ(status, 200);  // still running
+}
+
+}  // namespace
+}  // namespace myolive::api
