@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <Eigen/LU>
 #include <random>
 
@@ -78,7 +80,10 @@ TEST(Dynamics, MatchesSimbodyAt200RandomStates) {
     ASSERT_LT(e, 1e-8) << "state " << trial << "\nours:    " << T.transpose()
                        << "\nsimbody: " << Ts.transpose();
   }
-  RecordProperty("worst_relative_error", std::to_string(worst));
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3e", worst);
+  RecordProperty("worst_relative_error", buf);
+  std::printf("worst relative error: %s\n", buf);
 }
 
 // Second formulation: the paper's explicit M, Q0 and B (Eqs. 15–21) solved densely.

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+
 #include <Eigen/Geometry>
 #include <random>
 
@@ -59,7 +61,10 @@ TEST(Kinematics, JacobianMatchesCentralDifferencesAt200RandomPoses) {
         }
       }
   }
-  RecordProperty("worst_relative_error", std::to_string(worst));
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3e", worst);
+  RecordProperty("worst_relative_error", buf);
+  std::printf("worst relative error: %s\n", buf);
 }
 
 // Near β = ±π/2 the sequence Rz Ry Rx is singular: the axes of α and γ become parallel, so the

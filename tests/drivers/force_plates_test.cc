@@ -67,6 +67,7 @@ TEST(ForcePlates, AssignmentIsRightInEveryFrameOfASyntheticGait) {
   EXPECT_GT(loaded_frames, 200);
   EXPECT_GT(single_support, 50);
   RecordProperty("airborne_foot_cases", airborne_near);
+  std::printf("%d loaded-plate frames, %d in single support, %d where the standing foot is nearer the unloaded plate\n", loaded_frames, single_support, airborne_near);
 }
 
 TEST(ForcePlates, AssignmentMovesTheWrenchToTheFootsCenterOfGravity) {
