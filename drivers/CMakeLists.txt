@@ -4,7 +4,8 @@ add_library(myolive_drivers STATIC
   virtual_lab/virtual_lab.cc
   replay/forces_file.cc
   replay/kinematics_file.cc
-  virtual_lab/live_source.cc)
+  virtual_lab/live_source.cc
+  virtual_lab/pendulum.cc)
 target_include_directories(myolive_drivers PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(myolive_drivers PUBLIC myolive_biomech myolive_files myolive_pipeline
                       PRIVATE myolive_warnings)

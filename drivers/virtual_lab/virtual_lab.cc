@@ -55,6 +55,22 @@ bool OverPlate(const biomech::ForcePlate& p, const Vector3d& x) {
 
 }  // namespace
 
+Eigen::MatrixXd SkinArtefact(int n, int cols, double rate, double cutoff, double sigma,
+                             std::mt19937_64& rng) {
+  std::normal_distribution<double> normal(0, 1);
+  const int pad = static_cast<int>(3 * rate / cutoff);  // lets the filter settle
+  Eigen::MatrixXd skin(n + 2 * pad, cols);
+  for (int i = 0; i < skin.size(); ++i) skin.data()[i] = normal(rng);
+  biomech::FilterForwardBackward(biomech::ButterworthLowPass(cutoff, rate), skin);
+  Eigen::MatrixXd core = skin.middleRows(pad, n);
+  for (int c = 0; c < cols; ++c) {
+    const double mean = core.col(c).mean();
+    const double sd = std::sqrt((core.col(c).array() - mean).square().mean());
+    core.col(c) = (core.col(c).array() - mean) * (sigma / sd);
+  }
+  return core;
+}
+
 std::vector<biomech::PlateSample> PlateSamples(const Eigen::MatrixXd& plates, int frame) {
   std::vector<biomech::PlateSample> s(plates.cols() / 6);
   for (size_t j = 0; j < s.size(); ++j) {
@@ -175,17 +191,7 @@ Take GenerateTake(const biomech::Model& reference, const SynthOptions& o) {
   // Markers: skin artefact (Gaussian, low-pass at skin_cutoff, scaled to σ) + camera noise.
   Eigen::MatrixXd m = m_true;
   if (o.noise && nm > 0) {
-    const int pad = static_cast<int>(3 * o.rate / o.skin_cutoff);
-    Eigen::MatrixXd skin(n + 2 * pad, 3 * nm);
-    for (int i = 0; i < skin.size(); ++i) skin.data()[i] = normal(rng);
-    biomech::FilterForwardBackward(biomech::ButterworthLowPass(o.skin_cutoff, o.rate), skin);
-    Eigen::MatrixXd core = skin.middleRows(pad, n);
-    for (int c = 0; c < core.cols(); ++c) {
-      const double mean = core.col(c).mean();
-      const double sd = std::sqrt((core.col(c).array() - mean).square().mean());
-      core.col(c) = (core.col(c).array() - mean) * (o.skin_noise / sd);
-    }
-    m += core;
+    m += SkinArtefact(n, 3 * nm, o.rate, o.skin_cutoff, o.skin_noise, rng);
     for (int i = 0; i < m.size(); ++i) m.data()[i] += o.camera_noise * normal(rng);
   }
   // Occlusions.

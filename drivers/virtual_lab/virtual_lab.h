@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -72,6 +73,11 @@ void CalcFrameTruth(const biomech::Model& model, const Motion& motion, double t,
 // `reference` is the unscaled model with its protocol and plates. Throws std::invalid_argument
 // on bad options.
 Take GenerateTake(const biomech::Model& reference, const SynthOptions& options);
+
+// Skin-motion artefact (2025 paper, Table 1): per column Gaussian noise low-pass filtered
+// (second-order Butterworth, zero phase) at `cutoff` and scaled to standard deviation `sigma`.
+Eigen::MatrixXd SkinArtefact(int n, int cols, double rate, double cutoff, double sigma,
+                             std::mt19937_64& rng);
 
 // The plates' samples of one frame of a take (noisy or true).
 std::vector<biomech::PlateSample> PlateSamples(const Eigen::MatrixXd& plates, int frame);

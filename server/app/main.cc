@@ -45,7 +45,7 @@ commands:
                                              no login): WebSocket /ws/live, REST /api/v1
   model info [FILE] [--protocol NAME|FILE]   JSON summary of a model file (default: the
                                              built-in full-body model) with a protocol
-  synth --motion squat|gait|jump --duration S --seed N --out DIR
+  synth --motion squat|gait|jump|pendulum --duration S --seed N --out DIR
         [--mass KG] [--height M] [--protocol NAME|FILE] [--rate HZ] [--occlusion FRACTION]
         [--occlusion-burst S] [--occlusion-burst-at S] [--ghosts N] [--unlabeled] [--no-noise]
         [--camera-noise MM] [--skin-noise MM] [--plate-noise N]

@@ -1,10 +1,13 @@
 // `myolive synth --motion squat|gait|jump|pendulum --duration S --seed N [options] --out DIR`
+#include <cmath>
 #include <filesystem>
+#include <random>
 #include <fstream>
 #include <iostream>
 
 #include "drivers/replay/forces_file.h"
 #include "drivers/replay/kinematics_file.h"
+#include "drivers/virtual_lab/pendulum.h"
 #include "drivers/virtual_lab/virtual_lab.h"
 #include "myolive/v1/subject.pb.h"
 #include "server/app/cli.h"
@@ -34,6 +37,64 @@ void WriteJson(const std::string& path, const google::protobuf::Message& msg) {
   if (!f) throw std::runtime_error(path + ": write failed");
 }
 
+// The 2025 paper's double pendulum (drivers/virtual_lab/pendulum.h) with Table 1's noise.
+int WritePendulum(const vlab::SynthOptions& o, const std::string& dir) {
+  if (!(o.duration > 0 && o.duration <= 3600)) throw UsageError("duration must be in (0, 3600] s");
+  const vlab::PendulumParams p;
+  const int n = static_cast<int>(std::floor(o.duration * o.rate)) + 1;
+  std::mt19937_64 rng(o.seed);
+  std::normal_distribution<double> normal(0, 1);
+  files::MarkerTable markers;
+  markers.rate = o.rate;
+  markers.names = {"M1", "M2", "M3", "M4"};
+  markers.xyz.resize(n, 12);
+  files::TimeSeries truth, forces;
+  truth.name = "truth";
+  truth.labels = {"x0", "y0", "theta1", "theta2", "x0_u", "y0_u", "theta1_u", "theta2_u",
+                  "x0_udot", "y0_udot", "theta1_udot", "theta2_udot", "tau1", "F2x", "F2y", "tau2"};
+  truth.data.resize(n, truth.labels.size());
+  truth.metadata = {{"model", "double pendulum, 2025 paper section 3 (x forward, y up, plane x-y)"}};
+  forces.name = "ground_reactions";
+  for (const char* c : {"_ground_force_vx", "_ground_force_vy", "_ground_force_vz", "_ground_force_px",
+                        "_ground_force_py", "_ground_force_pz", "_ground_torque_x", "_ground_torque_y",
+                        "_ground_torque_z"})
+    forces.labels.push_back(std::string("plate1") + c);
+  forces.data = Eigen::MatrixXd::Zero(n, 9);
+  Eigen::MatrixXd skin = o.noise ? vlab::SkinArtefact(n, 12, o.rate, o.skin_cutoff, o.skin_noise, rng)
+                                 : Eigen::MatrixXd::Zero(n, 12);
+  for (int f = 0; f < n; ++f) {
+    const double t = f / o.rate;
+    const vlab::PendulumState s = vlab::PendulumAt(p, t);
+    markers.time.push_back(t), truth.time.push_back(t), forces.time.push_back(t);
+    for (int i = 0; i < 4; ++i)
+      for (int c = 0; c < 3; ++c)
+        markers.xyz(f, 3 * i + c) = s.markers[i][c] + skin(f, 3 * i + c) +
+                                    (o.noise && c != 1 ? o.camera_noise * normal(rng) : 0);
+    truth.data.row(f) << s.z.transpose(), s.zd.transpose(), s.zdd.transpose(), s.T.transpose();
+    // The plate at the origin measures F2 and τ2 (about the lab's y), with σ_r on each.
+    auto noisy = [&](double v) { return v + (o.noise ? o.plate_noise * normal(rng) : 0.0); };
+    const Eigen::Vector3d F(noisy(s.T[1]), 0, noisy(s.T[2])), M(0, noisy(s.T[3]), 0);
+    forces.data.row(f).segment<3>(0) = files::ToFileAxes(F, files::UpAxis::kY).transpose();
+    forces.data.row(f).segment<3>(6) = files::ToFileAxes(M, files::UpAxis::kY).transpose();
+  }
+  std::filesystem::create_directories(dir);
+  files::WriteTrcFile(dir + "/markers.trc", markers);
+  files::WriteStorageFile(dir + "/truth.sto", truth);
+  files::WriteStorageFile(dir + "/forces.mot", forces);
+  v1::SynthInfo info;
+  info.mutable_subject()->set_code("pendulum");
+  info.mutable_subject()->set_mass(p.m1 + p.m2);
+  info.mutable_subject()->set_model("double pendulum (2025 paper, Table 1)");
+  info.set_motion("pendulum");
+  info.set_duration(o.duration), info.set_rate(o.rate), info.set_seed(o.seed);
+  info.set_camera_noise(o.noise ? o.camera_noise : 0), info.set_skin_noise(o.noise ? o.skin_noise : 0);
+  info.set_skin_cutoff(o.skin_cutoff), info.set_plate_noise(o.noise ? o.plate_noise : 0);
+  info.set_frames(n);
+  WriteJson(dir + "/subject.json", info);
+  std::cerr << "synth: " << n << " frames of the double pendulum in " << dir << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int RunSynth(const std::vector<std::string>& argv) {
@@ -60,8 +121,7 @@ int RunSynth(const std::vector<std::string>& argv) {
   o.plate_noise = ParseDouble(a, "--plate-noise", o.plate_noise);
   o.unlabeled = a.has("--unlabeled");
   o.noise = !a.has("--no-noise");
-  if (o.motion == "pendulum")
-    throw UsageError("--motion pendulum is not available yet (the EKF-D issue adds it)");
+  if (o.motion == "pendulum") return WritePendulum(o, a.get("--out"));
 
   const v1::ModelSpec spec =
       a.has("--model") ? models::LoadModelSpecFile(a.get("--model")) : models::DefaultModelSpec();

@@ -164,3 +164,28 @@ TEST(RealData, RajagopalWalkLabeledWithStatic) {
 
 }  // namespace
 }  // namespace myolive
+
+namespace myolive {
+namespace {
+
+TEST(SynthPendulum, WritesTheDoublePendulumWithItsTruth) {
+  const std::string d = (fs::temp_directory_path() / "myolive_pendulum").string();
+  fs::remove_all(d);
+  ASSERT_EQ(RunCli("synth --motion pendulum --duration 4 --seed 3 --out " + d), "");
+  const files::TimeSeries truth = files::ReadStorageFile(d + "/truth.sto");
+  const files::MarkerTable m = files::ReadTrcFile(d + "/markers.trc");
+  const files::TimeSeries f = files::ReadStorageFile(d + "/forces.mot");
+  ASSERT_EQ(truth.num_rows(), 401);
+  EXPECT_EQ(m.num_markers(), 4);
+  // Table 1: Θ = 0.9 rad, ω = π; the plate's vertical force averages the weight (75 kg).
+  double max_theta = 0, mean_fz = 0;
+  for (int r = 0; r < truth.num_rows(); ++r) {
+    max_theta = std::max(max_theta, std::abs(truth.data(r, truth.Column("theta1"))));
+    mean_fz += f.data(r, f.Column("plate1_ground_force_vy")) / f.num_rows();  // y up in the file
+  }
+  EXPECT_NEAR(max_theta, 0.9, 1e-3);
+  EXPECT_NEAR(mean_fz, 75 * 9.81, 0.05 * 75 * 9.81);
+}
+
+}  // namespace
+}  // namespace myolive
