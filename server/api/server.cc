@@ -79,13 +79,18 @@ document.getElementById('s').textContent=JSON.stringify(j,null,1)}),1000);</scri
 class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
  public:
   WebSocketSession(tcp::socket&& socket, std::shared_ptr<Server::State> state)
-      : ws_(std::move(socket)), state_(std::move(state)) {}
+      : ws_(std::move(socket)), state_(std::move(state)), watchdog_(ws_.get_executor()) {}
   ~WebSocketSession() {
     std::lock_guard<std::mutex> lock(state_->mu);
     state_->sessions.erase(this);
   }
 
   void Run(http::request<http::string_body> req) {
+    if (state_->options.socket_send_buffer > 0) {
+      beast::error_code ec;
+      beast::get_lowest_layer(ws_).socket().set_option(
+          net::socket_base::send_buffer_size(state_->options.socket_send_buffer), ec);
+    }
     ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
     ws_.read_message_max(64 * 1024);
     ws_.binary(true);
@@ -108,6 +113,22 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
     }
     Enqueue(state_->runtime->hello());
     Read();
+    Watch();
+  }
+
+  // Once a second: a write in flight for longer than the stall limit means the client stopped
+  // reading (its TCP window is full); close it so that it holds no resources.
+  void Watch() {
+    watchdog_.expires_after(std::chrono::seconds(1));
+    watchdog_.async_wait([self = shared_from_this()](beast::error_code ec) {
+      if (ec) return;
+      if (self->writing_ &&
+          std::chrono::steady_clock::now() - self->write_started_ > self->state_->options.write_stall_limit) {
+        beast::get_lowest_layer(self->ws_).close();
+        return;
+      }
+      self->Watch();
+    });
   }
 
   void Read() {
@@ -115,7 +136,10 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
   }
 
   void OnRead(beast::error_code ec, size_t) {
-    if (ec) return;  // closed, timed out, or a message over read_message_max
+    if (ec) {  // closed, timed out, or a message over read_message_max
+      watchdog_.cancel();
+      return;
+    }
     v1::ClientMessage m;
     const bool ok = ws_.got_binary() &&
                     m.ParseFromArray(buffer_.data().data(), static_cast<int>(buffer_.size()));
@@ -141,13 +165,17 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
 
   void Write() {
     writing_ = true;
+    write_started_ = std::chrono::steady_clock::now();
     ws_.async_write(net::buffer(*queue_.front()),
                     beast::bind_front_handler(&WebSocketSession::OnWrite, shared_from_this()));
   }
 
   void OnWrite(beast::error_code ec, size_t) {
     writing_ = false;
-    if (ec) return;
+    if (ec) {
+      watchdog_.cancel();
+      return;
+    }
     queue_.pop_front();
     if (!queue_.empty()) Write();
   }
@@ -157,6 +185,8 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
   beast::flat_buffer buffer_;
   std::deque<std::shared_ptr<const std::string>> queue_;
   bool writing_ = false;
+  std::chrono::steady_clock::time_point write_started_;
+  net::steady_timer watchdog_;
 };
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
@@ -259,7 +289,11 @@ namespace {
 void Accept(std::shared_ptr<Server::State> state) {
   state->acceptor->async_accept(net::make_strand(state->ioc), [state](beast::error_code ec, tcp::socket s) {
     if (!state->acceptor->is_open()) return;
-    if (!ec) std::make_shared<HttpSession>(std::move(s), state)->Run();
+    if (!ec) {
+      beast::error_code ignored;
+      s.set_option(tcp::no_delay(true), ignored);  // no Nagle: frames leave at once
+      std::make_shared<HttpSession>(std::move(s), state)->Run();
+    }
     Accept(state);
   });
 }

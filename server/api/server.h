@@ -4,6 +4,7 @@
 // keeps the newest frames. Every frame is serialized once by the pipeline and shared.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -17,6 +18,9 @@ struct ServerOptions {
   uint16_t port = 8080;  // 0: any free port
   int threads = 1;
   size_t client_queue = 16;  // frames buffered per client before the oldest are dropped
+  // A client whose socket takes no data for this long (it stopped reading) is disconnected.
+  std::chrono::milliseconds write_stall_limit{5000};
+  int socket_send_buffer = 0;  // bytes per client socket; 0: the system's default
 };
 
 class Server {

@@ -150,6 +150,8 @@ void Runtime::PipelineLoop() {
     f->mutable_timings()->set_pipeline_us(
         std::chrono::duration<float, std::micro>(t1 - t0).count());
     f->set_latency_us(std::chrono::duration<float, std::micro>(t1 - in.arrival).count());
+    f->set_arrival_steady_ns(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                 in.arrival.time_since_epoch()).count());
     auto bytes = std::make_shared<const std::string>(msg.SerializeAsString());
     {
       std::lock_guard<std::mutex> lock(latest_mu_);

@@ -119,6 +119,34 @@ TEST(Server, StreamsFramesAtTheCameraRateAndASlowClientDoesNotHurt) {
   EXPECT_NE(s.find("\"framesDropped\":\"0\""), std::string::npos) << s;  // the pipeline kept up
 }
 
+// A client that never reads is disconnected once its socket has taken nothing for the stall
+// limit (here 1 s; 5 s by default), after its socket buffers have filled.
+TEST(Server, DropsAClientThatNeverReads) {
+  pipeline::TrackerOptions o;
+  pipeline::Runtime runtime(testing::DefaultModel(), o,
+                            std::make_unique<vlab::LiveSource>(testing::DefaultModel()), true);
+  ServerOptions so;
+  so.port = 0;
+  so.write_stall_limit = std::chrono::milliseconds(1000);
+  so.socket_send_buffer = 16 * 1024;  // fill quickly
+  Server server(&runtime, so);
+  const uint16_t port = server.Start();
+  runtime.Start([&server](std::shared_ptr<const std::string> m) { server.Broadcast(std::move(m)); });
+  Client slow(port);
+  slow.ws.next_layer().set_option(net::socket_base::receive_buffer_size(4096));
+  int status = 0;
+  std::string s;
+  bool dropped = false;
+  for (int i = 0; i < 300 && !dropped; ++i) {  // up to 30 s
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    s = Get(port, "/api/v1/status", http::verb::get, "", &status);
+    dropped = s.find("\"clients\":0") != std::string::npos;
+  }
+  EXPECT_TRUE(dropped) << s;
+  runtime.Stop();
+  server.Stop();
+}
+
 TEST(Server, RejectsBadInputAndKeepsRunning) {
   DemoServer demo;
   int status = 0;

@@ -3,3 +3,6 @@
 find_package(benchmark REQUIRED)
 add_executable(myolive_bench kinematics_bench.cc dynamics_bench.cc ekf_bench.cc)
 target_link_libraries(myolive_bench PRIVATE myolive_models simbody_tree benchmark::benchmark_main)
+
+add_executable(myolive_server_bench server_bench.cc)
+target_link_libraries(myolive_server_bench PRIVATE myolive_api myolive_drivers myolive_models)
