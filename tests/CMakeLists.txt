@@ -41,7 +41,7 @@ target_link_libraries(drivers_tests PRIVATE myolive_drivers myolive_models GTest
                       myolive_warnings)
 gtest_discover_tests(drivers_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(pipeline_tests pipeline/tracker_test.cc)
+add_executable(pipeline_tests pipeline/tracker_test.cc alloc_counter.cc)
 target_link_libraries(pipeline_tests PRIVATE myolive_pipeline myolive_drivers myolive_models
                       GTest::gtest_main myolive_warnings)
 gtest_discover_tests(pipeline_tests DISCOVERY_TIMEOUT 60)

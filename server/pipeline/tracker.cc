@@ -21,6 +21,7 @@ double Micros(Clock::time_point a, Clock::time_point b) {
 Tracker::Tracker(const Model& reference, const TrackerOptions& options, const Model* calibrated)
     : reference_(reference), opt_(options), model_(calibrated ? *calibrated : reference),
       scaled_(calibrated != nullptr), dyn_(reference), points_(3, biomech::kMaxPoints),
+      P_post_(reference.num_dofs, reference.num_dofs), dP_(reference.num_dofs, reference.num_dofs),
       y_(3 * reference.num_markers()), marker_of_point_(kMaxInputColumns, -1),
       index_of_point_(biomech::kMaxPoints) {
   ekf_ = std::make_unique<biomech::EkfK>(model_, opt_.ekf);

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <optional>
 #include <random>
 
 #include "tests/biomech/test_util.h"
@@ -157,6 +158,38 @@ TEST(Tracker, BadInputNeverCrashesNorCorruptsTheFilter) {
     ASSERT_TRUE(tracker.filter().x().allFinite()) << "frame " << f;
   }
   EXPECT_TRUE(tracker.scaled());
+}
+
+}  // namespace
+}  // namespace myolive::pipeline
+
+#include "tests/alloc_counter.h"
+
+namespace myolive::pipeline {
+namespace {
+
+TEST(Tracker, TrackingStepsDoNotAllocate) {
+  const vlab::Take take = Synth("gait", 3, 0.1, 5);
+  Tracker tracker(testing::DefaultModel(), TrackerOptions());
+  Eigen::Matrix3Xd pts(3, take.markers.num_markers());
+  const std::vector<biomech::PlateSample> plates = vlab::PlateSamples(take.plates, 0);
+  size_t worst = 0;
+  int counted = 0;
+  bool tracking = false;
+  for (int f = 0; f < take.num_frames(); ++f) {
+    for (int c = 0; c < pts.cols(); ++c) pts.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
+    std::optional<testing::CountAllocations> count;
+    if (tracking) count.emplace();
+    const auto& r = tracker.Step(take.time[f], pts, false, plates);
+    if (tracking && r.state == TrackState::kTracking) {
+      worst = std::max(worst, count->count());
+      ++counted;
+    }
+    count.reset();
+    tracking = r.state == TrackState::kTracking;
+  }
+  EXPECT_GT(counted, 200);
+  EXPECT_EQ(worst, 0u);
 }
 
 }  // namespace
