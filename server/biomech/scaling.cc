@@ -40,25 +40,28 @@ ScalingResult SolveScaling(const Model& reference, const Eigen::Ref<const Eigen:
   const double wz = 1.0 / (o.z_prior_sigma * o.z_prior_sigma);
   // Cost and normal equations at (z, k); the priors are scaled to metres² by 1e-4 so that they
   // stay weak against centimetre residuals.
+  Eigen::MatrixXd J(3 * vis.size(), n);
+  Eigen::VectorXd res(3 * vis.size());
   auto evaluate = [&](const Eigen::VectorXd& z, const Eigen::VectorXd& k, Eigen::MatrixXd* JtJ,
                       Eigen::VectorXd* Jtr) {
     if (o.solve_scale) ApplyScaleFactors(k, &model);
     CalcObservation(model, z, &kin);
     double cost = 0;
-    if (JtJ) {
-      if (o.solve_scale) CalcMarkerScaleJacobian(reference, kin, dm_dk);
-      JtJ->setZero(n, n);
-      Jtr->setZero(n);
-    }
-    Eigen::MatrixXd J(3, n);
-    for (int i : vis) {
+    if (JtJ && o.solve_scale) CalcMarkerScaleJacobian(reference, kin, dm_dk);
+    // Stack the visible markers' rows: JᵀJ as one symmetric rank update (lower triangle).
+    for (size_t v = 0; v < vis.size(); ++v) {
+      const int i = vis[v];
       const Eigen::Vector3d e = y.segment<3>(3 * i) - kin.m.segment<3>(3 * i);
       cost += e.squaredNorm();
       if (!JtJ) continue;
-      J.leftCols(nz) = kin.H.middleRows(3 * i, 3);
-      if (nk) J.rightCols(nk) = dm_dk.middleRows(3 * i, 3);
-      JtJ->noalias() += J.transpose() * J;
-      Jtr->noalias() += J.transpose() * e;
+      J.block(3 * v, 0, 3, nz) = kin.H.middleRows(3 * i, 3);
+      if (nk) J.block(3 * v, nz, 3, nk) = dm_dk.middleRows(3 * i, 3);
+      res.segment<3>(3 * v) = e;
+    }
+    if (JtJ) {
+      JtJ->setZero(n, n);
+      JtJ->selfadjointView<Eigen::Lower>().rankUpdate(J.transpose());
+      *Jtr = J.transpose() * res;
     }
     const double prior = 1e-4;
     for (int j = 0; j < nz; ++j)

@@ -7,6 +7,7 @@
 #include "server/biomech/ekf_k.h"
 #include "server/biomech/labeling.h"
 #include "server/biomech/observability.h"
+#include "server/biomech/scaling.h"
 #include "server/models/model_loader.h"
 #include "tests/bench/bench_util.h"
 
@@ -90,5 +91,52 @@ void BM_TrackingStep(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_TrackingStep)->Apply(bench::Configure);
+
+}  // namespace
+
+namespace {
+
+// Initial labeling + scaling on an unlabeled cloud near the reference pose (target < 1 ms).
+struct InitSetup {
+  biomech::Model model = models::BuildModel(models::DefaultModelSpec());
+  Eigen::Matrix3Xd points;
+  Eigen::VectorXd y;
+  InitSetup() {
+    biomech::Model subject = model;
+    biomech::ApplyScaleFactors(Eigen::VectorXd::Constant(model.num_scale_factors, 1.06), &subject);
+    biomech::KinematicsWorkspace kin(subject);
+    Eigen::VectorXd z = Eigen::VectorXd::Zero(model.num_dofs);
+    z.head<3>() << 0.3, -0.2, 1.1;
+    biomech::CalcBodyPoses(subject, z, &kin);
+    biomech::CalcMarkerPositions(subject, &kin);
+    y = kin.m;
+    std::mt19937 rng(3);
+    std::normal_distribution<double> n(0, 0.005);
+    for (int i = 0; i < y.size(); ++i) y[i] += n(rng);
+    points = Eigen::Map<Eigen::Matrix3Xd>(y.data(), 3, model.num_markers());
+  }
+};
+
+void BM_InitialLabeling(benchmark::State& state) {
+  InitSetup s;
+  for (auto _ : state) benchmark::DoNotOptimize(biomech::LabelFromReferencePose(s.model, s.points).ok);
+}
+BENCHMARK(BM_InitialLabeling)->Apply(bench::Configure);
+
+void BM_Scaling(benchmark::State& state) {
+  InitSetup s;
+  const biomech::InitialLabeling lab = biomech::LabelFromReferencePose(s.model, s.points);
+  Eigen::VectorXd z0 = Eigen::VectorXd::Zero(s.model.num_dofs);
+  z0.head<3>() = lab.translation;
+  int iterations = 0;
+  for (auto _ : state) {
+    const biomech::ScalingResult r = biomech::SolveScaling(
+        s.model, s.y, z0, Eigen::VectorXd::Constant(s.model.num_scale_factors, lab.scale));
+    iterations = r.iterations;
+    benchmark::DoNotOptimize(r.k.data());
+  }
+  state.counters["iterations"] = iterations;
+}
+BENCHMARK(BM_Scaling)->Apply(bench::Configure);
 
 }  // namespace
