@@ -34,7 +34,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
   pipeline::Tracker tracker(reference, options, calibrated);
   OfflineOutput out;
   v1::ProcessSummary& s = out.summary;
-  const int nz = reference.num_dofs, nm = reference.num_markers();
+  const int nz = reference.num_dofs;
   std::vector<Eigen::VectorXd> z, zd, zdd, T, feet;
   std::vector<double> label_us, ekf_us, id_us, pipe_us, init_us;
   double lost = 0, res2 = 0;
@@ -100,7 +100,6 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
   t["id"] = Timing(id_us);
   t["pipeline"] = Timing(pipe_us);
   t["init"] = Timing(init_us);
-  (void)nm;
   return out;
 }
 

@@ -45,7 +45,6 @@ KinematicsWorkspace::KinematicsWorkspace(const Model& model)
       v_WBo(model.num_bodies(), Eigen::Vector3d::Zero()),
       m(Eigen::VectorXd::Zero(3 * model.num_markers())),
       H(Eigen::MatrixXd::Zero(3 * model.num_markers(), model.num_dofs)) {
-  const int nb = model.num_bodies();
   for (int i = 0; i < model.num_markers(); ++i) {
     const int b = model.markers[i].body;
     // Path from the root down to b.
@@ -71,7 +70,6 @@ KinematicsWorkspace::KinematicsWorkspace(const Model& model)
         groups.push_back({i, path[ia], lever, FirstRotDof(A), NumRotDofs(A)});
     }
   }
-  (void)nb;
 }
 
 void CalcBodyPoses(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& z,

@@ -8,8 +8,7 @@
 
 namespace myolive::biomech {
 
-OnlineLabeler::OnlineLabeler(const Model& model, const KinematicsWorkspace& kin,
-                             const OnlineLabelingOptions& o)
+OnlineLabeler::OnlineLabeler(const Model& model, const OnlineLabelingOptions& o)
     : opt_(o), nm_(model.num_markers()), dofs_(nm_), Sinv_(nm_), log_det_(nm_),
       offset_(Eigen::Matrix3Xd::Zero(3, nm_)), age_(nm_, 1 << 20),
       parent_(nm_ + kMaxPoints), count_m_(nm_), count_p_(kMaxPoints), sol_(nm_),
@@ -26,7 +25,6 @@ OnlineLabeler::OnlineLabeler(const Model& model, const KinematicsWorkspace& kin,
       if (a >= 0) dofs_[i].push_back(j);
     }
   }
-  (void)kin;
 }
 
 void OnlineLabeler::Remember(const Eigen::Ref<const Eigen::VectorXd>& y,

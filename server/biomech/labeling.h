@@ -41,7 +41,7 @@ struct LabelingStats {
 
 class OnlineLabeler {
  public:
-  OnlineLabeler(const Model& model, const KinematicsWorkspace& kin, const OnlineLabelingOptions& o);
+  OnlineLabeler(const Model& model, const OnlineLabelingOptions& o);
   // kin: predicted markers and H at the predicted state; P_zz: position block of the filter's
   // predicted covariance; dP_zz: what the last prediction added to it (P_zz minus the previous
   // posterior): the uncertainty of a marker's innovation relative to its last one. Writes y
@@ -97,9 +97,8 @@ InitialLabeling LabelFromReferencePose(const Model& model,
                                        const Eigen::Ref<const Eigen::Matrix3Xd>& points,
                                        const InitialLabelingOptions& options = {});
 
-// The reference pose used as the template: every angle zero, soles on the floor (root height
-// such that the lowest marker of the feet is ~2 cm above the floor is not known: the root is
-// placed at the origin and the template is centred instead).
+// The template: the protocol's markers in the reference pose (every angle zero) with the root at
+// the origin; LabelFromReferencePose places and scales it on the cloud.
 Eigen::Matrix3Xd ReferencePoseMarkers(const Model& model);
 
 }  // namespace myolive::biomech

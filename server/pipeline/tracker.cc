@@ -26,11 +26,10 @@ Tracker::Tracker(const Model& reference, const TrackerOptions& options, const Mo
       index_of_point_(biomech::kMaxPoints) {
   ekf_ = std::make_unique<biomech::EkfK>(model_, opt_.ekf);
   kin_ = std::make_unique<biomech::KinematicsWorkspace>(model_);
-  labeler_ = std::make_unique<biomech::OnlineLabeler>(model_, *kin_, opt_.online);
+  labeler_ = std::make_unique<biomech::OnlineLabeler>(model_, opt_.online);
 }
 
-bool Tracker::Initialize(double t, const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool labeled) {
-  (void)t;
+bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool labeled) {
   const Model& templ = scaled_ ? model_ : reference_;
   const int nm = templ.num_markers(), np = static_cast<int>(pts.cols());
   double s = 1, yaw = 0;
@@ -150,7 +149,7 @@ const TrackResult& Tracker::Step(double t, const Eigen::Ref<const Eigen::Matrix3
     }
   }
   if (state_ == TrackState::kWaiting) {
-    if (np >= 4 && Initialize(t, pts, labeled)) {
+    if (np >= 4 && Initialize(pts, labeled)) {
       state_ = TrackState::kTracking;
       r.initialized = r.tracked = true;
       r.markers_used = 0;

@@ -77,7 +77,7 @@ class Tracker {
   int reboots() const { return reboots_; }
 
  private:
-  bool Initialize(double t, const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool labeled);
+  bool Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool labeled);
   void InverseDynamics(const std::vector<biomech::PlateSample>& plates);
 
   const biomech::Model& reference_;

@@ -59,7 +59,7 @@ BENCHMARK(BM_EkfCorrect)->Apply(bench::Configure);
 
 void BM_OnlineLabeling(benchmark::State& state) {
   Setup s;
-  biomech::OnlineLabeler labeler(s.model, s.kin, biomech::OnlineLabelingOptions());
+  biomech::OnlineLabeler labeler(s.model, biomech::OnlineLabelingOptions());
   std::vector<int> mop(s.points.cols());
   Eigen::VectorXd y(s.y.size());
   const int n = s.model.num_dofs;
@@ -75,7 +75,7 @@ BENCHMARK(BM_OnlineLabeling)->Apply(bench::Configure);
 // The whole per-frame filter step as the tracker runs it.
 void BM_TrackingStep(benchmark::State& state) {
   Setup s;
-  biomech::OnlineLabeler labeler(s.model, s.kin, biomech::OnlineLabelingOptions());
+  biomech::OnlineLabeler labeler(s.model, biomech::OnlineLabelingOptions());
   std::vector<int> mop(s.points.cols());
   Eigen::VectorXd y(s.y.size());
   const int n = s.model.num_dofs;

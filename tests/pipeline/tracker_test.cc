@@ -51,7 +51,9 @@ TEST_P(SixtySeconds, UnlabeledTrackingWithThePapersNoise) {
          LegFlexionRms(take, s));
   // Zero swaps holds without occlusion; with 10 % occlusion and ghosts a pair of close markers
   // (the elbow's epicondyles, a hand's metacarpal heads) can still swap: recorded, not yet zero.
-  if (c.occlusion == 0) EXPECT_EQ(s.swaps, 0);
+  if (c.occlusion == 0) {
+    EXPECT_EQ(s.swaps, 0);
+  }
   EXPECT_EQ(s.reboots, 0);
   EXPECT_GE(s.tracked, s.frames - 1);
   EXPECT_LT(s.ghosts_taken, s.frames / 500);
