@@ -96,10 +96,10 @@ void CalcFrameTruth(const biomech::Model& model, const Motion& motion, double t,
   out->feet = {};
   if (c.on_ground[0] || c.on_ground[1]) {
     // Whole-body centre of pressure on the floor z = 0 and free moment about z.
-    const double h = -O.z();
-    const double ax = (h * F.x() - M_P.y()) / F.z(), ay = (M_P.x() + h * F.y()) / F.z();
-    const Vector3d cop = O + Vector3d(ax, ay, h);
-    const double tau = M_P.z() - ax * F.y() + ay * F.x();
+    const biomech::CenterOfPressure whole =
+        biomech::CalcCenterOfPressure(F, M_P, O, Eigen::Matrix3d::Identity(), -O.z());
+    const Vector3d& cop = whole.point;
+    const double tau = whole.free_moment;
     // Each foot's share: force by weight, centre of pressure at its mid-foot point shifted by
     // the common δ that reproduces the whole-body moment, free moment by weight.
     Vector3d nominal[2], mean = Vector3d::Zero();

@@ -16,24 +16,30 @@ PlateFrame CalcPlateFrame(const ForcePlate& p) {
   return f;
 }
 
+CenterOfPressure CalcCenterOfPressure(const Eigen::Vector3d& F_W, const Eigen::Vector3d& M_WO,
+                                      const Eigen::Vector3d& O_W, const Eigen::Matrix3d& R_WP,
+                                      double h) {
+  // In plane axes: M = a × F + (0, 0, τ) with a = (a_x, a_y, h).
+  const Eigen::Vector3d F = R_WP.transpose() * F_W, M = R_WP.transpose() * M_WO;
+  const double ax = (h * F.x() - M.y()) / F.z();
+  const double ay = (M.x() + h * F.y()) / F.z();
+  return {O_W + R_WP * Eigen::Vector3d(ax, ay, h), M.z() - ax * F.y() + ay * F.x()};
+}
+
 PlateReading CalcPlateReading(const ForcePlate& plate, const PlateSample& s, double threshold) {
   const PlateFrame frame = CalcPlateFrame(plate);
   PlateReading r;
-  // In plate axes, about the origin O: M = a × F + (0, 0, τ) with a = (a_x, a_y, h) on the
-  // surface, h the surface's height above O along ẑ.
-  const Eigen::Vector3d F = frame.R_WP.transpose() * s.f_W;
-  const Eigen::Vector3d M = frame.R_WP.transpose() * s.n_WO;
-  const double h = (frame.center_W - plate.origin).dot(frame.R_WP.col(2));
-  r.normal_force = F.z();
-  r.loaded = F.z() > threshold;
+  r.normal_force = s.f_W.dot(frame.R_WP.col(2));
+  r.loaded = r.normal_force > threshold;
   if (!r.loaded) {
     r.cop_W = frame.center_W;
     return r;
   }
-  const double ax = (h * F.x() - M.y()) / F.z();
-  const double ay = (M.x() + h * F.y()) / F.z();
-  r.free_moment = M.z() - ax * F.y() + ay * F.x();
-  r.cop_W = plate.origin + frame.R_WP * Eigen::Vector3d(ax, ay, h);
+  // The surface lies h above the origin along ẑ.
+  const double h = (frame.center_W - plate.origin).dot(frame.R_WP.col(2));
+  const CenterOfPressure cop = CalcCenterOfPressure(s.f_W, s.n_WO, plate.origin, frame.R_WP, h);
+  r.cop_W = cop.point;
+  r.free_moment = cop.free_moment;
   return r;
 }
 

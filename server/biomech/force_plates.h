@@ -35,6 +35,17 @@ struct PlateReading {
   double free_moment = 0;   // about ẑ at the centre of pressure
 };
 
+// Centre of pressure of a wrench (force F and moment M about O, world axes) on the plane through
+// O + h·ẑ with normal ẑ = R.col(2): the point p of that plane with M = (p − O) × F + τ ẑ, and the
+// free moment τ. Requires F · ẑ ≠ 0.
+struct CenterOfPressure {
+  Eigen::Vector3d point;
+  double free_moment;
+};
+CenterOfPressure CalcCenterOfPressure(const Eigen::Vector3d& F_W, const Eigen::Vector3d& M_WO,
+                                      const Eigen::Vector3d& O_W, const Eigen::Matrix3d& R_WP,
+                                      double h);
+
 // Centre of pressure on the plate's surface, recomputed only above `threshold` newtons of
 // normal force (default 1.0 N, the paper's); otherwise the surface centre and zero.
 PlateReading CalcPlateReading(const ForcePlate& plate, const PlateSample& sample,

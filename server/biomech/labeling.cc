@@ -159,12 +159,8 @@ Eigen::Matrix3Xd ReferencePoseMarkers(const Model& model) {
   return Eigen::Map<const Eigen::Matrix3Xd>(kin.m.data(), 3, model.num_markers());
 }
 
-namespace {
-
-// Similarity transform (s, R, t) minimising Σ |s R a_i + t − b_i|² (Umeyama), rotation about z
-// only when `yaw_only`.
-void FitSimilarity(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b, bool yaw_only, double* s,
-                   Eigen::Matrix3d* R, Eigen::Vector3d* t) {
+void FitSimilarity(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b, bool yaw_only,
+                   double s_min, double s_max, double* s, Eigen::Matrix3d* R, Eigen::Vector3d* t) {
   const Eigen::Vector3d ca = a.rowwise().mean(), cb = b.rowwise().mean();
   const Eigen::Matrix3Xd A = a.colwise() - ca, B = b.colwise() - cb;
   if (yaw_only) {
@@ -182,11 +178,9 @@ void FitSimilarity(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b, bool ya
     *R = svd.matrixU() * D * svd.matrixV().transpose();
   }
   const double var = A.squaredNorm();
-  *s = var > 0 ? ((*R) * A).cwiseProduct(B).sum() / var : 1.0;
+  *s = std::clamp(var > 0 ? ((*R) * A).cwiseProduct(B).sum() / var : 1.0, s_min, s_max);
   *t = cb - *s * (*R) * ca;
 }
-
-}  // namespace
 
 InitialLabeling LabelFromReferencePose(const Model& model,
                                        const Eigen::Ref<const Eigen::Matrix3Xd>& points,
@@ -245,8 +239,7 @@ InitialLabeling LabelFromReferencePose(const Model& model,
       Eigen::Matrix3Xd a(3, k), b(3, k);
       for (int i = 0, c = 0; i < nm; ++i)
         if (nn[i] >= 0) a.col(c) = T.col(i), b.col(c) = points.col(nn[i]), ++c;
-      FitSimilarity(a, b, it < 4, &s, &R, &t);
-      s = std::clamp(s, 0.6, 1.6);
+      FitSimilarity(a, b, it < 4, 0.6, 1.6, &s, &R, &t);
     }
     const double sc = score(s, R, t, nullptr);
     if (sc < best_score) best_score = sc, best_s = s, best_R = R, best_t = t;

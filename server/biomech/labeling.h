@@ -97,6 +97,11 @@ InitialLabeling LabelFromReferencePose(const Model& model,
                                        const Eigen::Ref<const Eigen::Matrix3Xd>& points,
                                        const InitialLabelingOptions& options = {});
 
+// Similarity transform (s, R, t) minimising Σ |s R a_i + t − b_i|² (Umeyama; rotation about z
+// only when `yaw_only`), with s clamped to [s_min, s_max] before t is computed.
+void FitSimilarity(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b, bool yaw_only,
+                   double s_min, double s_max, double* s, Eigen::Matrix3d* R, Eigen::Vector3d* t);
+
 // The template: the protocol's markers in the reference pose (every angle zero) with the root at
 // the origin; LabelFromReferencePose places and scales it on the cloud.
 Eigen::Matrix3Xd ReferencePoseMarkers(const Model& model);

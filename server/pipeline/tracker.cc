@@ -44,17 +44,9 @@ bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool lab
     if (vis.size() < 4) return false;
     Eigen::Matrix3Xd a(3, vis.size()), b(3, vis.size());
     for (size_t c = 0; c < vis.size(); ++c) a.col(c) = T.col(vis[c]), b.col(c) = pts.col(vis[c]);
-    const Eigen::Vector3d ca = a.rowwise().mean(), cb = b.rowwise().mean();
-    double sxx = 0, sxy = 0;
-    for (int c = 0; c < a.cols(); ++c) {
-      const Eigen::Vector3d u = a.col(c) - ca, v = b.col(c) - cb;
-      sxx += u.x() * v.x() + u.y() * v.y(), sxy += u.x() * v.y() - u.y() * v.x();
-    }
-    yaw = std::atan2(sxy, sxx);
-    const Eigen::Matrix3d R = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-    const double var = (a.colwise() - ca).squaredNorm();
-    s = std::clamp(((R * (a.colwise() - ca)).cwiseProduct(b.colwise() - cb)).sum() / var, 0.6, 1.6);
-    translation = cb - s * R * ca;
+    Eigen::Matrix3d R;
+    biomech::FitSimilarity(a, b, /*yaw_only=*/true, 0.6, 1.6, &s, &R, &translation);
+    yaw = std::atan2(R(1, 0), R(0, 0));
   } else {
     const biomech::InitialLabeling lab = biomech::LabelFromReferencePose(templ, pts, opt_.initial);
     if (!lab.ok) return false;
