@@ -48,16 +48,11 @@ int RunInverseDynamics(const std::vector<std::string>& argv) {
                   {"axes", "myolive: x forward, y left, z up"}};
   double worst = 0;
   for (size_t f = 0; f < kin_in.time.size(); ++f) {
-    const Eigen::VectorXd z = kin_in.z.row(f), zd = kin_in.zd.row(f), zdd = kin_in.zdd.row(f);
-    biomech::CalcBodyPoses(model, z, &kin);
-    biomech::CalcBodyVelocities(model, zd, &kin);
-    for (auto& w : dyn.external) w = biomech::BodyWrench();
-    if (!forces.time.empty()) {
-      forces.At(kin_in.time[f], &samples);
-      biomech::AssignPlatesToFeet(model, kin, samples.data(), static_cast<int>(samples.size()),
-                                  1.0, &assignment, &dyn.external);
-    }
-    biomech::SolveInverseDynamics(model, kin, zd, zdd, &dyn);
+    if (!forces.time.empty()) forces.At(kin_in.time[f], &samples);
+    biomech::SolveInverseDynamicsWithPlates(
+        model, kin_in.z.row(f).transpose(), kin_in.zd.row(f).transpose(),
+        kin_in.zdd.row(f).transpose(), samples.data(),
+        forces.time.empty() ? 0 : static_cast<int>(samples.size()), &kin, &dyn, &assignment);
     out.data.row(f) = dyn.T;
     worst = std::max(worst, dyn.T.head<3>().norm());
   }

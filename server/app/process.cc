@@ -91,14 +91,11 @@ void ApplyReference(const biomech::Model& model, const std::vector<InputFrame>& 
   size_t f = 0;
   for (int i = 0; i < n; ++i) {
     while (f < frames.size() && frames[f].time < out->time[i]) ++f;
-    biomech::CalcBodyPoses(model, out->z.row(i).transpose(), &kin);
-    biomech::CalcBodyVelocities(model, out->zd.row(i).transpose(), &kin);
-    for (auto& w : dyn.external) w = biomech::BodyWrench();
-    if (f < frames.size() && frames[f].plates.size() == model.force_plates.size())
-      biomech::AssignPlatesToFeet(model, kin, frames[f].plates.data(),
-                                  static_cast<int>(frames[f].plates.size()), 1.0, &a, &dyn.external);
-    biomech::SolveInverseDynamics(model, kin, out->zd.row(i).transpose(), out->zdd.row(i).transpose(),
-                                  &dyn);
+    const bool plates = f < frames.size();
+    biomech::SolveInverseDynamicsWithPlates(
+        model, out->z.row(i).transpose(), out->zd.row(i).transpose(), out->zdd.row(i).transpose(),
+        plates ? frames[f].plates.data() : nullptr,
+        plates ? static_cast<int>(frames[f].plates.size()) : 0, &kin, &dyn, &a);
     out->T.row(i) = dyn.T;
   }
 }

@@ -86,4 +86,18 @@ void AssignPlatesToFeet(const Model& model, const KinematicsWorkspace& kin,
   }
 }
 
+void SolveInverseDynamicsWithPlates(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& z,
+                                    const Eigen::Ref<const Eigen::VectorXd>& zdot,
+                                    const Eigen::Ref<const Eigen::VectorXd>& zddot,
+                                    const PlateSample* samples, int num_samples,
+                                    KinematicsWorkspace* kin, DynamicsWorkspace* dyn,
+                                    PlateAssignment* assignment, double threshold) {
+  CalcBodyPoses(model, z, kin);
+  CalcBodyVelocities(model, zdot, kin);
+  for (BodyWrench& w : dyn->external) w = BodyWrench();
+  if (num_samples > 0 && num_samples == static_cast<int>(model.force_plates.size()))
+    AssignPlatesToFeet(model, *kin, samples, num_samples, threshold, assignment, &dyn->external);
+  SolveInverseDynamics(model, *kin, zdot, zddot, dyn);
+}
+
 }  // namespace myolive::biomech

@@ -67,6 +67,16 @@ void AssignPlatesToFeet(const Model& model, const KinematicsWorkspace& kin,
                         const PlateSample* samples, int num_samples, double threshold,
                         PlateAssignment* assignment, std::vector<BodyWrench>* external);
 
+// One frame of inverse dynamics with measured plates: poses and velocities at (z, ż) into kin,
+// the ground reactions cleared, the plates assigned to the feet (samples: one per model plate;
+// num_samples 0: no plate data), then T into dyn->T. Does not allocate.
+void SolveInverseDynamicsWithPlates(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& z,
+                                    const Eigen::Ref<const Eigen::VectorXd>& zdot,
+                                    const Eigen::Ref<const Eigen::VectorXd>& zddot,
+                                    const PlateSample* samples, int num_samples,
+                                    KinematicsWorkspace* kin, DynamicsWorkspace* dyn,
+                                    PlateAssignment* assignment, double threshold = 1.0);
+
 // World position of a body's centre of gravity.
 inline Eigen::Vector3d CenterOfGravity(const Model& model, const KinematicsWorkspace& kin, int b) {
   return kin.p_WB[b] + kin.R_WB[b] * model.bodies[b].p_BCm;

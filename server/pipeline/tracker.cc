@@ -94,12 +94,9 @@ bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool lab
 }
 
 void Tracker::InverseDynamics(const std::vector<biomech::PlateSample>& plates) {
-  biomech::CalcBodyPoses(model_, ekf_->z(), kin_.get());
-  biomech::CalcBodyVelocities(model_, ekf_->zd(), kin_.get());
-  if (!plates.empty() && plates.size() == model_.force_plates.size())
-    biomech::AssignPlatesToFeet(model_, *kin_, plates.data(), static_cast<int>(plates.size()), 1.0,
-                                &assignment_, &dyn_.external);
-  biomech::SolveInverseDynamics(model_, *kin_, ekf_->zd(), ekf_->zdd(), &dyn_);
+  biomech::SolveInverseDynamicsWithPlates(model_, ekf_->z(), ekf_->zd(), ekf_->zdd(),
+                                          plates.data(), static_cast<int>(plates.size()),
+                                          kin_.get(), &dyn_, &assignment_);
 }
 
 const TrackResult& Tracker::Step(double t, const Eigen::Ref<const Eigen::Matrix3Xd>& in,
