@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <random>
 
+#include "server/biomech/kinematics.h"
 #include "server/biomech/model.h"
 #include "server/models/model_loader.h"
 
@@ -36,6 +37,20 @@ inline Eigen::VectorXd RandomPose(const biomech::Model& model, std::mt19937& rng
     }
   }
   return z;
+}
+
+// Kinetic plus potential energy from the poses and velocities in kin (the power-balance tests).
+inline double MechanicalEnergy(const biomech::Model& m, const biomech::KinematicsWorkspace& k) {
+  double E = 0;
+  for (int b = 0; b < m.num_bodies(); ++b) {
+    const biomech::Body& B = m.bodies[b];
+    const Eigen::Vector3d rG = k.R_WB[b] * B.p_BCm;
+    const Eigen::Vector3d vG = k.v_WBo[b] + k.w_WB[b].cross(rG);
+    const Eigen::Matrix3d I = k.R_WB[b] * B.I_Bcm * k.R_WB[b].transpose();
+    E += 0.5 * B.mass * vG.squaredNorm() + 0.5 * k.w_WB[b].dot(I * k.w_WB[b]) -
+         B.mass * m.gravity.dot(k.p_WB[b] + rG);
+  }
+  return E;
 }
 
 }  // namespace myolive::testing

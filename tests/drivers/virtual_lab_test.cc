@@ -164,16 +164,7 @@ TEST(VirtualLab, PowerBalance) {
     FrameTruth ft;
     auto energy = [&](double t) {
       CalcFrameTruth(model, *motion, t, &kin, &dyn, &ft);
-      double E = 0;
-      for (int b = 0; b < model.num_bodies(); ++b) {
-        const biomech::Body& B = model.bodies[b];
-        const Vector3d rG = kin.R_WB[b] * B.p_BCm;
-        const Vector3d vG = kin.v_WBo[b] + kin.w_WB[b].cross(rG);
-        const Eigen::Matrix3d I = kin.R_WB[b] * B.I_Bcm * kin.R_WB[b].transpose();
-        E += 0.5 * B.mass * vG.squaredNorm() + 0.5 * kin.w_WB[b].dot(I * kin.w_WB[b]) -
-             B.mass * model.gravity.dot(kin.p_WB[b] + rG);
-      }
-      return E;
+      return testing::MechanicalEnergy(model, kin);
     };
     for (double t = 1.7; t < 6; t += 0.37) {
       CalcFrameTruth(model, *motion, t, &kin, &dyn, &ft);
