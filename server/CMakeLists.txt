@@ -44,3 +44,5 @@ add_executable(myolive app/main.cc app/model_info.cc app/synth.cc app/id.cc app/
                app/offline.cc app/process.cc app/bench.cc app/serve.cc)
 target_link_libraries(myolive PRIVATE myolive_models myolive_drivers myolive_pipeline myolive_api
                       myolive_warnings)
+# Where `serve` finds the built web client unless --web-root says otherwise.
+target_compile_definitions(myolive PRIVATE MYOLIVE_WEB_DIST="${PROJECT_SOURCE_DIR}/web/dist")

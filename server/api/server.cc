@@ -6,7 +6,10 @@
 #include <boost/beast.hpp>
 #include <boost/beast/websocket.hpp>
 #include <deque>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <sstream>
 #include <mutex>
 #include <set>
 #include <thread>
@@ -73,6 +76,44 @@ REST: <a href="/api/v1/status">/api/v1/status</a>, <a href="/api/v1/model">/api/
 setInterval(()=>fetch('/api/v1/status').then(r=>r.json()).then(j=>{
 document.getElementById('s').textContent=JSON.stringify(j,null,1)}),1000);</script>
 </body></html>)";
+
+std::string ContentType(const std::filesystem::path& p) {
+  static const std::pair<const char*, const char*> kTypes[] = {
+      {".html", "text/html; charset=utf-8"}, {".js", "text/javascript; charset=utf-8"},
+      {".css", "text/css; charset=utf-8"},   {".json", "application/json"},
+      {".svg", "image/svg+xml"},             {".png", "image/png"},
+      {".wasm", "application/wasm"},         {".ico", "image/x-icon"},
+      {".woff2", "font/woff2"},              {".map", "application/json"}};
+  const std::string ext = p.extension().string();
+  for (const auto& [e, t] : kTypes)
+    if (ext == e) return t;
+  return "application/octet-stream";
+}
+
+// A file of the web client, or nullopt. `path` is already free of ".." and backslashes.
+std::optional<http::response<http::string_body>> StaticFile(const http::request<http::string_body>& req,
+                                                            const std::string& root, const std::string& path) {
+  if (root.empty()) return std::nullopt;
+  namespace fs = std::filesystem;
+  fs::path file = fs::path(root) / (path == "/" ? "index.html" : path.substr(1));
+  std::error_code ec;
+  // Client-side routes (/review/...) get the page; assets must exist.
+  if (!fs::is_regular_file(file, ec) && path.rfind("/assets/", 0) != 0) file = fs::path(root) / "index.html";
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::ostringstream body;
+  body << in.rdbuf();
+  http::response<http::string_body> res{http::status::ok, req.version()};
+  res.set(http::field::content_type, ContentType(file));
+  // Vite names assets by content hash: cache them for good, the page never.
+  res.set(http::field::cache_control,
+          path.rfind("/assets/", 0) == 0 ? "public, max-age=31536000, immutable" : "no-cache");
+  res.set("X-Content-Type-Options", "nosniff");
+  res.keep_alive(req.keep_alive());
+  res.body() = body.str();
+  res.prepare_payload();
+  return res;
+}
 
 }  // namespace
 
@@ -235,7 +276,10 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     const std::string path = target.substr(0, target.find('?'));
     pipeline::Runtime& rt = *state_->runtime;
     if (req.method() == http::verb::get) {
-      if (path == "/" || path == "/index.html") return Ok(req, "text/html; charset=utf-8", kIndex);
+      if (path.rfind("/api/", 0) != 0) {
+        if (auto file = StaticFile(req, state_->options.web_root, path)) return std::move(*file);
+        if (path == "/" || path == "/index.html") return Ok(req, "text/html; charset=utf-8", kIndex);
+      }
       if (path == "/api/v1/status") {
         v1::Status s = rt.status();
         {

@@ -21,6 +21,9 @@ struct ServerOptions {
   // A client whose socket takes no data for this long (it stopped reading) is disconnected.
   std::chrono::milliseconds write_stall_limit{5000};
   int socket_send_buffer = 0;  // bytes per client socket; 0: the system's default
+  // The built web client (web/dist): served at / with index.html for unknown non-API paths.
+  // Empty or without index.html: a small built-in page instead.
+  std::string web_root;
 };
 
 class Server {

@@ -41,7 +41,8 @@ namespace {
 constexpr const char* kUsage = R"(usage: myolive <command> [options]
 
 commands:
-  serve --demo [--port N] [--bind 127.0.0.1]  the server on a virtual-lab subject (loopback,
+  serve --demo [--port N] [--bind 127.0.0.1] [--web-root DIR]
+                                             the server on a virtual-lab subject (loopback,
                                              no login): WebSocket /ws/live, REST /api/v1
   model info [FILE] [--protocol NAME|FILE]   JSON summary of a model file (default: the
                                              built-in full-body model) with a protocol

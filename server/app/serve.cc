@@ -1,5 +1,6 @@
 // `myolive serve [--demo] [--port N] [--bind ADDRESS]`
 #include <csignal>
+#include <filesystem>
 #include <iostream>
 #include <thread>
 
@@ -16,7 +17,7 @@ extern "C" void OnSignal(int) { g_stop = true; }
 }  // namespace
 
 int RunServe(const std::vector<std::string>& argv) {
-  const Args a(argv, {"--port", "--bind", "--config", "--db"}, {"--demo"});
+  const Args a(argv, {"--port", "--bind", "--config", "--db", "--web-root"}, {"--demo"});
   if (!a.positional.empty()) throw UsageError("unexpected argument '" + a.positional[0] + "'");
   if (!a.has("--demo"))
     throw UsageError("only `serve --demo` exists so far (real sources and --config come with the "
@@ -27,6 +28,12 @@ int RunServe(const std::vector<std::string>& argv) {
   if (so.bind != "127.0.0.1" && so.bind != "::1" && so.bind != "localhost")
     throw UsageError("--demo serves without login, so only on the loopback address");
   if (so.bind == "localhost") so.bind = "127.0.0.1";
+  so.web_root = a.get("--web-root", MYOLIVE_WEB_DIST);
+  if (!std::filesystem::is_regular_file(std::filesystem::path(so.web_root) / "index.html")) {
+    std::cerr << "serve: no web client at " << so.web_root
+              << " (build it with deploy/build.sh); serving a minimal page\n";
+    so.web_root.clear();
+  }
   const biomech::Model reference = models::BuildModel(models::DefaultModelSpec());
   std::cerr << "serve: generating the demo's virtual-lab takes…\n";
   pipeline::TrackerOptions to;
