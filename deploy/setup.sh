@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev                      # all linear algebra
   libprotobuf-dev protobuf-compiler  # schema: model files, config, wire frames, REST JSON
   libboost-dev                       # Boost.Beast/Asio 1.74: HTTP and WebSocket server
+  libpugixml-dev                     # XML: importing OpenSim .osim muscle data
 )
 test_packages=(
   libgtest-dev libgmock-dev          # unit and integration tests

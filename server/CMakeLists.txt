@@ -10,7 +10,9 @@ add_library(myolive_biomech STATIC
   biomech/ekf_k.cc
   biomech/assignment.cc
   biomech/labeling.cc
-  biomech/scaling.cc)
+  biomech/scaling.cc
+  biomech/muscles.cc
+  biomech/static_optimization.cc)
 target_include_directories(myolive_biomech PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(myolive_biomech PUBLIC Eigen3::Eigen PRIVATE myolive_warnings)
 
@@ -22,9 +24,18 @@ add_custom_command(
   COMMAND ${CMAKE_COMMAND} -DIN=${DEFAULT_MODEL_JSON} -DOUT=${DEFAULT_MODEL_CC}
           -DSYMBOL=kDefaultModelJson -P ${PROJECT_SOURCE_DIR}/server/models/embed.cmake
   DEPENDS ${DEFAULT_MODEL_JSON} ${PROJECT_SOURCE_DIR}/server/models/embed.cmake)
-add_library(myolive_models STATIC models/model_loader.cc ${DEFAULT_MODEL_CC})
+set(DEFAULT_MUSCLES_JSON ${CMAKE_CURRENT_SOURCE_DIR}/models/gait2392_muscles.json)
+set(DEFAULT_MUSCLES_CC ${CMAKE_CURRENT_BINARY_DIR}/default_muscles_json.cc)
+add_custom_command(
+  OUTPUT ${DEFAULT_MUSCLES_CC}
+  COMMAND ${CMAKE_COMMAND} -DIN=${DEFAULT_MUSCLES_JSON} -DOUT=${DEFAULT_MUSCLES_CC}
+          -DSYMBOL=kDefaultMusclesJson -P ${PROJECT_SOURCE_DIR}/server/models/embed.cmake
+  DEPENDS ${DEFAULT_MUSCLES_JSON} ${PROJECT_SOURCE_DIR}/server/models/embed.cmake)
+find_package(pugixml REQUIRED)
+add_library(myolive_models STATIC models/model_loader.cc models/osim_import.cc
+            ${DEFAULT_MODEL_CC} ${DEFAULT_MUSCLES_CC})
 target_link_libraries(myolive_models PUBLIC myolive_biomech myolive_proto
-                      PRIVATE myolive_warnings)
+                      PRIVATE pugixml::pugixml myolive_warnings)
 
 # app: the command-line entry point.
 
@@ -41,7 +52,7 @@ add_library(myolive_api STATIC api/server.cc)
 target_link_libraries(myolive_api PUBLIC myolive_pipeline Boost::boost PRIVATE myolive_warnings)
 
 add_executable(myolive app/main.cc app/model_info.cc app/synth.cc app/id.cc app/subject_file.cc
-               app/offline.cc app/process.cc app/bench.cc app/serve.cc)
+               app/offline.cc app/process.cc app/bench.cc app/serve.cc app/import_osim.cc)
 target_link_libraries(myolive PRIVATE myolive_models myolive_drivers myolive_pipeline myolive_api
                       myolive_warnings)
 # Where `serve` finds the built web client unless --web-root says otherwise.

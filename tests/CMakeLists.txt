@@ -22,6 +22,8 @@ add_executable(biomech_tests
   biomech/dynamics_test.cc
   biomech/ekf_k_test.cc
   biomech/labeling_test.cc
+  biomech/muscles_test.cc
+  biomech/static_optimization_test.cc
   alloc_counter.cc)
 target_link_libraries(biomech_tests PRIVATE myolive_models simbody_tree GTest::gtest_main
                       myolive_warnings)

@@ -5,6 +5,7 @@
 
 #include "server/app/cli.h"
 #include "server/models/model_loader.h"
+#include "server/models/osim_import.h"
 #include "storage/opensim_files.h"
 
 namespace myolive::app {
@@ -58,6 +59,9 @@ commands:
           [--filter ekf-k|reference] [--unlabeled] [--subject FILE] [--up y|z] --out DIR
                                              the causal pipeline over a recording:
                                              kinematics.mot, torques.sto, grf.sto, summary.json
+  import-osim FILE.osim --out FILE.json [--model FILE]
+                                             muscle paths of an OpenSim model (Gait2392) mapped
+                                             onto our skeleton (myolive.v1.MuscleSet)
   bench [--json] [--duration S]              per-stage timings (median, p99) on a standard
                                              virtual-lab take
 )";
@@ -78,6 +82,7 @@ int main(int argc, char** argv) {
     if (cmd == "synth") return app::RunSynth({args.begin() + 1, args.end()});
     if (cmd == "id") return app::RunInverseDynamics({args.begin() + 1, args.end()});
     if (cmd == "process") return app::RunProcess({args.begin() + 1, args.end()});
+    if (cmd == "import-osim") return app::RunImportOsim({args.begin() + 1, args.end()});
     if (cmd == "bench") return app::RunBench({args.begin() + 1, args.end()});
     if (cmd == "serve") return app::RunServe({args.begin() + 1, args.end()});
     throw app::UsageError("unknown command '" + cmd + "'");
@@ -86,6 +91,9 @@ int main(int argc, char** argv) {
     return 2;
   } catch (const files::FormatError& e) {
     std::cerr << "myolive: file error: " << e.what() << "\n";
+    return 1;
+  } catch (const models::ImportError& e) {
+    std::cerr << "myolive: import error: " << e.what() << "\n";
     return 1;
   } catch (const models::ModelError& e) {
     std::cerr << "myolive: model error: " << e.what() << "\n";

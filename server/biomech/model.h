@@ -84,11 +84,46 @@ struct ForcePlate {
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // moments are measured about it, lab frame
 };
 
+// A cubic spline y(x) through knots, with OpenSim's SimmSpline end conditions (the spline's
+// third derivative on the first and last interval equals that of the cubic through the first and
+// last four knots; three knots: a parabola; two: a line). Linear beyond the knots.
+struct CubicSpline {
+  std::vector<double> x, a, b, c, d;  // on [x_i, x_i+1]: a + b t + c t² + d t³, t = x − x_i
+  double Value(double at) const;
+  double Derivative(double at) const;
+};
+// Throws std::invalid_argument unless x is strictly increasing, the sizes match and ≥ 1 knot.
+CubicSpline MakeCubicSpline(const std::vector<double>& x, const std::vector<double>& y);
+
+// A point of a muscle path. Fixed, conditional (in the path only while the flexion angle θ of
+// the proximal joint of `joint_body` is within [range_min, range_max]) or moving (its location
+// follows splines of θ). θ: the rotation of the child relative to its parent about the parent's
+// −y axis (MuscleFlexionAngle).
+struct MusclePoint {
+  int body = -1;
+  Eigen::Vector3d p_B_ref = Eigen::Vector3d::Zero(), p_B = Eigen::Vector3d::Zero();
+  Eigen::Vector3d scale = Eigen::Vector3d::Ones();  // the body's factors (moving points)
+  int joint_body = -1;  // -1: a fixed point
+  bool conditional = false;
+  double range_min = 0, range_max = 0;
+  bool moving = false;
+  std::array<CubicSpline, 3> spline;  // unscaled x, y, z of θ (moving points)
+};
+
+struct Muscle {
+  std::string name;
+  double max_force = 0;  // F⁰, N
+  int first_point = 0, num_points = 0;  // into Model::muscle_points
+};
+
 struct Model {
   std::string name, version, protocol;
   std::vector<Body> bodies;  // parents before children
   std::vector<Marker> markers;
   std::vector<ForcePlate> force_plates;
+  std::vector<Muscle> muscles;
+  std::vector<MusclePoint> muscle_points;
+  std::vector<int> actuated_efforts;  // indices into T the muscles must supply
   std::vector<int> feet;  // bodies receiving the plates' ground reactions
   std::vector<std::string> dof_names;
   std::vector<int> dof_body;  // body owning each coordinate
@@ -98,6 +133,7 @@ struct Model {
   Eigen::Vector3d gravity{0, 0, -9.81};
 
   int num_markers() const { return static_cast<int>(markers.size()); }
+  int num_muscles() const { return static_cast<int>(muscles.size()); }
   int num_bodies() const { return static_cast<int>(bodies.size()); }
   const Body& body(BodyIndex b) const { return bodies[b.value]; }
   const Marker& marker(MarkerIndex m) const { return markers[m.value]; }
@@ -111,8 +147,9 @@ double ScaleValue(const ScaleAxis& a, const Eigen::VectorXd& k);
 // diag(k_x, k_y, k_z) of body b as a vector.
 Eigen::Vector3d BodyScale(const Body& b, const Eigen::VectorXd& k);
 
-// Scales joint locations and marker locations from their reference values (section 2.2.3):
-// p_PJ = diag(k_P) p_PJ_ref with the parent's factors, p_BM = diag(k_B) p_BM_ref.
+// Scales joint, marker and muscle-point locations from their reference values (section 2.2.3):
+// p_PJ = diag(k_P) p_PJ_ref with the parent's factors, p_BM = diag(k_B) p_BM_ref (muscle points
+// alike, section 2.4).
 // Requires k.size() == num_scale_factors. Does not allocate.
 void ApplyScaleFactors(const Eigen::VectorXd& k, Model* model);
 

@@ -1,6 +1,7 @@
 #include "server/models/model_loader.h"
 
 #include "server/biomech/body_parameters.h"
+#include "server/biomech/dynamics.h"
 
 #include <google/protobuf/util/json_util.h>
 
@@ -15,7 +16,8 @@
 
 namespace myolive::models {
 
-extern const char kDefaultModelJson[];  // generated from fullbody18.json
+extern const char kDefaultModelJson[];    // generated from fullbody18.json
+extern const char kDefaultMusclesJson[];  // generated from gait2392_muscles.json
 
 namespace {
 
@@ -271,6 +273,109 @@ std::vector<biomech::Marker> BuildMarkers(const biomech::Model& model,
   return out;
 }
 
+std::vector<double> Values(const RepeatedField<double>& f, const std::string& where, double max_abs) {
+  std::vector<double> v(f.begin(), f.end());
+  for (size_t i = 0; i < v.size(); ++i) CheckFinite(where + "[" + std::to_string(i) + "]", v[i], max_abs);
+  return v;
+}
+
+biomech::CubicSpline BuildSpline(const v1::Spline& s, const std::string& where) {
+  if (s.knots_size() == 0) Fail(where, "a moving point needs splines for x, y and z");
+  if (s.knots_size() != s.values_size())
+    Fail(where, std::to_string(s.knots_size()) + " knots but " + std::to_string(s.values_size()) +
+                    " values");
+  try {
+    return biomech::MakeCubicSpline(Values(s.knots(), where + ".knots", 100.0),
+                                    Values(s.values(), where + ".values", kMaxLength));
+  } catch (const std::invalid_argument& e) {
+    Fail(where, e.what());
+  }
+}
+
+// Muscles, their path points and the actuated efforts; every muscle may cross only spherical
+// and revolute joints (muscles.h).
+void BuildMuscles(const v1::ModelSpec& spec, biomech::Model* model) {
+  std::set<std::string> names;
+  for (int i = 0; i < spec.muscles_size(); ++i) {
+    const v1::Muscle& mu = spec.muscles(i);
+    std::string where = "muscles[" + std::to_string(i) + "]";
+    CheckName(where + ".name", mu.name());
+    where += " " + Quoted(mu.name());
+    if (!names.insert(mu.name()).second) Fail(where, "duplicate muscle name");
+    CheckFinite(where + ".max_isometric_force", mu.max_isometric_force(), 1e6);
+    if (mu.max_isometric_force() <= 0) Fail(where + ".max_isometric_force", "must be positive");
+    if (mu.path_size() < 2) Fail(where + ".path", "needs at least 2 points");
+    biomech::Muscle M{mu.name(), mu.max_isometric_force(),
+                      static_cast<int>(model->muscle_points.size()), mu.path_size()};
+    int fixed = 0, prev_body = -1;
+    for (int p = 0; p < mu.path_size(); ++p) {
+      const v1::PathPoint& pp = mu.path(p);
+      const std::string w = where + ".path[" + std::to_string(p) + "]";
+      biomech::MusclePoint P;
+      P.body = model->FindBody(pp.body()).value;
+      if (P.body < 0) Fail(w + ".body", "unknown body " + Quoted(pp.body()));
+      const bool moving = pp.has_x() || pp.has_y() || pp.has_z();
+      P.conditional = pp.range_size() != 0;
+      if (moving || P.conditional) {
+        P.joint_body = -1;
+        for (int b = 0; b < model->num_bodies(); ++b)
+          if (model->bodies[b].joint_name == pp.joint()) P.joint_body = b;
+        if (P.joint_body < 0) Fail(w + ".joint", "unknown joint " + Quoted(pp.joint()));
+        if (model->bodies[P.joint_body].joint != JointType::kSpherical)
+          Fail(w + ".joint", "the flexion angle is defined for spherical joints only");
+      } else if (!pp.joint().empty()) {
+        Fail(w + ".joint", "only conditional (range) and moving (x, y, z) points name a joint");
+      }
+      if (P.conditional) {
+        if (pp.range_size() != 2) Fail(w + ".range", "expected [min, max] in rad");
+        P.range_min = pp.range(0), P.range_max = pp.range(1);
+        CheckFinite(w + ".range[0]", P.range_min, 100), CheckFinite(w + ".range[1]", P.range_max, 100);
+        if (P.range_min > P.range_max) Fail(w + ".range", "min exceeds max");
+      }
+      if (moving) {
+        if (P.conditional) Fail(w, "a point is either conditional or moving, not both");
+        if (pp.location_size() != 0) Fail(w + ".location", "a moving point has splines instead");
+        P.moving = true;
+        P.spline = {BuildSpline(pp.x(), w + ".x"), BuildSpline(pp.y(), w + ".y"),
+                    BuildSpline(pp.z(), w + ".z")};
+      } else {
+        P.p_B_ref = P.p_B = Vec3(w + ".location", pp.location());
+      }
+      if (!P.conditional) ++fixed;
+      // The joints between consecutive points must be spherical or revolute.
+      if (prev_body >= 0) {
+        int a = prev_body, b = P.body;
+        auto depth = [&](int x) { int d = 0; for (; model->bodies[x].parent >= 0; x = model->bodies[x].parent) ++d; return d; };
+        while (a != b) {
+          int& c = depth(a) >= depth(b) ? a : b;
+          const JointType t = model->bodies[c].joint;
+          if (t != JointType::kSpherical && t != JointType::kRevolute)
+            Fail(w, "the path crosses joint " + Quoted(model->bodies[c].joint_name) +
+                        ", which is neither spherical nor revolute");
+          c = model->bodies[c].parent;
+        }
+      }
+      prev_body = P.body;
+      model->muscle_points.push_back(std::move(P));
+    }
+    if (fixed < 2) Fail(where + ".path", "needs at least 2 points that are always active");
+    model->muscles.push_back(std::move(M));
+  }
+  const std::vector<std::string> efforts = biomech::EffortNames(*model);
+  std::set<int> seen;
+  for (int i = 0; i < spec.actuated_efforts_size(); ++i) {
+    const std::string w = "actuated_efforts[" + std::to_string(i) + "]";
+    const auto it = std::find(efforts.begin(), efforts.end(), spec.actuated_efforts(i));
+    if (it == efforts.end()) Fail(w, "no effort named " + Quoted(spec.actuated_efforts(i)));
+    const int k = static_cast<int>(it - efforts.begin());
+    if (model->bodies[model->dof_body[k]].parent < 0) Fail(w, "the root's residual is not actuated");
+    if (!seen.insert(k).second) Fail(w, "duplicate");
+    model->actuated_efforts.push_back(k);
+  }
+  if (!model->muscles.empty() && model->actuated_efforts.empty())
+    Fail("actuated_efforts", "a model with muscles must name the efforts they supply");
+}
+
 // Builds everything but the markers.
 biomech::Model BuildSkeleton(const v1::ModelSpec& spec) {
   biomech::Model model;
@@ -315,20 +420,7 @@ biomech::Model BuildSkeleton(const v1::ModelSpec& spec) {
     if (b < 0) Fail("feet[" + std::to_string(i) + "]", "unknown body " + Quoted(spec.feet(i)));
     model.feet.push_back(b);
   }
-  for (int i = 0; i < spec.muscles_size(); ++i) {
-    const v1::Muscle& mu = spec.muscles(i);
-    const std::string where = "muscles[" + std::to_string(i) + "]";
-    CheckName(where + ".name", mu.name());
-    CheckFinite(where + ".max_isometric_force", mu.max_isometric_force(), 1e6);
-    if (mu.max_isometric_force() <= 0) Fail(where + ".max_isometric_force", "must be positive");
-    if (mu.path_size() < 2) Fail(where + ".path", "needs at least 2 points");
-    for (int p = 0; p < mu.path_size(); ++p) {
-      const std::string w = where + ".path[" + std::to_string(p) + "]";
-      if (model.FindBody(mu.path(p).body()).value < 0)
-        Fail(w + ".body", "unknown body " + Quoted(mu.path(p).body()));
-      Vec3(w + ".location", mu.path(p).location());
-    }
-  }
+  BuildMuscles(spec, &model);
   model.k = Eigen::VectorXd::Ones(model.num_scale_factors);
   return model;
 }
@@ -382,8 +474,17 @@ v1::ModelSpec LoadModelSpecFile(const std::string& path) {
 }
 
 const v1::ModelSpec& DefaultModelSpec() {
-  static const v1::ModelSpec spec = ParseModelSpecJson(kDefaultModelJson, "<default model>");
+  static const v1::ModelSpec spec = [] {
+    v1::ModelSpec s = ParseModelSpecJson(kDefaultModelJson, "<default model>");
+    const v1::MuscleSet muscles = ParseMuscleSetJson(kDefaultMusclesJson, "<default muscles>");
+    for (const auto& m : muscles.muscles()) *s.add_muscles() = m;
+    return s;
+  }();
   return spec;
+}
+
+v1::MuscleSet ParseMuscleSetJson(std::string_view json, std::string_view source) {
+  return ParseJson<v1::MuscleSet>(json, source, "muscle set (myolive.v1.MuscleSet JSON)");
 }
 
 void ValidateModelSpec(const v1::ModelSpec& spec) {

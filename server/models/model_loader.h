@@ -22,7 +22,9 @@ v1::ModelSpec LoadModelSpecFile(const std::string& path);
 v1::MarkerProtocol ParseProtocolJson(std::string_view json, std::string_view source);
 
 // The default full-body model shipped with the server (server/models/fullbody18.json).
+// The built-in model: fullbody18.json with the muscles of gait2392_muscles.json.
 const v1::ModelSpec& DefaultModelSpec();
+v1::MuscleSet ParseMuscleSetJson(std::string_view json, std::string_view source);
 
 // Checks the whole spec (bodies, protocols, plates, muscles) and throws ModelError on the first
 // defect found.

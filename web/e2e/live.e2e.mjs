@@ -1,0 +1,326 @@
+// End-to-end: the built client (web/dist) served by `myolive serve --demo`, driven in headless
+// Debian Chromium with software GL (SwiftShader) through playwright-core.
+// Checks: connection and ≥ 90 frames/s received in the page; a non-blank 3-D view with skeleton
+// colours where the body is (muscle colours too, when the server streams muscles); switching a
+// plot variable; the gauge's band colours; the Reinitialize command; a reviewer sees no operator
+// controls; tablet viewports; decode+apply time per frame and render fps. Screenshots and a
+// results.json go to build/web-e2e/.
+//
+// Environment: MYOLIVE_BIN (default build/bin/myolive), CHROMIUM (default /usr/bin/chromium),
+// E2E_MIN_RENDER_FPS (50), E2E_MAX_DECODE_APPLY_MS (2), E2E_MIN_FRAME_RATE (90).
+import { spawn } from "node:child_process";
+import { existsSync, mkdirSync, writeFileSync } from "node:fs";
+import { dirname, join, resolve } from "node:path";
+import { fileURLToPath } from "node:url";
+import { chromium } from "playwright-core";
+
+const web = resolve(dirname(fileURLToPath(import.meta.url)), "..");
+const repo = resolve(web, "..");
+const bin = process.env.MYOLIVE_BIN ?? join(repo, "build", "bin", "myolive");
+const browserPath = process.env.CHROMIUM ?? "/usr/bin/chromium";
+const outDir = join(repo, "build", "web-e2e");
+const MIN_RENDER_FPS = Number(process.env.E2E_MIN_RENDER_FPS ?? 50);
+const MAX_DECODE_APPLY_MS = Number(process.env.E2E_MAX_DECODE_APPLY_MS ?? 2);
+const MIN_FRAME_RATE = Number(process.env.E2E_MIN_FRAME_RATE ?? 90);
+
+// The flags headless Chromium needs on a closed network, and software WebGL that does not
+// depend on Chromium's automatic SwiftShader fallback (removed upstream).
+const CHROMIUM_ARGS = [
+  "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+  "--disable-background-networking", "--disable-component-update", "--disable-sync",
+  "--use-gl=angle", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+];
+
+const results = { checks: [], figures: {}, screenshots: [] };
+const t0 = Date.now();
+let server = null;
+let browser = null;
+
+function log(msg) {
+  console.log(`[e2e ${((Date.now() - t0) / 1000).toFixed(1)} s] ${msg}`);
+}
+
+function check(name, ok, detail) {
+  results.checks.push({ name, ok, detail });
+  log(`${ok ? "PASS" : "FAIL"} ${name}: ${detail}`);
+  if (!ok) process.exitCode = 1;
+  return ok;
+}
+
+function fail(msg) {
+  console.error(`e2e: ${msg}`);
+  process.exitCode = 1;
+  throw new Error(msg);
+}
+
+async function waitFor(what, fn, timeoutMs, stepMs = 100) {
+  const end = Date.now() + timeoutMs;
+  for (;;) {
+    const v = await fn();
+    if (v) return v;
+    if (Date.now() > end) fail(`timed out after ${timeoutMs / 1000} s waiting for ${what}`);
+    await new Promise((r) => setTimeout(r, stepMs));
+  }
+}
+
+async function findBinary() {
+  // The binary may be momentarily missing while it is relinked: wait a little.
+  for (let i = 0; i < 60 && !existsSync(bin); i++) {
+    if (i === 0) log(`waiting for ${bin} …`);
+    await new Promise((r) => setTimeout(r, 1000));
+  }
+  if (!existsSync(bin)) fail(`no server binary at ${bin}: build it first (bash deploy/build.sh)`);
+}
+
+function startServer() {
+  return new Promise((resolvePort, reject) => {
+    const p = spawn(bin, ["serve", "--demo", "--port", "0", "--web-root", join(web, "dist")], { stdio: ["ignore", "ignore", "pipe"] });
+    server = p;
+    let err = "";
+    const timer = setTimeout(() => reject(new Error(`server did not start in 60 s:\n${err}`)), 60000);
+    p.stderr.on("data", (d) => {
+      err += d.toString();
+      const m = /http:\/\/127\.0\.0\.1:(\d+)\//.exec(err);
+      if (m) {
+        clearTimeout(timer);
+        resolvePort(Number(m[1]));
+      }
+    });
+    p.on("exit", (code) => {
+      clearTimeout(timer);
+      reject(new Error(`server exited with code ${code}:\n${err}`));
+    });
+  });
+}
+
+/** Colour classes of a PNG (decoded in the page), overall and inside a box (CSS px). */
+async function analyse(page, png, box, palette) {
+  return page.evaluate(async ({ b64, box, palette }) => {
+    const blob = await (await fetch(`data:image/png;base64,${b64}`)).blob();
+    const bmp = await createImageBitmap(blob);
+    const c = new OffscreenCanvas(bmp.width, bmp.height);
+    const g = c.getContext("2d");
+    g.drawImage(bmp, 0, 0);
+    const { data, width, height } = g.getImageData(0, 0, bmp.width, bmp.height);
+    const bg = [(palette.background >> 16) & 255, (palette.background >> 8) & 255, palette.background & 255];
+    const hsv = (r, gg, b) => {
+      const mx = Math.max(r, gg, b), mn = Math.min(r, gg, b), d = mx - mn;
+      let hue = 0;
+      if (d > 0) hue = mx === r ? ((gg - b) / d) % 6 : mx === gg ? (b - r) / d + 2 : (r - gg) / d + 4;
+      hue = (hue * 60 + 360) % 360;
+      return [hue, mx === 0 ? 0 : d / mx, mx / 255];
+    };
+    const count = { nonBackground: 0, bone: 0, joint: 0, muscle: 0, total: width * height };
+    const inBox = { bone: 0, joint: 0, muscle: 0, area: 0 };
+    const colours = new Set();
+    const x0 = box ? Math.max(0, Math.floor(box.x0)) : 0, x1 = box ? Math.min(width, Math.ceil(box.x1)) : 0;
+    const y0 = box ? Math.max(0, Math.floor(box.y0)) : 0, y1 = box ? Math.min(height, Math.ceil(box.y1)) : 0;
+    inBox.area = Math.max(0, x1 - x0) * Math.max(0, y1 - y0);
+    for (let y = 0; y < height; y++) {
+      for (let x = 0; x < width; x++) {
+        const i = 4 * (y * width + x);
+        const r = data[i], gg = data[i + 1], b = data[i + 2];
+        if (Math.abs(r - bg[0]) + Math.abs(gg - bg[1]) + Math.abs(b - bg[2]) > 24) count.nonBackground++;
+        colours.add((r >> 3) << 10 | (gg >> 3) << 5 | (b >> 3));
+        const [h, s, v] = hsv(r, gg, b);
+        // Skeleton: the bone's pale beige and the joints' orange, under any shading.
+        const bone = h >= 25 && h <= 60 && s >= 0.12 && s <= 0.5 && v >= 0.3;
+        const joint = h >= 18 && h <= 42 && s > 0.55 && v >= 0.3;
+        // Muscles: blue → purple → red, saturated (no other drawable has these hues).
+        const muscle = (h >= 212 || h <= 12) && s > 0.5 && v >= 0.25;
+        const inside = x >= x0 && x < x1 && y >= y0 && y < y1;
+        if (bone) { count.bone++; if (inside) inBox.bone++; }
+        if (joint) { count.joint++; if (inside) inBox.joint++; }
+        if (muscle) { count.muscle++; if (inside) inBox.muscle++; }
+      }
+    }
+    return { width, height, ...count, distinctColours: colours.size, inBox };
+  }, { b64: png.toString("base64"), box, palette });
+}
+
+const state = (page) => page.evaluate(() => window.__myolive && {
+  connection: window.__myolive.connection, frame: window.__myolive.frame, render: window.__myolive.render,
+  plot: window.__myolive.plot, gauge: window.__myolive.gauge, hello: window.__myolive.hello,
+});
+
+async function openPage(context, url) {
+  const page = await context.newPage();
+  page.on("pageerror", (e) => check("no page errors", false, e.message));
+  page.on("console", (m) => { if (m.type() === "error") log(`console error: ${m.text()}`); });
+  await page.goto(url);
+  await waitFor("the page to connect and receive frames", async () => {
+    const s = await state(page);
+    return s && s.connection.state === "open" && s.connection.frames > 10;
+  }, 20000);
+  return page;
+}
+
+async function main() {
+  mkdirSync(outDir, { recursive: true });
+  await findBinary();
+  if (!existsSync(join(web, "dist", "index.html"))) fail("no web/dist/index.html: run bash deploy/web.sh first");
+  if (!existsSync(browserPath)) fail(`no Chromium at ${browserPath} (Debian package chromium; deploy/setup.sh --tests)`);
+  const port = await startServer();
+  const base = `http://127.0.0.1:${port}`;
+  log(`server on ${base}`);
+
+  browser = await chromium.launch({ executablePath: browserPath, headless: true, args: CHROMIUM_ARGS });
+  const context = await browser.newContext({ viewport: { width: 1280, height: 800 }, deviceScaleFactor: 1 });
+  const page = await openPage(context, `${base}/`);
+  const gl = await page.evaluate(() => {
+    const g = document.createElement("canvas").getContext("webgl2");
+    const ext = g && g.getExtension("WEBGL_debug_renderer_info");
+    return g ? (ext ? g.getParameter(ext.UNMASKED_RENDERER_WEBGL) : "webgl2") : null;
+  });
+  results.figures.gl = gl;
+  check("WebGL2 available", !!gl, gl ?? "none");
+
+  // Frames received per second, counted in the page over 3 s.
+  const c0 = await page.evaluate(() => ({ n: window.__myolive.connection.frames, t: performance.now() }));
+  await page.waitForTimeout(3000);
+  const c1 = await page.evaluate(() => ({ n: window.__myolive.connection.frames, t: performance.now() }));
+  const frameRate = ((c1.n - c0.n) * 1000) / (c1.t - c0.t);
+  results.figures.framesPerSecondReceived = frameRate;
+  check(`≥ ${MIN_FRAME_RATE} frames/s received`, frameRate >= MIN_FRAME_RATE, `${frameRate.toFixed(1)} frames/s`);
+
+  // Tracking: the skeleton is drawn from body poses.
+  const tracking = await waitFor("the skeleton (tracking)", async () => {
+    const s = await state(page);
+    return s.frame && s.frame.bodies > 0 ? s : null;
+  }, 30000);
+  log(`model: ${JSON.stringify(tracking.hello)}; frame: ${JSON.stringify(tracking.frame)}`);
+
+  // Render rate and per-frame costs while streaming.
+  await page.evaluate(() => window.__myolive.resetStats());
+  const r0 = await page.evaluate(() => ({ n: window.__myolive.render.renders, t: performance.now() }));
+  await page.waitForTimeout(4000);
+  const r1 = await page.evaluate(() => ({ r: window.__myolive.render, c: window.__myolive.connection, t: performance.now() }));
+  const renderFps = ((r1.r.renders - r0.n) * 1000) / (r1.t - r0.t);
+  Object.assign(results.figures, {
+    renderFps, renderCpuMs: r1.r.renderMs, drawCalls: r1.r.drawCalls, triangles: r1.r.triangles,
+    liveDecodeMs: r1.c.decodeMs, liveApplyMs: r1.r.applyMs,
+  });
+  check(`render ≥ ${MIN_RENDER_FPS} fps (software GL)`, renderFps >= MIN_RENDER_FPS,
+    `${renderFps.toFixed(1)} fps, render() ${r1.r.renderMs.toFixed(2)} ms CPU, ${r1.r.drawCalls} draw calls, ${r1.r.triangles} triangles`);
+  const b = await page.evaluate(() => window.__myolive.bench(1000));
+  Object.assign(results.figures, { decodeApplyMs: b.totalMs, decodeMs: b.decodeMs, applyMs: b.applyMs, frameBytes: b.bytes });
+  check(`decode + apply ≤ ${MAX_DECODE_APPLY_MS} ms per frame`, b.totalMs <= MAX_DECODE_APPLY_MS,
+    `${(b.totalMs * 1000).toFixed(0)} µs (decode ${(b.decodeMs * 1000).toFixed(0)} µs, history + scene ${(b.applyMs * 1000).toFixed(0)} µs; ` +
+    `${b.bytes} bytes/frame; live: decode ${(r1.c.decodeMs * 1000).toFixed(0)} µs, scene ${(r1.r.applyMs * 1000).toFixed(0)} µs)`);
+
+  // The 3-D view: a screenshot, pixel-checked where the body is.
+  await page.evaluate(() => { window.__myolive.setPreset("front"); });
+  await page.waitForTimeout(300);
+  await page.evaluate(() => window.__myolive.pause(true));
+  await page.waitForTimeout(100);
+  const frameNow = (await state(page)).frame;
+  const box = await page.evaluate(() => window.__myolive.bodyScreenBox());
+  const shot = await page.locator("#view3d").screenshot();
+  writeFileSync(join(outDir, "live-3d.png"), shot);
+  results.screenshots.push("live-3d.png");
+  await page.screenshot({ path: join(outDir, "live-page.png") });
+  results.screenshots.push("live-page.png");
+  await page.evaluate(() => window.__myolive.pause(false));
+  const palette = await page.evaluate(() => window.__myolive.palette);
+  const px = await analyse(page, shot, box, palette);
+  results.figures.pixels = px;
+  check("3-D view not blank", px.nonBackground > 0.02 * px.total && px.distinctColours > 50,
+    `${((100 * px.nonBackground) / px.total).toFixed(1)} % non-background pixels, ${px.distinctColours} colours`);
+  const skel = px.inBox.bone + px.inBox.joint;
+  check("skeleton colours where the body is", !!box && px.inBox.area > 0 && skel > 300 && skel > 0.03 * px.inBox.area,
+    `${skel} skeleton pixels in the body's ${px.inBox.area} px box (${box ? box.x0.toFixed(0) + "," + box.y0.toFixed(0) + "–" + box.x1.toFixed(0) + "," + box.y1.toFixed(0) : "none"}; bone ${px.inBox.bone}, joints ${px.inBox.joint})`);
+  if (frameNow.musclePoints > 0) {
+    check("muscle colours where the body is", frameNow.muscleSegments > 0 && px.inBox.muscle > 100,
+      `${frameNow.muscleSegments} muscle segments, ${px.inBox.muscle} muscle-coloured pixels in the body's box`);
+  } else {
+    results.figures.muscleCheck = "skipped: the server streams no muscle paths yet";
+    log(`SKIP muscle colours: the server streams no muscle_points yet (${px.muscle} muscle-coloured pixels anywhere)`);
+  }
+
+  // Plot: switch the variable through the selector; the series and the drawn canvas change.
+  const plotBefore = (await state(page)).plot;
+  const plotShot0 = await page.locator("#plot canvas").first().screenshot();
+  const target = plotBefore.channel === "effort:knee_r_y" ? "grf:foot_r:fz" : "effort:knee_r_y";
+  await page.selectOption("#plot-var", target);
+  await page.waitForTimeout(400);
+  const plotAfter = (await state(page)).plot;
+  const plotShot1 = await page.locator("#plot canvas").first().screenshot();
+  writeFileSync(join(outDir, "plot-after-switch.png"), plotShot1);
+  results.screenshots.push("plot-after-switch.png");
+  check("plot variable switches", plotAfter.channel === target && plotAfter.generation > plotBefore.generation && plotAfter.points > 50 && !plotShot0.equals(plotShot1),
+    `${plotBefore.channel} (${plotBefore.points} pts) → ${plotAfter.channel} (${plotAfter.points} pts, last ${Number(plotAfter.lastValue).toFixed(2)}), canvas changed: ${!plotShot0.equals(plotShot1)}`);
+
+  // Gauge: a band around everything is green, a band above everything is red.
+  await page.selectOption("#gauge-var", "grf:foot_r:norm");
+  const setBand = async (lo, hi) => {
+    await page.fill("#band-lo", String(lo));
+    await page.fill("#band-hi", String(hi));
+    await page.waitForTimeout(250);
+    return page.locator("#gauge").getAttribute("data-band");
+  };
+  const inside = await setBand(-1e6, 1e6);
+  const outside = await setBand(1e6, 2e6);
+  check("gauge: green inside, red outside", inside === "inside" && outside === "below", `band ±1e6 → ${inside}; band 1e6…2e6 → ${outside}`);
+  const gaugeBg = await page.locator("#gauge").evaluate((el) => getComputedStyle(el).backgroundColor);
+  log(`gauge card colour outside the band: ${gaugeBg}`);
+
+  // Operator control: Reinitialize goes over the WebSocket; the pipeline labels again.
+  const before = (await state(page)).frame;
+  await page.click("#reinitialize");
+  const note = await page.locator("#controls-note").textContent();
+  const relabel = await waitFor("the pipeline to leave TRACKING after Reinitialize", async () => {
+    const s = await state(page);
+    return s.frame && s.frame.state !== 3 ? s.frame : null;
+  }, 5000, 10).catch(() => null);
+  check("Reinitialize sent and acted on", note.includes("sent") && !!relabel,
+    `note "${note}"; state ${before.state} → ${relabel ? relabel.state : "unchanged"}; connection ${(await state(page)).connection.state}`);
+  await page.close();
+
+  // Reviewer: no operator controls.
+  const rpage = await openPage(context, `${base}/?role=reviewer`);
+  const controlsVisible = await rpage.locator("#controls").isVisible();
+  const reinitVisible = await rpage.locator("#reinitialize").isVisible();
+  check("reviewer sees no operator controls", !controlsVisible && !reinitVisible, `controls visible: ${controlsVisible}, Reinitialize visible: ${reinitVisible}`);
+  await rpage.close();
+
+  // Tablet viewports.
+  for (const [w, h] of [[1024, 768], [768, 1024]]) {
+    const ctx = await browser.newContext({ viewport: { width: w, height: h }, deviceScaleFactor: 1, hasTouch: true });
+    const tp = await openPage(ctx, `${base}/`);
+    await waitFor("the skeleton", async () => ((await state(tp)).frame?.bodies ?? 0) > 0, 20000);
+    await tp.waitForTimeout(500);
+    const layout = await tp.evaluate(() => {
+      const r = (sel) => { const e = document.querySelector(sel); const b = e.getBoundingClientRect(); return { x: b.x, y: b.y, w: b.width, h: b.height }; };
+      return { canvas: r("#view3d"), gauge: r("#gauge"), status: r("#status"), plot: r("#plot"), scrollWidth: document.documentElement.scrollWidth, innerWidth: window.innerWidth };
+    });
+    const name = `tablet-${w}x${h}.png`;
+    await tp.screenshot({ path: join(outDir, name) });
+    results.screenshots.push(name);
+    const tshot = await tp.locator("#view3d").screenshot();
+    const tpx = await analyse(tp, tshot, await tp.evaluate(() => window.__myolive.bodyScreenBox()), palette);
+    const c = layout.canvas;
+    check(`tablet ${w}×${h} renders`, c.w >= 0.45 * Math.min(w, h) && c.h >= 250 && layout.scrollWidth <= layout.innerWidth &&
+      layout.gauge.w > 200 && layout.plot.w > 200 && tpx.nonBackground > 0.02 * tpx.total && tpx.inBox.bone + tpx.inBox.joint > 100,
+      `3-D view ${c.w.toFixed(0)}×${c.h.toFixed(0)}, gauge ${layout.gauge.w.toFixed(0)} px wide, plot ${layout.plot.w.toFixed(0)} px, ` +
+      `page width ${layout.scrollWidth}/${layout.innerWidth}, ${((100 * tpx.nonBackground) / tpx.total).toFixed(1)} % drawn, skeleton pixels ${tpx.inBox.bone + tpx.inBox.joint}`);
+    await ctx.close();
+  }
+}
+
+try {
+  await main();
+} catch (e) {
+  process.exitCode = 1;
+  console.error(`e2e: ${e instanceof Error ? e.stack : e}`);
+} finally {
+  if (browser) await browser.close().catch(() => {});
+  if (server && server.exitCode === null) server.kill("SIGINT");
+  results.seconds = (Date.now() - t0) / 1000;
+  results.ok = process.exitCode !== 1;
+  try {
+    mkdirSync(outDir, { recursive: true });
+    writeFileSync(join(outDir, "results.json"), JSON.stringify(results, null, 2));
+  } catch { /* the report is best effort */ }
+  const failed = results.checks.filter((c) => !c.ok).length;
+  log(`${results.checks.length - failed}/${results.checks.length} checks passed in ${results.seconds.toFixed(1)} s; artefacts in ${outDir}`);
+}

@@ -1,0 +1,232 @@
+// The live page: connection, status at a glance, server status, the workbench (3-D view, plot,
+// gauge) and the operator's controls. One requestAnimationFrame loop draws the latest frame;
+// messages are decoded and appended to the history as they arrive.
+import { PipelineState, type Frame, type Hello } from "../gen/myolive/v1/live_pb.js";
+import { PALETTE } from "../viewer/palette.js";
+import type { CameraPreset } from "../viewer/viewer.js";
+import { decodeServerMessage, LiveConnection, liveUrl, type ConnectionState } from "./connection.js";
+import { h, setLevel, setText } from "./dom.js";
+import { ServerStatusPoller, type ServerStatusView } from "./server-status.js";
+import { applyRole, type Session } from "./session.js";
+import { assessLive, STATE_TEXT, type Level } from "./status-logic.js";
+import { Workbench } from "./workbench.js";
+
+const hex = (c: number) => `#${c.toString(16).padStart(6, "0")}`;
+
+export function mountLivePage(root: HTMLElement, session: Session): void {
+  // ---- layout
+  const canvas = h("canvas#view3d", { "aria-label": "3-D view" });
+  const presetButtons = (["front", "side", "top", "oblique"] as CameraPreset[]).map((p) =>
+    h("button.preset", { type: "button", "data-preset": p }, p === "oblique" ? "3/4" : p[0].toUpperCase() + p.slice(1)));
+  const follow = h("input#follow", { type: "checkbox", checked: true });
+  const legend = h("div.legend", null,
+    ...([["bone", "skeleton"], ["joint", "joints"], ["point", "measured"], ["ghost", "unlabeled"], ["marker", "estimated"], ["grf", "ground reaction"]] as const)
+      .map(([k, label]) => h("span", null, h("i", { style: `background:${hex(PALETTE[k])}` }), label)),
+    h("span", null, h("i.gradient"), "muscle 0→1"));
+  const overlay = h("div.view-info");
+  const view = h("section.view", null, canvas,
+    h("div.view-tools", null, ...presetButtons, h("label", null, follow, "follow")),
+    legend, overlay);
+
+  const stateBadge = h("span.badge#pipeline-state", null, "—");
+  const connBadge = h("span.badge#connection", null, "—");
+  const problems = h("div.problems#problems", { role: "status", "aria-live": "polite" });
+  const header = h("header.topbar", null,
+    h("span.brand", null, "myolive"), stateBadge, connBadge,
+    h("nav", null, h("a.active", { href: "/" }, "Live"), h("a.disabled", { href: "/review", title: "comes with storage" }, "Review")),
+    h("span.user#user", null, session.demo ? "demo · operator (no login)" : `${session.user} · ${session.role}`));
+
+  const tiles = h("div.tiles#status");
+  const statusCard = h("section.card", null, h("h2", null, "Status"), tiles);
+  const serverLine = h("div.server#server-status", null, "server: …");
+
+  const plotSelect = h("select#plot-var", { "aria-label": "plot variable" });
+  const plotTitle = h("div.plot-title#plot-title");
+  const perKg = h("input#per-kg", { type: "checkbox" });
+  const plotBox = h("div.plot#plot");
+  const plotCard = h("section.card.plot-card", null,
+    h("div.row", null, h("h2", null, "Plot"), plotSelect, h("label", null, perKg, "per kg")), plotTitle, plotBox);
+
+  const gaugeSelect = h("select#gauge-var", { "aria-label": "gauge variable" });
+  const bandLo = h("input#band-lo", { type: "number", step: "any", "aria-label": "band low" });
+  const bandHi = h("input#band-hi", { type: "number", step: "any", "aria-label": "band high" });
+  const bandAuto = h("button#band-auto", { type: "button", title: "the middle half of the last 3 s" }, "auto");
+  const tone = h("input#tone", { type: "checkbox" });
+  const gaugeBox = h("div.gauge");
+  const gaugeCard = h("section.card.gauge-card#gauge", { "data-band": "unknown" },
+    h("div.row", null, h("h2", null, "Biofeedback"), gaugeSelect),
+    h("div.row", null, h("label", null, "target ", bandLo), h("label", null, "to ", bandHi), bandAuto, h("label", null, tone, "tone")),
+    gaugeBox);
+
+  const reinit = h("button#reinitialize", { type: "button" }, "Reinitialize");
+  const controlsNote = h("div.note#controls-note");
+  const controls = h("section.card.controls#controls", { "data-role": "operator" },
+    h("h2", null, "Operator"),
+    h("div.row", null, reinit,
+      h("button", { type: "button", disabled: true, title: "comes with storage" }, "Start recording"),
+      h("button", { type: "button", disabled: true, title: "comes with storage" }, "Stop"),
+      h("select", { disabled: true, title: "comes with storage", "aria-label": "subject" }, h("option", null, "subject: demo"))),
+    controlsNote);
+
+  const panel = h("aside.panel", null, statusCard, gaugeCard, plotCard, controls, serverLine);
+  root.replaceChildren(h("div.app", null, header, problems, h("main.live", null, view, panel)));
+  applyRole(root, session.role);
+
+  // ---- behaviour
+  const bench = new Workbench({ canvas, plotBox, plotSelect, plotTitle, perKg, gaugeCard, gaugeBox, gaugeSelect, bandLo, bandHi, bandAuto, tone });
+  presetButtons.forEach((b) => b.addEventListener("click", () => bench.viewer.setPreset(b.dataset.preset as CameraPreset)));
+  follow.addEventListener("change", () => (bench.viewer.follow = follow.checked));
+
+  let hello: Hello | null = null;
+  let connState: ConnectionState = "connecting";
+  let lastFrameAt = 0;
+  let lastReboots = -1;
+  let rebootAt = -Infinity;
+  let serverView: ServerStatusView | null = null;
+
+  const conn = new LiveConnection(liveUrl(), {
+    hello(hm) {
+      hello = hm;
+      if (hm.model) bench.setModel(hm.model, hm.cameraRate);
+      lastReboots = -1;
+    },
+    frame(f: Frame, at: number) {
+      lastFrameAt = at;
+      const reboots = f.quality?.reboots ?? 0;
+      if (lastReboots >= 0 && reboots > lastReboots) rebootAt = at;
+      lastReboots = reboots;
+      bench.ingest(f);
+    },
+    event(e) {
+      setText(controlsNote, `${e.kind}: ${e.message}`);
+    },
+    state(s, detail) {
+      connState = s;
+      if (s !== "open") setText(overlay, detail ? `${s} (${detail})` : s);
+    },
+  });
+  conn.start();
+  new ServerStatusPoller((v) => (serverView = v)).start(1000);
+
+  reinit.addEventListener("click", () => {
+    const ok = conn.send({ case: "reinitialize", value: {} });
+    setText(controlsNote, ok ? `reinitialize sent ${new Date().toLocaleTimeString()}` : "not connected: nothing sent");
+  });
+
+  // ---- status at a glance (5 Hz: DOM text is not free)
+  const tileEls = new Map<string, { box: HTMLElement; value: HTMLElement }>();
+  function renderStatus(now: number): void {
+    const f = bench.latest;
+    const model = hello?.model;
+    const a = assessLive({
+      connection: connState,
+      frame: f,
+      frameRate: conn.stats.frameRate,
+      cameraRate: hello?.cameraRate ?? 0,
+      sinceLastFrameMs: f ? now - lastFrameAt : Infinity,
+      markerCount: model?.markerNames.length ?? 0,
+      bodyMass: model?.bodyMass ?? 0,
+      sinceRebootMs: now - rebootAt,
+    });
+    for (const it of a.items) {
+      let t = tileEls.get(it.key);
+      if (!t) {
+        t = { box: h("div.tile", { "data-key": it.key }), value: h("span.value") };
+        t.box.append(h("span.label", null, it.label), t.value);
+        tiles.append(t.box);
+        tileEls.set(it.key, t);
+      }
+      setText(t.value, it.value);
+      setLevel(t.box, it.level);
+    }
+    const stateText = f ? STATE_TEXT[f.state] ?? "—" : "—";
+    setText(stateBadge, stateText);
+    setLevel(stateBadge, !f ? "idle" : f.state === PipelineState.TRACKING ? "ok" : f.state === PipelineState.REBOOTING ? "error" : "warn");
+    setText(connBadge, connState === "open" ? `${conn.stats.frameRate.toFixed(0)} fps` : connState);
+    setLevel(connBadge, a.items[0]?.level ?? "idle");
+    // Server-level problems from REST.
+    const list = [...a.problems];
+    if (serverView) {
+      const s = serverView.status;
+      if (serverView.error) list.push({ level: "warn", text: `GET /api/v1/status: ${serverView.error}` });
+      if (serverView.newDrops > 0) list.push({ level: "error", text: `Pipeline dropped ${serverView.newDrops} input frames in the last second` });
+      if (s) {
+        setText(serverLine, `server ${s.serverVersion} · ${s.source}${s.demo ? " (demo)" : ""} · up ${fmtDuration(s.uptime)} · ` +
+          `${s.frames} frames, ${s.framesDropped} dropped · ${s.clients} client${s.clients === 1 ? "" : "s"}, ` +
+          `${s.clientFramesDropped} frames dropped for slow clients · ${s.recording ? "RECORDING" : "not recording"}`);
+        setLevel(serverLine, serverView.newDrops > 0 ? "error" : serverView.newClientDrops > 0 ? "warn" : "ok");
+      }
+    }
+    const level: Level = list.some((p) => p.level === "error") ? "error" : list.length ? "warn" : "ok";
+    setLevel(problems, level);
+    const text = list.length ? list.map((p) => p.text).join(" · ") : "No problems";
+    setText(problems, text);
+    if (f) setText(overlay, `frame ${f.number} · t ${f.time.toFixed(2)} s · ${bench.viewer.stats.renderFps.toFixed(0)} fps render`);
+  }
+
+  // ---- one loop
+  let lastStatus = 0;
+  function loop(now: number): void {
+    bench.tick();
+    if (now - lastStatus > 200) {
+      renderStatus(now);
+      lastStatus = now;
+    }
+    requestAnimationFrame(loop);
+  }
+  requestAnimationFrame(loop);
+
+  // ---- a hook for the end-to-end test and for debugging in the console
+  (window as unknown as { __myolive: unknown }).__myolive = {
+    palette: PALETTE,
+    session,
+    get connection() { return { state: connState, ...conn.stats }; },
+    get hello() { return hello ? { cameraRate: hello.cameraRate, bodies: hello.model?.bodies.length ?? 0, markers: hello.model?.markerNames.length ?? 0, muscles: hello.model?.muscleNames.length ?? 0, bodyMass: hello.model?.bodyMass ?? 0 } : null; },
+    get render() { return { ...bench.viewer.stats }; },
+    get frame() {
+      const f = bench.latest;
+      const m = bench.viewer.model;
+      return f ? { number: Number(f.number), state: f.state, bodies: f.bodyPositions.length / 3, points: f.points.length / 3,
+        musclePoints: f.musclePoints.length / 3, muscleSegments: m?.muscles.segments ?? 0, muscleError: m?.muscles.error ?? "",
+        arrows: m?.arrows.shown ?? 0 } : null;
+    },
+    get plot() { return { channel: bench.channels?.channels[bench.plotChannel]?.id ?? "", points: bench.plot?.points ?? 0, generation: bench.plot?.generation ?? 0, lastValue: bench.plot?.lastValue ?? NaN }; },
+    get gauge() { return { channel: bench.channels?.channels[bench.gaugeChannel]?.id ?? "", band: bench.band, state: bench.bandState }; },
+    get problems() { return problems.textContent; },
+    channels: () => bench.channels?.channels.map((c) => c.id) ?? [],
+    selectPlot: (id: string) => bench.selectPlot(id),
+    selectGauge: (id: string) => bench.selectGauge(id),
+    setPreset: (p: CameraPreset) => bench.viewer.setPreset(p),
+    setFollow: (on: boolean) => { bench.viewer.follow = on; follow.checked = on; },
+    bodyScreenBox: () => bench.viewer.bodyScreenBox(),
+    pause: (on: boolean) => { bench.paused = on; },
+    _bench: bench,
+    resetStats: () => { bench.viewer.resetStats(); conn.resetStats(); },
+    /** Decode + history + scene apply of the newest frame's bytes, n times: mean ms each. */
+    bench(n = 500) {
+      const bytes = conn.lastFrameBytes;
+      const model = bench.viewer.model;
+      const ch = bench.channels;
+      if (!bytes || !model || !ch) return null;
+      const row = new Float32Array(ch.size);
+      const t0 = performance.now();
+      let decode = 0;
+      for (let i = 0; i < n; i++) {
+        const d0 = performance.now();
+        const m = decodeServerMessage(bytes);
+        decode += performance.now() - d0;
+        if (m.kind.case !== "frame") return null;
+        ch.sample(m.kind.value, row);
+        model.apply(m.kind.value);
+      }
+      const total = (performance.now() - t0) / n;
+      return { totalMs: total, decodeMs: decode / n, applyMs: total - decode / n, bytes: bytes.byteLength };
+    },
+  };
+}
+
+function fmtDuration(s: number): string {
+  if (s < 120) return `${s.toFixed(0)} s`;
+  if (s < 7200) return `${(s / 60).toFixed(0)} min`;
+  return `${(s / 3600).toFixed(1)} h`;
+}

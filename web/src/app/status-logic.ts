@@ -1,0 +1,132 @@
+// What the operator must see at a glance: each figure with a level, and the problems in words.
+// Pure (no DOM), unit-tested; thresholds are named here, once.
+import { PipelineState, type Frame } from "../gen/myolive/v1/live_pb.js";
+import type { ConnectionState } from "./connection.js";
+
+export type Level = "ok" | "warn" | "error" | "idle";
+
+export interface StatusItem {
+  key: string;
+  label: string;
+  value: string;
+  level: Level;
+}
+
+export interface Problem {
+  level: "warn" | "error";
+  text: string;
+}
+
+export const THRESHOLDS = {
+  /** Received frame rate below this fraction of the camera rate: warn; below half: error. */
+  rateWarn: 0.9,
+  /** No frame for this long (ms): error. */
+  staleMs: 500,
+  /** Lost markers as a fraction of the protocol: warn, error (the tracker reboots above 0.5). */
+  lostWarn: 0.1,
+  lostError: 0.3,
+  unassignedWarn: 10,
+  /** Normalized innovation squared per coordinate (≈1 when consistent; reboot above 50). */
+  innovationWarn: 5,
+  innovationError: 20,
+  /** Residual force and moment as fractions of body weight (N) and body weight × 1 m (N·m). */
+  residualForceWarn: 0.25,
+  residualMomentWarn: 0.1,
+  latencyWarnUs: 5000,
+  latencyErrorUs: 20000,
+  /** A reboot within this many ms is shown as a problem. */
+  recentRebootMs: 10000,
+  /** Body mass assumed for the residual thresholds when the model gives none. */
+  defaultMassKg: 70,
+} as const;
+
+export const STATE_TEXT: Record<PipelineState, string> = {
+  [PipelineState.PIPELINE_STATE_UNSPECIFIED]: "—",
+  [PipelineState.WAITING_FOR_MARKERS]: "WAITING FOR MARKERS",
+  [PipelineState.LABELING]: "LABELING",
+  [PipelineState.TRACKING]: "TRACKING",
+  [PipelineState.REBOOTING]: "REBOOTING",
+};
+
+export interface LiveInput {
+  connection: ConnectionState;
+  frame: Frame | null;
+  frameRate: number;
+  cameraRate: number;
+  sinceLastFrameMs: number;
+  markerCount: number;
+  bodyMass: number;
+  sinceRebootMs: number;
+}
+
+const worst = (a: Level, b: Level): Level => {
+  const rank: Record<Level, number> = { idle: 0, ok: 1, warn: 2, error: 3 };
+  return rank[b] > rank[a] ? b : a;
+};
+
+export function assessLive(x: LiveInput): { items: StatusItem[]; problems: Problem[]; overall: Level } {
+  const items: StatusItem[] = [];
+  const problems: Problem[] = [];
+  const T = THRESHOLDS;
+  const f = x.frame;
+  const add = (key: string, label: string, value: string, level: Level, problem?: string) => {
+    items.push({ key, label, value, level });
+    if (problem && (level === "warn" || level === "error")) problems.push({ level, text: problem });
+  };
+
+  // Connection and data flow.
+  if (x.connection !== "open") {
+    add("connection", "Server", x.connection === "connecting" ? "connecting…" : "disconnected", "error",
+      x.connection === "connecting" ? "Connecting to the server…" : "Not connected to the server");
+  } else if (!f) {
+    add("connection", "Server", "connected, no frames yet", "warn", "Connected, waiting for frames");
+  } else if (x.sinceLastFrameMs > T.staleMs) {
+    add("connection", "Server", "no frames", "error", `No frames for ${(x.sinceLastFrameMs / 1000).toFixed(1)} s`);
+  } else {
+    add("connection", "Server", "connected", "ok");
+  }
+  const rateLevel: Level = !f || x.connection !== "open" || x.cameraRate <= 0 ? "idle"
+    : x.frameRate < 0.5 * x.cameraRate ? "error" : x.frameRate < T.rateWarn * x.cameraRate ? "warn" : "ok";
+  add("rate", "Frames/s", f ? x.frameRate.toFixed(0) : "—", rateLevel,
+    `Receiving ${x.frameRate.toFixed(0)} of ${x.cameraRate.toFixed(0)} frames/s`);
+  if (!f) return { items, problems, overall: items.reduce<Level>((l, i) => worst(l, i.level), "idle") };
+
+  // Pipeline state.
+  const st = f.state;
+  const stateLevel: Level = st === PipelineState.TRACKING ? "ok" : st === PipelineState.REBOOTING ? "error" : "warn";
+  const stateProblem = st === PipelineState.WAITING_FOR_MARKERS ? "Waiting for markers"
+    : st === PipelineState.LABELING ? "Labeling: the subject should stand in the reference pose"
+    : st === PipelineState.REBOOTING ? "Tracking lost: rebooting" : "Pipeline state unknown";
+  add("state", "Pipeline", STATE_TEXT[st] ?? String(st), stateLevel, stateProblem);
+
+  const q = f.quality;
+  const tracking = st === PipelineState.TRACKING;
+  if (q) {
+    const m = Math.max(1, x.markerCount);
+    const lostFrac = q.markersLost / m;
+    add("seen", "Markers seen", `${q.markersSeen}/${x.markerCount}`, tracking ? "ok" : "idle");
+    add("lost", "Lost", String(q.markersLost),
+      !tracking ? "idle" : lostFrac > T.lostError ? "error" : lostFrac > T.lostWarn ? "warn" : "ok",
+      `${q.markersLost} markers lost`);
+    add("unassigned", "Unassigned points", String(q.unassignedPoints),
+      q.unassignedPoints > T.unassignedWarn ? "warn" : "ok", `${q.unassignedPoints} unassigned points (ghosts)`);
+    add("innovation", "Innovation", q.innovation.toFixed(2),
+      !tracking ? "idle" : q.innovation > T.innovationError ? "error" : q.innovation > T.innovationWarn ? "warn" : "ok",
+      `Large innovation (${q.innovation.toFixed(1)}): markers disagree with the model`);
+    const bw = (x.bodyMass > 0 ? x.bodyMass : T.defaultMassKg) * 9.81;
+    add("residualForce", "Residual force", `${q.residualForce.toFixed(0)} N`,
+      !tracking ? "idle" : q.residualForce > T.residualForceWarn * bw ? "warn" : "ok",
+      `Residual force ${q.residualForce.toFixed(0)} N (${((100 * q.residualForce) / bw).toFixed(0)} % BW): a foot off the plates?`);
+    add("residualMoment", "Residual moment", `${q.residualMoment.toFixed(0)} N·m`,
+      !tracking ? "idle" : q.residualMoment > T.residualMomentWarn * bw ? "warn" : "ok",
+      `Residual moment ${q.residualMoment.toFixed(0)} N·m`);
+    add("reboots", "Reboots", String(q.reboots), x.sinceRebootMs < T.recentRebootMs ? "warn" : "ok",
+      `Tracking rebooted ${(x.sinceRebootMs / 1000).toFixed(0)} s ago`);
+  }
+  add("latency", "Latency", `${(f.latencyUs / 1000).toFixed(2)} ms`,
+    f.latencyUs > T.latencyErrorUs ? "error" : f.latencyUs > T.latencyWarnUs ? "warn" : "ok",
+    `Server latency ${(f.latencyUs / 1000).toFixed(1)} ms`);
+
+  problems.sort((a, b) => (a.level === b.level ? 0 : a.level === "error" ? -1 : 1));
+  return { items, problems, overall: items.reduce<Level>((l, i) => worst(l, i.level), "idle") };
+}

@@ -1,0 +1,17 @@
+// Entry: picks the page from the path (the server answers index.html for every non-API path).
+import "./styles.css";
+import { mountLivePage } from "./app/live-page.js";
+import { loadSession } from "./app/session.js";
+import { mountReviewPage } from "./review/review-page.js";
+
+async function main(): Promise<void> {
+  const root = document.getElementById("root");
+  if (!root) throw new Error("index.html lacks #root");
+  if (window.location.pathname.startsWith("/review")) {
+    mountReviewPage(root);
+    return;
+  }
+  mountLivePage(root, await loadSession());
+}
+
+void main();
