@@ -5,6 +5,7 @@ include(GoogleTest)
 add_compile_definitions(MYOLIVE_DEFAULT_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 include_directories(${PROJECT_SOURCE_DIR})
 find_package(Simbody REQUIRED CONFIG)
+find_package(pugixml REQUIRED)
 
 # Simbody, the peer library of the dynamics cross-check. Its headers must be compiled without
 # NDEBUG (Debian's 3.7 crashes in realizeTopology otherwise), so they stay in this one library.
@@ -29,8 +30,9 @@ target_link_libraries(biomech_tests PRIVATE myolive_models simbody_tree GTest::g
                       myolive_warnings)
 gtest_discover_tests(biomech_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(models_tests models/model_loader_test.cc)
-target_link_libraries(models_tests PRIVATE myolive_models GTest::gtest_main myolive_warnings)
+add_executable(models_tests models/model_loader_test.cc models/osim_import_test.cc)
+target_link_libraries(models_tests PRIVATE myolive_models pugixml::pugixml GTest::gtest_main
+                      myolive_warnings)
 gtest_discover_tests(models_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(storage_tests storage/opensim_files_test.cc)
