@@ -12,7 +12,8 @@ add_library(myolive_biomech STATIC
   biomech/labeling.cc
   biomech/scaling.cc
   biomech/muscles.cc
-  biomech/static_optimization.cc)
+  biomech/static_optimization.cc
+  biomech/muscle_analysis.cc)
 target_include_directories(myolive_biomech PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(myolive_biomech PUBLIC Eigen3::Eigen PRIVATE myolive_warnings)
 

@@ -2,6 +2,8 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include "storage/opensim_files.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -28,6 +30,40 @@ std::string ToJson(const google::protobuf::Message& m, bool pretty) {
   return out;
 }
 
+void StoreMuscles(const biomech::MuscleAnalysis& muscles, int i, OfflineOutput* out) {
+  out->activations.row(i) = muscles.activations();
+  for (size_t j = 0; j < muscles.reactions().size(); ++j)
+    out->reactions.row(i).segment<6>(6 * j) << muscles.reactions()[j].force_B.transpose(),
+        muscles.reactions()[j].moment_B.transpose();
+}
+
+void WriteMuscleFiles(const biomech::Model& model, const OfflineOutput& out, const std::string& dir) {
+  if (model.num_muscles() == 0) return;
+  files::TimeSeries a;
+  a.name = "muscle_activations";
+  a.time = out.time;
+  for (const auto& m : model.muscles) a.labels.push_back(m.name);
+  a.data = out.activations;
+  a.metadata = {{"units", "F/F0 (static optimization, 2023 paper Eq. 22)"}};
+  files::WriteStorageFile(dir + "/muscles.sto", a);
+  files::TimeSeries r;
+  r.name = "joint_reactions";
+  r.time = out.time;
+  const std::vector<int> bodies = biomech::MuscleAnalysis(model).reaction_bodies();
+  double mass = 0;
+  for (const auto& b : model.bodies) mass += b.mass;
+  const double weight = mass * model.gravity.norm();
+  for (const char* unit : {"", "_bw"})
+    for (int b : bodies)
+      for (const char* c : {"_fx", "_fy", "_fz", "_mx", "_my", "_mz"})
+        r.labels.push_back(model.bodies[b].joint_name + "_on_" + model.bodies[b].name + c + unit);
+  r.data.resize(out.reactions.rows(), 2 * out.reactions.cols());
+  r.data << out.reactions, out.reactions / weight;
+  r.metadata = {{"units", "N and N*m on the child about the joint centre, child axes; _bw: per body "
+                          "weight (" + std::to_string(weight) + " N; moments per body weight, m)"}};
+  files::WriteStorageFile(dir + "/reactions.sto", r);
+}
+
 OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::TrackerOptions& options,
                          const std::vector<InputFrame>& frames, bool labeled,
                          const biomech::Model* calibrated) {
@@ -36,7 +72,9 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
   v1::ProcessSummary& s = out.summary;
   const int nz = reference.num_dofs;
   std::vector<Eigen::VectorXd> z, zd, zdd, T, feet;
-  std::vector<double> label_us, ekf_us, id_us, pipe_us, init_us;
+  std::vector<double> label_us, ekf_us, id_us, muscles_us, muscle_it, pipe_us, init_us;
+  std::vector<Eigen::VectorXd> act, react;
+  uint32_t reserves_needed = 0, iteration_limit = 0;
   double lost = 0, res2 = 0;
   long res_n = 0;
   s.set_frames(frames.size());
@@ -59,6 +97,19 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
       ekf_us.push_back(r.times.ekf_us);
     }
     id_us.push_back(r.times.id_us);
+    if (reference.num_muscles() > 0) {
+      muscles_us.push_back(r.times.muscles_us);
+      muscle_it.push_back(r.muscle_iterations);
+      reserves_needed += r.muscle_status == biomech::StaticOptimizationStatus::kReservesNeeded;
+      iteration_limit += r.muscle_status == biomech::StaticOptimizationStatus::kIterationLimit ||
+                         r.muscle_status == biomech::StaticOptimizationStatus::kBadInput;
+    }
+    const biomech::MuscleAnalysis& mus = tracker.muscles();
+    act.push_back(mus.activations());
+    Eigen::VectorXd jr(6 * mus.reactions().size());
+    for (size_t j = 0; j < mus.reactions().size(); ++j)
+      jr.segment<6>(6 * j) << mus.reactions()[j].force_B, mus.reactions()[j].moment_B;
+    react.push_back(jr);
     out.time.push_back(f.time);
     const biomech::EkfK& ekf = tracker.filter();
     z.push_back(ekf.z()), zd.push_back(ekf.zd()), zdd.push_back(ekf.zdd());
@@ -87,6 +138,10 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
   };
   out.z = stack(z, nz), out.zd = stack(zd, nz), out.zdd = stack(zdd, nz), out.T = stack(T, nz);
   out.feet = stack(feet, 12);
+  out.activations = stack(act, reference.num_muscles());
+  out.reactions = stack(react, 6 * static_cast<int>(biomech::MuscleAnalysis(reference).reaction_bodies().size()));
+  s.set_muscle_frames_reserves_needed(reserves_needed);
+  s.set_muscle_frames_failed(iteration_limit);
   s.set_reboots(tracker.reboots());
   s.set_lost_markers_mean(s.tracked_frames() ? lost / s.tracked_frames() : 0);
   s.set_marker_residual_rms(res_n ? std::sqrt(res2 / res_n) : 0);
@@ -98,6 +153,8 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
   t["label"] = Timing(label_us);
   t["ekf_k"] = Timing(ekf_us);
   t["id"] = Timing(id_us);
+  t["muscles"] = Timing(muscles_us);
+  t["muscle_iterations"] = Timing(muscle_it);
   t["pipeline"] = Timing(pipe_us);
   t["init"] = Timing(init_us);
   return out;

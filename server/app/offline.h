@@ -24,6 +24,8 @@ struct OfflineOutput {
   std::vector<double> time;  // tracked frames only
   Eigen::MatrixXd z, zd, zdd, T;
   Eigen::MatrixXd feet;  // per tracked frame, per foot: force (3), moment about its CoG (3)
+  Eigen::MatrixXd activations;  // per tracked frame: F/F⁰ per muscle
+  Eigen::MatrixXd reactions;    // per tracked frame: force (3), moment (3) per reaction joint
   v1::ProcessSummary summary;
 };
 
@@ -33,6 +35,12 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
                          const biomech::Model* calibrated = nullptr);
 
 v1::StageTiming Timing(std::vector<double> samples);
+
+// The muscle stage's results of one frame into row i of out->activations / out->reactions.
+void StoreMuscles(const biomech::MuscleAnalysis& muscles, int i, OfflineOutput* out);
+
+// muscles.sto (activations) and reactions.sto (joint reactions, N and body weights) in dir.
+void WriteMuscleFiles(const biomech::Model& model, const OfflineOutput& out, const std::string& dir);
 
 std::string ToJson(const google::protobuf::Message& m, bool pretty);
 

@@ -87,6 +87,7 @@ void ApplyReference(const biomech::Model& model, const std::vector<InputFrame>& 
   out->zdd.row(0) = out->zdd.row(1), out->zdd.row(n - 1) = out->zdd.row(n - 2);
   biomech::KinematicsWorkspace kin(model);
   biomech::DynamicsWorkspace dyn(model);
+  biomech::MuscleAnalysis muscles(model);
   biomech::PlateAssignment a;
   size_t f = 0;
   for (int i = 0; i < n; ++i) {
@@ -97,6 +98,8 @@ void ApplyReference(const biomech::Model& model, const std::vector<InputFrame>& 
         plates ? frames[f].plates.data() : nullptr,
         plates ? static_cast<int>(frames[f].plates.size()) : 0, &kin, &dyn, &a);
     out->T.row(i) = dyn.T;
+    muscles.Run(model, kin, dyn);
+    StoreMuscles(muscles, i, out);
   }
 }
 
@@ -196,6 +199,7 @@ int RunProcess(const std::vector<std::string>& argv) {
     g.data = out.feet.leftCols(g.labels.size());
     g.metadata = {{"units", "N; N*m about the foot's centre of gravity; z-up world axes"}};
     files::WriteStorageFile(dir + "/grf.sto", g);
+    WriteMuscleFiles(model, out, dir);
   }
   std::ofstream(dir + "/summary.json") << ToJson(out.summary, true) << "\n";
   std::cerr << "process: " << out.summary.tracked_frames() << " of " << out.summary.frames()

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace myolive::biomech {
 
@@ -18,11 +19,11 @@ const char* ToString(StaticOptimizationStatus s) {
 StaticOptimizer::StaticOptimizer(int num_muscles, int num_actuated,
                                  const StaticOptimizationOptions& options)
     : nF_(num_muscles), na_(num_actuated), n_(num_muscles + num_actuated), opt_(options),
-      As_(Eigen::MatrixXd::Zero(na_, n_)), Aw_(na_, n_), N_(na_, na_), llt_(na_),
+      As_(Eigen::MatrixXd::Zero(na_, n_)), N_(na_, na_), llt_(na_),
       b_(na_), x_(n_), y_(na_), zl_(nF_), zu_(nF_), F_(Eigen::VectorXd::Zero(nF_)),
       r_(Eigen::VectorXd::Zero(na_)), rd_(n_), rp_(na_), winv_(n_), g_(n_), rcl_(nF_), rcu_(nF_),
-      dx_(n_), dy_(na_), dzl_(nF_), dzu_(nF_), dxa_(n_), dzla_(nF_), dzua_(nF_), tmp_(na_), wg_(n_),
-      fixed_(nF_) {
+      dx_(n_), dy_(na_), dzl_(nF_), dzu_(nF_), dxa_(n_), dzla_(nF_), dzua_(nF_), tmp_(na_), wg_(n_), tmp_n_(n_), isl_(nF_), isu_(nF_),
+      fixed_(nF_), rows_(na_, n_), nnz_(n_) {
   ColdStart();
 }
 
@@ -35,35 +36,62 @@ void StaticOptimizer::ColdStart() {
   zu_.setOnes();
 }
 
+// out += s A x and out = Aᵀ y over the non-zeros of A.
+void StaticOptimizer::AddAx(double s, const Eigen::VectorXd& x, Eigen::VectorXd* out) const {
+  for (int i = 0; i < n_; ++i) {
+    const double sx = s * x[i];
+    for (int a = 0; a < nnz_[i]; ++a) (*out)[rows_(a, i)] += sx * As_(rows_(a, i), i);
+  }
+}
+void StaticOptimizer::Aty(const Eigen::VectorXd& y, Eigen::VectorXd* out) const {
+  for (int i = 0; i < n_; ++i) {
+    double v = 0;
+    for (int a = 0; a < nnz_[i]; ++a) v += As_(rows_(a, i), i) * y[rows_(a, i)];
+    (*out)[i] = v;
+  }
+}
+
+// N = A W⁻¹ Aᵀ from the columns' non-zeros (a muscle crosses few joints: about 4 of the 14
+// actuated components), lower triangle, then its Cholesky factorization.
+void StaticOptimizer::FactorNormalMatrix() {
+  N_.setZero();
+  for (int i = 0; i < n_; ++i) {
+    const int* rows = &rows_(0, i);
+    const int k = nnz_[i];
+    const double w = winv_[i];
+    for (int a = 0; a < k; ++a) {
+      const double wa = w * As_(rows[a], i);
+      for (int b = 0; b <= a; ++b) N_(rows[a], rows[b]) += wa * As_(rows[b], i);
+    }
+  }
+  llt_.compute(N_);
+}
+
 // The Newton direction for complementarity right-hand sides rc_l = σμ − S_l Z_l e (− corrector)
 // and rc_u alike, given the residuals rd_, rp_ and W⁻¹ in winv_ (see the header).
 void StaticOptimizer::Direction(const Eigen::VectorXd& rc_l, const Eigen::VectorXd& rc_u) {
-  const auto s_l = x_.head(nF_).array();
-  const auto s_u = 1.0 - x_.head(nF_).array();
   g_ = -rd_;
-  g_.head(nF_).array() += rc_l.array() / s_l - rc_u.array() / s_u;
+  g_.head(nF_).array() += rc_l.array() * isl_.array() - rc_u.array() * isu_.array();
   // A W⁻¹ Aᵀ Δy = −r_p − A W⁻¹ g
   wg_ = winv_.cwiseProduct(g_);
   tmp_.noalias() = -rp_;
-  tmp_.noalias() -= As_ * wg_;
+  AddAx(-1.0, wg_, &tmp_);
   dy_ = llt_.solve(tmp_);
-  dx_.noalias() = As_.transpose() * dy_;
+  Aty(dy_, &dx_);
   dx_ = winv_.cwiseProduct(g_ + dx_);
-  dzl_.array() = (rc_l.array() - zl_.array() * dx_.head(nF_).array()) / s_l;
-  dzu_.array() = (rc_u.array() + zu_.array() * dx_.head(nF_).array()) / s_u;
+  dzl_.array() = (rc_l.array() - zl_.array() * dx_.head(nF_).array()) * isl_.array();
+  dzu_.array() = (rc_u.array() + zu_.array() * dx_.head(nF_).array()) * isu_.array();
 }
 
 // Largest α ≤ 1 keeping x in (0, 1) and z > 0 along the current direction.
 double StaticOptimizer::StepToBoundary() const {
-  double a = 1.0;
-  for (int i = 0; i < nF_; ++i) {
-    const double d = dx_[i];
-    if (d < 0) a = std::min(a, -x_[i] / d);
-    if (d > 0) a = std::min(a, (1.0 - x_[i]) / d);
-    if (dzl_[i] < 0) a = std::min(a, -zl_[i] / dzl_[i]);
-    if (dzu_[i] < 0) a = std::min(a, -zu_[i] / dzu_[i]);
-  }
-  return a;
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  const auto x = x_.head(nF_).array(), dx = dx_.head(nF_).array();
+  const double to_lower = (dx < 0).select(-x / dx, kInf).minCoeff();
+  const double to_upper = (dx > 0).select((1.0 - x) / dx, kInf).minCoeff();
+  const double zl = (dzl_.array() < 0).select(-zl_.array() / dzl_.array(), kInf).minCoeff();
+  const double zu = (dzu_.array() < 0).select(-zu_.array() / dzu_.array(), kInf).minCoeff();
+  return std::min({1.0, to_lower, to_upper, zl, zu});
 }
 
 // The interior point leaves degenerate components (x_i and z_i both → 0) at about √μ. With the
@@ -71,7 +99,7 @@ double StaticOptimizer::StepToBoundary() const {
 // it), the equality-constrained problem on the free variables is solved exactly; the result
 // replaces the iterate when it is primal and dual feasible, which makes the KKT residuals
 // rounding-level.
-void StaticOptimizer::Polish() {
+bool StaticOptimizer::Polish() {
   for (int i = 0; i < nF_; ++i) fixed_[i] = zl_[i] > x_[i] ? -1 : zu_[i] > 1.0 - x_[i] ? 1 : 0;
   // Components near degeneracy may be misclassified: move the ones whose multiplier or value
   // comes out wrong and solve again (primal–dual active-set steps; one or two rounds at most in
@@ -84,14 +112,12 @@ void StaticOptimizer::Polish() {
     }
     winv_.tail(na_).setConstant(0.5);
     dx_.tail(na_).setZero();
-    Aw_ = As_ * winv_.cwiseSqrt().asDiagonal();
-    N_.noalias() = Aw_ * Aw_.transpose();
-    llt_.compute(N_);
-    if (llt_.info() != Eigen::Success) return;
+    FactorNormalMatrix();
+    if (llt_.info() != Eigen::Success) return false;
     tmp_ = b_;
-    tmp_.noalias() -= As_ * dx_;
+    AddAx(-1.0, dx_, &tmp_);
     dy_ = llt_.solve(tmp_);
-    g_.noalias() = As_.transpose() * dy_;  // Aᵀy: 2x on the free set, 2x − z_l + z_u on the bounds
+    Aty(dy_, &g_);  // Aᵀy: 2x on the free set, 2x − z_l + z_u on the bounds
     bool consistent = true;
     for (int i = 0; i < nF_; ++i) {
       const int want = g_[i] < -kSlack ? -1 : g_[i] > 2.0 + kSlack ? 1 : 0;
@@ -107,8 +133,9 @@ void StaticOptimizer::Polish() {
       }
     }
     y_ = dy_;
-    return;
+    return true;
   }
+  return false;
 }
 
 StaticOptimizationStatus StaticOptimizer::Solve(const Eigen::Ref<const Eigen::MatrixXd>& A,
@@ -124,6 +151,11 @@ StaticOptimizationStatus StaticOptimizer::Solve(const Eigen::Ref<const Eigen::Ma
   As_.rightCols(na_).setIdentity();
   As_.rightCols(na_) *= R0;
   b_ = T;
+  for (int i = 0; i < n_; ++i) {  // non-zero rows of each column, increasing
+    nnz_[i] = 0;
+    for (int r = 0; r < na_; ++r)
+      if (As_(r, i) != 0) rows_(nnz_[i]++, i) = r;
+  }
   if (warm && has_solution_) {
     // Back into the interior, centred at a small gap: the active set barely moves between
     // frames, so few iterations remain.
@@ -144,25 +176,28 @@ StaticOptimizationStatus StaticOptimizer::Solve(const Eigen::Ref<const Eigen::Ma
     const auto s_l = x_.head(nF_).array();
     const auto s_u = 1.0 - x_.head(nF_).array();
     rd_.noalias() = 2.0 * x_;
-    rd_.noalias() -= As_.transpose() * y_;
+    Aty(y_, &tmp_n_);
+    rd_ -= tmp_n_;
     rd_.head(nF_) += zu_ - zl_;
-    rp_.noalias() = As_ * x_;
-    rp_ -= b_;
+    rp_ = -b_;
+    AddAx(1.0, x_, &rp_);
     const double mu = ((s_l * zl_.array()).sum() + (s_u * zu_.array()).sum()) / (2.0 * nF_);
     // Relative to the solution's size: large reserves (overload) make the multipliers large.
     const double tol_d = opt_.tolerance * (1.0 + 2.0 * x_.lpNorm<Eigen::Infinity>());
-    if (rp_.lpNorm<Eigen::Infinity>() <= tol_p && rd_.lpNorm<Eigen::Infinity>() <= tol_d &&
-        mu <= opt_.tolerance) {
+    const double rp = rp_.lpNorm<Eigen::Infinity>(), rd = rd_.lpNorm<Eigen::Infinity>();
+    // Close enough for the active set to show: polish; if that fails, iterate to full accuracy.
+    const double loose = opt_.polish_tolerance / opt_.tolerance;
+    if ((rp <= loose * tol_p && rd <= loose * tol_d && mu <= opt_.polish_tolerance && Polish()) ||
+        (rp <= tol_p && rd <= tol_d && mu <= opt_.tolerance)) {
       status = StaticOptimizationStatus::kConverged;
-      Polish();
       break;
     }
     if (iterations_ == opt_.max_iterations) break;
-    winv_.head(nF_).array() = 1.0 / (2.0 + zl_.array() / s_l + zu_.array() / s_u);
+    isl_.array() = 1.0 / s_l;
+    isu_.array() = 1.0 / s_u;
+    winv_.head(nF_).array() = 1.0 / (2.0 + zl_.array() * isl_.array() + zu_.array() * isu_.array());
     winv_.tail(na_).setConstant(0.5);
-    Aw_ = As_ * winv_.cwiseSqrt().asDiagonal();
-    N_.noalias() = Aw_ * Aw_.transpose();
-    llt_.compute(N_);
+    FactorNormalMatrix();
     // Predictor (affine scaling).
     rcl_.array() = -s_l * zl_.array();
     rcu_.array() = -s_u * zu_.array();

@@ -26,6 +26,9 @@ struct StaticOptimizationOptions {
   // cannot (comfortably) produce T_a.
   double reserve_limit = 1.0;
   double tolerance = 1e-10;  // on the scaled KKT residuals and the complementarity gap
+  // From this gap on, the active set is tried (polishing): exact when it is right, otherwise
+  // the iterations go on to `tolerance`.
+  double polish_tolerance = 1e-6;
   int max_iterations = 60;
 };
 
@@ -55,7 +58,10 @@ class StaticOptimizer {
 
  private:
   void ColdStart();
-  void Polish();
+  bool Polish();
+  void FactorNormalMatrix();
+  void AddAx(double s, const Eigen::VectorXd& x, Eigen::VectorXd* out) const;
+  void Aty(const Eigen::VectorXd& y, Eigen::VectorXd* out) const;
   void Direction(const Eigen::VectorXd& rc_l, const Eigen::VectorXd& rc_u);
   double StepToBoundary() const;
 
@@ -63,12 +69,15 @@ class StaticOptimizer {
   StaticOptimizationOptions opt_;
   bool has_solution_ = false;
   int iterations_ = 0;
-  Eigen::MatrixXd As_, Aw_, N_;
+  Eigen::MatrixXd As_, N_;
   Eigen::LLT<Eigen::MatrixXd> llt_;
   Eigen::VectorXd b_, x_, y_, zl_, zu_, F_, r_;
   // Per iteration: residuals, W⁻¹, right-hand sides, directions.
-  Eigen::VectorXd rd_, rp_, winv_, g_, rcl_, rcu_, dx_, dy_, dzl_, dzu_, dxa_, dzla_, dzua_, tmp_, wg_;
+  Eigen::VectorXd rd_, rp_, winv_, g_, rcl_, rcu_, dx_, dy_, dzl_, dzu_, dxa_, dzla_, dzua_, tmp_, wg_, tmp_n_;
+  Eigen::VectorXd isl_, isu_;  // 1/x and 1/(1 − x) of the muscles, per iteration
   Eigen::VectorXi fixed_;  // polishing: −1 at the lower bound, +1 at the upper, 0 free
+  Eigen::MatrixXi rows_;   // per column of As_: its non-zero rows (first nnz_[i])
+  Eigen::VectorXi nnz_;
 };
 
 }  // namespace myolive::biomech

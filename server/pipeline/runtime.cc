@@ -36,6 +36,11 @@ v1::ModelDrawing MakeDrawing(const biomech::Model& m) {
     for (int i = 0; i < 3; ++i) fp->add_origin(p.origin[i]);
   }
   for (int f : m.feet) d.add_feet(m.bodies[f].name);
+  for (const auto& mu : m.muscles) d.add_muscle_names(mu.name);
+  for (int b : biomech::MuscleAnalysis(m).reaction_bodies()) d.add_reaction_joints(m.bodies[b].joint_name);
+  double mass = 0;
+  for (const auto& b : m.bodies) mass += b.mass;
+  d.set_body_mass(mass);
   return d;
 }
 
@@ -119,6 +124,23 @@ void Runtime::Fill(const SourceFrame& in, const TrackResult& r, v1::Frame* f) {
       if (plate >= 0)
         for (int i = 0; i < 3; ++i) fr->add_cop(static_cast<float>(a.reading[plate].cop_W[i]));
     }
+    const biomech::MuscleAnalysis& mus = tracker_->muscles();
+    for (int i = 0; i < mus.activations().size(); ++i)
+      f->add_muscle_activations(static_cast<float>(mus.activations()[i]));
+    for (const biomech::Muscle& mu : m.muscles) {
+      uint32_t count = 0;
+      for (int k = mu.first_point; k < mu.first_point + mu.num_points; ++k) {
+        if (!mus.paths().active[k]) continue;
+        ++count;
+        for (int i = 0; i < 3; ++i) f->add_muscle_points(static_cast<float>(mus.paths().p_W(i, k)));
+      }
+      f->add_muscle_point_counts(count);
+    }
+    for (const biomech::JointReactionLoad& jr : mus.reactions()) {
+      v1::JointReaction* o = f->add_joint_reactions();
+      for (int i = 0; i < 3; ++i)
+        o->add_force(static_cast<float>(jr.force_B[i])), o->add_moment(static_cast<float>(jr.moment_B[i]));
+    }
     v1::Quality* q = f->mutable_quality();
     q->set_residual_force(static_cast<float>(T.head<3>().norm()));
     q->set_residual_moment(static_cast<float>(T.segment<3>(3).norm()));
@@ -131,6 +153,7 @@ void Runtime::Fill(const SourceFrame& in, const TrackResult& r, v1::Frame* f) {
   q->set_reboots(tracker_->reboots());
   v1::StageTimes* t = f->mutable_timings();
   t->set_label_us(r.times.label_us), t->set_ekf_us(r.times.ekf_us), t->set_id_us(r.times.id_us);
+  t->set_muscles_us(r.times.muscles_us), t->set_muscle_iterations(r.muscle_iterations);
 }
 
 void Runtime::PipelineLoop() {

@@ -20,7 +20,7 @@ double Micros(Clock::time_point a, Clock::time_point b) {
 
 Tracker::Tracker(const Model& reference, const TrackerOptions& options, const Model* calibrated)
     : reference_(reference), opt_(options), model_(calibrated ? *calibrated : reference),
-      scaled_(calibrated != nullptr), dyn_(reference), points_(3, biomech::kMaxPoints),
+      scaled_(calibrated != nullptr), dyn_(reference), muscles_(reference, options.muscles), points_(3, biomech::kMaxPoints),
       P_post_(reference.num_dofs, reference.num_dofs), dP_(reference.num_dofs, reference.num_dofs),
       y_(3 * reference.num_markers()), marker_of_point_(kMaxInputColumns, -1),
       index_of_point_(biomech::kMaxPoints) {
@@ -192,7 +192,13 @@ const TrackResult& Tracker::Step(double t, const Eigen::Ref<const Eigen::Matrix3
   if (r.tracked) {
     const auto t4 = Clock::now();
     InverseDynamics(plates);
-    r.times.id_us = Micros(t4, Clock::now());
+    const auto t5 = Clock::now();
+    r.times.id_us = Micros(t4, t5);
+    if (model_.num_muscles() > 0) {
+      r.muscle_status = muscles_.Run(model_, *kin_, dyn_);
+      r.muscle_iterations = muscles_.iterations();
+      r.times.muscles_us = Micros(t5, Clock::now());
+    }
   }
   // Labels back to the caller's point indices.
   if (!labeled) {

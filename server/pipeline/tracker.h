@@ -14,6 +14,7 @@
 #include "server/biomech/force_plates.h"
 #include "server/biomech/kinematics.h"
 #include "server/biomech/labeling.h"
+#include "server/biomech/muscle_analysis.h"
 #include "server/biomech/scaling.h"
 
 namespace myolive::pipeline {
@@ -23,6 +24,7 @@ struct TrackerOptions {
   biomech::OnlineLabelingOptions online;
   biomech::InitialLabelingOptions initial;
   biomech::ScalingOptions scaling;
+  biomech::StaticOptimizationOptions muscles;
   double subject_mass = 0;          // kg, for the body-segment parameters (0: reference)
   double reboot_lost_fraction = 0.5;  // reboot when more markers than this are lost…
   double reboot_nis = 50;             // …or the normalized innovation exceeds this…
@@ -38,7 +40,7 @@ enum class TrackState { kWaiting, kTracking };
 constexpr int kMaxInputColumns = 4 * biomech::kMaxPoints;
 
 struct StageTimes {
-  double label_us = 0, ekf_us = 0, id_us = 0, init_us = 0;
+  double label_us = 0, ekf_us = 0, id_us = 0, muscles_us = 0, init_us = 0;
 };
 
 struct TrackResult {
@@ -48,6 +50,9 @@ struct TrackResult {
   bool rebooted = false;    // tracking was lost on this frame
   int markers_used = 0, lost = 0, unassigned_points = 0, dropped_points = 0;
   double nis = 0;
+  // The muscle stage (tracked frames of models with muscles).
+  biomech::StaticOptimizationStatus muscle_status = biomech::StaticOptimizationStatus::kConverged;
+  int muscle_iterations = 0;
   StageTimes times;
 };
 
@@ -71,6 +76,7 @@ class Tracker {
   const Eigen::VectorXd& efforts() const { return dyn_.T; }
   const biomech::PlateAssignment& plate_assignment() const { return assignment_; }
   const std::vector<biomech::BodyWrench>& foot_wrenches() const { return dyn_.external; }
+  const biomech::MuscleAnalysis& muscles() const { return muscles_; }
   // Marker of each input point in the last frame (−1: unlabeled / ghost).
   const std::vector<int>& marker_of_point() const { return marker_of_point_; }
   const biomech::ScalingResult& last_scaling() const { return scaling_; }
@@ -88,6 +94,7 @@ class Tracker {
   std::unique_ptr<biomech::KinematicsWorkspace> kin_;
   std::unique_ptr<biomech::OnlineLabeler> labeler_;
   biomech::DynamicsWorkspace dyn_;
+  biomech::MuscleAnalysis muscles_;
   biomech::PlateAssignment assignment_;
   biomech::ScalingResult scaling_;
   Eigen::Matrix3Xd points_;

@@ -1,8 +1,9 @@
 # Benchmarks report; they do not pass or fail. Built with the tests, run by hand:
 #   build/bin/myolive_bench
 find_package(benchmark REQUIRED)
-add_executable(myolive_bench kinematics_bench.cc dynamics_bench.cc ekf_bench.cc)
-target_link_libraries(myolive_bench PRIVATE myolive_models simbody_tree benchmark::benchmark_main)
+add_executable(myolive_bench kinematics_bench.cc dynamics_bench.cc ekf_bench.cc muscles_bench.cc)
+target_link_libraries(myolive_bench PRIVATE myolive_models myolive_drivers simbody_tree
+                      benchmark::benchmark_main)
 
 add_executable(myolive_server_bench server_bench.cc)
 target_link_libraries(myolive_server_bench PRIVATE myolive_api myolive_drivers myolive_models)
