@@ -9,12 +9,14 @@ packages=(
   libprotobuf-dev protobuf-compiler  # schema: model files, config, wire frames, REST JSON
   libboost-dev                       # Boost.Beast/Asio 1.74: HTTP and WebSocket server
   libpugixml-dev                     # XML: importing OpenSim .osim muscle data
+  nodejs $(command -v npm >/dev/null || echo npm)  # web client build (NodeSource's nodejs carries npm)
 )
 test_packages=(
   libgtest-dev libgmock-dev          # unit and integration tests
   libbenchmark-dev                   # tests/bench (built, not run by the tests)
   libsimbody-dev                     # independent cross-check of inverse dynamics
   clang libclang-rt-14-dev           # libFuzzer targets for the parsers (deploy/fuzz.sh)
+  chromium                           # the web client's end-to-end test (headless, software GL)
 )
 [[ "${1:-}" == "--tests" ]] && packages+=("${test_packages[@]}")
 

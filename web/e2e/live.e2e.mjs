@@ -6,7 +6,8 @@
 // controls; tablet viewports; decode+apply time per frame and render fps. Screenshots and a
 // results.json go to build/web-e2e/.
 //
-// Environment: MYOLIVE_BIN (default build/bin/myolive), CHROMIUM (default /usr/bin/chromium),
+// Environment: MYOLIVE_BIN (default build/bin/myolive), MYOLIVE_E2E_URL (use a running server
+// instead of starting one), CHROMIUM (default /usr/bin/chromium),
 // E2E_MIN_RENDER_FPS (50), E2E_MAX_DECODE_APPLY_MS (2), E2E_MIN_FRAME_RATE (90).
 import { spawn } from "node:child_process";
 import { existsSync, mkdirSync, writeFileSync } from "node:fs";
@@ -138,6 +139,19 @@ async function analyse(page, png, box, palette) {
   }, { b64: png.toString("base64"), box, palette });
 }
 
+/** Freezes the view on a frame with a skeleton (the demo re-labels now and then). */
+async function pauseWhenTracking(page) {
+  return waitFor("a tracked frame to freeze", async () => {
+    await page.evaluate(() => window.__myolive.pause(true));
+    await page.waitForTimeout(60);
+    const f = (await state(page)).frame;
+    if (f && f.drawnBodies > 0) return f;
+    await page.evaluate(() => window.__myolive.pause(false));
+    await page.waitForTimeout(200);
+    return null;
+  }, 30000, 0);
+}
+
 const state = (page) => page.evaluate(() => window.__myolive && {
   connection: window.__myolive.connection, frame: window.__myolive.frame, render: window.__myolive.render,
   plot: window.__myolive.plot, gauge: window.__myolive.gauge, hello: window.__myolive.hello,
@@ -146,7 +160,9 @@ const state = (page) => page.evaluate(() => window.__myolive && {
 async function openPage(context, url) {
   const page = await context.newPage();
   page.on("pageerror", (e) => check("no page errors", false, e.message));
-  page.on("console", (m) => { if (m.type() === "error") log(`console error: ${m.text()}`); });
+  // /api/v1/session answers 404 until login exists (the page then assumes the demo's operator).
+  page.on("response", (r) => { if (r.status() >= 400 && !r.url().endsWith("/api/v1/session")) log(`HTTP ${r.status()} ${r.url()}`); });
+  page.on("console", (m) => { if (m.type() === "error" && !m.text().startsWith("Failed to load resource")) log(`console error: ${m.text()}`); });
   await page.goto(url);
   await waitFor("the page to connect and receive frames", async () => {
     const s = await state(page);
@@ -157,11 +173,13 @@ async function openPage(context, url) {
 
 async function main() {
   mkdirSync(outDir, { recursive: true });
-  await findBinary();
-  if (!existsSync(join(web, "dist", "index.html"))) fail("no web/dist/index.html: run bash deploy/web.sh first");
   if (!existsSync(browserPath)) fail(`no Chromium at ${browserPath} (Debian package chromium; deploy/setup.sh --tests)`);
-  const port = await startServer();
-  const base = `http://127.0.0.1:${port}`;
+  let base = process.env.MYOLIVE_E2E_URL;
+  if (!base) {
+    await findBinary();
+    if (!existsSync(join(web, "dist", "index.html"))) fail("no web/dist/index.html: run bash deploy/web.sh first");
+    base = `http://127.0.0.1:${await startServer()}`;
+  }
   log(`server on ${base}`);
 
   browser = await chromium.launch({ executablePath: browserPath, headless: true, args: CHROMIUM_ARGS });
@@ -190,18 +208,24 @@ async function main() {
   }, 30000);
   log(`model: ${JSON.stringify(tracking.hello)}; frame: ${JSON.stringify(tracking.frame)}`);
 
-  // Render rate and per-frame costs while streaming.
+  // Render rate and per-frame costs while streaming: the median of three 2-s windows (the
+  // machine is shared; one window can catch another process's burst).
   await page.evaluate(() => window.__myolive.resetStats());
-  const r0 = await page.evaluate(() => ({ n: window.__myolive.render.renders, t: performance.now() }));
-  await page.waitForTimeout(4000);
-  const r1 = await page.evaluate(() => ({ r: window.__myolive.render, c: window.__myolive.connection, t: performance.now() }));
-  const renderFps = ((r1.r.renders - r0.n) * 1000) / (r1.t - r0.t);
+  const windows = [];
+  let r1;
+  for (let k = 0; k < 3; k++) {
+    const r0 = await page.evaluate(() => ({ n: window.__myolive.render.renders, t: performance.now() }));
+    await page.waitForTimeout(2000);
+    r1 = await page.evaluate(() => ({ r: window.__myolive.render, c: window.__myolive.connection, t: performance.now() }));
+    windows.push(((r1.r.renders - r0.n) * 1000) / (r1.t - r0.t));
+  }
+  const renderFps = [...windows].sort((a, b) => a - b)[1];
   Object.assign(results.figures, {
-    renderFps, renderCpuMs: r1.r.renderMs, drawCalls: r1.r.drawCalls, triangles: r1.r.triangles,
+    renderFps, renderFpsWindows: windows, renderCpuMs: r1.r.renderMs, drawCalls: r1.r.drawCalls, triangles: r1.r.triangles,
     liveDecodeMs: r1.c.decodeMs, liveApplyMs: r1.r.applyMs,
   });
   check(`render ≥ ${MIN_RENDER_FPS} fps (software GL)`, renderFps >= MIN_RENDER_FPS,
-    `${renderFps.toFixed(1)} fps, render() ${r1.r.renderMs.toFixed(2)} ms CPU, ${r1.r.drawCalls} draw calls, ${r1.r.triangles} triangles`);
+    `median ${renderFps.toFixed(1)} fps (windows ${windows.map((w) => w.toFixed(1)).join(", ")}), render() ${r1.r.renderMs.toFixed(2)} ms CPU, ${r1.r.drawCalls} draw calls, ${r1.r.triangles} triangles`);
   const b = await page.evaluate(() => window.__myolive.bench(1000));
   Object.assign(results.figures, { decodeApplyMs: b.totalMs, decodeMs: b.decodeMs, applyMs: b.applyMs, frameBytes: b.bytes });
   check(`decode + apply ≤ ${MAX_DECODE_APPLY_MS} ms per frame`, b.totalMs <= MAX_DECODE_APPLY_MS,
@@ -211,11 +235,12 @@ async function main() {
   // The 3-D view: a screenshot, pixel-checked where the body is.
   await page.evaluate(() => { window.__myolive.setPreset("front"); });
   await page.waitForTimeout(300);
-  await page.evaluate(() => window.__myolive.pause(true));
-  await page.waitForTimeout(100);
-  const frameNow = (await state(page)).frame;
+  const frameNow = await pauseWhenTracking(page);
   const box = await page.evaluate(() => window.__myolive.bodyScreenBox());
+  const overlays = (v) => page.evaluate((v) => document.querySelectorAll(".view-tools, .legend, .view-info").forEach((e) => { e.style.visibility = v; }), v);
+  await overlays("hidden"); // the pixel check sees only the canvas
   const shot = await page.locator("#view3d").screenshot();
+  await overlays("");
   writeFileSync(join(outDir, "live-3d.png"), shot);
   results.screenshots.push("live-3d.png");
   await page.screenshot({ path: join(outDir, "live-page.png") });
@@ -264,16 +289,6 @@ async function main() {
   const gaugeBg = await page.locator("#gauge").evaluate((el) => getComputedStyle(el).backgroundColor);
   log(`gauge card colour outside the band: ${gaugeBg}`);
 
-  // Operator control: Reinitialize goes over the WebSocket; the pipeline labels again.
-  const before = (await state(page)).frame;
-  await page.click("#reinitialize");
-  const note = await page.locator("#controls-note").textContent();
-  const relabel = await waitFor("the pipeline to leave TRACKING after Reinitialize", async () => {
-    const s = await state(page);
-    return s.frame && s.frame.state !== 3 ? s.frame : null;
-  }, 5000, 10).catch(() => null);
-  check("Reinitialize sent and acted on", note.includes("sent") && !!relabel,
-    `note "${note}"; state ${before.state} → ${relabel ? relabel.state : "unchanged"}; connection ${(await state(page)).connection.state}`);
   await page.close();
 
   // Reviewer: no operator controls.
@@ -287,8 +302,7 @@ async function main() {
   for (const [w, h] of [[1024, 768], [768, 1024]]) {
     const ctx = await browser.newContext({ viewport: { width: w, height: h }, deviceScaleFactor: 1, hasTouch: true });
     const tp = await openPage(ctx, `${base}/`);
-    await waitFor("the skeleton", async () => ((await state(tp)).frame?.bodies ?? 0) > 0, 20000);
-    await tp.waitForTimeout(500);
+    await pauseWhenTracking(tp);
     const layout = await tp.evaluate(() => {
       const r = (sel) => { const e = document.querySelector(sel); const b = e.getBoundingClientRect(); return { x: b.x, y: b.y, w: b.width, h: b.height }; };
       return { canvas: r("#view3d"), gauge: r("#gauge"), status: r("#status"), plot: r("#plot"), scrollWidth: document.documentElement.scrollWidth, innerWidth: window.innerWidth };
@@ -305,6 +319,24 @@ async function main() {
       `page width ${layout.scrollWidth}/${layout.innerWidth}, ${((100 * tpx.nonBackground) / tpx.total).toFixed(1)} % drawn, skeleton pixels ${tpx.inBox.bone + tpx.inBox.joint}`);
     await ctx.close();
   }
+
+  // Last, as the pipeline needs a while to track again afterwards.
+  const opage = await openPage(context, `${base}/`);
+  await pauseWhenTracking(opage);
+  await opage.evaluate(() => window.__myolive.pause(false));
+  // Operator control: Reinitialize goes over the WebSocket; the server starts a new tracker, so
+  // at least one frame after the click is not TRACKING (counted in the page on arrival).
+  const before = (await state(opage)).frame;
+  await opage.click("#reinitialize");
+  const note = await opage.locator("#controls-note").textContent();
+  const relabel = await waitFor("a frame that is not TRACKING after Reinitialize", async () => {
+    const f = (await state(opage)).frame;
+    return f && f.lastNotTracking > before.number ? f : null;
+  }, 5000).catch(() => null);
+  check("Reinitialize sent and acted on", note.includes("sent") && !!relabel,
+    `note "${note}"; frame ${before.number} (state ${before.state}) → a non-tracking frame: ${relabel ? relabel.lastNotTracking : "none"}; ` +
+    `connection ${(await state(opage)).connection.state}`);
+  await opage.close();
 }
 
 try {

@@ -81,6 +81,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
   let connState: ConnectionState = "connecting";
   let lastFrameAt = 0;
   let lastReboots = -1;
+  let lastNotTracking = -1; // number of the newest frame that was not TRACKING
   let rebootAt = -Infinity;
   let serverView: ServerStatusView | null = null;
 
@@ -95,6 +96,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
       const reboots = f.quality?.reboots ?? 0;
       if (lastReboots >= 0 && reboots > lastReboots) rebootAt = at;
       lastReboots = reboots;
+      if (f.state !== PipelineState.TRACKING) lastNotTracking = Number(f.number);
       bench.ingest(f);
     },
     event(e) {
@@ -187,6 +189,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
       const f = bench.latest;
       const m = bench.viewer.model;
       return f ? { number: Number(f.number), state: f.state, bodies: f.bodyPositions.length / 3, points: f.points.length / 3,
+        drawnBodies: m?.skeleton.visibleBodies ?? 0, lastNotTracking,
         musclePoints: f.musclePoints.length / 3, muscleSegments: m?.muscles.segments ?? 0, muscleError: m?.muscles.error ?? "",
         arrows: m?.arrows.shown ?? 0 } : null;
     },

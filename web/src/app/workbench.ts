@@ -44,6 +44,10 @@ export class Workbench {
   plotChannel = -1;
   gaugeChannel = -1;
   band: Band | null = null;
+  /** The operator edited the band (then it is never replaced automatically). */
+  private bandTouched = false;
+  /** Time of the first frame since the gauge's variable was chosen (NaN: none yet). */
+  private gaugeSince = NaN;
   bandState: BandState = "unknown";
   /** Mean time to append a frame to the history, ms. */
   ingestMs = 0;
@@ -61,6 +65,7 @@ export class Workbench {
     el.perKg.addEventListener("change", () => this.autoBand());
     const onBand = () => {
       this.band = makeBand(parseFloat(el.bandLo.value), parseFloat(el.bandHi.value));
+      this.bandTouched = true;
     };
     el.bandLo.addEventListener("input", onBand);
     el.bandHi.addEventListener("input", onBand);
@@ -124,6 +129,9 @@ export class Workbench {
       setText(this.el.plotTitle, `${ch.channels[this.plotChannel].label}${unit ? ` [${unit}]` : ""}: ${Number.isFinite(v) ? v.toFixed(2) : "no data"}`);
     }
     if (this.gaugeChannel >= 0) {
+      // No band yet (the variable was chosen before any history): start from the first second.
+      if (Number.isNaN(this.gaugeSince) && ring.length > 0) this.gaugeSince = ring.lastTime;
+      if (!this.band && !this.bandTouched && ring.lastTime - this.gaugeSince >= 1) this.autoBand();
       const factor = ch.displayFactor(this.gaugeChannel, perKg, mass);
       const value = ring.latest(this.gaugeChannel) * factor;
       const width = this.band ? this.band.hi - this.band.lo : 0;
@@ -148,6 +156,7 @@ export class Workbench {
     if (i < 0) return false;
     this.gaugeChannel = i;
     this.el.gaugeSelect.value = id;
+    this.gaugeSince = this.ring?.lastTime ?? NaN;
     this.autoBand();
     return true;
   }
@@ -160,6 +169,7 @@ export class Workbench {
     const factor = ch.displayFactor(this.gaugeChannel, this.el.perKg.checked, this.model.bodyMass);
     const b = bandFromRange(ring.range(this.gaugeChannel, factor, ring.lastTime - 3));
     this.band = b;
+    this.bandTouched = false;
     this.bandState = "unknown";
     const digits = b && Math.abs(b.hi - b.lo) < 1 ? 3 : 1;
     this.el.bandLo.value = b ? b.lo.toFixed(digits) : "";

@@ -27,22 +27,27 @@ export class GaugeView {
   readonly el: SVGSVGElement;
   private readonly band: SVGPathElement;
   private readonly needle: SVGLineElement;
-  private readonly value: SVGTextElement;
-  private readonly unit: SVGTextElement;
+  private readonly value: SVGTSpanElement;
+  private readonly unit: SVGTSpanElement;
+  private readonly word: SVGTextElement;
   private readonly minLabel: SVGTextElement;
   private readonly maxLabel: SVGTextElement;
   private lastKey = "";
 
   constructor(private readonly card: HTMLElement) {
-    this.el = svg("svg", { viewBox: "0 0 200 120", class: "gauge-svg", role: "img", "aria-label": "biofeedback gauge" });
+    this.el = svg("svg", { viewBox: "0 0 200 150", class: "gauge-svg", role: "img", "aria-label": "biofeedback gauge" });
     this.el.append(svg("path", { d: arcPath(0, 1), class: "gauge-track" }));
     this.band = svg("path", { d: arcPath(0.33, 0.67), class: "gauge-band" });
     this.needle = svg("line", { x1: CX, y1: CY, x2: CX, y2: CY - R, class: "gauge-needle" });
-    this.value = svg("text", { x: CX, y: CY - 18, class: "gauge-value", "text-anchor": "middle" });
-    this.unit = svg("text", { x: CX, y: CY + 2, class: "gauge-unit", "text-anchor": "middle" });
-    this.minLabel = svg("text", { x: CX - R, y: CY + 16, class: "gauge-limit", "text-anchor": "middle" });
-    this.maxLabel = svg("text", { x: CX + R, y: CY + 16, class: "gauge-limit", "text-anchor": "middle" });
-    this.el.append(this.band, this.needle, svg("circle", { cx: CX, cy: CY, r: 5, class: "gauge-hub" }), this.value, this.unit, this.minLabel, this.maxLabel);
+    // Value and unit below the hub, the band state in words inside the arc (not colour alone).
+    const readout = svg("text", { x: CX, y: CY + 42, "text-anchor": "middle" });
+    this.value = svg("tspan", { class: "gauge-value" });
+    this.unit = svg("tspan", { class: "gauge-unit", dx: 4 });
+    readout.append(this.value, this.unit);
+    this.word = svg("text", { x: CX, y: CY - 30, class: "gauge-word", "text-anchor": "middle" });
+    this.minLabel = svg("text", { x: CX - R, y: CY + 18, class: "gauge-limit", "text-anchor": "middle" });
+    this.maxLabel = svg("text", { x: CX + R, y: CY + 18, class: "gauge-limit", "text-anchor": "middle" });
+    this.el.append(this.band, this.word, this.needle, svg("circle", { cx: CX, cy: CY, r: 5, class: "gauge-hub" }), readout, this.minLabel, this.maxLabel);
   }
 
   update(value: number, band: Band | null, scale: { min: number; max: number }, state: BandState, unit: string): void {
@@ -65,6 +70,7 @@ export class GaugeView {
     this.unit.textContent = unit;
     this.minLabel.textContent = scale.min.toFixed(digits);
     this.maxLabel.textContent = scale.max.toFixed(digits);
+    this.word.textContent = state === "inside" ? "IN BAND" : state === "below" ? "BELOW" : state === "above" ? "ABOVE" : band ? "" : "set a target";
     this.card.dataset.band = state;
   }
 }

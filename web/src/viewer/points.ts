@@ -27,7 +27,7 @@ export class PointCloud {
     this.radius = radius;
     this.colorA = new THREE.Color(colorA);
     this.colorB = new THREE.Color(colorB);
-    this.geometry = new THREE.SphereGeometry(1, 8, 6);
+    this.geometry = new THREE.IcosahedronGeometry(1, 0); // 20 triangles: a few pixels on screen
     this.material = new THREE.MeshLambertMaterial({ color: 0xffffff });
     this.mesh = this.makeMesh(Math.max(1, capacity));
     this.group.add(this.mesh);

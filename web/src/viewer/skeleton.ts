@@ -1,7 +1,8 @@
 // The skeleton from the Hello's ModelDrawing: each body's shape (capsules as a cylinder with
 // two end spheres, ellipsoids as scaled spheres), joint centres as spheres, and thin links from
-// an ellipsoid-shaped parent (pelvis, trunk) to its children's joints. Two instanced meshes
-// (spheres, cylinders); per frame only the instance matrices change.
+// an ellipsoid-shaped parent (pelvis, trunk) to its children's joints. Three instanced meshes
+// (ellipsoids, small spheres, cylinders); per frame only the instance matrices change.
+// Triangle counts are kept low: in software GL (SwiftShader) vertex work dominates the frame.
 import * as THREE from "three";
 import type { ModelDrawing } from "../gen/myolive/v1/live_pb.js";
 import { Shape_Kind } from "../gen/myolive/v1/model_pb.js";
@@ -41,10 +42,13 @@ function sphereMatrix(c: THREE.Vector3, radii: THREE.Vector3): THREE.Matrix4 {
 
 export class Skeleton {
   readonly group = new THREE.Group();
+  /** Capsule ends and joint centres. */
   readonly spheres: THREE.InstancedMesh;
+  readonly ellipsoids: THREE.InstancedMesh;
   readonly cylinders: THREE.InstancedMesh;
   readonly bodyCount: number;
   private readonly sphereInst: Instance[] = [];
+  private readonly ellInst: Instance[] = [];
   private readonly cylInst: Instance[] = [];
   private readonly world: THREE.Matrix4[];
   private readonly tmp = new THREE.Matrix4();
@@ -63,6 +67,7 @@ export class Skeleton {
     const boneColor = new THREE.Color(PALETTE.bone);
     const jointColor = new THREE.Color(PALETTE.joint);
     const sphereColors: THREE.Color[] = [];
+    const ellColors: THREE.Color[] = [];
     const cylColors: THREE.Color[] = [];
 
     bodies.forEach((b, i) => {
@@ -78,8 +83,8 @@ export class Skeleton {
           sphereColors.push(boneColor);
         }
       } else if (s?.kind === Shape_Kind.ELLIPSOID) {
-        this.sphereInst.push({ body: i, local: sphereMatrix(vec3(s.from), vec3(s.radii, 0.05)) });
-        sphereColors.push(boneColor);
+        this.ellInst.push({ body: i, local: sphereMatrix(vec3(s.from), vec3(s.radii, 0.05)) });
+        ellColors.push(boneColor);
       }
       // The joint centre: the body's origin.
       this.sphereInst.push({ body: i, local: sphereMatrix(new THREE.Vector3(), new THREE.Vector3(JOINT_RADIUS, JOINT_RADIUS, JOINT_RADIUS)) });
@@ -98,9 +103,10 @@ export class Skeleton {
     });
 
     const mat = material ?? new THREE.MeshLambertMaterial({ color: 0xffffff });
-    this.spheres = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 14, 10), mat, Math.max(1, this.sphereInst.length));
-    this.cylinders = new THREE.InstancedMesh(new THREE.CylinderGeometry(1, 1, 1, 12, 1, true), mat, Math.max(1, this.cylInst.length));
-    for (const [mesh, colors] of [[this.spheres, sphereColors], [this.cylinders, cylColors]] as const) {
+    this.spheres = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 10, 6), mat, Math.max(1, this.sphereInst.length));
+    this.ellipsoids = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 20, 14), mat, Math.max(1, this.ellInst.length));
+    this.cylinders = new THREE.InstancedMesh(new THREE.CylinderGeometry(1, 1, 1, 10, 1, true), mat, Math.max(1, this.cylInst.length));
+    for (const [mesh, colors] of [[this.spheres, sphereColors], [this.ellipsoids, ellColors], [this.cylinders, cylColors]] as const) {
       mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
       mesh.frustumCulled = false; // instances move every frame; the bounds would be stale
       mesh.count = colors.length;
@@ -113,6 +119,10 @@ export class Skeleton {
 
   get sphereCount(): number {
     return this.sphereInst.length;
+  }
+
+  get ellipsoidCount(): number {
+    return this.ellInst.length;
   }
 
   get cylinderCount(): number {
@@ -142,6 +152,7 @@ export class Skeleton {
       this.jointPositions[3 * i + 2] = positions[3 * i + 2];
     }
     this.place(this.spheres, this.sphereInst);
+    this.place(this.ellipsoids, this.ellInst);
     this.place(this.cylinders, this.cylInst);
     this.group.visible = true;
     this.visibleBodies = n;
@@ -157,6 +168,7 @@ export class Skeleton {
 
   dispose(): void {
     this.spheres.geometry.dispose();
+    this.ellipsoids.geometry.dispose();
     this.cylinders.geometry.dispose();
   }
 }

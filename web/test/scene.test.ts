@@ -1,0 +1,161 @@
+// Frames decoded from bytes and written into the scene's buffers (three.js objects, no WebGL).
+import { describe, expect, it } from "vitest";
+import * as THREE from "three";
+import { decodeServerMessage } from "../src/app/connection.js";
+import { arrowLength } from "../src/viewer/arrows.js";
+import { PALETTE } from "../src/viewer/palette.js";
+import { defaultCapsuleRadius } from "../src/viewer/skeleton.js";
+import { ModelScene } from "../src/viewer/viewer.js";
+import { frame, frameBytes, model } from "./fixtures.js";
+
+function decode(f = frame()) {
+  const m = decodeServerMessage(frameBytes(f));
+  if (m.kind.case !== "frame") throw new Error("not a frame");
+  return m.kind.value;
+}
+
+const origin = (mesh: THREE.InstancedMesh, i: number) => {
+  const m = new THREE.Matrix4();
+  mesh.getMatrixAt(i, m);
+  return new THREE.Vector3().setFromMatrixPosition(m);
+};
+const colorAt = (mesh: THREE.InstancedMesh, i: number) => {
+  const c = new THREE.Color();
+  mesh.getColorAt(i, c);
+  return c.getHex();
+};
+
+describe("scene from a frame", () => {
+  it("builds the skeleton from the model: shapes, joints, links", () => {
+    const s = new ModelScene(model());
+    // Spheres: pelvis joint, thigh 2 caps + joint, shank 2 caps + joint; one ellipsoid (pelvis).
+    expect(s.skeleton.sphereCount).toBe(7);
+    expect(s.skeleton.ellipsoidCount).toBe(1);
+    // Cylinders: 2 capsule shafts + the pelvis→hip link (the thigh's capsule already ends at the knee).
+    expect(s.skeleton.cylinderCount).toBe(3);
+    expect(s.skeleton.group.visible).toBe(false); // nothing until a frame has poses
+  });
+
+  it("places bodies from p_WB and quaternions in w x y z order", () => {
+    const s = new ModelScene(model());
+    s.apply(decode());
+    const sk = s.skeleton;
+    expect(sk.group.visible).toBe(true);
+    // Sphere order: pelvis joint (0), thigh caps (1, 2), thigh joint (3), …
+    expect(origin(sk.spheres, 0).toArray()).toEqual([1, 2, 0.9].map((x) => Math.fround(x)));
+    const ell = origin(sk.ellipsoids, 0); // pelvis ellipsoid centred at (0, 0, −0.1), identity rotation
+    expect(ell.z).toBeCloseTo(0.8, 6);
+    const knee = origin(sk.spheres, 2); // the thigh capsule's far end, (0, 0, −0.4) in the thigh
+    expect(knee.x).toBeCloseTo(1, 5);
+    expect(knee.y).toBeCloseTo(1.92, 5);
+    expect(knee.z).toBeCloseTo(0.3, 5);
+    // The thigh's quaternion (w, x, y, z) = (√½, 0, 0, √½) is 90° about z: its x axis points along world y.
+    const m = new THREE.Matrix4();
+    sk.spheres.getMatrixAt(3, m);
+    const x = new THREE.Vector3(1, 0, 0).applyMatrix4(m).sub(origin(sk.spheres, 3)).normalize();
+    expect(x.x).toBeCloseTo(0, 5);
+    expect(x.y).toBeCloseTo(1, 5);
+    expect(sk.spheres.instanceMatrix.version).toBeGreaterThan(0); // flagged for upload
+  });
+
+  it("sizes capsules from the model, or from their length when the radius is 0", () => {
+    const s = new ModelScene(model());
+    s.apply(decode());
+    const m = new THREE.Matrix4();
+    s.skeleton.cylinders.getMatrixAt(0, m); // thigh shaft: radius 0 in the model
+    const scale = new THREE.Vector3().setFromMatrixScale(m);
+    expect(scale.x).toBeCloseTo(defaultCapsuleRadius(0.4), 6);
+    expect(scale.y).toBeCloseTo(0.4, 6);
+    s.skeleton.cylinders.getMatrixAt(2, m); // shank shaft (after the pelvis link)
+    expect(new THREE.Vector3().setFromMatrixScale(m).x).toBeCloseTo(0.05, 6);
+  });
+
+  it("hides the skeleton when a frame has no poses (labeling)", () => {
+    const s = new ModelScene(model());
+    s.apply(decode());
+    s.apply(decode(frame({ bodyPositions: [], bodyRotations: [] })));
+    expect(s.skeleton.group.visible).toBe(false);
+    expect(s.rootPosition(new THREE.Vector3())).toBeNull();
+  });
+
+  it("colours measured points by label, hides NaN points, shows estimated markers", () => {
+    const s = new ModelScene(model());
+    s.apply(decode());
+    const p = s.points;
+    expect(p.mesh.count).toBe(4);
+    expect(p.shown).toBe(3);
+    expect(p.labeled).toBe(2);
+    expect(p.unlabeled).toBe(1);
+    expect(colorAt(p.mesh, 0)).toBe(PALETTE.point);
+    expect(colorAt(p.mesh, 1)).toBe(PALETTE.ghost);
+    const hidden = new THREE.Matrix4();
+    p.mesh.getMatrixAt(2, hidden);
+    expect(new THREE.Vector3().setFromMatrixScale(hidden).length()).toBe(0);
+    expect(s.markers.mesh.count).toBe(3);
+    expect(colorAt(s.markers.mesh, 2)).toBe(PALETTE.marker);
+  });
+
+  it("grows the point buffers when a frame brings more points, then reuses them", () => {
+    const s = new ModelScene(model());
+    const many = Array.from({ length: 3 * 200 }, (_, i) => i * 0.001);
+    s.apply(decode(frame({ points: many, pointLabels: [] })));
+    expect(s.points.capacity).toBeGreaterThanOrEqual(200);
+    const mesh = s.points.mesh;
+    s.apply(decode(frame({ points: many, pointLabels: [] })));
+    expect(s.points.mesh).toBe(mesh);
+    expect(s.points.grows).toBe(1);
+    expect(s.points.labeled).toBe(200); // no labels: all in the labeled colour
+  });
+
+  it("writes muscle segments into the line geometry in place", () => {
+    const s = new ModelScene(model());
+    s.apply(decode());
+    const mus = s.muscles;
+    expect(mus.segments).toBe(3);
+    expect(mus.error).toBe("");
+    const { positions, colors } = mus.buffers;
+    expect(Array.from(positions.slice(0, 6))).toEqual([0, 0, 1, 0, 0, 0.5]);
+    expect(colors[0]).toBeLessThan(colors[2]); // activation 0: blue
+    expect(colors[12]).toBeGreaterThan(colors[14]); // activation 1: red
+    const before = mus.buffers.positions;
+    s.apply(decode(frame({ muscleActivations: [0.5, 0.5] })));
+    expect(mus.buffers.positions).toBe(before); // no new buffers per frame
+    expect(mus.grows).toBe(0);
+  });
+
+  it("draws no muscles for today's frames without muscle fields", () => {
+    const s = new ModelScene(model({ muscleNames: [] }));
+    s.apply(decode(frame({ musclePoints: [], musclePointCounts: [], muscleActivations: [] })));
+    expect(s.muscles.segments).toBe(0);
+    expect(s.muscles.error).toBe("");
+  });
+
+  it("grows the muscle buffers for long paths", () => {
+    const s = new ModelScene(model());
+    const cap = s.muscles.capacity;
+    const n = cap + 10; // points of one long muscle
+    s.apply(decode(frame({ musclePoints: Array.from({ length: 3 * n }, (_, i) => i), musclePointCounts: [n], muscleActivations: [1] })));
+    expect(s.muscles.segments).toBe(n - 1);
+    expect(s.muscles.capacity).toBeGreaterThanOrEqual(n - 1);
+    expect(s.muscles.grows).toBe(1);
+  });
+
+  it("puts the ground-reaction arrow at the centre of pressure, scaled by force", () => {
+    const s = new ModelScene(model());
+    s.apply(decode());
+    const g = s.arrows.group.children[0];
+    expect(g.visible).toBe(true);
+    expect(g.position.toArray().map((x) => +x.toFixed(5))).toEqual([1, 1.9, 0]);
+    const dir = new THREE.Vector3(0, 1, 0).applyQuaternion(g.quaternion);
+    const f = new THREE.Vector3(30, 40, 700).normalize();
+    expect(dir.distanceTo(f)).toBeLessThan(1e-5);
+    const len = arrowLength(Math.hypot(30, 40, 700), 70);
+    expect(len).toBeCloseTo(Math.hypot(30, 40, 700) / (70 * 9.81), 9);
+    expect(g.children[1].position.y).toBeCloseTo(len - 0.045, 5);
+    // No centre of pressure (foot off the plates) or a tiny force: no arrow.
+    s.apply(decode(frame({ feet: [{ body: 2, force: [0, 0, 700], cop: [], plate: -1 }] })));
+    expect(g.visible).toBe(false);
+    s.apply(decode(frame({ feet: [{ body: 2, force: [0, 0, 3], cop: [0, 0, 0], plate: 0 }] })));
+    expect(g.visible).toBe(false);
+  });
+});

@@ -1,0 +1,55 @@
+import { describe, expect, it } from "vitest";
+import { PipelineState } from "../src/gen/myolive/v1/live_pb.js";
+import { assessLive, type LiveInput } from "../src/app/status-logic.js";
+import { frame } from "./fixtures.js";
+
+const base = (over: Partial<LiveInput> = {}): LiveInput => ({
+  connection: "open", frame: frame(), frameRate: 100, cameraRate: 100, sinceLastFrameMs: 10,
+  markerCount: 36, bodyMass: 70, sinceRebootMs: Infinity, ...over,
+});
+const level = (r: ReturnType<typeof assessLive>, key: string) => r.items.find((i) => i.key === key)?.level;
+
+describe("status at a glance", () => {
+  it("is all green while tracking well", () => {
+    const r = assessLive(base());
+    expect(r.problems).toEqual([]);
+    expect(r.overall).toBe("ok");
+  });
+
+  it("shows a lost connection and stale frames as errors", () => {
+    expect(assessLive(base({ connection: "closed" })).problems[0]).toEqual({ level: "error", text: "Not connected to the server" });
+    const stale = assessLive(base({ sinceLastFrameMs: 2000 }));
+    expect(level(stale, "connection")).toBe("error");
+    expect(stale.problems[0].text).toMatch(/No frames for 2\.0 s/);
+  });
+
+  it("flags the pipeline states", () => {
+    expect(level(assessLive(base({ frame: frame({ state: PipelineState.LABELING }) })), "state")).toBe("warn");
+    expect(level(assessLive(base({ frame: frame({ state: PipelineState.WAITING_FOR_MARKERS }) })), "state")).toBe("warn");
+    const reb = assessLive(base({ frame: frame({ state: PipelineState.REBOOTING }) }));
+    expect(level(reb, "state")).toBe("error");
+    expect(reb.overall).toBe("error");
+  });
+
+  it("flags low frame rates, lost markers, large innovation, residuals and latency", () => {
+    expect(level(assessLive(base({ frameRate: 80 })), "rate")).toBe("warn");
+    expect(level(assessLive(base({ frameRate: 30 })), "rate")).toBe("error");
+    const q = (quality: object) => assessLive(base({ frame: frame({ quality: { markersSeen: 30, ...quality } }) }));
+    expect(level(q({ markersLost: 2 }), "lost")).toBe("ok");
+    expect(level(q({ markersLost: 5 }), "lost")).toBe("warn");
+    expect(level(q({ markersLost: 12 }), "lost")).toBe("error");
+    expect(level(q({ innovation: 8 }), "innovation")).toBe("warn");
+    expect(level(q({ innovation: 30 }), "innovation")).toBe("error");
+    expect(level(q({ residualForce: 300 }), "residualForce")).toBe("warn"); // > 25 % of 687 N
+    expect(level(q({ residualForce: 100 }), "residualForce")).toBe("ok");
+    expect(level(assessLive(base({ frame: frame({ latencyUs: 8000 }) })), "latency")).toBe("warn");
+    expect(level(assessLive(base({ sinceRebootMs: 2000 })), "reboots")).toBe("warn");
+    expect(q({ innovation: 30 }).problems[0].level).toBe("error"); // errors first
+  });
+
+  it("does not judge tracking figures while not tracking", () => {
+    const r = assessLive(base({ frame: frame({ state: PipelineState.LABELING, quality: { markersLost: 30, innovation: 99 } }) }));
+    expect(level(r, "lost")).toBe("idle");
+    expect(level(r, "innovation")).toBe("idle");
+  });
+});
