@@ -49,7 +49,7 @@ void WriteMuscleFiles(const biomech::Model& model, const OfflineOutput& out, con
   files::TimeSeries r;
   r.name = "joint_reactions";
   r.time = out.time;
-  const std::vector<int> bodies = biomech::MuscleAnalysis(model).reaction_bodies();
+  const std::vector<int> bodies = biomech::ReactionBodies(model);
   double mass = 0;
   for (const auto& b : model.bodies) mass += b.mass;
   const double weight = mass * model.gravity.norm();
@@ -139,7 +139,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
   out.z = stack(z, nz), out.zd = stack(zd, nz), out.zdd = stack(zdd, nz), out.T = stack(T, nz);
   out.feet = stack(feet, 12);
   out.activations = stack(act, reference.num_muscles());
-  out.reactions = stack(react, 6 * static_cast<int>(biomech::MuscleAnalysis(reference).reaction_bodies().size()));
+  out.reactions = stack(react, 6 * static_cast<int>(biomech::ReactionBodies(reference).size()));
   s.set_muscle_frames_reserves_needed(reserves_needed);
   s.set_muscle_frames_failed(iteration_limit);
   s.set_reboots(tracker.reboots());

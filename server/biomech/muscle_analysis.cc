@@ -5,6 +5,17 @@
 
 namespace myolive::biomech {
 
+std::vector<int> ReactionBodies(const Model& model) {
+  std::vector<int> bodies;
+  for (int e : model.actuated_efforts) {
+    const int b = model.dof_body[e];
+    if (model.bodies[b].joint == JointType::kSpherical &&
+        std::find(bodies.begin(), bodies.end(), b) == bodies.end())
+      bodies.push_back(b);
+  }
+  return bodies;
+}
+
 MuscleAnalysis::MuscleAnalysis(const Model& model, const StaticOptimizationOptions& options)
     : paths_(model),
       qp_(model.num_muscles(), static_cast<int>(model.actuated_efforts.size()), options),
@@ -14,14 +25,9 @@ MuscleAnalysis::MuscleAnalysis(const Model& model, const StaticOptimizationOptio
       forces_(Eigen::VectorXd::Zero(model.num_muscles())),
       activations_(Eigen::VectorXd::Zero(model.num_muscles())),
       reserves_(Eigen::VectorXd::Zero(model.actuated_efforts.size())),
+      reaction_bodies_(ReactionBodies(model)),
       in_subtree_(model.num_bodies(), std::vector<uint8_t>(model.num_bodies(), 0)) {
   for (int m = 0; m < model.num_muscles(); ++m) f0_[m] = model.muscles[m].max_force;
-  for (int e : model.actuated_efforts) {
-    const int b = model.dof_body[e];
-    if (model.bodies[b].joint == JointType::kSpherical &&
-        std::find(reaction_bodies_.begin(), reaction_bodies_.end(), b) == reaction_bodies_.end())
-      reaction_bodies_.push_back(b);
-  }
   reactions_.resize(reaction_bodies_.size());
   for (int c = 0; c < model.num_bodies(); ++c)
     for (int b = c; b >= 0; b = model.bodies[b].parent) in_subtree_[b][c] = 1;

@@ -24,6 +24,10 @@ struct JointReactionLoad {
   Eigen::Vector3d moment_B = Eigen::Vector3d::Zero();  // N·m, about the joint centre
 };
 
+// The reaction joints, by child body: the spherical joints with actuated efforts, in the order
+// of model.actuated_efforts.
+std::vector<int> ReactionBodies(const Model& model);
+
 class MuscleAnalysis {
  public:
   explicit MuscleAnalysis(const Model& model, const StaticOptimizationOptions& options = {});

@@ -37,7 +37,7 @@ v1::ModelDrawing MakeDrawing(const biomech::Model& m) {
   }
   for (int f : m.feet) d.add_feet(m.bodies[f].name);
   for (const auto& mu : m.muscles) d.add_muscle_names(mu.name);
-  for (int b : biomech::MuscleAnalysis(m).reaction_bodies()) d.add_reaction_joints(m.bodies[b].joint_name);
+  for (int b : biomech::ReactionBodies(m)) d.add_reaction_joints(m.bodies[b].joint_name);
   double mass = 0;
   for (const auto& b : m.bodies) mass += b.mass;
   d.set_body_mass(mass);
