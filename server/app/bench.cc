@@ -28,9 +28,10 @@ int RunBench(const std::vector<std::string>& argv) {
   }
   const OfflineOutput out = RunOffline(reference, pipeline::TrackerOptions(), frames, false);
   if (a.has("--json")) {
-    // {"label":{"median_us":…,"p99_us":…,"samples":…},"ekf_k":…,"id":…,"pipeline":…,"init":…}
+    // {"label":{"median_us":…,"p99_us":…,"samples":…},"ekf_k":…,"id":…,"muscles":…,
+    //  "muscle_iterations":…,"pipeline":…,"init":…}
     std::string json = "{";
-    for (const char* stage : {"label", "ekf_k", "id", "pipeline", "init"}) {
+    for (const char* stage : {"label", "ekf_k", "id", "muscles", "muscle_iterations", "pipeline", "init"}) {
       if (json.size() > 1) json += ",";
       json += "\"" + std::string(stage) + "\":" + ToJson(out.summary.timings().at(stage), false);
     }

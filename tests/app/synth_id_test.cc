@@ -114,8 +114,17 @@ TEST(Process, UnlabeledVirtualLabTakeEndToEnd) {
   ASSERT_EQ(RunCli("process --markers " + d + "/markers.trc --forces " + d +
                    "/forces.mot --unlabeled --mass 70 --out " + d + "/out"),
             "");
-  for (const char* f : {"kinematics.mot", "torques.sto", "grf.sto", "summary.json"})
+  for (const char* f : {"kinematics.mot", "torques.sto", "grf.sto", "muscles.sto", "reactions.sto",
+                        "summary.json"})
     EXPECT_TRUE(fs::exists(d + "/out/" + f)) << f;
+  // Activations in [0, 1] for the 86 muscles; reactions also per body weight.
+  const files::TimeSeries act = files::ReadStorageFile(d + "/out/muscles.sto");
+  ASSERT_EQ(act.labels.size(), 86u);
+  EXPECT_EQ(act.num_rows(), 801);
+  EXPECT_GE(act.data.minCoeff(), 0.0);
+  EXPECT_LE(act.data.maxCoeff(), 1.0);
+  const files::TimeSeries jr = files::ReadStorageFile(d + "/out/reactions.sto");
+  EXPECT_GE(jr.Column("knee_r_on_shank_r_fz_bw"), 0);
   const std::string summary = ReadAll(d + "/out/summary.json");
   EXPECT_NE(summary.find("\"frames\": 801"), std::string::npos) << summary;
   EXPECT_NE(summary.find("\"tracked_frames\": 801"), std::string::npos) << summary;
@@ -133,7 +142,7 @@ TEST(Bench, JsonHasEveryStage) {
   const std::string out = (fs::temp_directory_path() / "myolive_bench.json").string();
   ASSERT_EQ(RunCli("bench --json --duration 3 > " + out), "");
   const std::string json = ReadAll(out);
-  for (const char* k : {"\"label\"", "\"ekf_k\"", "\"id\"", "\"pipeline\"", "\"median_us\"", "\"p99_us\""})
+  for (const char* k : {"\"label\"", "\"ekf_k\"", "\"id\"", "\"muscles\"", "\"pipeline\"", "\"median_us\"", "\"p99_us\""})
     EXPECT_NE(json.find(k), std::string::npos) << k << " in " << json;
 }
 
