@@ -150,7 +150,7 @@ describe("scene from a frame", () => {
     const f = new THREE.Vector3(30, 40, 700).normalize();
     expect(dir.distanceTo(f)).toBeLessThan(1e-5);
     const len = arrowLength(Math.hypot(30, 40, 700), 70);
-    expect(len).toBeCloseTo(Math.hypot(30, 40, 700) / (70 * 9.81), 9);
+    expect(len).toBeCloseTo((0.6 * Math.hypot(30, 40, 700)) / (70 * 9.81), 9);
     expect(g.children[1].position.y).toBeCloseTo(len - 0.045, 5);
     // No centre of pressure (foot off the plates) or a tiny force: no arrow.
     s.apply(decode(frame({ feet: [{ body: 2, force: [0, 0, 700], cop: [], plate: -1 }] })));

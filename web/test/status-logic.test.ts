@@ -44,6 +44,10 @@ describe("status at a glance", () => {
     expect(level(q({ residualForce: 100 }), "residualForce")).toBe("ok");
     expect(level(assessLive(base({ frame: frame({ latencyUs: 8000 }) })), "latency")).toBe("warn");
     expect(level(assessLive(base({ sinceRebootMs: 2000 })), "reboots")).toBe("warn");
+    const t = (pipelineUs: number) => level(assessLive(base({ frame: frame({ timings: { pipelineUs } }) })), "pipelineTime");
+    expect(t(800)).toBe("ok");
+    expect(t(6000)).toBe("warn"); // over half of the 10 ms frame at 100 Hz
+    expect(t(12000)).toBe("error");
     expect(q({ innovation: 30 }).problems[0].level).toBe("error"); // errors first
   });
 

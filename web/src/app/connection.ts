@@ -63,6 +63,7 @@ export class LiveConnection {
   private decodeCount = 0;
   private rateWindowStart = 0;
   private rateWindowFrames = 0;
+  private rateSettled = false;
   private retry: ReturnType<typeof setTimeout> | null = null;
 
   constructor(private readonly url: string, private readonly on: LiveHandlers) {}
@@ -103,6 +104,7 @@ export class LiveConnection {
       this.backoffMs = 500;
       this.rateWindowStart = performance.now();
       this.rateWindowFrames = 0;
+      this.rateSettled = false;
       this.setState("open");
     };
     ws.onmessage = (ev: MessageEvent) => this.receive(ev.data);
@@ -146,6 +148,10 @@ export class LiveConnection {
           this.stats.frameRate = (this.rateWindowFrames * 1000) / (now - this.rateWindowStart);
           this.rateWindowStart = now;
           this.rateWindowFrames = 0;
+          this.rateSettled = true;
+        } else if (!this.rateSettled && now - this.rateWindowStart >= 250) {
+          // The first second after connecting: a provisional rate rather than 0.
+          this.stats.frameRate = (this.rateWindowFrames * 1000) / (now - this.rateWindowStart);
         }
         this.on.frame(msg.kind.value, now);
         break;

@@ -146,8 +146,11 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
     setLevel(stateBadge, !f ? "idle" : f.state === PipelineState.TRACKING ? "ok" : f.state === PipelineState.REBOOTING ? "error" : "warn");
     setText(connBadge, connState === "open" ? `${conn.stats.frameRate.toFixed(0)} fps` : connState);
     setLevel(connBadge, a.items[0]?.level ?? "idle");
-    // Server-level problems from REST.
     const list = [...a.problems];
+    const musclesError = bench.viewer.model?.muscles.error;
+    if (musclesError) list.push({ level: "warn", text: `Muscles not drawn: ${musclesError}` });
+    if (conn.stats.decodeErrors > 0) list.push({ level: "warn", text: `${conn.stats.decodeErrors} messages could not be decoded` });
+    // Server-level problems from REST.
     if (serverView) {
       const s = serverView.status;
       if (serverView.error) list.push({ level: "warn", text: `GET /api/v1/status: ${serverView.error}` });

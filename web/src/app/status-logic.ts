@@ -85,7 +85,8 @@ export function assessLive(x: LiveInput): { items: StatusItem[]; problems: Probl
   } else {
     add("connection", "Server", "connected", "ok");
   }
-  const rateLevel: Level = !f || x.connection !== "open" || x.cameraRate <= 0 ? "idle"
+  // No rate yet (just connected) is not judged here; no frames at all is the stale check above.
+  const rateLevel: Level = !f || x.connection !== "open" || x.cameraRate <= 0 || x.frameRate === 0 ? "idle"
     : x.frameRate < 0.5 * x.cameraRate ? "error" : x.frameRate < T.rateWarn * x.cameraRate ? "warn" : "ok";
   add("rate", "Frames/s", f ? x.frameRate.toFixed(0) : "—", rateLevel,
     `Receiving ${x.frameRate.toFixed(0)} of ${x.cameraRate.toFixed(0)} frames/s`);
@@ -122,6 +123,13 @@ export function assessLive(x: LiveInput): { items: StatusItem[]; problems: Probl
       `Residual moment ${q.residualMoment.toFixed(0)} N·m`);
     add("reboots", "Reboots", String(q.reboots), x.sinceRebootMs < T.recentRebootMs ? "warn" : "ok",
       `Tracking rebooted ${(x.sinceRebootMs / 1000).toFixed(0)} s ago`);
+  }
+  const tm = f.timings;
+  if (tm && tm.pipelineUs > 0) {
+    const budgetUs = x.cameraRate > 0 ? 1e6 / x.cameraRate : 10000; // one camera frame
+    add("pipelineTime", "Pipeline time", `${(tm.pipelineUs / 1000).toFixed(2)} ms`,
+      tm.pipelineUs > budgetUs ? "error" : tm.pipelineUs > 0.5 * budgetUs ? "warn" : "ok",
+      `Pipeline takes ${(tm.pipelineUs / 1000).toFixed(1)} ms of a ${(budgetUs / 1000).toFixed(0)} ms frame`);
   }
   add("latency", "Latency", `${(f.latencyUs / 1000).toFixed(2)} ms`,
     f.latencyUs > T.latencyErrorUs ? "error" : f.latencyUs > T.latencyWarnUs ? "warn" : "ok",

@@ -1,5 +1,6 @@
 // Ground-reaction arrows: one per foot, from the centre of pressure along the force, length
-// proportional to the force (1 m per body weight, or per 1000 N without a body mass).
+// proportional to the force (0.6 m per body weight — a gait peak reaches about the hip — or
+// per 1000 N without a body mass).
 import * as THREE from "three";
 import type { FootReaction } from "../gen/myolive/v1/live_pb.js";
 import { PALETTE } from "./palette.js";
@@ -10,8 +11,7 @@ export const MIN_ARROW_FORCE = 10;
 
 /** Arrow length (m) of a force of `newtons` N. */
 export function arrowLength(newtons: number, bodyMass: number): number {
-  const perMetre = bodyMass > 0 ? bodyMass * 9.81 : 1000;
-  return newtons / perMetre;
+  return bodyMass > 0 ? (0.6 * newtons) / (bodyMass * 9.81) : (0.6 * newtons) / 1000;
 }
 
 export class ForceArrows {

@@ -3,10 +3,39 @@ import * as THREE from "three";
 import type { ForcePlate } from "../gen/myolive/v1/model_pb.js";
 import { PALETTE } from "./palette.js";
 
-export function makeGrid(size = 8, step = 0.5): THREE.GridHelper {
-  const grid = new THREE.GridHelper(size, Math.round(size / step), PALETTE.gridCentre, PALETTE.grid);
-  grid.rotation.x = Math.PI / 2; // GridHelper lies in x–z; our floor is x–y (z up)
-  return grid;
+/**
+ * A floor grid in the x–y plane as thin quads (triangles) rather than GL lines: software GL
+ * (SwiftShader) rasterizes long lines several times slower than the same pixels as triangles.
+ */
+export function makeGrid(size = 8, step = 0.5, width = 0.006): THREE.Object3D {
+  if (new URLSearchParams(globalThis.location?.search ?? "").get("grid") === "lines") {
+    const grid = new THREE.GridHelper(size, Math.round(size / step), PALETTE.gridCentre, PALETTE.grid);
+    grid.rotation.x = Math.PI / 2;
+    return grid;
+  }
+  const n = Math.round(size / step);
+  const h = size / 2;
+  const w = width / 2;
+  const pos: number[] = [];
+  const col: number[] = [];
+  const minor = new THREE.Color(PALETTE.grid);
+  const major = new THREE.Color(PALETTE.gridCentre);
+  const quad = (x0: number, y0: number, x1: number, y1: number, c: THREE.Color) => {
+    pos.push(x0, y0, 0, x1, y0, 0, x1, y1, 0, x0, y0, 0, x1, y1, 0, x0, y1, 0);
+    for (let k = 0; k < 6; k++) col.push(c.r, c.g, c.b);
+  };
+  for (let i = 0; i <= n; i++) {
+    const t = -h + i * step;
+    const c = Math.abs(t) < 1e-9 ? major : minor;
+    quad(-h, t - w, h, t + w, c); // along x
+    quad(t - w, -h, t + w, h, c); // along y
+  }
+  const geo = new THREE.BufferGeometry();
+  geo.setAttribute("position", new THREE.Float32BufferAttribute(pos, 3));
+  geo.setAttribute("color", new THREE.Float32BufferAttribute(col, 3));
+  const mesh = new THREE.Mesh(geo, new THREE.MeshBasicMaterial({ vertexColors: true, side: THREE.DoubleSide }));
+  mesh.name = "grid";
+  return mesh;
 }
 
 /** A plate as a quad through its four corners (lab frame), slightly above the floor, outlined. */

@@ -8,7 +8,7 @@ import type { ModelDrawing } from "../gen/myolive/v1/live_pb.js";
 import { Shape_Kind } from "../gen/myolive/v1/model_pb.js";
 import { PALETTE } from "./palette.js";
 
-const JOINT_RADIUS = 0.028;
+const JOINT_RADIUS = 0.024;
 const LINK_RADIUS = 0.014;
 const Y = new THREE.Vector3(0, 1, 0);
 
@@ -18,9 +18,9 @@ interface Instance {
   local: THREE.Matrix4;
 }
 
-/** Capsule radius when the model gives none: proportional to the bone's length. */
+/** Capsule radius when the model gives none: a slim bone, so that muscles around it show. */
 export function defaultCapsuleRadius(length: number): number {
-  return Math.min(0.05, Math.max(0.018, 0.12 * length));
+  return Math.min(0.024, Math.max(0.01, 0.06 * length));
 }
 
 function vec3(a: ArrayLike<number> | undefined, fallback = 0): THREE.Vector3 {
@@ -103,8 +103,10 @@ export class Skeleton {
     });
 
     const mat = material ?? new THREE.MeshLambertMaterial({ color: 0xffffff });
+    // Pelvis, trunk and head are volumes, not bones: translucent, so the muscles on them show.
+    const volume = new THREE.MeshLambertMaterial({ color: 0xffffff, transparent: true, opacity: 0.55, depthWrite: false });
     this.spheres = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 10, 6), mat, Math.max(1, this.sphereInst.length));
-    this.ellipsoids = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 20, 14), mat, Math.max(1, this.ellInst.length));
+    this.ellipsoids = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 20, 14), volume, Math.max(1, this.ellInst.length));
     this.cylinders = new THREE.InstancedMesh(new THREE.CylinderGeometry(1, 1, 1, 10, 1, true), mat, Math.max(1, this.cylInst.length));
     for (const [mesh, colors] of [[this.spheres, sphereColors], [this.ellipsoids, ellColors], [this.cylinders, cylColors]] as const) {
       mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);

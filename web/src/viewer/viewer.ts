@@ -51,6 +51,17 @@ export class ModelScene {
     this.arrows.apply(f.feet);
   }
 
+  /** Frees the GPU buffers (a new Hello after a reconnect brings a new model). */
+  dispose(): void {
+    this.root.traverse((o) => {
+      const m = o as THREE.Mesh;
+      m.geometry?.dispose();
+      const mat = m.material as THREE.Material | THREE.Material[] | undefined;
+      if (Array.isArray(mat)) mat.forEach((x) => x.dispose());
+      else mat?.dispose();
+    });
+  }
+
   /** The pelvis (root body) position of the last frame, or null. */
   rootPosition(out: THREE.Vector3): THREE.Vector3 | null {
     if (this.skeleton.visibleBodies === 0) return null;
@@ -131,7 +142,10 @@ export class Viewer {
   }
 
   setModel(model: ModelDrawing): void {
-    if (this.model) this.scene.remove(this.model.root);
+    if (this.model) {
+      this.scene.remove(this.model.root);
+      this.model.dispose();
+    }
     this.model = new ModelScene(model);
     this.scene.add(this.model.root);
     this.resize();
@@ -164,10 +178,13 @@ export class Viewer {
     this.fpsWindowRenders++;
     this.stats.drawCalls = this.renderer.info.render.calls;
     this.stats.triangles = this.renderer.info.render.triangles;
-    if (now - this.fpsWindowStart >= 1000) {
-      this.stats.renderFps = (this.fpsWindowRenders * 1000) / (now - this.fpsWindowStart);
-      this.fpsWindowStart = now;
-      this.fpsWindowRenders = 0;
+    const window = now - this.fpsWindowStart;
+    if (window >= 1000 || (this.stats.renderFps === 0 && window >= 250)) {
+      this.stats.renderFps = (this.fpsWindowRenders * 1000) / window;
+      if (window >= 1000) {
+        this.fpsWindowStart = now;
+        this.fpsWindowRenders = 0;
+      }
     }
     this.stats.applyMs = this.applyCount ? this.applyTotal / this.applyCount : 0;
     this.stats.renderMs = this.stats.renders ? this.renderTotal / this.stats.renders : 0;
