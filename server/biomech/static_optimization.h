@@ -28,7 +28,7 @@ struct StaticOptimizationOptions {
   double tolerance = 1e-10;  // on the scaled KKT residuals and the complementarity gap
   // From this gap on, the active set is tried (polishing): exact when it is right, otherwise
   // the iterations go on to `tolerance`.
-  double polish_tolerance = 1e-6;
+  double polish_tolerance = 1e-3;
   int max_iterations = 60;
 };
 
