@@ -156,7 +156,14 @@ StaticOptimizationStatus StaticOptimizer::Solve(const Eigen::Ref<const Eigen::Ma
     for (int r = 0; r < na_; ++r)
       if (As_(r, i) != 0) rows_(nnz_[i]++, i) = r;
   }
-  if (warm && has_solution_) {
+  const double tol_p = opt_.tolerance * (1.0 + b_.lpNorm<Eigen::Infinity>());
+  StaticOptimizationStatus status = StaticOptimizationStatus::kIterationLimit;
+  // The previous frame's active set, solved exactly for the new efforts (with active-set
+  // corrections): between camera frames it rarely changes, and then no interior-point
+  // iteration is needed.
+  if (warm && has_solution_ && Polish()) {
+    status = StaticOptimizationStatus::kConverged;
+  } else if (warm && has_solution_) {
     // Back into the interior, centred at a small gap: the active set barely moves between
     // frames, so few iterations remain.
     constexpr double kMargin = 1e-3, kMu0 = 1e-4;
@@ -170,9 +177,8 @@ StaticOptimizationStatus StaticOptimizer::Solve(const Eigen::Ref<const Eigen::Ma
     tmp_.noalias() -= As_.leftCols(nF_) * x_.head(nF_);
     x_.tail(na_) = tmp_ / R0;
   }
-  const double tol_p = opt_.tolerance * (1.0 + b_.lpNorm<Eigen::Infinity>());
-  StaticOptimizationStatus status = StaticOptimizationStatus::kIterationLimit;
-  for (; iterations_ <= opt_.max_iterations; ++iterations_) {
+  for (; status != StaticOptimizationStatus::kConverged && iterations_ <= opt_.max_iterations;
+       ++iterations_) {
     const auto s_l = x_.head(nF_).array();
     const auto s_u = 1.0 - x_.head(nF_).array();
     rd_.noalias() = 2.0 * x_;
