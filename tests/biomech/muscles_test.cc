@@ -218,6 +218,36 @@ TEST(Muscles, LeftAndRightAreMirrorImagesInMirroredPoses) {
   }
 }
 
+TEST(Muscles, PointsScaleWithTheirSegmentLikeMarkers) {
+  // Scaling every factor by c scales a pose's whole geometry by c: lengths and moment arms by c
+  // (moving points too: their splines scale with the body).
+  Model m = DefaultModel();
+  std::mt19937 rng(8);
+  const Eigen::VectorXd z = HumanPose(m, rng);
+  KinematicsWorkspace kin(m);
+  MuscleWorkspace a(m), b(m);
+  CalcBodyPoses(m, z, &kin);
+  CalcMusclePaths(m, kin, &a);
+  CalcMomentArms(m, kin, &a);
+  ApplyScaleFactors(Eigen::VectorXd::Constant(m.num_scale_factors, 1.1), &m);
+  Eigen::VectorXd zs = z;
+  zs.head<3>() *= 1.1;  // the pelvis position with the rest of the geometry
+  CalcBodyPoses(m, zs, &kin);
+  CalcMusclePaths(m, kin, &b);
+  CalcMomentArms(m, kin, &b);
+  EXPECT_LT((b.length - 1.1 * a.length).lpNorm<Eigen::Infinity>(), 1e-12);
+  for (int i = 0; i < m.num_muscles(); ++i)
+    for (int k : {m.FindDof("thigh_r_beta").value, m.FindDof("shank_l_beta").value})
+      EXPECT_NEAR(b.J(i, k), 1.1 * a.J(i, k), 1e-12) << m.muscles[i].name;
+  // Per-axis factors act per axis on a point's local coordinates.
+  Eigen::VectorXd k = Eigen::VectorXd::Ones(m.num_scale_factors);
+  k[10] = 0.9;  // the right shank (factor 11)
+  ApplyScaleFactors(k, &m);
+  for (const MusclePoint& p : m.muscle_points)
+    if (m.bodies[p.body].name == "shank_r" && !p.moving)
+      EXPECT_NEAR((p.p_B - 0.9 * p.p_B_ref).norm(), 0.0, 1e-15);
+}
+
 TEST(Muscles, PathComputationDoesNotAllocate) {
   const Model& m = DefaultModel();
   KinematicsWorkspace kin(m);
