@@ -9,6 +9,8 @@ packages=(
   libprotobuf-dev protobuf-compiler  # schema: model files, config, wire frames, REST JSON
   libboost-dev                       # Boost.Beast/Asio 1.74: HTTP and WebSocket server
   libpugixml-dev                     # XML: importing OpenSim .osim muscle data
+  libsqlite3-dev                     # storage: sessions, trials, frames, users
+  libsodium-dev                      # Argon2id password hashing, random tokens
   nodejs $(command -v npm >/dev/null || echo npm)  # web client build (NodeSource's nodejs carries npm)
 )
 test_packages=(

@@ -1,6 +1,6 @@
 # The schema of everything that crosses a boundary (package myolive.v1).
 set(PROTOS myolive/v1/model.proto myolive/v1/info.proto myolive/v1/subject.proto
-           myolive/v1/summary.proto myolive/v1/live.proto)
+           myolive/v1/summary.proto myolive/v1/live.proto myolive/v1/server.proto)
 set(GEN_DIR ${CMAKE_CURRENT_BINARY_DIR})
 set(SRCS)
 foreach(p ${PROTOS})

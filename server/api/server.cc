@@ -2,6 +2,8 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include "myolive/v1/server.pb.h"
+
 #include <boost/asio.hpp>
 #include <boost/beast.hpp>
 #include <boost/beast/websocket.hpp>
@@ -45,13 +47,26 @@ std::string Json(const google::protobuf::Message& m) {
   return s;
 }
 
+std::string JsonString(const std::string& v) {
+  std::string o = "\"";
+  for (unsigned char c : v) {
+    if (c == '"' || c == '\\') o += '\\', o += static_cast<char>(c);
+    else if (c < 0x20) {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\u%04x", c);
+      o += b;
+    } else o += static_cast<char>(c);
+  }
+  return o + "\"";
+}
+
 http::response<http::string_body> Problem(const http::request<http::string_body>& req,
                                           http::status status, const std::string& detail) {
   http::response<http::string_body> res{status, req.version()};
   res.set(http::field::content_type, "application/problem+json");
   res.keep_alive(req.keep_alive());
-  res.body() = "{\"title\":\"" + std::string(http::obsolete_reason(status)) + "\",\"status\":" +
-               std::to_string(static_cast<int>(status)) + ",\"detail\":\"" + detail + "\"}";
+  res.body() = "{\"title\":" + JsonString(std::string(http::obsolete_reason(status))) + ",\"status\":" +
+               std::to_string(static_cast<int>(status)) + ",\"detail\":" + JsonString(detail) + "}";
   res.prepare_payload();
   return res;
 }
@@ -115,12 +130,55 @@ std::optional<http::response<http::string_body>> StaticFile(const http::request<
   return res;
 }
 
+// Who is calling: from the session cookie or a bearer token; the demo operator without a
+// database; nullopt when unauthenticated.
+std::string CookieToken(const http::request<http::string_body>& req) {
+  const auto cookie = req.find(http::field::cookie);
+  if (cookie == req.end()) return {};
+  const std::string c(cookie->value());
+  const std::string key = "myolive_session=";
+  for (size_t p = 0; (p = c.find(key, p)) != std::string::npos; p += key.size())
+    if (p == 0 || c[p - 1] == ' ' || c[p - 1] == ';') {
+      const size_t end = c.find(';', p);
+      return c.substr(p + key.size(), (end == std::string::npos ? c.size() : end) - p - key.size());
+    }
+  return {};
+}
+
+std::optional<storage::User> Authenticate(const http::request<http::string_body>& req,
+                                          storage::Database* db) {
+  if (!db) return storage::User{0, "demo", storage::Role::kOperator};
+  std::string token;
+  const auto auth = req.find(http::field::authorization);
+  if (auth != req.end() && auth->value().starts_with("Bearer ")) token = std::string(auth->value().substr(7));
+  if (token.empty()) token = CookieToken(req);
+  if (token.empty()) return std::nullopt;
+  return storage::UserForToken(*db, token);
+}
+
+std::string SessionCookie(const std::string& token, double max_age_s) {
+  return "myolive_session=" + token + "; Path=/; HttpOnly; SameSite=Strict; Max-Age=" +
+         std::to_string(static_cast<long>(max_age_s));
+}
+
+// A WebSocket upgrade must come from a page the server served: its Origin's host equals Host.
+bool SameOrigin(const http::request<http::string_body>& req) {
+  const auto origin = req.find(http::field::origin);
+  if (origin == req.end()) return true;  // not a browser (scripts authenticate with a token)
+  const std::string o(origin->value());
+  const size_t scheme = o.find("://");
+  return scheme != std::string::npos && o.substr(scheme + 3) == std::string(req[http::field::host]);
+}
+
+bool MayCommand(const storage::User& u) { return u.role != storage::Role::kReviewer; }
+
 }  // namespace
 
 class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
  public:
-  WebSocketSession(tcp::socket&& socket, std::shared_ptr<Server::State> state)
-      : ws_(std::move(socket)), state_(std::move(state)), watchdog_(ws_.get_executor()) {}
+  WebSocketSession(tcp::socket&& socket, std::shared_ptr<Server::State> state, storage::User user)
+      : ws_(std::move(socket)), state_(std::move(state)), watchdog_(ws_.get_executor()),
+        user_(std::move(user)) {}
   ~WebSocketSession() {
     std::lock_guard<std::mutex> lock(state_->mu);
     state_->sessions.erase(this);
@@ -190,7 +248,17 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
                       [self = shared_from_this()](beast::error_code) {});
       return;
     }
-    if (m.has_command() && m.command().has_reinitialize()) state_->runtime->Reinitialize();
+    if (m.has_command()) {
+      if (!MayCommand(user_)) {
+        v1::ServerMessage e;
+        e.mutable_event()->set_kind("forbidden");
+        e.mutable_event()->set_message("commands need the operator role; " + user_.name + " is a " +
+                                       storage::ToString(user_.role));
+        Enqueue(std::make_shared<const std::string>(e.SerializeAsString()));
+      } else if (m.command().has_reinitialize()) {
+        state_->runtime->Reinitialize();
+      }
+    }
     Read();
   }
 
@@ -228,6 +296,7 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
   bool writing_ = false;
   std::chrono::steady_clock::time_point write_started_;
   net::steady_timer watchdog_;
+  storage::User user_;
 };
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
@@ -262,7 +331,11 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     http::request<http::string_body> req = parser_->release();
     if (websocket::is_upgrade(req)) {
       if (req.target() != "/ws/live") return Send(Problem(req, http::status::not_found, "no WebSocket at this path"), true);
-      std::make_shared<WebSocketSession>(stream_.release_socket(), state_)->Run(std::move(req));
+      if (!SameOrigin(req))
+        return Send(Problem(req, http::status::forbidden, "WebSocket from another origin"), true);
+      auto user = Authenticate(req, state_->options.db);
+      if (!user) return Send(Problem(req, http::status::unauthorized, "log in first (POST /api/v1/login)"), true);
+      std::make_shared<WebSocketSession>(stream_.release_socket(), state_, std::move(*user))->Run(std::move(req));
       return;
     }
     Send(Handle(req), !req.keep_alive());
@@ -275,10 +348,31 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return Problem(req, http::status::bad_request, "bad request target");
     const std::string path = target.substr(0, target.find('?'));
     pipeline::Runtime& rt = *state_->runtime;
+    storage::Database* db = state_->options.db;
+    if (req.method() == http::verb::get && path.rfind("/api/", 0) != 0) {
+      if (auto file = StaticFile(req, state_->options.web_root, path)) return std::move(*file);
+      if (path == "/" || path == "/index.html") return Ok(req, "text/html; charset=utf-8", kIndex);
+      return Problem(req, http::status::not_found, "no resource " + path);
+    }
+    if (req.method() == http::verb::post && path == "/api/v1/login") return Login(req);
+    const std::optional<storage::User> user = Authenticate(req, db);
+    if (!user) return Problem(req, http::status::unauthorized, "log in first (POST /api/v1/login) or send an API token");
+    if (req.method() == http::verb::post && path == "/api/v1/logout") {
+      auto res = Ok(req, "application/json", "{}");
+      if (db) {
+        storage::RevokeToken(*db, CookieToken(req));
+        storage::Audit(*db, user->name, "logout");
+      }
+      res.set(http::field::set_cookie, SessionCookie("", 0));
+      return res;
+    }
     if (req.method() == http::verb::get) {
-      if (path.rfind("/api/", 0) != 0) {
-        if (auto file = StaticFile(req, state_->options.web_root, path)) return std::move(*file);
-        if (path == "/" || path == "/index.html") return Ok(req, "text/html; charset=utf-8", kIndex);
+      if (path == "/api/v1/session") {
+        v1::SessionInfo info;
+        info.set_name(user->name);
+        info.set_role(storage::ToString(user->role));
+        info.set_demo(db == nullptr);
+        return Ok(req, "application/json", Json(info));
       }
       if (path == "/api/v1/status") {
         v1::Status s = rt.status();
@@ -298,11 +392,14 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return Problem(req, http::status::not_found, "no resource " + path);
     }
     if (req.method() == http::verb::post && path == "/api/v1/live/commands") {
+      if (!MayCommand(*user))
+        return Problem(req, http::status::forbidden,
+                       "commands need the operator role; " + user->name + " is a " + storage::ToString(user->role));
       v1::Command c;
       const auto st = google::protobuf::util::JsonStringToMessage(req.body(), &c);
       if (!st.ok())
         return Problem(req, http::status::bad_request,
-                       "expected the JSON of myolive.v1.Command, e.g. {\\\"reinitialize\\\":{}}");
+                       "expected the JSON of myolive.v1.Command, e.g. {\"reinitialize\":{}}");
       if (c.has_reinitialize()) {
         rt.Reinitialize();
         return Ok(req, "application/json", "{}");
@@ -310,6 +407,31 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return Problem(req, http::status::not_implemented, "this command comes with the storage issue");
     }
     return Problem(req, http::status::method_not_allowed, "method not allowed");
+  }
+
+  // POST /api/v1/login {"name": …, "password": …}: a session cookie and the caller's role.
+  http::response<http::string_body> Login(const http::request<http::string_body>& req) {
+    storage::Database* db = state_->options.db;
+    v1::LoginRequest login;
+    if (!google::protobuf::util::JsonStringToMessage(req.body(), &login).ok())
+      return Problem(req, http::status::bad_request, "expected {\"name\": …, \"password\": …}");
+    v1::SessionInfo info;
+    if (!db) {  // demo: nothing to log in to
+      info.set_name("demo"), info.set_role("operator"), info.set_demo(true);
+      return Ok(req, "application/json", Json(info));
+    }
+    const auto user = storage::CheckPassword(*db, login.name(), login.password());
+    if (!user) {
+      storage::Audit(*db, login.name(), "login_failed");
+      return Problem(req, http::status::unauthorized, "wrong name or password");
+    }
+    const double ttl = 3600 * state_->options.session_hours;
+    const std::string token = storage::IssueToken(*db, *user, storage::TokenKind::kSession, ttl);
+    storage::Audit(*db, user->name, "login");
+    info.set_name(user->name), info.set_role(storage::ToString(user->role));
+    auto res = Ok(req, "application/json", Json(info));
+    res.set(http::field::set_cookie, SessionCookie(token, ttl));
+    return res;
   }
 
   void Send(http::response<http::string_body> res, bool close) {

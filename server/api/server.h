@@ -10,6 +10,7 @@
 #include <string>
 
 #include "server/pipeline/runtime.h"
+#include "storage/users.h"
 
 namespace myolive::api {
 
@@ -24,6 +25,12 @@ struct ServerOptions {
   // The built web client (web/dist): served at / with index.html for unknown non-API paths.
   // Empty or without index.html: a small built-in page instead.
   std::string web_root;
+  // Users and tokens. Without a database (demo on loopback) nobody logs in and every caller is
+  // the operator "demo". With one, /api/v1 and /ws/live need a session cookie or an API token
+  // (Authorization: Bearer), WebSocket upgrades must come from the page's own origin, and
+  // commands need the operator or admin role.
+  storage::Database* db = nullptr;
+  double session_hours = 12;
 };
 
 class Server {

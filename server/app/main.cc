@@ -6,6 +6,7 @@
 #include "server/app/cli.h"
 #include "server/models/model_loader.h"
 #include "server/models/osim_import.h"
+#include "storage/database.h"
 #include "storage/opensim_files.h"
 
 namespace myolive::app {
@@ -45,6 +46,11 @@ commands:
   serve --demo [--port N] [--bind 127.0.0.1] [--web-root DIR]
                                              the server on a virtual-lab subject (loopback,
                                              no login): WebSocket /ws/live, REST /api/v1
+  serve --config FILE | --demo --db FILE [--port N] [--bind ADDRESS]
+                                             the same with users and login (see deploy/)
+  user add NAME --role admin|operator|reviewer --db FILE   (password on standard input)
+  user list|remove NAME|token NAME [--days N] --db FILE
+                                             users, roles and API tokens
   model info [FILE] [--protocol NAME|FILE]   JSON summary of a model file (default: the
                                              built-in full-body model) with a protocol
   synth --motion squat|gait|jump|pendulum --duration S --seed N --out DIR
@@ -82,6 +88,7 @@ int main(int argc, char** argv) {
     if (cmd == "synth") return app::RunSynth({args.begin() + 1, args.end()});
     if (cmd == "id") return app::RunInverseDynamics({args.begin() + 1, args.end()});
     if (cmd == "process") return app::RunProcess({args.begin() + 1, args.end()});
+    if (cmd == "user") return app::RunUser({args.begin() + 1, args.end()});
     if (cmd == "import-osim") return app::RunImportOsim({args.begin() + 1, args.end()});
     if (cmd == "bench") return app::RunBench({args.begin() + 1, args.end()});
     if (cmd == "serve") return app::RunServe({args.begin() + 1, args.end()});
@@ -91,6 +98,9 @@ int main(int argc, char** argv) {
     return 2;
   } catch (const files::FormatError& e) {
     std::cerr << "myolive: file error: " << e.what() << "\n";
+    return 1;
+  } catch (const storage::DatabaseError& e) {
+    std::cerr << "myolive: database error: " << e.what() << "\n";
     return 1;
   } catch (const models::ImportError& e) {
     std::cerr << "myolive: import error: " << e.what() << "\n";

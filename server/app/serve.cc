@@ -1,10 +1,16 @@
-// `myolive serve [--demo] [--port N] [--bind ADDRESS]`
+// `myolive serve --demo [--port N] [--bind ADDRESS] [--web-root DIR] [--db FILE]` and
+// `myolive serve --config FILE` (myolive.v1.ServerConfig JSON; deploy/myolive.example.json).
+#include <google/protobuf/util/json_util.h>
+
 #include <csignal>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <sstream>
 #include <thread>
 
 #include "drivers/virtual_lab/live_source.h"
+#include "myolive/v1/server.pb.h"
 #include "server/api/server.h"
 #include "server/app/cli.h"
 #include "server/models/model_loader.h"
@@ -14,37 +20,81 @@ namespace myolive::app {
 namespace {
 std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int) { g_stop = true; }
+
+bool Loopback(const std::string& bind) { return bind == "127.0.0.1" || bind == "::1"; }
+
+v1::ServerConfig LoadConfig(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw std::runtime_error(path + ": cannot open the configuration");
+  std::stringstream s;
+  s << f.rdbuf();
+  v1::ServerConfig c;
+  google::protobuf::util::JsonParseOptions o;
+  o.ignore_unknown_fields = false;
+  const auto st = google::protobuf::util::JsonStringToMessage(s.str(), &c, o);
+  if (!st.ok())
+    throw std::runtime_error(path + ": not a valid configuration (myolive.v1.ServerConfig JSON): " +
+                             std::string(st.message()));
+  return c;
+}
 }  // namespace
 
 int RunServe(const std::vector<std::string>& argv) {
   const Args a(argv, {"--port", "--bind", "--config", "--db", "--web-root"}, {"--demo"});
   if (!a.positional.empty()) throw UsageError("unexpected argument '" + a.positional[0] + "'");
-  if (!a.has("--demo"))
-    throw UsageError("only `serve --demo` exists so far (real sources and --config come with the "
-                     "server and drivers issues)");
+  v1::ServerConfig cfg;
+  if (a.has("--config")) cfg = LoadConfig(a.get("--config"));
+  if (a.has("--demo")) cfg.set_demo(true);
+  if (a.has("--db")) cfg.set_database(a.get("--db"));
+  if (a.has("--bind")) cfg.set_bind(a.get("--bind"));
+  if (a.has("--port")) cfg.set_port(static_cast<uint32_t>(std::stoul(a.get("--port"))));
+  if (a.has("--web-root")) cfg.set_web_root(a.get("--web-root"));
+  if (cfg.bind().empty() || cfg.bind() == "localhost") cfg.set_bind("127.0.0.1");
+  if (cfg.port() == 0 && !a.has("--port")) cfg.set_port(8080);
+  if (cfg.port() > 65535) throw UsageError("port " + std::to_string(cfg.port()) + " is out of range");
+  if (!cfg.demo())
+    throw UsageError("the only source so far is the virtual lab: use --demo (camera and "
+                     "force-plate drivers come with the drivers issue)");
+  if (cfg.database().empty() && !Loopback(cfg.bind()))
+    throw UsageError("without --db there is no login, so only on the loopback address");
+  if (!cfg.tls().certificate().empty() || !cfg.tls().private_key().empty())
+    throw UsageError("TLS is not built in yet: terminate it in a reverse proxy (deploy/README)");
+
   api::ServerOptions so;
-  so.port = static_cast<uint16_t>(std::stoi(a.get("--port", "8080")));
-  so.bind = a.get("--bind", "127.0.0.1");
-  if (so.bind != "127.0.0.1" && so.bind != "::1" && so.bind != "localhost")
-    throw UsageError("--demo serves without login, so only on the loopback address");
-  if (so.bind == "localhost") so.bind = "127.0.0.1";
-  so.web_root = a.get("--web-root", MYOLIVE_WEB_DIST);
+  so.port = static_cast<uint16_t>(cfg.port());
+  so.bind = cfg.bind();
+  so.session_hours = cfg.session_hours() > 0 ? cfg.session_hours() : 12;
+  so.web_root = cfg.web_root().empty() ? MYOLIVE_WEB_DIST : cfg.web_root();
   if (!std::filesystem::is_regular_file(std::filesystem::path(so.web_root) / "index.html")) {
     std::cerr << "serve: no web client at " << so.web_root
               << " (build it with deploy/build.sh); serving a minimal page\n";
     so.web_root.clear();
   }
-  const biomech::Model reference = models::BuildModel(models::DefaultModelSpec());
+  std::unique_ptr<storage::Database> db;
+  if (!cfg.database().empty()) {
+    db = std::make_unique<storage::Database>(cfg.database());
+    if (storage::ListUsers(*db).empty())
+      std::cerr << "serve: " << cfg.database() << " has no users yet: add one with "
+                << "`myolive user add NAME --role admin --db " << cfg.database() << "`\n";
+    so.db = db.get();
+  }
+  const v1::ModelSpec spec =
+      cfg.model().empty() ? models::DefaultModelSpec() : models::LoadModelSpecFile(cfg.model());
+  const biomech::Model reference = models::BuildModelWithProtocolArg(spec, cfg.protocol());
   std::cerr << "serve: generating the demo's virtual-lab takes…\n";
   pipeline::TrackerOptions to;
-  to.subject_mass = 70;
+  to.subject_mass = cfg.subject_mass() > 0 ? cfg.subject_mass() : 70;
   pipeline::Runtime runtime(reference, to, std::make_unique<vlab::LiveSource>(reference), true);
   api::Server server(&runtime, so);
   const uint16_t port = server.Start();
   runtime.Start([&server](std::shared_ptr<const std::string> m) { server.Broadcast(std::move(m)); });
-  std::cerr << "serve: demo mode — serving WITHOUT login on http://" << so.bind << ":" << port
-            << "/ (loopback only); live frames at ws://" << so.bind << ":" << port
-            << "/ws/live. Ctrl-C stops.\n";
+  if (db)
+    std::cerr << "serve: demo source, login required (users in " << cfg.database() << ") on http://"
+              << so.bind << ":" << port << "/. Ctrl-C stops.\n";
+  else
+    std::cerr << "serve: demo mode — serving WITHOUT login on http://" << so.bind << ":" << port
+              << "/ (loopback only); live frames at ws://" << so.bind << ":" << port
+              << "/ws/live. Ctrl-C stops.\n";
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(100));
