@@ -26,16 +26,17 @@ struct DemoServer {
   pipeline::Runtime runtime;
   Server server;
   uint16_t port;
-  DemoServer()
+  explicit DemoServer(storage::Database* db = nullptr)
       : runtime(testing::DefaultModel(), [] {
           pipeline::TrackerOptions o;
           o.subject_mass = 70;
           return o;
         }(),
                 std::make_unique<vlab::LiveSource>(testing::DefaultModel()), true),
-        server(&runtime, [] {
+        server(&runtime, [db] {
           ServerOptions o;
           o.port = 0;
+          o.db = db;
           return o;
         }()) {
     port = server.Start();
@@ -50,10 +51,15 @@ struct DemoServer {
 struct Client {
   net::io_context ioc;
   websocket::stream<tcp::socket> ws{ioc};
-  explicit Client(uint16_t port) {
+  // cookie / origin: request headers of the upgrade (empty: none).
+  explicit Client(uint16_t port, const std::string& cookie = "", const std::string& origin = "") {
     tcp::resolver r(ioc);
     net::connect(ws.next_layer(), r.resolve("127.0.0.1", std::to_string(port)));
-    ws.handshake("127.0.0.1", "/ws/live");
+    ws.set_option(websocket::stream_base::decorator([&](websocket::request_type& req) {
+      if (!cookie.empty()) req.set(http::field::cookie, cookie);
+      if (!origin.empty()) req.set(http::field::origin, origin);
+    }));
+    ws.handshake("127.0.0.1:" + std::to_string(port), "/ws/live");
   }
   v1::ServerMessage Read() {
     beast::flat_buffer b;
@@ -65,13 +71,16 @@ struct Client {
 };
 
 std::string Get(uint16_t port, const std::string& target, http::verb verb = http::verb::get,
-                const std::string& body = "", int* status = nullptr) {
+                const std::string& body = "", int* status = nullptr,
+                const std::vector<std::pair<http::field, std::string>>& headers = {},
+                std::string* set_cookie = nullptr) {
   net::io_context ioc;
   beast::tcp_stream s(ioc);
   tcp::resolver r(ioc);
   s.connect(r.resolve("127.0.0.1", std::to_string(port)));
   http::request<http::string_body> req{verb, target, 11};
   req.set(http::field::host, "127.0.0.1");
+  for (const auto& [f, v] : headers) req.set(f, v);
   req.body() = body;
   req.prepare_payload();
   http::write(s, req);
@@ -79,6 +88,7 @@ std::string Get(uint16_t port, const std::string& target, http::verb verb = http
   http::response<http::string_body> res;
   http::read(s, b, res);
   if (status) *status = res.result_int();
+  if (set_cookie) *set_cookie = std::string(res[http::field::set_cookie]);
   return res.body();
 }
 
@@ -191,6 +201,82 @@ TEST(Server, RejectsBadInputAndKeepsRunning) {
   }
   Get(demo.port, "/api/v1/status", http::verb::get, "", &status);
   EXPECT_EQ(status, 200);  // still running
+}
+
+TEST(Server, LoginRolesAndTokensGuardTheApiAndTheWebSocket) {
+  const std::string file = ::testing::TempDir() + "/myolive_auth.db";
+  std::remove(file.c_str());
+  storage::Database db(file);
+  storage::AddUser(db, "olga", storage::Role::kOperator, "operator-password");
+  const storage::User rita = storage::AddUser(db, "rita", storage::Role::kReviewer, "reviewer-password");
+  DemoServer demo(&db);
+  int status = 0;
+  // Unauthenticated: 401 on the API and on the WebSocket upgrade; the page itself is public.
+  Get(demo.port, "/api/v1/status", http::verb::get, "", &status);
+  EXPECT_EQ(status, 401);
+  Get(demo.port, "/api/v1/live/commands", http::verb::post, "{\"reinitialize\":{}}", &status);
+  EXPECT_EQ(status, 401);
+  Get(demo.port, "/", http::verb::get, "", &status);
+  EXPECT_EQ(status, 200);
+  EXPECT_THROW(Client c(demo.port), boost::system::system_error);
+  // Wrong password: 401, audited.
+  Get(demo.port, "/api/v1/login", http::verb::post, "{\"name\":\"rita\",\"password\":\"wrong-one\"}", &status);
+  EXPECT_EQ(status, 401);
+  // The reviewer logs in: reads, but a command is 403 (REST) or a "forbidden" event (WebSocket).
+  std::string cookie;
+  const std::string who = Get(demo.port, "/api/v1/login", http::verb::post,
+                              "{\"name\":\"rita\",\"password\":\"reviewer-password\"}", &status, {}, &cookie);
+  ASSERT_EQ(status, 200) << who;
+  EXPECT_NE(who.find("\"reviewer\""), std::string::npos);
+  EXPECT_NE(cookie.find("HttpOnly"), std::string::npos);
+  EXPECT_NE(cookie.find("SameSite=Strict"), std::string::npos);
+  const std::string session = cookie.substr(0, cookie.find(';'));
+  Get(demo.port, "/api/v1/status", http::verb::get, "", &status, {{http::field::cookie, session}});
+  EXPECT_EQ(status, 200);
+  Get(demo.port, "/api/v1/live/commands", http::verb::post, "{\"reinitialize\":{}}", &status,
+      {{http::field::cookie, session}});
+  EXPECT_EQ(status, 403);
+  {
+    Client c(demo.port, session, "http://127.0.0.1:" + std::to_string(demo.port));
+    ASSERT_TRUE(c.Read().has_hello());
+    v1::ClientMessage m;
+    m.mutable_command()->mutable_reinitialize();
+    c.ws.binary(true);
+    c.ws.write(net::buffer(m.SerializeAsString()));
+    bool forbidden = false;
+    for (int i = 0; i < 300 && !forbidden; ++i) {
+      const v1::ServerMessage r = c.Read();
+      forbidden = r.has_event() && r.event().kind() == "forbidden";
+    }
+    EXPECT_TRUE(forbidden);
+  }
+  // A page from another origin may not open the WebSocket, even with the cookie.
+  EXPECT_THROW(Client c(demo.port, session, "http://evil.example"), boost::system::system_error);
+  // An operator's API token: commands allowed. A revoked or made-up token: 401.
+  const storage::User olga = *storage::CheckPassword(db, "olga", "operator-password");
+  const std::string token = storage::IssueToken(db, olga, storage::TokenKind::kApi, 3600);
+  Get(demo.port, "/api/v1/live/commands", http::verb::post, "{\"reinitialize\":{}}", &status,
+      {{http::field::authorization, "Bearer " + token}});
+  EXPECT_EQ(status, 200);
+  storage::RevokeToken(db, token);
+  Get(demo.port, "/api/v1/status", http::verb::get, "", &status, {{http::field::authorization, "Bearer " + token}});
+  EXPECT_EQ(status, 401);
+  Get(demo.port, "/api/v1/status", http::verb::get, "", &status,
+      {{http::field::authorization, "Bearer " + std::string(64, 'a')}});
+  EXPECT_EQ(status, 401);
+  // An expired session is no session.
+  const std::string old = storage::IssueToken(db, rita, storage::TokenKind::kSession, -1);
+  Get(demo.port, "/api/v1/status", http::verb::get, "", &status, {{http::field::cookie, "myolive_session=" + old}});
+  EXPECT_EQ(status, 401);
+  // Logout revokes the session.
+  Get(demo.port, "/api/v1/logout", http::verb::post, "", &status, {{http::field::cookie, session}});
+  EXPECT_EQ(status, 200);
+  Get(demo.port, "/api/v1/status", http::verb::get, "", &status, {{http::field::cookie, session}});
+  EXPECT_EQ(status, 401);
+  // Everything is in the audit log.
+  storage::Statement a = db.Prepare("SELECT group_concat(user || ':' || action, ' ') FROM audit_log");
+  ASSERT_TRUE(a.Step());
+  EXPECT_EQ(a.Text(0), "rita:login_failed rita:login rita:logout");
 }
 
 }  // namespace
