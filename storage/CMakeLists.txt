@@ -5,8 +5,10 @@ target_link_libraries(myolive_files PUBLIC Eigen3::Eigen PRIVATE myolive_warning
 
 # store: the SQLite database (schema, migrations), the recorder, users and tokens.
 find_package(SQLite3 REQUIRED)
+find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)
-add_library(myolive_store STATIC database.cc users.cc)
+add_library(myolive_store STATIC database.cc users.cc recorder.cc)
 target_include_directories(myolive_store PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(myolive_store PUBLIC SQLite::SQLite3 PRIVATE PkgConfig::SODIUM myolive_warnings)
+target_link_libraries(myolive_store PUBLIC SQLite::SQLite3 myolive_proto Threads::Threads
+                      PRIVATE PkgConfig::SODIUM myolive_warnings)

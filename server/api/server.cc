@@ -35,6 +35,11 @@ struct Server::State {
   std::mutex mu;
   std::set<WebSocketSession*> sessions;
   std::atomic<uint64_t> dropped{0};
+
+  // A command from a user allowed to command (REST or WebSocket): an HTTP status and the JSON
+  // answer (or the problem's detail).
+  std::pair<int, std::string> Command(const v1::Command& c, const storage::User& user);
+  void Event(const std::string& kind, const std::string& message);
 };
 
 namespace {
@@ -249,14 +254,20 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
       return;
     }
     if (m.has_command()) {
-      if (!MayCommand(user_)) {
+      if (MayCommand(user_)) {
+        const auto [code, answer] = state_->Command(m.command(), user_);
+        if (code != 200) {
+          v1::ServerMessage e;
+          e.mutable_event()->set_kind("command_failed");
+          e.mutable_event()->set_message(answer);
+          Enqueue(std::make_shared<const std::string>(e.SerializeAsString()));
+        }
+      } else {
         v1::ServerMessage e;
         e.mutable_event()->set_kind("forbidden");
         e.mutable_event()->set_message("commands need the operator role; " + user_.name + " is a " +
                                        storage::ToString(user_.role));
         Enqueue(std::make_shared<const std::string>(e.SerializeAsString()));
-      } else if (m.command().has_reinitialize()) {
-        state_->runtime->Reinitialize();
       }
     }
     Read();
@@ -381,6 +392,13 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
           s.set_clients(state_->sessions.size());
         }
         s.set_client_frames_dropped(state_->dropped);
+        if (storage::Recorder* r = state_->options.recorder) {
+          const storage::RecorderStats st = r->stats();
+          s.set_recording(st.trial_id != 0);
+          s.set_trial_id(st.trial_id);
+          s.set_recorded_frames(st.committed);
+          s.set_recording_dropped(st.dropped);
+        }
         return Ok(req, "application/json", Json(s));
       }
       if (path == "/api/v1/model") {
@@ -400,11 +418,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       if (!st.ok())
         return Problem(req, http::status::bad_request,
                        "expected the JSON of myolive.v1.Command, e.g. {\"reinitialize\":{}}");
-      if (c.has_reinitialize()) {
-        rt.Reinitialize();
-        return Ok(req, "application/json", "{}");
-      }
-      return Problem(req, http::status::not_implemented, "this command comes with the storage issue");
+      const auto [code, answer] = state_->Command(c, *user);
+      if (code == 200) return Ok(req, "application/json", answer);
+      return Problem(req, static_cast<http::status>(code), answer);
     }
     return Problem(req, http::status::method_not_allowed, "method not allowed");
   }
@@ -464,6 +480,49 @@ void Accept(std::shared_ptr<Server::State> state) {
   });
 }
 }  // namespace
+
+std::pair<int, std::string> Server::State::Command(const v1::Command& c, const storage::User& user) {
+  storage::Recorder* rec = options.recorder;
+  storage::Database* audit = options.db;
+  if (c.has_reinitialize()) {
+    runtime->Reinitialize();
+    Event("reinitialized", "by " + user.name);
+    return {200, "{}"};
+  }
+  if (c.has_start_recording() || c.has_stop_recording()) {
+    if (!rec) return {409, "this server records nothing: start it with a database (--db)"};
+    try {
+      if (c.has_start_recording()) {
+        storage::TrialSpec spec;
+        spec.name = c.start_recording().trial_name().empty() ? "trial" : c.start_recording().trial_name();
+        spec.operator_name = user.name;
+        spec.camera_rate = runtime->camera_rate();
+        const int64_t id = rec->Start(spec);
+        if (audit) storage::Audit(*audit, user.name, "recording_started", "trial " + std::to_string(id));
+        Event("recording_started", "trial " + std::to_string(id) + " \"" + spec.name + "\" by " + user.name);
+        return {200, "{\"trialId\":\"" + std::to_string(id) + "\"}"};
+      }
+      const int64_t id = rec->stats().trial_id;
+      if (!id) return {409, "not recording"};
+      rec->Stop();
+      if (audit) storage::Audit(*audit, user.name, "recording_stopped", "trial " + std::to_string(id));
+      Event("recording_stopped", "trial " + std::to_string(id));
+      return {200, "{\"trialId\":\"" + std::to_string(id) + "\"}"};
+    } catch (const storage::DatabaseError& e) {
+      return {409, e.what()};
+    }
+  }
+  return {501, "choosing a subject comes with the storage issue's subjects"};
+}
+
+void Server::State::Event(const std::string& kind, const std::string& message) {
+  v1::ServerMessage m;
+  m.mutable_event()->set_kind(kind);
+  m.mutable_event()->set_message(message);
+  auto bytes = std::make_shared<const std::string>(m.SerializeAsString());
+  std::lock_guard<std::mutex> lock(mu);
+  for (WebSocketSession* s : sessions) s->Send(bytes);
+}
 
 Server::Server(pipeline::Runtime* runtime, const ServerOptions& options)
     : state_(std::make_shared<State>()) {

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "server/pipeline/runtime.h"
+#include "storage/recorder.h"
 #include "storage/users.h"
 
 namespace myolive::api {
@@ -31,6 +32,8 @@ struct ServerOptions {
   // commands need the operator or admin role.
   storage::Database* db = nullptr;
   double session_hours = 12;
+  // Recording (start/stop commands); none: the commands answer 409.
+  storage::Recorder* recorder = nullptr;
 };
 
 class Server {

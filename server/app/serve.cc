@@ -71,8 +71,11 @@ int RunServe(const std::vector<std::string>& argv) {
     so.web_root.clear();
   }
   std::unique_ptr<storage::Database> db;
+  std::unique_ptr<storage::Recorder> recorder;
   if (!cfg.database().empty()) {
     db = std::make_unique<storage::Database>(cfg.database());
+    recorder = std::make_unique<storage::Recorder>(cfg.database());
+    so.recorder = recorder.get();
     if (storage::ListUsers(*db).empty())
       std::cerr << "serve: " << cfg.database() << " has no users yet: add one with "
                 << "`myolive user add NAME --role admin --db " << cfg.database() << "`\n";
@@ -85,6 +88,10 @@ int RunServe(const std::vector<std::string>& argv) {
   pipeline::TrackerOptions to;
   to.subject_mass = cfg.subject_mass() > 0 ? cfg.subject_mass() : 70;
   pipeline::Runtime runtime(reference, to, std::make_unique<vlab::LiveSource>(reference), true);
+  if (recorder)
+    runtime.SetRecord([r = recorder.get()](const v1::RawFrame& raw, std::shared_ptr<const std::string> bytes) {
+      r->Push(raw, std::move(bytes));
+    });
   api::Server server(&runtime, so);
   const uint16_t port = server.Start();
   runtime.Start([&server](std::shared_ptr<const std::string> m) { server.Broadcast(std::move(m)); });
@@ -101,6 +108,10 @@ int RunServe(const std::vector<std::string>& argv) {
   std::cerr << "serve: stopping\n";
   runtime.Stop();
   server.Stop();
+  if (recorder && recorder->recording()) {
+    recorder->Stop();
+    std::cerr << "serve: the recording in progress was closed\n";
+  }
   return 0;
 }
 

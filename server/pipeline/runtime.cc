@@ -180,6 +180,18 @@ void Runtime::PipelineLoop() {
       std::lock_guard<std::mutex> lock(latest_mu_);
       latest_.Swap(f);
     }
+    if (record_) {
+      raw_.Clear();
+      raw_.set_number(frames_ - 1);
+      raw_.set_time(in.time);
+      for (int c = 0; c < in.points.cols(); ++c)
+        for (int i = 0; i < 3; ++i) raw_.add_points(static_cast<float>(in.points(i, c)));
+      for (const biomech::PlateSample& p : in.plates) {
+        for (int i = 0; i < 3; ++i) raw_.add_plates(static_cast<float>(p.f_W[i]));
+        for (int i = 0; i < 3; ++i) raw_.add_plates(static_cast<float>(p.n_WO[i]));
+      }
+      record_(raw_, bytes);
+    }
     if (publish_) publish_(std::move(bytes));
   }
 }

@@ -87,6 +87,10 @@ class Runtime {
  public:
   // Serialized ServerMessage bytes; called on the pipeline thread, must not block.
   using Publish = std::function<void(std::shared_ptr<const std::string>)>;
+  // The recording hook: every input frame and its serialized result message, on the pipeline
+  // thread; must not block (the storage recorder queues them for its own thread).
+  using Record = std::function<void(const v1::RawFrame& raw, std::shared_ptr<const std::string> result)>;
+  void SetRecord(Record record) { record_ = std::move(record); }  // before Start
 
   Runtime(const biomech::Model& reference, const TrackerOptions& options,
           std::unique_ptr<FrameSource> source, bool demo);
@@ -99,6 +103,7 @@ class Runtime {
   // The latest frame as a message (for REST), empty before the first one.
   v1::Frame latest_frame() const;
   void Reinitialize() { reinitialize_ = true; }
+  double camera_rate() const { return source_->rate(); }
 
  private:
   void SourceLoop();
@@ -112,6 +117,8 @@ class Runtime {
   std::unique_ptr<biomech::KinematicsWorkspace> kin_;  // the estimate's poses, for the frame
   DropOldestQueue<SourceFrame> queue_{64};
   Publish publish_;
+  Record record_;
+  v1::RawFrame raw_;
   std::thread source_thread_, pipeline_thread_;
   std::atomic<bool> running_{false}, reinitialize_{false};
   std::shared_ptr<const std::string> hello_;
