@@ -8,7 +8,7 @@ import { fileURLToPath } from "node:url";
 const web = join(dirname(fileURLToPath(import.meta.url)), "..");
 const protoRoot = join(web, "..", "proto");
 const out = join(web, "src", "gen");
-const files = ["myolive/v1/live.proto", "myolive/v1/model.proto"];
+const files = ["myolive/v1/live.proto", "myolive/v1/model.proto", "myolive/v1/server.proto"];
 
 rmSync(out, { recursive: true, force: true });
 mkdirSync(out, { recursive: true });

@@ -1,6 +1,7 @@
 // Entry: picks the page from the path (the server answers index.html for every non-API path).
 import "./styles.css";
 import { mountLivePage } from "./app/live-page.js";
+import { mountLoginPage } from "./app/login-page.js";
 import { loadSession } from "./app/session.js";
 import { mountReviewPage } from "./review/review-page.js";
 
@@ -11,7 +12,9 @@ async function main(): Promise<void> {
     mountReviewPage(root);
     return;
   }
-  mountLivePage(root, await loadSession());
+  const s = await loadSession();
+  if (s.kind === "login") mountLoginPage(root, s.reason);
+  else mountLivePage(root, s.session);
 }
 
 void main();

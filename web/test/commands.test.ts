@@ -2,7 +2,7 @@ import { describe, expect, it } from "vitest";
 import { fromBinary } from "@bufbuild/protobuf";
 import { encodeCommand } from "../src/app/connection.js";
 import { ClientMessageSchema } from "../src/gen/myolive/v1/live_pb.js";
-import { parseRole } from "../src/app/session.js";
+import { mayOperate, parseRole } from "../src/app/session.js";
 
 describe("commands and roles", () => {
   it("encodes Reinitialize as ClientMessage{command:{reinitialize:{}}}", () => {
@@ -16,7 +16,11 @@ describe("commands and roles", () => {
   it("gives unknown roles the least privilege", () => {
     expect(parseRole("operator")).toBe("operator");
     expect(parseRole("reviewer")).toBe("reviewer");
+    expect(parseRole("admin")).toBe("admin");
     expect(parseRole("admin?")).toBe("reviewer");
     expect(parseRole(undefined)).toBe("reviewer");
+    expect(mayOperate("operator")).toBe(true);
+    expect(mayOperate("admin")).toBe(true); // the server refuses commands only to reviewers
+    expect(mayOperate("reviewer")).toBe(false);
   });
 });

@@ -28,8 +28,9 @@ const colorAt = (mesh: THREE.InstancedMesh, i: number) => {
 describe("scene from a frame", () => {
   it("builds the skeleton from the model: shapes, joints, links", () => {
     const s = new ModelScene(model());
-    // Spheres: pelvis joint, thigh 2 caps + joint, shank 2 caps + joint; one ellipsoid (pelvis).
-    expect(s.skeleton.sphereCount).toBe(7);
+    // Spheres: the three joints, and the caps of the shank (radius 0.05, wider than a joint
+    // sphere); the thigh's ends sit in joint spheres. One ellipsoid (pelvis).
+    expect(s.skeleton.sphereCount).toBe(5);
     expect(s.skeleton.ellipsoidCount).toBe(1);
     // Cylinders: 2 capsule shafts + the pelvis→hip link (the thigh's capsule already ends at the knee).
     expect(s.skeleton.cylinderCount).toBe(3);
@@ -41,18 +42,18 @@ describe("scene from a frame", () => {
     s.apply(decode());
     const sk = s.skeleton;
     expect(sk.group.visible).toBe(true);
-    // Sphere order: pelvis joint (0), thigh caps (1, 2), thigh joint (3), …
+    // Sphere order: pelvis joint (0), thigh joint (1), shank caps (2, 3), shank joint (4).
     expect(origin(sk.spheres, 0).toArray()).toEqual([1, 2, 0.9].map((x) => Math.fround(x)));
     const ell = origin(sk.ellipsoids, 0); // pelvis ellipsoid centred at (0, 0, −0.1), identity rotation
     expect(ell.z).toBeCloseTo(0.8, 6);
-    const knee = origin(sk.spheres, 2); // the thigh capsule's far end, (0, 0, −0.4) in the thigh
-    expect(knee.x).toBeCloseTo(1, 5);
-    expect(knee.y).toBeCloseTo(1.92, 5);
-    expect(knee.z).toBeCloseTo(0.3, 5);
+    const ankle = origin(sk.spheres, 3); // the shank capsule's far end, (0, 0, −0.38) in the shank
+    expect(ankle.x).toBeCloseTo(1, 5);
+    expect(ankle.y).toBeCloseTo(1.92, 5);
+    expect(ankle.z).toBeCloseTo(0.3 - 0.38, 5);
     // The thigh's quaternion (w, x, y, z) = (√½, 0, 0, √½) is 90° about z: its x axis points along world y.
     const m = new THREE.Matrix4();
-    sk.spheres.getMatrixAt(3, m);
-    const x = new THREE.Vector3(1, 0, 0).applyMatrix4(m).sub(origin(sk.spheres, 3)).normalize();
+    sk.spheres.getMatrixAt(1, m);
+    const x = new THREE.Vector3(1, 0, 0).applyMatrix4(m).sub(origin(sk.spheres, 1)).normalize();
     expect(x.x).toBeCloseTo(0, 5);
     expect(x.y).toBeCloseTo(1, 5);
     expect(sk.spheres.instanceMatrix.version).toBeGreaterThan(0); // flagged for upload

@@ -7,9 +7,18 @@ import type { CameraPreset } from "../viewer/viewer.js";
 import { decodeServerMessage, LiveConnection, liveUrl, type ConnectionState } from "./connection.js";
 import { h, setLevel, setText } from "./dom.js";
 import { ServerStatusPoller, type ServerStatusView } from "./server-status.js";
-import { applyRole, type Session } from "./session.js";
+import { applyRole, logOut, type Session } from "./session.js";
 import { assessLive, STATE_TEXT, type Level } from "./status-logic.js";
 import { Workbench } from "./workbench.js";
+
+function logoutButton(): HTMLButtonElement {
+  const b = h("button#logout", { type: "button" }, "Log out");
+  b.addEventListener("click", async () => {
+    await logOut();
+    window.location.reload();
+  });
+  return b;
+}
 
 const hex = (c: number) => `#${c.toString(16).padStart(6, "0")}`;
 
@@ -29,12 +38,14 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
     legend, overlay);
 
   const stateBadge = h("span.badge#pipeline-state", null, "—");
+  const recBadge = h("span.badge.rec#recording", { hidden: true }, "● REC");
   const connBadge = h("span.badge#connection", null, "—");
   const problems = h("div.problems#problems", { role: "status", "aria-live": "polite" });
   const header = h("header.topbar", null,
-    h("span.brand", null, "myolive"), stateBadge, connBadge,
+    h("span.brand", null, "myolive"), stateBadge, connBadge, recBadge,
     h("nav", null, h("a.active", { href: "/" }, "Live"), h("a.disabled", { href: "/review", title: "comes with storage" }, "Review")),
-    h("span.user#user", null, session.demo ? "demo · operator (no login)" : `${session.user} · ${session.role}`));
+    h("span.user#user", null, session.demo ? `demo · ${session.role} (no login)` : `${session.name} · ${session.role}`),
+    session.demo ? null : logoutButton());
 
   const tiles = h("div.tiles#status");
   const statusCard = h("section.card", null, h("h2", null, "Status"), tiles);
@@ -58,15 +69,18 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
     h("div.row", null, h("label", null, "target ", bandLo), h("label", null, "to ", bandHi), bandAuto, h("label", null, tone, "tone")),
     gaugeBox);
 
-  const reinit = h("button#reinitialize", { type: "button" }, "Reinitialize");
+  const reinit = h("button#reinitialize", { type: "button", title: "label and scale again (a new tracker)" }, "Reinitialize");
+  const trialName = h("input#trial-name", { type: "text", value: "trial", "aria-label": "trial name", size: 10 });
+  const startRec = h("button#start-recording", { type: "button" }, "● Record");
+  const stopRec = h("button#stop-recording", { type: "button" }, "■ Stop");
   const controlsNote = h("div.note#controls-note");
   const controls = h("section.card.controls#controls", { "data-role": "operator" },
     h("h2", null, "Operator"),
     h("div.row", null, reinit,
-      h("button", { type: "button", disabled: true, title: "comes with storage" }, "Start recording"),
-      h("button", { type: "button", disabled: true, title: "comes with storage" }, "Stop"),
-      h("select", { disabled: true, title: "comes with storage", "aria-label": "subject" }, h("option", null, "subject: demo"))),
+      h("select", { disabled: true, title: "choosing a subject comes with the subjects of storage", "aria-label": "subject" }, h("option", null, "subject: default"))),
+    h("div.row", null, trialName, startRec, stopRec),
     controlsNote);
+
 
   const panel = h("aside.panel", null, statusCard, gaugeCard, plotCard, controls, serverLine);
   root.replaceChildren(h("div.app", null, header, problems, h("main.live", null, view, panel)));
@@ -84,6 +98,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
   let lastNotTracking = -1; // number of the newest frame that was not TRACKING
   let rebootAt = -Infinity;
   let serverView: ServerStatusView | null = null;
+  const events: { kind: string; message: string; at: number }[] = [];
 
   const conn = new LiveConnection(liveUrl(), {
     hello(hm) {
@@ -100,7 +115,9 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
       bench.ingest(f);
     },
     event(e) {
-      setText(controlsNote, `${e.kind}: ${e.message}`);
+      events.push({ kind: e.kind, message: e.message, at: performance.now() });
+      if (events.length > 50) events.shift();
+      setText(controlsNote, `${e.kind.replace(/_/g, " ")}: ${e.message}`);
     },
     state(s, detail) {
       connState = s;
@@ -110,10 +127,15 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
   conn.start();
   new ServerStatusPoller((v) => (serverView = v)).start(1000);
 
-  reinit.addEventListener("click", () => {
-    const ok = conn.send({ case: "reinitialize", value: {} });
-    setText(controlsNote, ok ? `reinitialize sent ${new Date().toLocaleTimeString()}` : "not connected: nothing sent");
-  });
+  // Commands go over the WebSocket; the server answers with events (done, failed, forbidden).
+  const command = (what: string, c: Parameters<LiveConnection["send"]>[0]) => {
+    const ok = conn.send(c);
+    setText(controlsNote, ok ? `${what} sent ${new Date().toLocaleTimeString()}` : "not connected: nothing sent");
+  };
+  reinit.addEventListener("click", () => command("reinitialize", { case: "reinitialize", value: {} }));
+  startRec.addEventListener("click", () =>
+    command("start recording", { case: "startRecording", value: { trialName: trialName.value.trim() || "trial" } }));
+  stopRec.addEventListener("click", () => command("stop recording", { case: "stopRecording", value: {} }));
 
   // ---- status at a glance (5 Hz: DOM text is not free)
   const tileEls = new Map<string, { box: HTMLElement; value: HTMLElement }>();
@@ -160,6 +182,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
           `${s.frames} frames, ${s.framesDropped} dropped · ${s.clients} client${s.clients === 1 ? "" : "s"}, ` +
           `${s.clientFramesDropped} frames dropped for slow clients · ${s.recording ? "RECORDING" : "not recording"}`);
         setLevel(serverLine, serverView.newDrops > 0 ? "error" : serverView.newClientDrops > 0 ? "warn" : "ok");
+        recBadge.hidden = !s.recording;
       }
     }
     const level: Level = list.some((p) => p.level === "error") ? "error" : list.length ? "warn" : "ok";
@@ -199,6 +222,8 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
     get plot() { return { channel: bench.channels?.channels[bench.plotChannel]?.id ?? "", points: bench.plot?.points ?? 0, generation: bench.plot?.generation ?? 0, lastValue: bench.plot?.lastValue ?? NaN }; },
     get gauge() { return { channel: bench.channels?.channels[bench.gaugeChannel]?.id ?? "", band: bench.band, state: bench.bandState }; },
     get problems() { return problems.textContent; },
+    get events() { return events.slice(); },
+    get recording() { return serverView?.status?.recording ?? null; },
     channels: () => bench.channels?.channels.map((c) => c.id) ?? [],
     selectPlot: (id: string) => bench.selectPlot(id),
     selectGauge: (id: string) => bench.selectGauge(id),

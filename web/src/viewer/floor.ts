@@ -7,12 +7,7 @@ import { PALETTE } from "./palette.js";
  * A floor grid in the x–y plane as thin quads (triangles) rather than GL lines: software GL
  * (SwiftShader) rasterizes long lines several times slower than the same pixels as triangles.
  */
-export function makeGrid(size = 8, step = 0.5, width = 0.006): THREE.Object3D {
-  if (new URLSearchParams(globalThis.location?.search ?? "").get("grid") === "lines") {
-    const grid = new THREE.GridHelper(size, Math.round(size / step), PALETTE.gridCentre, PALETTE.grid);
-    grid.rotation.x = Math.PI / 2;
-    return grid;
-  }
+export function makeGrid(size = 8, step = 1, width = 0.008): THREE.Object3D {
   const n = Math.round(size / step);
   const h = size / 2;
   const w = width / 2;

@@ -70,6 +70,11 @@ export class Skeleton {
     const ellColors: THREE.Color[] = [];
     const cylColors: THREE.Color[] = [];
 
+    // Joint centres in body i's frame: its own origin and its children's joints.
+    const jointsOf = (i: number): THREE.Vector3[] => [
+      new THREE.Vector3(),
+      ...bodies.filter((c) => c.parent === i).map((c) => vec3(c.joint)),
+    ];
     bodies.forEach((b, i) => {
       const s = b.shape;
       if (s?.kind === Shape_Kind.CAPSULE) {
@@ -78,7 +83,9 @@ export class Skeleton {
         const r = s.radius > 0 ? s.radius : defaultCapsuleRadius(from.distanceTo(to));
         this.cylInst.push({ body: i, local: segmentMatrix(from, to, r) });
         cylColors.push(boneColor);
+        // End caps, except where a joint sphere (at least as wide) already closes the bone.
         for (const end of [from, to]) {
+          if (r <= JOINT_RADIUS && jointsOf(i).some((j) => j.distanceTo(end) < 0.01)) continue;
           this.sphereInst.push({ body: i, local: sphereMatrix(end, new THREE.Vector3(r, r, r)) });
           sphereColors.push(boneColor);
         }
@@ -105,9 +112,9 @@ export class Skeleton {
     const mat = material ?? new THREE.MeshLambertMaterial({ color: 0xffffff });
     // Pelvis, trunk and head are volumes, not bones: translucent, so the muscles on them show.
     const volume = new THREE.MeshLambertMaterial({ color: 0xffffff, transparent: true, opacity: 0.55, depthWrite: false });
-    this.spheres = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 10, 6), mat, Math.max(1, this.sphereInst.length));
-    this.ellipsoids = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 20, 14), volume, Math.max(1, this.ellInst.length));
-    this.cylinders = new THREE.InstancedMesh(new THREE.CylinderGeometry(1, 1, 1, 10, 1, true), mat, Math.max(1, this.cylInst.length));
+    this.spheres = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 8, 6), mat, Math.max(1, this.sphereInst.length));
+    this.ellipsoids = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 16, 10), volume, Math.max(1, this.ellInst.length));
+    this.cylinders = new THREE.InstancedMesh(new THREE.CylinderGeometry(1, 1, 1, 8, 1, true), mat, Math.max(1, this.cylInst.length));
     for (const [mesh, colors] of [[this.spheres, sphereColors], [this.ellipsoids, ellColors], [this.cylinders, cylColors]] as const) {
       mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
       mesh.frustumCulled = false; // instances move every frame; the bounds would be stale
