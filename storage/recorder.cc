@@ -42,7 +42,7 @@ int64_t Recorder::Start(const TrialSpec& spec) {
   return trial;
 }
 
-void Recorder::Stop() {
+void Recorder::Stop(const std::string& settings_json) {
   const int64_t trial = trial_.exchange(0);
   if (!trial) return;
   std::unique_lock<std::mutex> lock(mu_);
@@ -53,8 +53,9 @@ void Recorder::Stop() {
   Statement s = db_.Prepare(
       "UPDATE trials SET frames = (SELECT count(*) FROM result_frames WHERE trial_id = ?1), "
       "started = (SELECT min(time) FROM raw_frames WHERE trial_id = ?1), "
-      "ended = (SELECT max(time) FROM raw_frames WHERE trial_id = ?1) WHERE id = ?1");
-  s.Bind(1, trial).Step();
+      "ended = (SELECT max(time) FROM raw_frames WHERE trial_id = ?1), "
+      "settings = CASE WHEN ?2 = '' THEN settings ELSE ?2 END WHERE id = ?1");
+  s.Bind(1, trial).Bind(2, settings_json).Step();
 }
 
 RecorderStats Recorder::stats() const {

@@ -46,8 +46,9 @@ class Recorder {
   // Creates the session (when the subject changes) and trial rows; returns the trial id.
   // Throws DatabaseError (e.g. already recording, unknown subject).
   int64_t Start(const TrialSpec& spec);
-  // Commits everything queued, sets the trial's end and frame count. No-op when idle.
-  void Stop();
+  // Commits everything queued, sets the trial's end and frame count (and its settings JSON when
+  // given: the calibration may change during a trial). No-op when idle.
+  void Stop(const std::string& settings_json = "");
   bool recording() const { return trial_ != 0; }
   RecorderStats stats() const;
 

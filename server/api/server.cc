@@ -3,6 +3,7 @@
 #include <google/protobuf/util/json_util.h>
 
 #include "myolive/v1/server.pb.h"
+#include "storage/trials.h"
 
 #include <boost/asio.hpp>
 #include <boost/beast.hpp>
@@ -176,6 +177,59 @@ bool SameOrigin(const http::request<http::string_body>& req) {
 }
 
 bool MayCommand(const storage::User& u) { return u.role != storage::Role::kReviewer; }
+
+// The query string's parameters, percent-decoded; numbers are checked.
+class Query {
+ public:
+  explicit Query(const std::string& target) {
+    const size_t q = target.find('?');
+    if (q == std::string::npos) return;
+    std::string s = target.substr(q + 1);
+    for (size_t p = 0; p <= s.size();) {
+      const size_t amp = std::min(s.find('&', p), s.size());
+      const std::string kv = s.substr(p, amp - p);
+      const size_t eq = kv.find('=');
+      if (!kv.empty()) params_.emplace_back(Decode(kv.substr(0, eq)), eq == std::string::npos ? "" : Decode(kv.substr(eq + 1)));
+      p = amp + 1;
+    }
+  }
+  std::string Get(const std::string& key) const {
+    for (const auto& [k, v] : params_)
+      if (k == key) return v;
+    return "";
+  }
+  long long Int(const std::string& key, long long fallback) const {
+    const std::string v = Get(key);
+    if (v.empty()) return fallback;
+    char* end = nullptr;
+    const long long x = std::strtoll(v.c_str(), &end, 10);
+    if (*end != '\0') throw std::invalid_argument("parameter " + key + " must be an integer, got '" + v + "'");
+    return x;
+  }
+  double Double(const std::string& key, double fallback) const {
+    const std::string v = Get(key);
+    if (v.empty()) return fallback;
+    char* end = nullptr;
+    const double x = std::strtod(v.c_str(), &end);
+    if (*end != '\0' || !std::isfinite(x)) throw std::invalid_argument("parameter " + key + " must be a number, got '" + v + "'");
+    return x;
+  }
+
+ private:
+  static std::string Decode(const std::string& s) {
+    std::string o;
+    for (size_t i = 0; i < s.size(); ++i) {
+      if (s[i] == '+') o += ' ';
+      else if (s[i] == '%' && i + 2 < s.size() && std::isxdigit(static_cast<unsigned char>(s[i + 1])) &&
+               std::isxdigit(static_cast<unsigned char>(s[i + 2]))) {
+        o += static_cast<char>(std::stoi(s.substr(i + 1, 2), nullptr, 16));
+        i += 2;
+      } else o += s[i];
+    }
+    return o;
+  }
+  std::vector<std::pair<std::string, std::string>> params_;
+};
 
 }  // namespace
 
@@ -407,6 +461,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         return Ok(req, "application/json", Json(m.hello().model()));
       }
       if (path == "/api/v1/live/frame") return Ok(req, "application/json", Json(rt.latest_frame()));
+      if (path.rfind("/api/v1/subjects", 0) == 0 || path.rfind("/api/v1/sessions", 0) == 0 ||
+          path.rfind("/api/v1/trials", 0) == 0)
+        return Review(req, path, target, *user);
       return Problem(req, http::status::not_found, "no resource " + path);
     }
     if (req.method() == http::verb::post && path == "/api/v1/live/commands") {
@@ -423,6 +480,76 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
       return Problem(req, static_cast<http::status>(code), answer);
     }
     return Problem(req, http::status::method_not_allowed, "method not allowed");
+  }
+
+  // Review: subjects, sessions, trials and a trial's frames (storage issue).
+  http::response<http::string_body> Review(const http::request<http::string_body>& req,
+                                           const std::string& path, const std::string& target,
+                                           const storage::User& user) {
+    storage::Database* db = state_->options.db;
+    if (!db) return Problem(req, http::status::not_found, "this server stores nothing: start it with --db");
+    const Query q(target);
+    try {
+      if (path == "/api/v1/subjects") return Ok(req, "application/json", Json(storage::ListSubjects(*db, q.Get("code"))));
+      if (path == "/api/v1/sessions") return Ok(req, "application/json", Json(storage::ListSessions(*db, q.Get("subject"))));
+      if (path == "/api/v1/trials") {
+        storage::TrialFilter f;
+        f.session_id = q.Int("session", 0);
+        f.name = q.Get("name");
+        f.subject_code = q.Get("subject");
+        f.limit = static_cast<int>(q.Int("limit", 1000));
+        return Ok(req, "application/json", Json(storage::ListTrials(*db, f)));
+      }
+      // /api/v1/trials/{id}[/frames]
+      const std::string rest = path.substr(std::string("/api/v1/trials/").size());
+      const size_t slash = rest.find('/');
+      const std::string id_text = rest.substr(0, slash), what = slash == std::string::npos ? "" : rest.substr(slash);
+      char* end = nullptr;
+      const long long id = std::strtoll(id_text.c_str(), &end, 10);
+      if (path.rfind("/api/v1/trials/", 0) != 0 || id_text.empty() || *end != '\0' || id <= 0)
+        return Problem(req, http::status::not_found, "no resource " + path);
+      const auto trial = storage::GetTrial(*db, id);
+      if (!trial) return Problem(req, http::status::not_found, "no trial " + id_text);
+      if (what.empty()) return Ok(req, "application/json", Json(*trial));
+      if (what == "/frames") {
+        v1::FrameList list;
+        list.set_trial_id(id);
+        biomech::Model model = state_->runtime->reference();
+        v1::TrialSettings settings;
+        (void)google::protobuf::util::JsonStringToMessage(trial->settings(), &settings);
+        if (settings.scale_factors_size() == model.num_scale_factors) {
+          Eigen::VectorXd k(model.num_scale_factors);
+          for (int i = 0; i < k.size(); ++i) k[i] = settings.scale_factors(i);
+          biomech::ApplyScaleFactors(k, &model);
+        }
+        biomech::KinematicsWorkspace kin(model);
+        biomech::MuscleWorkspace mus(model);
+        const double from = q.Double("from", -1e300), to = q.Double("to", 1e300);
+        const int limit = static_cast<int>(q.Int("limit", 6000));
+        const std::vector<v1::RawFrame> raw = storage::ReadRawFrames(*db, id, from, to, limit);
+        size_t r = 0;
+        for (v1::Frame& f : storage::ReadResultFrames(*db, id, from, to, limit)) {
+          // The measured points from the raw frame (the finite ones, as the live frame has them).
+          while (r < raw.size() && raw[r].number() < f.number()) ++r;
+          if (r < raw.size() && raw[r].number() == f.number())
+            for (int c = 0; c + 2 < raw[r].points_size(); c += 3)
+              if (std::isfinite(raw[r].points(c)) && std::isfinite(raw[r].points(c + 1)) && std::isfinite(raw[r].points(c + 2)))
+                for (int i = 0; i < 3; ++i) f.add_points(raw[r].points(c + i));
+          if (f.coordinates_size() == model.num_dofs) {
+            Eigen::VectorXd z(model.num_dofs);
+            for (int j = 0; j < z.size(); ++j) z[j] = f.coordinates(j);
+            pipeline::FillGeometry(model, z, &kin, &mus, &f);
+          }
+          *list.add_frames() = std::move(f);
+        }
+        if (q.Get("format") == "protobuf") return Ok(req, "application/x-protobuf", list.SerializeAsString());
+        return Ok(req, "application/json", Json(list));
+      }
+      (void)user;
+      return Problem(req, http::status::not_found, "no resource " + path);
+    } catch (const std::invalid_argument& e) {
+      return Problem(req, http::status::bad_request, e.what());
+    }
   }
 
   // POST /api/v1/login {"name": …, "password": …}: a session cookie and the caller's role.
@@ -497,6 +624,7 @@ std::pair<int, std::string> Server::State::Command(const v1::Command& c, const s
         spec.name = c.start_recording().trial_name().empty() ? "trial" : c.start_recording().trial_name();
         spec.operator_name = user.name;
         spec.camera_rate = runtime->camera_rate();
+        spec.settings = Json(runtime->settings());
         const int64_t id = rec->Start(spec);
         if (audit) storage::Audit(*audit, user.name, "recording_started", "trial " + std::to_string(id));
         Event("recording_started", "trial " + std::to_string(id) + " \"" + spec.name + "\" by " + user.name);
@@ -504,7 +632,7 @@ std::pair<int, std::string> Server::State::Command(const v1::Command& c, const s
       }
       const int64_t id = rec->stats().trial_id;
       if (!id) return {409, "not recording"};
-      rec->Stop();
+      rec->Stop(Json(runtime->settings()));
       if (audit) storage::Audit(*audit, user.name, "recording_stopped", "trial " + std::to_string(id));
       Event("recording_stopped", "trial " + std::to_string(id));
       return {200, "{\"trialId\":\"" + std::to_string(id) + "\"}"};

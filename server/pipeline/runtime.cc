@@ -6,6 +6,32 @@ namespace myolive::pipeline {
 
 using Clock = std::chrono::steady_clock;
 
+void FillGeometry(const biomech::Model& m, const Eigen::Ref<const Eigen::VectorXd>& z,
+                  biomech::KinematicsWorkspace* kin, biomech::MuscleWorkspace* mus, v1::Frame* f) {
+  biomech::CalcBodyPoses(m, z, kin);
+  biomech::CalcMarkerPositions(m, kin);
+  f->clear_body_positions(), f->clear_body_rotations(), f->clear_markers();
+  f->clear_muscle_points(), f->clear_muscle_point_counts();
+  for (int b = 0; b < m.num_bodies(); ++b) {
+    const Eigen::Quaterniond q(kin->R_WB[b]);
+    for (int i = 0; i < 3; ++i) f->add_body_positions(static_cast<float>(kin->p_WB[b][i]));
+    f->add_body_rotations(q.w()), f->add_body_rotations(q.x()), f->add_body_rotations(q.y()),
+        f->add_body_rotations(q.z());
+  }
+  for (int i = 0; i < kin->m.size(); ++i) f->add_markers(static_cast<float>(kin->m[i]));
+  if (m.num_muscles() == 0) return;
+  biomech::CalcMusclePaths(m, *kin, mus);
+  for (const biomech::Muscle& mu : m.muscles) {
+    uint32_t count = 0;
+    for (int k = mu.first_point; k < mu.first_point + mu.num_points; ++k) {
+      if (!mus->active[k]) continue;
+      ++count;
+      for (int i = 0; i < 3; ++i) f->add_muscle_points(static_cast<float>(mus->p_W(i, k)));
+    }
+    f->add_muscle_point_counts(count);
+  }
+}
+
 v1::ModelDrawing MakeDrawing(const biomech::Model& m) {
   v1::ModelDrawing d;
   d.set_name(m.name);
@@ -48,7 +74,8 @@ Runtime::Runtime(const biomech::Model& reference, const TrackerOptions& options,
                  std::unique_ptr<FrameSource> source, bool demo)
     : reference_(reference), options_(options), source_(std::move(source)),
       tracker_(std::make_unique<Tracker>(reference, options)),
-      kin_(std::make_unique<biomech::KinematicsWorkspace>(reference)), demo_(demo) {
+      kin_(std::make_unique<biomech::KinematicsWorkspace>(reference)),
+      mus_(std::make_unique<biomech::MuscleWorkspace>(reference)), demo_(demo) {
   v1::ServerMessage msg;
   v1::Hello* h = msg.mutable_hello();
   h->set_server_version("myolive 0.1.0");
@@ -97,16 +124,7 @@ void Runtime::Fill(const SourceFrame& in, const TrackResult& r, v1::Frame* f) {
     f->add_point_labels(c < kMaxInputColumns ? tracker_->marker_of_point()[c] : -1);
   }
   if (r.tracked) {
-    biomech::KinematicsWorkspace& kin = *kin_;
-    biomech::CalcBodyPoses(m, tracker_->filter().z(), &kin);
-    biomech::CalcMarkerPositions(m, &kin);
-    for (int b = 0; b < m.num_bodies(); ++b) {
-      const Eigen::Quaterniond q(kin.R_WB[b]);
-      for (int i = 0; i < 3; ++i) f->add_body_positions(static_cast<float>(kin.p_WB[b][i]));
-      f->add_body_rotations(q.w()), f->add_body_rotations(q.x()), f->add_body_rotations(q.y()),
-          f->add_body_rotations(q.z());
-    }
-    for (int i = 0; i < kin.m.size(); ++i) f->add_markers(static_cast<float>(kin.m[i]));
+    FillGeometry(m, tracker_->filter().z(), kin_.get(), mus_.get(), f);
     const auto z = tracker_->filter().z();
     for (int j = 0; j < z.size(); ++j) f->add_coordinates(static_cast<float>(z[j]));
     const Eigen::VectorXd& T = tracker_->efforts();
@@ -127,15 +145,6 @@ void Runtime::Fill(const SourceFrame& in, const TrackResult& r, v1::Frame* f) {
     const biomech::MuscleAnalysis& mus = tracker_->muscles();
     for (int i = 0; i < mus.activations().size(); ++i)
       f->add_muscle_activations(static_cast<float>(mus.activations()[i]));
-    for (const biomech::Muscle& mu : m.muscles) {
-      uint32_t count = 0;
-      for (int k = mu.first_point; k < mu.first_point + mu.num_points; ++k) {
-        if (!mus.paths().active[k]) continue;
-        ++count;
-        for (int i = 0; i < 3; ++i) f->add_muscle_points(static_cast<float>(mus.paths().p_W(i, k)));
-      }
-      f->add_muscle_point_counts(count);
-    }
     for (const biomech::JointReactionLoad& jr : mus.reactions()) {
       v1::JointReaction* o = f->add_joint_reactions();
       for (int i = 0; i < 3; ++i)
@@ -164,6 +173,14 @@ void Runtime::PipelineLoop() {
     if (reinitialize_.exchange(false)) tracker_ = std::make_unique<Tracker>(reference_, options_);
     const auto t0 = Clock::now();
     const TrackResult& r = tracker_->Step(in.time, in.points, false, in.plates);
+    if (r.initialized) {  // a new calibration: kept for the trials recorded with it
+      std::lock_guard<std::mutex> lock(latest_mu_);
+      settings_.clear_scale_factors();
+      for (int i = 0; i < tracker_->model().k.size(); ++i) settings_.add_scale_factors(tracker_->model().k[i]);
+      settings_.set_subject_mass(options_.subject_mass);
+      settings_.set_model(reference_.name);
+      settings_.set_protocol(reference_.protocol);
+    }
     state_ = r.state == TrackState::kTracking ? v1::TRACKING : v1::LABELING;
     msg.Clear();
     v1::Frame* f = msg.mutable_frame();
@@ -206,6 +223,11 @@ v1::Status Runtime::status() const {
   s.set_demo(demo_);
   s.set_source(source_->name());
   return s;
+}
+
+v1::TrialSettings Runtime::settings() const {
+  std::lock_guard<std::mutex> lock(latest_mu_);
+  return settings_;
 }
 
 v1::Frame Runtime::latest_frame() const {

@@ -83,6 +83,11 @@ class DropOldestQueue {
   bool closed_ = false;
 };
 
+// Poses, estimated markers and muscle paths of a frame from its coordinates z (kin and mus
+// sized for m). The live frames and the recorded ones read back for review are filled alike.
+void FillGeometry(const biomech::Model& m, const Eigen::Ref<const Eigen::VectorXd>& z,
+                  biomech::KinematicsWorkspace* kin, biomech::MuscleWorkspace* mus, v1::Frame* f);
+
 class Runtime {
  public:
   // Serialized ServerMessage bytes; called on the pipeline thread, must not block.
@@ -104,6 +109,9 @@ class Runtime {
   v1::Frame latest_frame() const;
   void Reinitialize() { reinitialize_ = true; }
   double camera_rate() const { return source_->rate(); }
+  const biomech::Model& reference() const { return reference_; }
+  // The current subject calibration (scale factors, mass) for a trial's settings.
+  v1::TrialSettings settings() const;
 
  private:
   void SourceLoop();
@@ -115,6 +123,8 @@ class Runtime {
   std::unique_ptr<FrameSource> source_;
   std::unique_ptr<Tracker> tracker_;
   std::unique_ptr<biomech::KinematicsWorkspace> kin_;  // the estimate's poses, for the frame
+  std::unique_ptr<biomech::MuscleWorkspace> mus_;
+  v1::TrialSettings settings_;  // under latest_mu_
   DropOldestQueue<SourceFrame> queue_{64};
   Publish publish_;
   Record record_;

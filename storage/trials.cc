@@ -1,0 +1,115 @@
+#include "storage/trials.h"
+
+namespace myolive::storage {
+
+namespace {
+std::string Like(const std::string& s) {  // LIKE pattern for a literal substring
+  std::string o = "%";
+  for (char c : s) {
+    if (c == '%' || c == '_' || c == '\\') o += '\\';
+    o += c;
+  }
+  return o + "%";
+}
+
+void FillTrial(const Statement& s, v1::TrialRecord* t) {
+  t->set_id(s.Int(0));
+  t->set_session_id(s.Int(1));
+  t->set_name(s.Text(2));
+  t->set_started(s.Double(3));
+  t->set_ended(s.Double(4));
+  t->set_camera_rate(s.Double(5));
+  t->set_filter(s.Text(6));
+  t->set_settings(s.Text(7));
+  t->set_frames(static_cast<uint64_t>(s.Int(8)));
+  t->set_subject_code(s.Text(9));
+  t->set_created(s.Text(10));
+}
+
+constexpr const char* kTrialColumns =
+    "SELECT trials.id, trials.session_id, trials.name, coalesce(trials.started, 0), "
+    "coalesce(trials.ended, 0), coalesce(trials.camera_rate, 0), trials.filter, trials.settings, "
+    "trials.frames, coalesce(subjects.code, ''), trials.created FROM trials "
+    "JOIN sessions ON sessions.id = trials.session_id "
+    "LEFT JOIN subjects ON subjects.id = sessions.subject_id ";
+}  // namespace
+
+v1::SubjectList ListSubjects(Database& db, const std::string& code) {
+  v1::SubjectList out;
+  Statement s = db.Prepare(
+      "SELECT id, code, coalesce(mass, 0), coalesce(height, 0), notes, created FROM subjects "
+      "WHERE code LIKE ? ESCAPE '\\' ORDER BY code");
+  s.Bind(1, Like(code));
+  while (s.Step()) {
+    v1::SubjectRecord* r = out.add_subjects();
+    r->set_id(s.Int(0)), r->set_code(s.Text(1)), r->set_mass(s.Double(2)), r->set_height(s.Double(3));
+    r->set_notes(s.Text(4)), r->set_created(s.Text(5));
+  }
+  return out;
+}
+
+v1::SessionList ListSessions(Database& db, const std::string& subject_code) {
+  v1::SessionList out;
+  Statement s = db.Prepare(
+      "SELECT sessions.id, coalesce(subjects.code, ''), sessions.operator, sessions.notes, sessions.created "
+      "FROM sessions LEFT JOIN subjects ON subjects.id = sessions.subject_id "
+      "WHERE ?1 = '' OR subjects.code = ?1 ORDER BY sessions.id DESC");
+  s.Bind(1, subject_code);
+  while (s.Step()) {
+    v1::SessionRecord* r = out.add_sessions();
+    r->set_id(s.Int(0)), r->set_subject_code(s.Text(1)), r->set_operator_(s.Text(2));
+    r->set_notes(s.Text(3)), r->set_created(s.Text(4));
+  }
+  return out;
+}
+
+v1::TrialList ListTrials(Database& db, const TrialFilter& f) {
+  v1::TrialList out;
+  Statement s = db.Prepare(std::string(kTrialColumns) +
+                           "WHERE (?1 = 0 OR trials.session_id = ?1) AND trials.name LIKE ?2 ESCAPE '\\' "
+                           "AND (?3 = '' OR subjects.code = ?3) ORDER BY trials.id DESC LIMIT ?4");
+  s.Bind(1, f.session_id).Bind(2, Like(f.name)).Bind(3, f.subject_code).Bind(4, static_cast<int64_t>(f.limit));
+  while (s.Step()) FillTrial(s, out.add_trials());
+  return out;
+}
+
+std::optional<v1::TrialRecord> GetTrial(Database& db, int64_t id) {
+  Statement s = db.Prepare(std::string(kTrialColumns) + "WHERE trials.id = ?");
+  s.Bind(1, id);
+  if (!s.Step()) return std::nullopt;
+  v1::TrialRecord t;
+  FillTrial(s, &t);
+  Statement e = db.Prepare("SELECT kind, message, coalesce(time, 0) FROM events WHERE trial_id = ? ORDER BY id");
+  e.Bind(1, id);
+  while (e.Step()) {
+    v1::Event* ev = t.add_events();
+    ev->set_kind(e.Text(0)), ev->set_message(e.Text(1)), ev->set_time(e.Double(2));
+  }
+  return t;
+}
+
+std::vector<v1::Frame> ReadResultFrames(Database& db, int64_t trial, double from, double to, int limit) {
+  std::vector<v1::Frame> out;
+  Statement s = db.Prepare(
+      "SELECT data FROM result_frames WHERE trial_id = ? AND time >= ? AND time <= ? ORDER BY number LIMIT ?");
+  s.Bind(1, trial).Bind(2, from).Bind(3, to).Bind(4, static_cast<int64_t>(limit));
+  while (s.Step()) {
+    out.emplace_back();
+    if (!out.back().ParseFromString(s.Blob(0))) throw DatabaseError("trial " + std::to_string(trial) + ": a corrupt result frame");
+  }
+  return out;
+}
+
+std::vector<v1::RawFrame> ReadRawFrames(Database& db, int64_t trial, double from, double to, int limit) {
+  std::vector<v1::RawFrame> out;
+  Statement s = db.Prepare(
+      "SELECT data FROM raw_frames WHERE trial_id = ? AND time >= ? AND time <= ? ORDER BY number LIMIT ?");
+  s.Bind(1, trial).Bind(2, from).Bind(3, to).Bind(4, static_cast<int64_t>(limit));
+  while (s.Step()) {
+    out.emplace_back();
+    if (!out.back().ParseFromString(s.Blob(0))) throw DatabaseError("trial " + std::to_string(trial) + ": a corrupt raw frame");
+  }
+  return out;
+}
+
+}  // namespace myolive::storage

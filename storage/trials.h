@@ -1,0 +1,31 @@
+// Reading what was recorded (review over REST, export): subjects, sessions, trials and their
+// frames. Every filter is a bound parameter.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "myolive/v1/live.pb.h"
+#include "storage/database.h"
+
+namespace myolive::storage {
+
+struct TrialFilter {
+  int64_t session_id = 0;   // 0: any
+  std::string name;         // substring; empty: any
+  std::string subject_code; // empty: any
+  int limit = 1000;
+};
+
+v1::SubjectList ListSubjects(Database& db, const std::string& code_substring = "");
+v1::SessionList ListSessions(Database& db, const std::string& subject_code = "");
+v1::TrialList ListTrials(Database& db, const TrialFilter& filter);
+std::optional<v1::TrialRecord> GetTrial(Database& db, int64_t id);  // with its events
+// Result frames with from ≤ time ≤ to (s), in order, at most `limit`.
+std::vector<v1::Frame> ReadResultFrames(Database& db, int64_t trial, double from, double to,
+                                        int limit = 100000);
+std::vector<v1::RawFrame> ReadRawFrames(Database& db, int64_t trial, double from, double to,
+                                        int limit = 100000);
+
+}  // namespace myolive::storage
