@@ -7,3 +7,6 @@ target_link_libraries(myolive_bench PRIVATE myolive_models myolive_drivers simbo
 
 add_executable(myolive_server_bench server_bench.cc)
 target_link_libraries(myolive_server_bench PRIVATE myolive_api myolive_drivers myolive_models)
+
+add_executable(myolive_storage_bench storage_bench.cc)
+target_link_libraries(myolive_storage_bench PRIVATE myolive_store benchmark::benchmark_main)
