@@ -3,6 +3,7 @@
 #include <google/protobuf/util/json_util.h>
 
 #include "myolive/v1/server.pb.h"
+#include "storage/export.h"
 #include "storage/trials.h"
 
 #include <boost/asio.hpp>
@@ -177,6 +178,16 @@ bool SameOrigin(const http::request<http::string_body>& req) {
 }
 
 bool MayCommand(const storage::User& u) { return u.role != storage::Role::kReviewer; }
+
+storage::ExportNames ExportNamesOf(const biomech::Model& m) {
+  storage::ExportNames n;
+  n.coordinates = m.dof_names;
+  n.efforts = biomech::EffortNames(m);
+  for (const auto& mu : m.muscles) n.muscles.push_back(mu.name);
+  for (const auto& mk : m.markers) n.markers.push_back(mk.name);
+  for (int f : m.feet) n.feet.push_back(m.bodies[f].name);
+  return n;
+}
 
 // The query string's parameters, percent-decoded; numbers are checked.
 class Query {
@@ -545,7 +556,18 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         if (q.Get("format") == "protobuf") return Ok(req, "application/x-protobuf", list.SerializeAsString());
         return Ok(req, "application/json", Json(list));
       }
-      (void)user;
+      if (what == "/export") {
+        storage::ExportOptions eo;
+        eo.what = storage::ParseExportWhat(q.Get("what").empty() ? "kinematics" : q.Get("what"));
+        eo.format = storage::ParseExportFormat(q.Get("format").empty() ? "sto" : q.Get("format"));
+        eo.per_kg = q.Get("per_kg") == "1" || q.Get("per_kg") == "true";
+        const std::string body = storage::ExportTrial(*db, id, ExportNamesOf(state_->runtime->reference()), eo);
+        const std::string file = storage::ExportFileName(id, eo);
+        storage::Audit(*db, user.name, "export", file);
+        auto res = Ok(req, eo.format == storage::ExportFormat::kCsv ? "text/csv; charset=utf-8" : "text/plain; charset=utf-8", body);
+        res.set(http::field::content_disposition, "attachment; filename=\"" + file + "\"");
+        return res;
+      }
       return Problem(req, http::status::not_found, "no resource " + path);
     } catch (const std::invalid_argument& e) {
       return Problem(req, http::status::bad_request, e.what());

@@ -30,6 +30,7 @@ int RunInverseDynamics(const std::vector<std::string>& argv);
 int RunProcess(const std::vector<std::string>& argv);
 int RunImportOsim(const std::vector<std::string>& argv);
 int RunUser(const std::vector<std::string>& argv);
+int RunExport(const std::vector<std::string>& argv);
 int RunBench(const std::vector<std::string>& argv);
 int RunServe(const std::vector<std::string>& argv);
 

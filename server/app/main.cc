@@ -51,6 +51,9 @@ commands:
   user add NAME --role admin|operator|reviewer --db FILE   (password on standard input)
   user list|remove NAME|token NAME [--days N] --db FILE
                                              users, roles and API tokens
+  export --db FILE --trial N [--what markers|kinematics|torques|grf|muscles]
+         [--format csv|trc|mot|sto] [--per-kg] --out FILE
+                                             a recorded trial for OpenSim, Python, spreadsheets
   model info [FILE] [--protocol NAME|FILE]   JSON summary of a model file (default: the
                                              built-in full-body model) with a protocol
   synth --motion squat|gait|jump|pendulum --duration S --seed N --out DIR
@@ -89,6 +92,7 @@ int main(int argc, char** argv) {
     if (cmd == "id") return app::RunInverseDynamics({args.begin() + 1, args.end()});
     if (cmd == "process") return app::RunProcess({args.begin() + 1, args.end()});
     if (cmd == "user") return app::RunUser({args.begin() + 1, args.end()});
+    if (cmd == "export") return app::RunExport({args.begin() + 1, args.end()});
     if (cmd == "import-osim") return app::RunImportOsim({args.begin() + 1, args.end()});
     if (cmd == "bench") return app::RunBench({args.begin() + 1, args.end()});
     if (cmd == "serve") return app::RunServe({args.begin() + 1, args.end()});
@@ -98,6 +102,9 @@ int main(int argc, char** argv) {
     return 2;
   } catch (const files::FormatError& e) {
     std::cerr << "myolive: file error: " << e.what() << "\n";
+    return 1;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "myolive: " << e.what() << "\n";
     return 1;
   } catch (const storage::DatabaseError& e) {
     std::cerr << "myolive: database error: " << e.what() << "\n";

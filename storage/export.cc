@@ -1,0 +1,203 @@
+#include "storage/export.h"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+#include "storage/opensim_files.h"
+#include "storage/trials.h"
+
+namespace myolive::storage {
+
+ExportWhat ParseExportWhat(const std::string& s) {
+  if (s == "markers") return ExportWhat::kMarkers;
+  if (s == "kinematics") return ExportWhat::kKinematics;
+  if (s == "torques") return ExportWhat::kTorques;
+  if (s == "grf") return ExportWhat::kGrf;
+  if (s == "muscles") return ExportWhat::kMuscles;
+  throw std::invalid_argument("what= takes markers, kinematics, torques, grf or muscles, not '" + s + "'");
+}
+
+ExportFormat ParseExportFormat(const std::string& s) {
+  if (s == "csv") return ExportFormat::kCsv;
+  if (s == "trc") return ExportFormat::kTrc;
+  if (s == "mot") return ExportFormat::kMot;
+  if (s == "sto") return ExportFormat::kSto;
+  if (s == "c3d") throw std::invalid_argument("format=c3d comes with the drivers issue's C3D reader and writer");
+  throw std::invalid_argument("format= takes csv, trc, mot or sto, not '" + s + "'");
+}
+
+namespace {
+
+const char* WhatName(ExportWhat w) {
+  switch (w) {
+    case ExportWhat::kMarkers: return "markers";
+    case ExportWhat::kKinematics: return "kinematics";
+    case ExportWhat::kTorques: return "torques";
+    case ExportWhat::kGrf: return "grf";
+    case ExportWhat::kMuscles: return "muscles";
+  }
+  return "?";
+}
+
+std::string Conventions(ExportWhat w, bool per_kg) {
+  switch (w) {
+    case ExportWhat::kMarkers:
+      return "labeled measured markers; lab axes of the file (TRC: OpenSim y-up, x forward, z right); "
+             "missing markers empty";
+    case ExportWhat::kKinematics:
+      return "generalized coordinates z in rad and m: pelvis position (lab axes x forward, y left, z "
+             "up) and absolute angles A = Rz(gamma) Ry(beta) Rx(alpha) of each body with a spherical "
+             "joint (not relative joint angles); revolute and universal joints relative, about their axes";
+    case ExportWhat::kTorques:
+      return std::string("joint moments on the child body in the parent body's axes (x forward, y left, z up "
+                         "in the reference pose): _y positive = rotation of the child about +y (hip "
+                         "extension, knee flexion, ankle plantarflexion); pelvis_residual_* = residual "
+                         "force (N) and moment (N*m, about the pelvis origin) in lab axes") +
+             (per_kg ? "; moments per kg of body mass (N*m/kg), forces per kg (N/kg)" : "; N*m and N");
+    case ExportWhat::kGrf:
+      return "ground reaction force on each foot (N, lab axes x forward, y left, z up) and its centre of "
+             "pressure (m); zero when the foot is off the plates";
+    case ExportWhat::kMuscles:
+      return "muscle activations F/F0 (static optimization, 2023 paper Eq. 22), 0..1";
+  }
+  return "";
+}
+
+}  // namespace
+
+std::string ExportFileName(int64_t trial, const ExportOptions& o) {
+  static const char* ext[] = {"csv", "trc", "mot", "sto"};
+  return "trial-" + std::to_string(trial) + "-" + WhatName(o.what) + "." + ext[static_cast<int>(o.format)];
+}
+
+std::string ExportTrial(Database& db, int64_t trial, const ExportNames& names, const ExportOptions& o) {
+  const auto t = GetTrial(db, trial);
+  if (!t) throw std::invalid_argument("no trial " + std::to_string(trial));
+  if ((o.format == ExportFormat::kTrc) != (o.what == ExportWhat::kMarkers) && o.format != ExportFormat::kCsv)
+    throw std::invalid_argument(o.what == ExportWhat::kMarkers ? "markers export as trc or csv"
+                                                                : "time series export as mot, sto or csv");
+  v1::TrialSettings settings;
+  (void)google::protobuf::util::JsonStringToMessage(t->settings(), &settings);
+  std::ostringstream k;
+  for (int i = 0; i < settings.scale_factors_size(); ++i) k << (i ? " " : "") << settings.scale_factors(i);
+  const double mass = settings.subject_mass();
+  if (o.per_kg && !(mass > 0)) throw std::invalid_argument("per_kg needs the trial's subject mass, which is unknown");
+  const std::vector<std::pair<std::string, std::string>> provenance = {
+      {"conventions", Conventions(o.what, o.per_kg)},
+      {"trial", std::to_string(trial) + " " + t->name()},
+      {"subject", t->subject_code().empty() ? "(none)" : t->subject_code()},
+      {"subject_mass_kg", std::to_string(mass)},
+      {"scale_factors", k.str()},
+      {"model", settings.model() + " protocol " + settings.protocol()},
+      {"filter", t->filter()},
+      {"software", names.software}};
+
+  const std::vector<v1::Frame> frames = ReadResultFrames(db, trial, -1e300, 1e300, 100000000);
+  std::vector<double> time;
+  for (const auto& f : frames) time.push_back(f.time());
+  std::ostringstream out;
+  if (o.what == ExportWhat::kMarkers) {
+    const std::vector<v1::RawFrame> raw = ReadRawFrames(db, trial, -1e300, 1e300, 100000000);
+    files::MarkerTable m;
+    m.rate = t->camera_rate() > 0 ? t->camera_rate() : 100;
+    m.names = names.markers;
+    m.time = time;
+    m.xyz = Eigen::MatrixXd::Constant(frames.size(), 3 * m.names.size(), NAN);
+    size_t r = 0;
+    for (size_t i = 0; i < frames.size(); ++i) {
+      while (r < raw.size() && raw[r].number() < frames[i].number()) ++r;
+      if (r == raw.size() || raw[r].number() != frames[i].number()) continue;
+      int finite = 0;  // the frame's labels index its finite points
+      for (int c = 0; c + 2 < raw[r].points_size(); c += 3) {
+        if (!std::isfinite(raw[r].points(c)) || !std::isfinite(raw[r].points(c + 1)) || !std::isfinite(raw[r].points(c + 2))) continue;
+        const int label = finite < frames[i].point_labels_size() ? frames[i].point_labels(finite) : -1;
+        ++finite;
+        if (label < 0 || label >= static_cast<int>(m.names.size())) continue;
+        for (int a = 0; a < 3; ++a) m.xyz(i, 3 * label + a) = raw[r].points(c + a);
+      }
+    }
+    if (o.format == ExportFormat::kTrc) {
+      files::WriteTrc(out, m, ExportFileName(trial, o));
+      return out.str();
+    }
+    out << std::setprecision(9);
+    for (const auto& [key, v] : provenance) out << "# " << key << ": " << v << "\n";
+    out << "time_s";
+    for (const auto& n : m.names) out << "," << n << "_x_m," << n << "_y_m," << n << "_z_m";
+    out << "\n";
+    for (int i = 0; i < m.num_frames(); ++i) {
+      out << m.time[i];
+      for (int c = 0; c < m.xyz.cols(); ++c) {
+        out << ",";
+        if (std::isfinite(m.xyz(i, c))) out << m.xyz(i, c);
+      }
+      out << "\n";
+    }
+    return out.str();
+  }
+  files::TimeSeries ts;
+  ts.name = WhatName(o.what);
+  ts.time = time;
+  std::string unit;
+  auto column = [&](auto&& get, int n) {
+    ts.data.resize(frames.size(), n);
+    for (size_t i = 0; i < frames.size(); ++i)
+      for (int c = 0; c < n; ++c) ts.data(i, c) = get(frames[i], c);
+  };
+  switch (o.what) {
+    case ExportWhat::kKinematics:
+      ts.labels = names.coordinates;
+      column([](const v1::Frame& f, int c) { return c < f.coordinates_size() ? f.coordinates(c) : NAN; }, ts.labels.size());
+      unit = "rad|m";
+      break;
+    case ExportWhat::kTorques:
+      ts.labels = names.efforts;
+      column([&](const v1::Frame& f, int c) {
+        return (c < f.efforts_size() ? f.efforts(c) : NAN) / (o.per_kg ? mass : 1.0);
+      }, ts.labels.size());
+      unit = o.per_kg ? "N*m/kg" : "N*m";
+      break;
+    case ExportWhat::kGrf:
+      for (const auto& foot : names.feet)
+        for (const char* c : {"_force_x", "_force_y", "_force_z", "_cop_x", "_cop_y", "_cop_z"}) ts.labels.push_back(foot + c);
+      column([](const v1::Frame& f, int c) -> double {
+        const int foot = c / 6, k = c % 6;
+        if (foot >= f.feet_size()) return NAN;
+        const auto& r = f.feet(foot);
+        if (k < 3) return k < r.force_size() ? r.force(k) : 0.0;
+        return k - 3 < r.cop_size() ? r.cop(k - 3) : 0.0;
+      }, ts.labels.size());
+      unit = "N|m";
+      break;
+    case ExportWhat::kMuscles:
+      ts.labels = names.muscles;
+      column([](const v1::Frame& f, int c) { return c < f.muscle_activations_size() ? f.muscle_activations(c) : NAN; }, ts.labels.size());
+      unit = "1";
+      break;
+    default:
+      break;
+  }
+  if (o.format == ExportFormat::kCsv) {
+    out << std::setprecision(9);
+    for (const auto& [key, v] : provenance) out << "# " << key << ": " << v << "\n";
+    out << "# units: " << unit << "\ntime_s";
+    for (const auto& l : ts.labels) out << "," << l;
+    out << "\n";
+    for (int i = 0; i < ts.num_rows(); ++i) {
+      out << ts.time[i];
+      for (int c = 0; c < ts.data.cols(); ++c) out << "," << ts.data(i, c);
+      out << "\n";
+    }
+    return out.str();
+  }
+  ts.metadata = provenance;
+  ts.metadata.insert(ts.metadata.begin(), {"units", unit});
+  files::WriteStorage(out, ts);
+  return out.str();
+}
+
+}  // namespace myolive::storage

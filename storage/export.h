@@ -1,0 +1,37 @@
+// Exports of a recorded trial (storage issue, section 5): markers as TRC or CSV; kinematics,
+// torques, ground reactions and muscle activations as MOT/STO (OpenSim's header rules) or CSV.
+// Every file states its conventions (frames, signs, units, normalisation) and its provenance
+// (subject, mass, scale factors, model, protocol, filter, software version) in its header.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "storage/database.h"
+
+namespace myolive::storage {
+
+enum class ExportWhat { kMarkers, kKinematics, kTorques, kGrf, kMuscles };
+enum class ExportFormat { kCsv, kTrc, kMot, kSto };
+// Throw std::invalid_argument naming the accepted values.
+ExportWhat ParseExportWhat(const std::string& s);
+ExportFormat ParseExportFormat(const std::string& s);
+
+// Names from the model the trial was recorded with.
+struct ExportNames {
+  std::vector<std::string> coordinates, efforts, muscles, markers, feet;
+  std::string software = "myolive 0.1.0";
+};
+
+struct ExportOptions {
+  ExportWhat what = ExportWhat::kKinematics;
+  ExportFormat format = ExportFormat::kSto;
+  bool per_kg = false;  // torques in N·m/kg (the trial's subject mass)
+};
+
+// The file's content. Throws std::invalid_argument (no such trial, a format that does not fit).
+std::string ExportTrial(Database& db, int64_t trial, const ExportNames& names, const ExportOptions& o);
+// A file name for it, e.g. "trial-3-torques.sto".
+std::string ExportFileName(int64_t trial, const ExportOptions& o);
+
+}  // namespace myolive::storage
