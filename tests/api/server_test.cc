@@ -10,7 +10,10 @@
 #include <boost/beast/websocket.hpp>
 #include <thread>
 
+#include <google/protobuf/util/json_util.h>
+
 #include "drivers/virtual_lab/live_source.h"
+#include "storage/trials.h"
 #include "tests/biomech/test_util.h"
 
 namespace myolive::api {
@@ -26,19 +29,24 @@ struct DemoServer {
   pipeline::Runtime runtime;
   Server server;
   uint16_t port;
-  explicit DemoServer(storage::Database* db = nullptr)
+  explicit DemoServer(storage::Database* db = nullptr, storage::Recorder* recorder = nullptr)
       : runtime(testing::DefaultModel(), [] {
           pipeline::TrackerOptions o;
           o.subject_mass = 70;
           return o;
         }(),
                 std::make_unique<vlab::LiveSource>(testing::DefaultModel()), true),
-        server(&runtime, [db] {
+        server(&runtime, [db, recorder] {
           ServerOptions o;
           o.port = 0;
           o.db = db;
+          o.recorder = recorder;
           return o;
         }()) {
+    if (recorder)
+      runtime.SetRecord([recorder](const v1::RawFrame& raw, std::shared_ptr<const std::string> m) {
+        recorder->Push(raw, std::move(m));
+      });
     port = server.Start();
     runtime.Start([this](std::shared_ptr<const std::string> m) { server.Broadcast(std::move(m)); });
   }
@@ -277,6 +285,75 @@ TEST(Server, LoginRolesAndTokensGuardTheApiAndTheWebSocket) {
   storage::Statement a = db.Prepare("SELECT group_concat(user || ':' || action, ' ') FROM audit_log");
   ASSERT_TRUE(a.Step());
   EXPECT_EQ(a.Text(0), "rita:login_failed rita:login rita:logout");
+}
+
+TEST(Server, OperatorsRecordReviewersReviewAndExportAndInjectionIsData) {
+  const std::string file = ::testing::TempDir() + "/myolive_review.db";
+  for (const char* ext : {"", "-wal", "-shm"}) std::remove((file + ext).c_str());
+  storage::Database db(file);
+  storage::Recorder recorder(file);
+  const storage::User olga = storage::AddUser(db, "olga", storage::Role::kOperator, "operator-password");
+  const storage::User rita = storage::AddUser(db, "rita", storage::Role::kReviewer, "reviewer-password");
+  const std::string op = "Bearer " + storage::IssueToken(db, olga, storage::TokenKind::kApi, 600);
+  const std::string rev = "Bearer " + storage::IssueToken(db, rita, storage::TokenKind::kApi, 600);
+  DemoServer demo(&db, &recorder);
+  int status = 0;
+  auto as = [](const std::string& who) { return std::vector<std::pair<http::field, std::string>>{{http::field::authorization, who}}; };
+  // The reviewer may not record; the operator records 1.5 s.
+  Get(demo.port, "/api/v1/live/commands", http::verb::post, "{\"startRecording\":{\"trialName\":\"walk\"}}", &status, as(rev));
+  EXPECT_EQ(status, 403);
+  const std::string started = Get(demo.port, "/api/v1/live/commands", http::verb::post,
+                                  "{\"startRecording\":{\"trialName\":\"walk\"}}", &status, as(op));
+  ASSERT_EQ(status, 200) << started;
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  const std::string st = Get(demo.port, "/api/v1/status", http::verb::get, "", &status, as(rev));
+  EXPECT_NE(st.find("\"recording\":true"), std::string::npos) << st;
+  Get(demo.port, "/api/v1/live/commands", http::verb::post, "{\"stopRecording\":{}}", &status, as(op));
+  ASSERT_EQ(status, 200);
+  Get(demo.port, "/api/v1/live/commands", http::verb::post, "{\"stopRecording\":{}}", &status, as(op));
+  EXPECT_EQ(status, 409);  // not recording
+  // The reviewer lists, reads and exports.
+  const std::string trials = Get(demo.port, "/api/v1/trials?name=wal", http::verb::get, "", &status, as(rev));
+  ASSERT_EQ(status, 200);
+  v1::TrialList list;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(trials, &list).ok()) << trials;
+  ASSERT_EQ(list.trials_size(), 1);
+  const v1::TrialRecord& t = list.trials(0);
+  EXPECT_GE(t.frames(), 130u);  // 1.5 s at 100 Hz, minus start-up
+  EXPECT_LE(t.frames(), 170u);
+  const std::string frames = Get(demo.port, "/api/v1/trials/" + std::to_string(t.id()) + "/frames?format=protobuf&from=" +
+                                     std::to_string(t.started()) + "&to=" + std::to_string(t.started() + 0.5),
+                                 http::verb::get, "", &status, as(rev));
+  ASSERT_EQ(status, 200);
+  v1::FrameList fl;
+  ASSERT_TRUE(fl.ParseFromString(frames));
+  ASSERT_GE(fl.frames_size(), 45);
+  EXPECT_EQ(fl.frames(10).body_positions_size(), 54);  // recomputed from the coordinates
+  EXPECT_EQ(fl.frames(10).muscle_point_counts_size(), 86);
+  EXPECT_EQ(fl.frames(10).points_size() / 3, fl.frames(10).point_labels_size());
+  const std::string sto = Get(demo.port, "/api/v1/trials/" + std::to_string(t.id()) + "/export?what=torques&format=sto",
+                              http::verb::get, "", &status, as(rev));
+  ASSERT_EQ(status, 200);
+  EXPECT_NE(sto.find("knee_r_y"), std::string::npos);
+  // Injection attempts in every parameter: answered, bound, harmless.
+  for (const std::string& q : std::vector<std::string>{"/api/v1/trials?name=%27%3B%20DROP%20TABLE%20trials%3B--",
+                              "/api/v1/trials?subject=%27%20OR%20%271%27%3D%271",
+                              "/api/v1/subjects?code=%25%27%20OR%201%3D1%20--",
+                              "/api/v1/sessions?subject=x%27%3BDELETE%20FROM%20users%3B--",
+                              "/api/v1/trials?session=1%20OR%201%3D1",
+                              "/api/v1/trials/1%20OR%201%3D1",
+                              "/api/v1/trials/" + std::to_string(t.id()) + "/export?what=torques%27--&format=sto"}) {
+    const std::string body = Get(demo.port, q, http::verb::get, "", &status, as(rev));
+    EXPECT_TRUE(status == 200 || status == 400 || status == 404) << q << ": " << status;
+    EXPECT_EQ(body.find("\"trials\":[{"), std::string::npos) << q << " leaked: " << body;
+  }
+  storage::Statement c = db.Prepare("SELECT (SELECT count(*) FROM trials), (SELECT count(*) FROM users)");
+  ASSERT_TRUE(c.Step());
+  EXPECT_EQ(c.Int(0), 1);
+  EXPECT_EQ(c.Int(1), 2);
+  storage::Statement a = db.Prepare("SELECT group_concat(user || ':' || action, ' ') FROM audit_log");
+  ASSERT_TRUE(a.Step());
+  EXPECT_EQ(a.Text(0), "olga:recording_started olga:recording_stopped rita:export");
 }
 
 }  // namespace
