@@ -5,6 +5,7 @@ import { decodeServerMessage } from "../src/app/connection.js";
 import { arrowLength } from "../src/viewer/arrows.js";
 import { PALETTE } from "../src/viewer/palette.js";
 import { defaultCapsuleRadius } from "../src/viewer/skeleton.js";
+import { MuscleRibbons } from "../src/viewer/muscles.js";
 import { ModelScene } from "../src/viewer/viewer.js";
 import { frame, frameBytes, model } from "./fixtures.js";
 
@@ -18,11 +19,6 @@ const origin = (mesh: THREE.InstancedMesh, i: number) => {
   const m = new THREE.Matrix4();
   mesh.getMatrixAt(i, m);
   return new THREE.Vector3().setFromMatrixPosition(m);
-};
-const colorAt = (mesh: THREE.InstancedMesh, i: number) => {
-  const c = new THREE.Color();
-  mesh.getColorAt(i, c);
-  return c.getHex();
 };
 
 describe("scene from a frame", () => {
@@ -79,21 +75,22 @@ describe("scene from a frame", () => {
     expect(s.rootPosition(new THREE.Vector3())).toBeNull();
   });
 
-  it("colours measured points by label, hides NaN points, shows estimated markers", () => {
+  it("colours measured points by label, leaves out NaN points, shows estimated markers", () => {
     const s = new ModelScene(model());
     s.apply(decode());
     const p = s.points;
-    expect(p.mesh.count).toBe(4);
-    expect(p.shown).toBe(3);
+    expect(p.shown).toBe(3); // the third point is NaN
+    expect(p.points.geometry.drawRange.count).toBe(3);
     expect(p.labeled).toBe(2);
     expect(p.unlabeled).toBe(1);
-    expect(colorAt(p.mesh, 0)).toBe(PALETTE.point);
-    expect(colorAt(p.mesh, 1)).toBe(PALETTE.ghost);
-    const hidden = new THREE.Matrix4();
-    p.mesh.getMatrixAt(2, hidden);
-    expect(new THREE.Vector3().setFromMatrixScale(hidden).length()).toBe(0);
-    expect(s.markers.mesh.count).toBe(3);
-    expect(colorAt(s.markers.mesh, 2)).toBe(PALETTE.marker);
+    const { positions, colors } = p.buffers;
+    expect(Array.from(positions.slice(0, 9))).toEqual([0.1, 0.2, 0.3, 1, 1, 1, 2, 2, 2].map(Math.fround));
+    const hexAt = (k: number) => new THREE.Color(colors[3 * k], colors[3 * k + 1], colors[3 * k + 2]).getHex();
+    expect(hexAt(0)).toBe(PALETTE.point); // label 0
+    expect(hexAt(1)).toBe(PALETTE.ghost); // label −1
+    expect(hexAt(2)).toBe(PALETTE.point); // label 2 (after the NaN one)
+    expect(s.markers.shown).toBe(3);
+    expect(new THREE.Color(...Array.from(s.markers.buffers.colors.slice(0, 3))).getHex()).toBe(PALETTE.marker);
   });
 
   it("grows the point buffers when a frame brings more points, then reuses them", () => {
@@ -101,9 +98,9 @@ describe("scene from a frame", () => {
     const many = Array.from({ length: 3 * 200 }, (_, i) => i * 0.001);
     s.apply(decode(frame({ points: many, pointLabels: [] })));
     expect(s.points.capacity).toBeGreaterThanOrEqual(200);
-    const mesh = s.points.mesh;
+    const buffer = s.points.buffers.positions;
     s.apply(decode(frame({ points: many, pointLabels: [] })));
-    expect(s.points.mesh).toBe(mesh);
+    expect(s.points.buffers.positions).toBe(buffer);
     expect(s.points.grows).toBe(1);
     expect(s.points.labeled).toBe(200); // no labels: all in the labeled colour
   });
@@ -122,6 +119,33 @@ describe("scene from a frame", () => {
     s.apply(decode(frame({ muscleActivations: [0.5, 0.5] })));
     expect(mus.buffers.positions).toBe(before); // no new buffers per frame
     expect(mus.grows).toBe(0);
+  });
+
+  it("turns muscle ribbons (software GL) to the camera, width in metres, in place", () => {
+    const s = new ModelScene(model(), "ribbons");
+    expect(s.muscles).toBeInstanceOf(MuscleRibbons);
+    s.apply(decode());
+    const cam = new THREE.PerspectiveCamera();
+    cam.position.set(3, 0, 0.5); // in front (+x): a vertical segment's ribbon spans y
+    s.muscles.beforeRender(cam);
+    const mesh = s.muscles.group.children[0] as THREE.Mesh;
+    expect(mesh.geometry.drawRange.count).toBe(18); // 3 segments × 6 vertices
+    const pos = mesh.geometry.getAttribute("position");
+    // Segment 0 runs (0,0,1) → (0,0,0.5): its ribbon is 0.01 m wide across y, ends pushed out by 5 mm.
+    const ys = [0, 1, 2, 3, 4, 5].map((k) => pos.getY(k));
+    expect(Math.max(...ys) - Math.min(...ys)).toBeCloseTo(0.01, 6);
+    const zs = [0, 1, 2, 3, 4, 5].map((k) => pos.getZ(k));
+    expect(Math.max(...zs)).toBeCloseTo(1.005, 6);
+    expect(Math.min(...zs)).toBeCloseTo(0.495, 6);
+    for (let k = 0; k < 6; k++) expect(pos.getX(k)).toBeCloseTo(0, 6);
+    const col = mesh.geometry.getAttribute("color");
+    expect(col.getX(0)).toBeLessThan(col.getZ(0)); // muscle 0 inactive: blue
+    expect(col.getX(12)).toBeGreaterThan(col.getZ(12)); // muscle 1 fully active: red
+    const array = pos.array;
+    s.apply(decode(frame({ muscleActivations: [1, 1] })));
+    s.muscles.beforeRender(cam);
+    expect(pos.array).toBe(array); // rewritten in place
+    expect(s.muscles.grows).toBe(0);
   });
 
   it("draws no muscles for today's frames without muscle fields", () => {

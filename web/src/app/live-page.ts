@@ -231,7 +231,8 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
     setFollow: (on: boolean) => { bench.viewer.follow = on; follow.checked = on; },
     bodyScreenBox: () => bench.viewer.bodyScreenBox(),
     pause: (on: boolean) => { bench.paused = on; },
-    _bench: bench,
+    /** The workbench itself, with ?debug=1 (profiling from the console). */
+    workbench: new URLSearchParams(window.location.search).has("debug") ? bench : undefined,
     resetStats: () => { bench.viewer.resetStats(); conn.resetStats(); },
     /** Decode + history + scene apply of the newest frame's bytes, n times: mean ms each. */
     bench(n = 500) {

@@ -56,8 +56,14 @@ export class Workbench {
   private lastTime = -Infinity;
 
   constructor(private readonly el: WorkbenchElements) {
-    const aa = new URLSearchParams(window.location.search).get("aa"); // ?aa=0|1 overrides the default
-    this.viewer = new Viewer(el.canvas, aa === null ? {} : { antialias: aa !== "0" });
+    // ?aa=0|1 and ?muscles=lines|ribbons override the defaults (see Viewer).
+    const q = new URLSearchParams(window.location.search);
+    const aa = q.get("aa");
+    const muscles = q.get("muscles");
+    this.viewer = new Viewer(el.canvas, {
+      ...(aa === null ? {} : { antialias: aa !== "0" }),
+      ...(muscles === "lines" || muscles === "ribbons" ? { muscles } : {}),
+    });
     this.gauge = new GaugeView(el.gaugeCard);
     el.gaugeBox.append(this.gauge.el);
     el.plotSelect.addEventListener("change", () => this.selectPlot(el.plotSelect.value));

@@ -1,5 +1,5 @@
-// Muscles as wide lines (LineSegments2): one segment per pair of consecutive path points,
-// coloured by activation. The instanced buffers are allocated once (and doubled if a frame
+// Muscles as wide lines (LineSegments2, on a GPU) or camera-facing ribbons (software GL): one
+// segment per pair of consecutive path points, coloured by activation. The instanced buffers are allocated once (and doubled if a frame
 // needs more) and written in place: LineSegmentsGeometry.setPositions/setColors would allocate
 // new buffers on every call.
 import * as THREE from "three";
@@ -59,6 +59,8 @@ export class MuscleLines {
     return { positions: this.pos, colors: this.col };
   }
 
+  beforeRender(): void {}
+
   private allocate(cap: number): void {
     if (this.lines) {
       this.group.remove(this.lines);
@@ -82,3 +84,124 @@ export class MuscleLines {
     this.group.add(this.lines);
   }
 }
+
+/**
+ * Muscles as camera-facing ribbons of a fixed width in metres: one non-instanced triangle list
+ * rebuilt on the CPU for each render (6 vertices per segment). Used in software GL, where each
+ * LineSegments2 instance costs about as much as a draw call (≈ 6 ms per frame for 200 muscle
+ * segments in SwiftShader); on a GPU the wide lines above are used.
+ */
+export class MuscleRibbons {
+  readonly group = new THREE.Group();
+  private mesh!: THREE.Mesh;
+  private position!: THREE.BufferAttribute;
+  private color!: THREE.BufferAttribute;
+  private seg!: Float32Array; // segment ends, 6 per segment
+  private segCol!: Float32Array;
+  private cap = 0;
+  private readonly material = new THREE.MeshBasicMaterial({ vertexColors: true, side: THREE.DoubleSide });
+  private readonly d = new THREE.Vector3();
+  private readonly v = new THREE.Vector3();
+  private readonly side = new THREE.Vector3();
+  private dirty = false;
+  private readonly lastCamera = new THREE.Vector3(NaN, NaN, NaN);
+  segments = 0;
+  error = "";
+  grows = 0;
+
+  constructor(capacitySegments: number, readonly width = 0.01) {
+    this.allocate(Math.max(16, capacitySegments));
+  }
+
+  get capacity(): number {
+    return this.cap;
+  }
+
+  setResolution(): void {}
+
+  get buffers(): { positions: Float32Array; colors: Float32Array } {
+    return { positions: this.seg, colors: this.segCol };
+  }
+
+  apply(points: ArrayLike<number>, counts: ArrayLike<number>, activations: ArrayLike<number>): void {
+    let needed = 0;
+    for (let i = 0; i < counts.length; i++) if (counts[i] > 1) needed += counts[i] - 1;
+    if (needed > this.cap) {
+      let cap = this.cap;
+      while (cap < needed) cap *= 2;
+      this.allocate(cap);
+      this.grows++;
+    }
+    const r = buildMuscleSegments(points, counts, activations, this.seg, this.segCol, this.cap);
+    this.segments = r.segments;
+    this.error = r.error;
+    this.mesh.visible = r.segments > 0;
+    this.dirty = true;
+  }
+
+  /** Turns the ribbons to face the camera; cheap to call every render. */
+  beforeRender(camera: THREE.Camera): void {
+    if (!this.dirty && camera.position.equals(this.lastCamera)) return;
+    this.dirty = false;
+    this.lastCamera.copy(camera.position);
+    const pos = this.position.array as Float32Array;
+    const col = this.color.array as Float32Array;
+    const h = this.width / 2;
+    const cam = camera.position;
+    for (let k = 0; k < this.segments; k++) {
+      const o = 6 * k;
+      const ax = this.seg[o], ay = this.seg[o + 1], az = this.seg[o + 2];
+      const bx = this.seg[o + 3], by = this.seg[o + 4], bz = this.seg[o + 5];
+      this.d.set(bx - ax, by - ay, bz - az);
+      const len = this.d.length();
+      if (len > 1e-9) this.d.divideScalar(len);
+      this.v.set(cam.x - ax, cam.y - ay, cam.z - az);
+      this.side.crossVectors(this.d, this.v).normalize().multiplyScalar(h);
+      // Each end pushed out by half the width, so that consecutive segments overlap at bends.
+      const ex = this.d.x * h, ey = this.d.y * h, ez = this.d.z * h;
+      const a0x = ax - ex - this.side.x, a0y = ay - ey - this.side.y, a0z = az - ez - this.side.z;
+      const a1x = ax - ex + this.side.x, a1y = ay - ey + this.side.y, a1z = az - ez + this.side.z;
+      const b0x = bx + ex - this.side.x, b0y = by + ey - this.side.y, b0z = bz + ez - this.side.z;
+      const b1x = bx + ex + this.side.x, b1y = by + ey + this.side.y, b1z = bz + ez + this.side.z;
+      const p = 18 * k;
+      pos[p] = a0x; pos[p + 1] = a0y; pos[p + 2] = a0z;
+      pos[p + 3] = a1x; pos[p + 4] = a1y; pos[p + 5] = a1z;
+      pos[p + 6] = b1x; pos[p + 7] = b1y; pos[p + 8] = b1z;
+      pos[p + 9] = a0x; pos[p + 10] = a0y; pos[p + 11] = a0z;
+      pos[p + 12] = b1x; pos[p + 13] = b1y; pos[p + 14] = b1z;
+      pos[p + 15] = b0x; pos[p + 16] = b0y; pos[p + 17] = b0z;
+      for (let q = 0; q < 6; q++) {
+        col[p + 3 * q] = this.segCol[o];
+        col[p + 3 * q + 1] = this.segCol[o + 1];
+        col[p + 3 * q + 2] = this.segCol[o + 2];
+      }
+    }
+    this.mesh.geometry.setDrawRange(0, 6 * this.segments);
+    this.position.needsUpdate = true;
+    this.color.needsUpdate = true;
+  }
+
+  private allocate(cap: number): void {
+    if (this.mesh) {
+      this.group.remove(this.mesh);
+      this.mesh.geometry.dispose();
+    }
+    this.cap = cap;
+    this.seg = new Float32Array(6 * cap);
+    this.segCol = new Float32Array(6 * cap);
+    const geo = new THREE.BufferGeometry();
+    this.position = new THREE.BufferAttribute(new Float32Array(18 * cap), 3).setUsage(THREE.DynamicDrawUsage);
+    this.color = new THREE.BufferAttribute(new Float32Array(18 * cap), 3).setUsage(THREE.DynamicDrawUsage);
+    geo.setAttribute("position", this.position);
+    geo.setAttribute("color", this.color);
+    geo.setDrawRange(0, 0);
+    this.mesh = new THREE.Mesh(geo, this.material);
+    this.mesh.frustumCulled = false;
+    this.mesh.visible = false;
+    this.group.add(this.mesh);
+    this.dirty = true;
+  }
+}
+
+export type MuscleStyle = "lines" | "ribbons";
+export type MuscleDrawable = MuscleLines | MuscleRibbons;

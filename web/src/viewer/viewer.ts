@@ -6,7 +6,7 @@ import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 import type { Frame, ModelDrawing } from "../gen/myolive/v1/live_pb.js";
 import { ForceArrows } from "./arrows.js";
 import { makeGrid, makePlates } from "./floor.js";
-import { MuscleLines } from "./muscles.js";
+import { MuscleLines, MuscleRibbons, type MuscleDrawable, type MuscleStyle } from "./muscles.js";
 import { PALETTE } from "./palette.js";
 import { estimatedMarkers, measuredPoints, PointCloud } from "./points.js";
 import { Skeleton } from "./skeleton.js";
@@ -27,15 +27,16 @@ export class ModelScene {
   readonly skeleton: Skeleton;
   readonly points: PointCloud;
   readonly markers: PointCloud;
-  readonly muscles: MuscleLines;
+  readonly muscles: MuscleDrawable;
   readonly arrows: ForceArrows;
 
-  constructor(readonly model: ModelDrawing) {
+  constructor(readonly model: ModelDrawing, muscleStyle: MuscleStyle = "lines") {
     this.skeleton = new Skeleton(model);
     this.points = measuredPoints(Math.max(64, 2 * model.markerNames.length));
     this.markers = estimatedMarkers(Math.max(1, model.markerNames.length));
     // A guess for the path sizes; MuscleLines doubles it if a frame needs more.
-    this.muscles = new MuscleLines(Math.max(64, 6 * model.muscleNames.length));
+    const cap = Math.max(64, 6 * model.muscleNames.length);
+    this.muscles = muscleStyle === "ribbons" ? new MuscleRibbons(cap) : new MuscleLines(cap);
     this.arrows = new ForceArrows(model.feet.length);
     this.arrows.bodyMass = model.bodyMass;
     this.root.add(makePlates(model.forcePlates), this.skeleton.group, this.points.group, this.markers.group,
@@ -115,9 +116,16 @@ export class Viewer {
 
   readonly antialias: boolean;
 
-  /** antialias: MSAA; by default on, except with software GL. */
-  constructor(private readonly canvas: HTMLCanvasElement, options: { antialias?: boolean } = {}) {
-    this.antialias = options.antialias ?? !isSoftwareGL();
+  readonly muscleStyle: MuscleStyle;
+
+  /**
+   * antialias: MSAA; muscles: wide lines (LineSegments2) or ribbons. Defaults: MSAA and wide
+   * lines on a GPU; in software GL neither (each costs several ms per frame there).
+   */
+  constructor(private readonly canvas: HTMLCanvasElement, options: { antialias?: boolean; muscles?: MuscleStyle } = {}) {
+    const software = isSoftwareGL();
+    this.antialias = options.antialias ?? !software;
+    this.muscleStyle = options.muscles ?? (software ? "ribbons" : "lines");
     this.renderer = new THREE.WebGLRenderer({ canvas, antialias: this.antialias, powerPreference: "high-performance" });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
     this.scene.background = new THREE.Color(PALETTE.background);
@@ -146,7 +154,7 @@ export class Viewer {
       this.scene.remove(this.model.root);
       this.model.dispose();
     }
-    this.model = new ModelScene(model);
+    this.model = new ModelScene(model, this.muscleStyle);
     this.scene.add(this.model.root);
     this.resize();
   }
@@ -171,6 +179,7 @@ export class Viewer {
   render(): void {
     const t0 = performance.now();
     this.controls.update();
+    this.model?.muscles.beforeRender(this.camera);
     this.renderer.render(this.scene, this.camera);
     const now = performance.now();
     this.renderTotal += now - t0;
