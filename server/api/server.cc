@@ -25,6 +25,7 @@ namespace http = beast::http;
 namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
+using Clock = std::chrono::steady_clock;
 
 class WebSocketSession;
 
@@ -37,6 +38,14 @@ struct Server::State {
   std::mutex mu;
   std::set<WebSocketSession*> sessions;
   std::atomic<uint64_t> dropped{0};
+  // Frame arrival → its bytes handed to the kernel, µs, the last 8192 writes of any client.
+  std::mutex latency_mu;
+  std::vector<float> latency_us = std::vector<float>(8192, 0.f);
+  size_t latency_count = 0;
+  void AddLatency(float us) {
+    std::lock_guard<std::mutex> lock(latency_mu);
+    latency_us[latency_count++ % latency_us.size()] = us;
+  }
 
   // A command from a user allowed to command (REST or WebSocket): an HTTP status and the JSON
   // answer (or the problem's detail).
@@ -267,9 +276,9 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
   }
 
   // Called from any thread: hands the message to this session's strand.
-  void Send(std::shared_ptr<const std::string> msg) {
-    net::post(ws_.get_executor(), [self = shared_from_this(), msg = std::move(msg)]() mutable {
-      self->Enqueue(std::move(msg));
+  void Send(std::shared_ptr<const std::string> msg, Clock::time_point arrival = {}) {
+    net::post(ws_.get_executor(), [self = shared_from_this(), msg = std::move(msg), arrival]() mutable {
+      self->Enqueue(std::move(msg), arrival);
     });
   }
 
@@ -318,6 +327,11 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
                       [self = shared_from_this()](beast::error_code) {});
       return;
     }
+    if (m.has_subscribe()) {
+      const double hz = m.subscribe().max_rate_hz();
+      min_interval_ = hz > 0 ? std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(0.999 / hz))
+                             : Clock::duration::zero();
+    }
     if (m.has_command()) {
       if (MayCommand(user_)) {
         const auto [code, answer] = state_->Command(m.command(), user_);
@@ -338,20 +352,25 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
     Read();
   }
 
-  void Enqueue(std::shared_ptr<const std::string> msg) {
+  void Enqueue(std::shared_ptr<const std::string> msg, Clock::time_point arrival = {}) {
+    // Frames under a Subscribe rate limit: only when due.
+    if (arrival != Clock::time_point{} && min_interval_ > Clock::duration::zero()) {
+      if (arrival - last_sent_ < min_interval_) return;
+      last_sent_ = arrival;
+    }
     // Keep the newest: drop the oldest waiting frame (never the one being written).
     if (queue_.size() >= state_->options.client_queue) {
       queue_.erase(queue_.begin() + (writing_ ? 1 : 0));
       ++state_->dropped;
     }
-    queue_.push_back(std::move(msg));
+    queue_.push_back({std::move(msg), arrival});
     if (!writing_) Write();
   }
 
   void Write() {
     writing_ = true;
-    write_started_ = std::chrono::steady_clock::now();
-    ws_.async_write(net::buffer(*queue_.front()),
+    write_started_ = Clock::now();
+    ws_.async_write(net::buffer(*queue_.front().first),
                     beast::bind_front_handler(&WebSocketSession::OnWrite, shared_from_this()));
   }
 
@@ -361,6 +380,8 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
       watchdog_.cancel();
       return;
     }
+    if (queue_.front().second != Clock::time_point{})
+      state_->AddLatency(std::chrono::duration<float, std::micro>(Clock::now() - queue_.front().second).count());
     queue_.pop_front();
     if (!queue_.empty()) Write();
   }
@@ -368,12 +389,43 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
   websocket::stream<beast::tcp_stream> ws_;
   std::shared_ptr<Server::State> state_;
   beast::flat_buffer buffer_;
-  std::deque<std::shared_ptr<const std::string>> queue_;
+  std::deque<std::pair<std::shared_ptr<const std::string>, Clock::time_point>> queue_;
+  Clock::duration min_interval_{};  // Subscribe{max_rate_hz}
+  Clock::time_point last_sent_{};
   bool writing_ = false;
   std::chrono::steady_clock::time_point write_started_;
   net::steady_timer watchdog_;
   storage::User user_;
 };
+
+v1::Status StatusOf(Server::State& st) {
+  v1::Status s = st.runtime->status();
+  {
+    std::lock_guard<std::mutex> lock(st.mu);
+    s.set_clients(st.sessions.size());
+  }
+  s.set_client_frames_dropped(st.dropped);
+  {
+    std::vector<float> l;
+    {
+      std::lock_guard<std::mutex> lock(st.latency_mu);
+      l.assign(st.latency_us.begin(), st.latency_us.begin() + std::min(st.latency_count, st.latency_us.size()));
+    }
+    if (!l.empty()) {
+      std::sort(l.begin(), l.end());
+      s.set_send_latency_median_us(l[l.size() / 2]);
+      s.set_send_latency_p99_us(l[std::min(l.size() - 1, static_cast<size_t>(0.99 * l.size()))]);
+    }
+  }
+  if (storage::Recorder* r = st.options.recorder) {
+    const storage::RecorderStats rs = r->stats();
+    s.set_recording(rs.trial_id != 0);
+    s.set_trial_id(rs.trial_id);
+    s.set_recorded_frames(rs.committed);
+    s.set_recording_dropped(rs.dropped);
+  }
+  return s;
+}
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
@@ -451,19 +503,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         return Ok(req, "application/json", Json(info));
       }
       if (path == "/api/v1/status") {
-        v1::Status s = rt.status();
-        {
-          std::lock_guard<std::mutex> lock(state_->mu);
-          s.set_clients(state_->sessions.size());
-        }
-        s.set_client_frames_dropped(state_->dropped);
-        if (storage::Recorder* r = state_->options.recorder) {
-          const storage::RecorderStats st = r->stats();
-          s.set_recording(st.trial_id != 0);
-          s.set_trial_id(st.trial_id);
-          s.set_recorded_frames(st.committed);
-          s.set_recording_dropped(st.dropped);
-        }
+        const v1::Status s = StatusOf(*state_);
         return Ok(req, "application/json", Json(s));
       }
       if (path == "/api/v1/model") {
@@ -691,7 +731,10 @@ uint16_t Server::Start() {
   state_->acceptor->listen(net::socket_base::max_listen_connections);
   Accept(state_);
   for (int i = 0; i < std::max(1, state_->options.threads); ++i)
-    state_->threads.emplace_back([s = state_] { s->ioc.run(); });
+    state_->threads.emplace_back([s = state_] {
+      pipeline::RaiseToRealtime(10);  // below the pipeline: frames leave as soon as they exist
+      s->ioc.run();
+    });
   return state_->acceptor->local_endpoint().port();
 }
 
@@ -706,9 +749,11 @@ void Server::Stop() {
   state_->threads.clear();
 }
 
-void Server::Broadcast(std::shared_ptr<const std::string> message) {
+v1::Status Server::status() const { return StatusOf(*state_); }
+
+void Server::Broadcast(std::shared_ptr<const std::string> message, Clock::time_point arrival) {
   std::lock_guard<std::mutex> lock(state_->mu);
-  for (WebSocketSession* s : state_->sessions) s->Send(message);
+  for (WebSocketSession* s : state_->sessions) s->Send(message, arrival);
 }
 
 }  // namespace myolive::api

@@ -44,7 +44,12 @@ class Server {
   uint16_t Start();
   void Stop();
   // For the runtime's publish callback: shares one serialized message with every client.
-  void Broadcast(std::shared_ptr<const std::string> message);
+  // `arrival`: the input frame's arrival, for the send-latency figures in the status.
+  void Broadcast(std::shared_ptr<const std::string> message,
+                 std::chrono::steady_clock::time_point arrival = {});
+
+  // The runtime's status with the clients, their drops, send latency and recording.
+  v1::Status status() const;
 
   struct State;
 

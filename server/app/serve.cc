@@ -94,7 +94,7 @@ int RunServe(const std::vector<std::string>& argv) {
     });
   api::Server server(&runtime, so);
   const uint16_t port = server.Start();
-  runtime.Start([&server](std::shared_ptr<const std::string> m) { server.Broadcast(std::move(m)); });
+  runtime.Start([&server](std::shared_ptr<const std::string> m, auto arrival) { server.Broadcast(std::move(m), arrival); });
   if (db)
     std::cerr << "serve: demo source, login required (users in " << cfg.database() << ") on http://"
               << so.bind << ":" << port << "/. Ctrl-C stops.\n";

@@ -1,5 +1,8 @@
 #include "server/pipeline/runtime.h"
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <Eigen/Geometry>
 
 namespace myolive::pipeline {
@@ -30,6 +33,12 @@ void FillGeometry(const biomech::Model& m, const Eigen::Ref<const Eigen::VectorX
     }
     f->add_muscle_point_counts(count);
   }
+}
+
+bool RaiseToRealtime(int priority) {
+  sched_param p{};
+  p.sched_priority = priority;
+  return pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0;
 }
 
 v1::ModelDrawing MakeDrawing(const biomech::Model& m) {
@@ -91,7 +100,10 @@ void Runtime::Start(Publish publish) {
   publish_ = std::move(publish);
   running_ = true;
   started_ = Clock::now();
-  pipeline_thread_ = std::thread([this] { PipelineLoop(); });
+  pipeline_thread_ = std::thread([this] {
+    realtime_ = RaiseToRealtime(20);
+    PipelineLoop();
+  });
   source_thread_ = std::thread([this] { SourceLoop(); });
 }
 
@@ -209,7 +221,7 @@ void Runtime::PipelineLoop() {
       }
       record_(raw_, bytes);
     }
-    if (publish_) publish_(std::move(bytes));
+    if (publish_) publish_(std::move(bytes), in.arrival);
   }
 }
 
@@ -222,6 +234,7 @@ v1::Status Runtime::status() const {
   s.set_uptime(std::chrono::duration<double>(Clock::now() - started_).count());
   s.set_demo(demo_);
   s.set_source(source_->name());
+  s.set_realtime(realtime_);
   return s;
 }
 

@@ -88,10 +88,15 @@ class DropOldestQueue {
 void FillGeometry(const biomech::Model& m, const Eigen::Ref<const Eigen::VectorXd>& z,
                   biomech::KinematicsWorkspace* kin, biomech::MuscleWorkspace* mus, v1::Frame* f);
 
+// SCHED_FIFO at `priority` for the calling thread: true when the system allowed it (root or
+// CAP_SYS_NICE / an rtprio limit, e.g. the systemd unit's LimitRTPRIO).
+bool RaiseToRealtime(int priority);
+
 class Runtime {
  public:
-  // Serialized ServerMessage bytes; called on the pipeline thread, must not block.
-  using Publish = std::function<void(std::shared_ptr<const std::string>)>;
+  // Serialized ServerMessage bytes and the input frame's arrival; called on the pipeline
+  // thread, must not block.
+  using Publish = std::function<void(std::shared_ptr<const std::string>, std::chrono::steady_clock::time_point)>;
   // The recording hook: every input frame and its serialized result message, on the pipeline
   // thread; must not block (the storage recorder queues them for its own thread).
   using Record = std::function<void(const v1::RawFrame& raw, std::shared_ptr<const std::string> result)>;
@@ -130,7 +135,7 @@ class Runtime {
   Record record_;
   v1::RawFrame raw_;
   std::thread source_thread_, pipeline_thread_;
-  std::atomic<bool> running_{false}, reinitialize_{false};
+  std::atomic<bool> running_{false}, reinitialize_{false}, realtime_{false};
   std::shared_ptr<const std::string> hello_;
   mutable std::mutex latest_mu_;
   v1::Frame latest_;

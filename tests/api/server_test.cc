@@ -48,7 +48,7 @@ struct DemoServer {
         recorder->Push(raw, std::move(m));
       });
     port = server.Start();
-    runtime.Start([this](std::shared_ptr<const std::string> m) { server.Broadcast(std::move(m)); });
+    runtime.Start([this](std::shared_ptr<const std::string> m, auto arrival) { server.Broadcast(std::move(m), arrival); });
   }
   ~DemoServer() {
     runtime.Stop();
@@ -149,7 +149,7 @@ TEST(Server, DropsAClientThatNeverReads) {
   so.socket_send_buffer = 16 * 1024;  // fill quickly
   Server server(&runtime, so);
   const uint16_t port = server.Start();
-  runtime.Start([&server](std::shared_ptr<const std::string> m) { server.Broadcast(std::move(m)); });
+  runtime.Start([&server](std::shared_ptr<const std::string> m, auto arrival) { server.Broadcast(std::move(m), arrival); });
   Client slow(port);
   slow.ws.next_layer().set_option(net::socket_base::receive_buffer_size(4096));
   int status = 0;
