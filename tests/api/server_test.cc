@@ -211,6 +211,31 @@ TEST(Server, RejectsBadInputAndKeepsRunning) {
   EXPECT_EQ(status, 200);  // still running
 }
 
+TEST(Server, ASubscribeRateLimitThinsTheFramesOfThatClientOnly) {
+  DemoServer demo;
+  Client slow(demo.port), full(demo.port);
+  ASSERT_TRUE(slow.Read().has_hello());
+  ASSERT_TRUE(full.Read().has_hello());
+  v1::ClientMessage m;
+  m.mutable_subscribe()->set_max_rate_hz(10);
+  slow.ws.binary(true);
+  slow.ws.write(net::buffer(m.SerializeAsString()));
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  auto count = [](Client& c, double seconds) {
+    int frames = 0;
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < end) frames += c.Read().has_frame();
+    return frames;
+  };
+  std::thread t([&] { count(full, 2.7); });
+  count(slow, 0.5);  // what was sent before the limit applied
+  const int n = count(slow, 2.0);
+  t.join();
+  std::cout << n << " frames in 2 s at max_rate_hz 10\n";
+  EXPECT_GE(n, 15);  // 10 Hz over 2 s, with scheduling jitter either way
+  EXPECT_LE(n, 22);
+}
+
 TEST(Server, LoginRolesAndTokensGuardTheApiAndTheWebSocket) {
   const std::string file = ::testing::TempDir() + "/myolive_auth.db";
   std::remove(file.c_str());
