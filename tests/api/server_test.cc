@@ -107,11 +107,11 @@ TEST(Server, StreamsFramesAtTheCameraRateAndASlowClientDoesNotHurt) {
   ASSERT_TRUE(hello.has_hello());
   EXPECT_EQ(hello.hello().model().bodies_size(), 18);
   EXPECT_EQ(hello.hello().model().marker_names_size(), 36);
-  // 4 s of frames.
+  // 30 s of frames (the acceptance), content checked, muscles included.
   uint64_t first = 0, last = 0;
   int frames = 0, tracked = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(4)) {
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30)) {
     const v1::ServerMessage m = fast.Read();
     if (!m.has_frame()) continue;
     if (frames == 0) first = m.frame().number();
@@ -122,6 +122,9 @@ TEST(Server, StreamsFramesAtTheCameraRateAndASlowClientDoesNotHurt) {
       ASSERT_EQ(m.frame().body_positions_size(), 3 * 18);
       ASSERT_EQ(m.frame().coordinates_size(), 52);
       ASSERT_EQ(m.frame().efforts_size(), 52);
+      ASSERT_EQ(m.frame().muscle_activations_size(), 86);
+      ASSERT_EQ(m.frame().muscle_point_counts_size(), 86);
+      ASSERT_EQ(m.frame().joint_reactions_size(), 6);
     }
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -133,7 +136,8 @@ TEST(Server, StreamsFramesAtTheCameraRateAndASlowClientDoesNotHurt) {
   int status = 0;
   const std::string s = Get(demo.port, "/api/v1/status", http::verb::get, "", &status);
   EXPECT_EQ(status, 200);
-  EXPECT_NE(s.find("\"clients\":2"), std::string::npos) << s;
+  // The slow client stalled for longer than the 5 s limit and was disconnected.
+  EXPECT_NE(s.find("\"clients\":1"), std::string::npos) << s;
   EXPECT_NE(s.find("\"framesDropped\":\"0\""), std::string::npos) << s;  // the pipeline kept up
 }
 
