@@ -4,7 +4,7 @@ import * as THREE from "three";
 import { decodeServerMessage } from "../src/app/connection.js";
 import { arrowLength } from "../src/viewer/arrows.js";
 import { PALETTE } from "../src/viewer/palette.js";
-import { defaultCapsuleRadius } from "../src/viewer/skeleton.js";
+import { defaultCapsuleRadius, Skeleton, type PartKind } from "../src/viewer/skeleton.js";
 import { MuscleRibbons } from "../src/viewer/muscles.js";
 import { ModelScene } from "../src/viewer/viewer.js";
 import { frame, frameBytes, model } from "./fixtures.js";
@@ -15,11 +15,7 @@ function decode(f = frame()) {
   return m.kind.value;
 }
 
-const origin = (mesh: THREE.InstancedMesh, i: number) => {
-  const m = new THREE.Matrix4();
-  mesh.getMatrixAt(i, m);
-  return new THREE.Vector3().setFromMatrixPosition(m);
-};
+const origin = (sk: Skeleton, kind: PartKind, k: number) => new THREE.Vector3().setFromMatrixPosition(sk.partMatrix(kind, k));
 
 describe("scene from a frame", () => {
   it("builds the skeleton from the model: shapes, joints, links", () => {
@@ -39,32 +35,64 @@ describe("scene from a frame", () => {
     const sk = s.skeleton;
     expect(sk.group.visible).toBe(true);
     // Sphere order: pelvis joint (0), thigh joint (1), shank caps (2, 3), shank joint (4).
-    expect(origin(sk.spheres, 0).toArray()).toEqual([1, 2, 0.9].map((x) => Math.fround(x)));
-    const ell = origin(sk.ellipsoids, 0); // pelvis ellipsoid centred at (0, 0, −0.1), identity rotation
+    expect(origin(sk, "sphere", 0).toArray()).toEqual([1, 2, 0.9].map((x) => Math.fround(x)));
+    const ell = origin(sk, "ellipsoid", 0); // pelvis ellipsoid centred at (0, 0, −0.1), identity rotation
     expect(ell.z).toBeCloseTo(0.8, 6);
-    const ankle = origin(sk.spheres, 3); // the shank capsule's far end, (0, 0, −0.38) in the shank
+    const ankle = origin(sk, "sphere", 3); // the shank capsule's far end, (0, 0, −0.38) in the shank
     expect(ankle.x).toBeCloseTo(1, 5);
     expect(ankle.y).toBeCloseTo(1.92, 5);
     expect(ankle.z).toBeCloseTo(0.3 - 0.38, 5);
     // The thigh's quaternion (w, x, y, z) = (√½, 0, 0, √½) is 90° about z: its x axis points along world y.
-    const m = new THREE.Matrix4();
-    sk.spheres.getMatrixAt(1, m);
-    const x = new THREE.Vector3(1, 0, 0).applyMatrix4(m).sub(origin(sk.spheres, 1)).normalize();
+    const m = sk.partMatrix("sphere", 1);
+    const x = new THREE.Vector3(1, 0, 0).applyMatrix4(m).sub(origin(sk, "sphere", 1)).normalize();
     expect(x.x).toBeCloseTo(0, 5);
     expect(x.y).toBeCloseTo(1, 5);
-    expect(sk.spheres.instanceMatrix.version).toBeGreaterThan(0); // flagged for upload
+  });
+
+  it("writes every part's vertices into the merged buffers, placed by its body", () => {
+    const s = new ModelScene(model());
+    s.apply(decode());
+    const sk = s.skeleton;
+    const pos = sk.solid.mesh.geometry.getAttribute("position");
+    const nrm = sk.solid.mesh.geometry.getAttribute("normal");
+    expect(pos.count).toBe(sk.solid.vertexCount);
+    const kinds: PartKind[] = ["sphere", "cylinder"];
+    for (const kind of kinds) {
+      const t = sk.template(kind).getAttribute("position");
+      const tn = sk.template(kind).getAttribute("normal");
+      const parts = sk.parts.filter((p) => p.kind === kind);
+      parts.forEach((p, k) => {
+        const m = sk.partMatrix(kind, k);
+        const nm = new THREE.Matrix3().getNormalMatrix(m);
+        for (const v of [0, 7, t.count - 1]) {
+          const want = new THREE.Vector3().fromBufferAttribute(t, v).applyMatrix4(m);
+          const got = new THREE.Vector3().fromBufferAttribute(pos, p.vertexStart + v);
+          expect(got.distanceTo(want)).toBeLessThan(1e-5);
+          const wantN = new THREE.Vector3().fromBufferAttribute(tn, v).applyMatrix3(nm).normalize();
+          const gotN = new THREE.Vector3().fromBufferAttribute(nrm, p.vertexStart + v);
+          expect(gotN.distanceTo(wantN)).toBeLessThan(1e-5);
+        }
+      });
+    }
+    expect((pos as THREE.BufferAttribute).version).toBeGreaterThan(0); // flagged for upload
+    // Colours: joint spheres orange, bones beige.
+    const col = sk.solid.mesh.geometry.getAttribute("color");
+    const joint = sk.parts.find((p) => p.kind === "sphere" && p.color.getHex() === PALETTE.joint)!;
+    expect(new THREE.Color(col.getX(joint.vertexStart), col.getY(joint.vertexStart), col.getZ(joint.vertexStart)).getHex()).toBe(PALETTE.joint);
+    // In place: the same arrays after another frame.
+    const array = pos.array;
+    s.apply(decode());
+    expect(pos.array).toBe(array);
   });
 
   it("sizes capsules from the model, or from their length when the radius is 0", () => {
     const s = new ModelScene(model());
     s.apply(decode());
-    const m = new THREE.Matrix4();
-    s.skeleton.cylinders.getMatrixAt(0, m); // thigh shaft: radius 0 in the model
-    const scale = new THREE.Vector3().setFromMatrixScale(m);
-    expect(scale.x).toBeCloseTo(defaultCapsuleRadius(0.4), 6);
-    expect(scale.y).toBeCloseTo(0.4, 6);
-    s.skeleton.cylinders.getMatrixAt(2, m); // shank shaft (after the pelvis link)
-    expect(new THREE.Vector3().setFromMatrixScale(m).x).toBeCloseTo(0.05, 6);
+    const scaleOf = (k: number) => new THREE.Vector3().setFromMatrixScale(s.skeleton.partMatrix("cylinder", k));
+    // Cylinder order: thigh shaft (radius 0 in the model), pelvis→hip link, shank shaft.
+    expect(scaleOf(0).x).toBeCloseTo(defaultCapsuleRadius(0.4), 6);
+    expect(scaleOf(0).y).toBeCloseTo(0.4, 6);
+    expect(scaleOf(2).x).toBeCloseTo(0.05, 6);
   });
 
   it("hides the skeleton when a frame has no poses (labeling)", () => {

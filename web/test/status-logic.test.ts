@@ -34,6 +34,7 @@ describe("status at a glance", () => {
   it("flags low frame rates, lost markers, large innovation, residuals and latency", () => {
     expect(level(assessLive(base({ frameRate: 80 })), "rate")).toBe("warn");
     expect(level(assessLive(base({ frameRate: 30 })), "rate")).toBe("error");
+    expect(level(assessLive(base({ frameRate: 30, connectedForMs: 500 })), "rate")).toBe("idle"); // just connected
     const q = (quality: object) => assessLive(base({ frame: frame({ quality: { markersSeen: 30, ...quality } }) }));
     expect(level(q({ markersLost: 2 }), "lost")).toBe("ok");
     expect(level(q({ markersLost: 5 }), "lost")).toBe("warn");

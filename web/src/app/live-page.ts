@@ -93,6 +93,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
 
   let hello: Hello | null = null;
   let connState: ConnectionState = "connecting";
+  let connectedAt = 0;
   let lastFrameAt = 0;
   let lastReboots = -1;
   let lastNotTracking = -1; // number of the newest frame that was not TRACKING
@@ -121,6 +122,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
     },
     state(s, detail) {
       connState = s;
+      if (s === "open") connectedAt = performance.now();
       if (s !== "open") setText(overlay, detail ? `${s} (${detail})` : s);
     },
   });
@@ -151,6 +153,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
       markerCount: model?.markerNames.length ?? 0,
       bodyMass: model?.bodyMass ?? 0,
       sinceRebootMs: now - rebootAt,
+      connectedForMs: now - connectedAt,
     });
     for (const it of a.items) {
       let t = tileEls.get(it.key);

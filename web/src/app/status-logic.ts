@@ -57,6 +57,8 @@ export interface LiveInput {
   markerCount: number;
   bodyMass: number;
   sinceRebootMs: number;
+  /** Time since the WebSocket opened (the received rate is only judged after 2 s). */
+  connectedForMs?: number;
 }
 
 const worst = (a: Level, b: Level): Level => {
@@ -86,7 +88,8 @@ export function assessLive(x: LiveInput): { items: StatusItem[]; problems: Probl
     add("connection", "Server", "connected", "ok");
   }
   // No rate yet (just connected) is not judged here; no frames at all is the stale check above.
-  const rateLevel: Level = !f || x.connection !== "open" || x.cameraRate <= 0 || x.frameRate === 0 ? "idle"
+  const settling = (x.connectedForMs ?? Infinity) < 2000;
+  const rateLevel: Level = !f || x.connection !== "open" || x.cameraRate <= 0 || x.frameRate === 0 || settling ? "idle"
     : x.frameRate < 0.5 * x.cameraRate ? "error" : x.frameRate < T.rateWarn * x.cameraRate ? "warn" : "ok";
   add("rate", "Frames/s", f ? x.frameRate.toFixed(0) : "—", rateLevel,
     `Receiving ${x.frameRate.toFixed(0)} of ${x.cameraRate.toFixed(0)} frames/s`);

@@ -1,8 +1,10 @@
 // The skeleton from the Hello's ModelDrawing: each body's shape (capsules as a cylinder with
-// two end spheres, ellipsoids as scaled spheres), joint centres as spheres, and thin links from
-// an ellipsoid-shaped parent (pelvis, trunk) to its children's joints. Three instanced meshes
-// (ellipsoids, small spheres, cylinders); per frame only the instance matrices change.
-// Triangle counts are kept low: in software GL (SwiftShader) vertex work dominates the frame.
+// spherical ends, ellipsoids as scaled spheres), joint centres as spheres, and thin links from
+// an ellipsoid-shaped parent (pelvis, trunk) to its children's joints.
+// All parts are merged into two meshes (solid bones and joints; translucent volumes) whose
+// vertices are placed on the CPU from the body poses, into buffers sized once: about 2,400
+// vertices, a few µs per frame. Not instanced meshes: software GL (SwiftShader) runs every
+// instance as a separate draw, ≈ 5 ms per frame for the skeleton's ~50 parts.
 import * as THREE from "three";
 import type { ModelDrawing } from "../gen/myolive/v1/live_pb.js";
 import { Shape_Kind } from "../gen/myolive/v1/model_pb.js";
@@ -12,10 +14,100 @@ const JOINT_RADIUS = 0.024;
 const LINK_RADIUS = 0.014;
 const Y = new THREE.Vector3(0, 1, 0);
 
-interface Instance {
+export type PartKind = "sphere" | "ellipsoid" | "cylinder";
+
+interface Part {
+  kind: PartKind;
   body: number;
   /** Transform of the unit primitive in the body frame. */
   local: THREE.Matrix4;
+  color: THREE.Color;
+  /** First vertex in its merged mesh. */
+  vertexStart: number;
+}
+
+/** A merged mesh: per-vertex body-frame positions and normals, placed per frame. */
+class MergedParts {
+  readonly mesh: THREE.Mesh;
+  private readonly basePos: Float32Array;
+  private readonly baseNrm: Float32Array;
+  private readonly vertexBody: Uint16Array;
+  private readonly position: THREE.BufferAttribute;
+  private readonly normal: THREE.BufferAttribute;
+
+  constructor(parts: Part[], templates: Record<PartKind, THREE.BufferGeometry>, material: THREE.Material) {
+    let nv = 0;
+    let ni = 0;
+    for (const p of parts) {
+      p.vertexStart = nv;
+      nv += templates[p.kind].getAttribute("position").count;
+      ni += templates[p.kind].getIndex()!.count;
+    }
+    this.basePos = new Float32Array(3 * nv);
+    this.baseNrm = new Float32Array(3 * nv);
+    this.vertexBody = new Uint16Array(nv);
+    const colors = new Float32Array(3 * nv);
+    const index = nv > 65535 ? new Uint32Array(ni) : new Uint16Array(ni);
+    const v = new THREE.Vector3();
+    const nm = new THREE.Matrix3();
+    let io = 0;
+    for (const p of parts) {
+      const t = templates[p.kind];
+      const tp = t.getAttribute("position");
+      const tn = t.getAttribute("normal");
+      const ti = t.getIndex()!;
+      nm.getNormalMatrix(p.local);
+      for (let k = 0; k < tp.count; k++) {
+        const o = 3 * (p.vertexStart + k);
+        v.fromBufferAttribute(tp, k).applyMatrix4(p.local);
+        this.basePos[o] = v.x; this.basePos[o + 1] = v.y; this.basePos[o + 2] = v.z;
+        v.fromBufferAttribute(tn, k).applyMatrix3(nm).normalize();
+        this.baseNrm[o] = v.x; this.baseNrm[o + 1] = v.y; this.baseNrm[o + 2] = v.z;
+        colors[o] = p.color.r; colors[o + 1] = p.color.g; colors[o + 2] = p.color.b;
+        this.vertexBody[p.vertexStart + k] = p.body;
+      }
+      for (let k = 0; k < ti.count; k++) index[io++] = ti.getX(k) + p.vertexStart;
+    }
+    const geo = new THREE.BufferGeometry();
+    this.position = new THREE.BufferAttribute(new Float32Array(3 * nv), 3).setUsage(THREE.DynamicDrawUsage);
+    this.normal = new THREE.BufferAttribute(new Float32Array(3 * nv), 3).setUsage(THREE.DynamicDrawUsage);
+    geo.setAttribute("position", this.position);
+    geo.setAttribute("normal", this.normal);
+    geo.setAttribute("color", new THREE.BufferAttribute(colors, 3));
+    geo.setIndex(new THREE.BufferAttribute(index, 1));
+    this.mesh = new THREE.Mesh(geo, material);
+    this.mesh.frustumCulled = false; // moves every frame; the bounds would be stale
+  }
+
+  get vertexCount(): number {
+    return this.vertexBody.length;
+  }
+
+  /** p = R_WB p_B + p_WB for every vertex; rot: 9 per body (row-major), pos: 3 per body. */
+  place(rot: Float32Array, pos: Float32Array): void {
+    const out = this.position.array as Float32Array;
+    const nrm = this.normal.array as Float32Array;
+    const bp = this.basePos;
+    const bn = this.baseNrm;
+    for (let k = 0, o = 0; k < this.vertexBody.length; k++, o += 3) {
+      const b = this.vertexBody[k];
+      const r = 9 * b;
+      const x = bp[o], y = bp[o + 1], z = bp[o + 2];
+      out[o] = rot[r] * x + rot[r + 1] * y + rot[r + 2] * z + pos[3 * b];
+      out[o + 1] = rot[r + 3] * x + rot[r + 4] * y + rot[r + 5] * z + pos[3 * b + 1];
+      out[o + 2] = rot[r + 6] * x + rot[r + 7] * y + rot[r + 8] * z + pos[3 * b + 2];
+      const nx = bn[o], ny = bn[o + 1], nz = bn[o + 2];
+      nrm[o] = rot[r] * nx + rot[r + 1] * ny + rot[r + 2] * nz;
+      nrm[o + 1] = rot[r + 3] * nx + rot[r + 4] * ny + rot[r + 5] * nz;
+      nrm[o + 2] = rot[r + 6] * nx + rot[r + 7] * ny + rot[r + 8] * nz;
+    }
+    this.position.needsUpdate = true;
+    this.normal.needsUpdate = true;
+  }
+
+  dispose(): void {
+    this.mesh.geometry.dispose();
+  }
 }
 
 /** Capsule radius when the model gives none: a slim bone, so that muscles around it show. */
@@ -42,33 +134,33 @@ function sphereMatrix(c: THREE.Vector3, radii: THREE.Vector3): THREE.Matrix4 {
 
 export class Skeleton {
   readonly group = new THREE.Group();
-  /** Capsule ends and joint centres. */
-  readonly spheres: THREE.InstancedMesh;
-  readonly ellipsoids: THREE.InstancedMesh;
-  readonly cylinders: THREE.InstancedMesh;
+  /** Bones, capsule ends and joint centres. */
+  readonly solid: MergedParts;
+  /** Pelvis, trunk and head volumes (translucent). */
+  readonly volumes: MergedParts;
   readonly bodyCount: number;
-  private readonly sphereInst: Instance[] = [];
-  private readonly ellInst: Instance[] = [];
-  private readonly cylInst: Instance[] = [];
+  readonly parts: readonly Part[];
+  private readonly templates: Record<PartKind, THREE.BufferGeometry>;
   private readonly world: THREE.Matrix4[];
-  private readonly tmp = new THREE.Matrix4();
-  private readonly pos = new THREE.Vector3();
+  private readonly rot: Float32Array; // R_WB per body, row-major
   private readonly quat = new THREE.Quaternion();
+  private readonly pos = new THREE.Vector3();
   private readonly one = new THREE.Vector3(1, 1, 1);
   /** World positions of the body origins (joint centres) of the last applied frame. */
   readonly jointPositions: Float32Array;
   visibleBodies = 0;
 
-  constructor(model: ModelDrawing, material?: THREE.Material) {
+  constructor(model: ModelDrawing) {
     const bodies = model.bodies;
     this.bodyCount = bodies.length;
     this.world = bodies.map(() => new THREE.Matrix4());
+    this.rot = new Float32Array(9 * bodies.length);
     this.jointPositions = new Float32Array(3 * bodies.length);
     const boneColor = new THREE.Color(PALETTE.bone);
     const jointColor = new THREE.Color(PALETTE.joint);
-    const sphereColors: THREE.Color[] = [];
-    const ellColors: THREE.Color[] = [];
-    const cylColors: THREE.Color[] = [];
+    const parts: Part[] = [];
+    const add = (kind: PartKind, body: number, local: THREE.Matrix4, color: THREE.Color) =>
+      parts.push({ kind, body, local, color, vertexStart: 0 });
 
     // Joint centres in body i's frame: its own origin and its children's joints.
     const jointsOf = (i: number): THREE.Vector3[] => [
@@ -81,61 +173,62 @@ export class Skeleton {
         const from = vec3(s.from);
         const to = vec3(s.to);
         const r = s.radius > 0 ? s.radius : defaultCapsuleRadius(from.distanceTo(to));
-        this.cylInst.push({ body: i, local: segmentMatrix(from, to, r) });
-        cylColors.push(boneColor);
+        add("cylinder", i, segmentMatrix(from, to, r), boneColor);
         // End caps, except where a joint sphere (at least as wide) already closes the bone.
         for (const end of [from, to]) {
           if (r <= JOINT_RADIUS && jointsOf(i).some((j) => j.distanceTo(end) < 0.01)) continue;
-          this.sphereInst.push({ body: i, local: sphereMatrix(end, new THREE.Vector3(r, r, r)) });
-          sphereColors.push(boneColor);
+          add("sphere", i, sphereMatrix(end, new THREE.Vector3(r, r, r)), boneColor);
         }
       } else if (s?.kind === Shape_Kind.ELLIPSOID) {
-        this.ellInst.push({ body: i, local: sphereMatrix(vec3(s.from), vec3(s.radii, 0.05)) });
-        ellColors.push(boneColor);
+        add("ellipsoid", i, sphereMatrix(vec3(s.from), vec3(s.radii, 0.05)), boneColor);
       }
       // The joint centre: the body's origin.
-      this.sphereInst.push({ body: i, local: sphereMatrix(new THREE.Vector3(), new THREE.Vector3(JOINT_RADIUS, JOINT_RADIUS, JOINT_RADIUS)) });
-      sphereColors.push(jointColor);
+      add("sphere", i, sphereMatrix(new THREE.Vector3(), new THREE.Vector3(JOINT_RADIUS, JOINT_RADIUS, JOINT_RADIUS)), jointColor);
       // A link from the parent's origin to this joint, unless the parent's capsule already ends there.
       const p = b.parent;
       if (p >= 0 && p < bodies.length) {
         const joint = vec3(b.joint);
         const ps = bodies[p].shape;
         const coveredByCapsule = ps?.kind === Shape_Kind.CAPSULE && vec3(ps.to).distanceTo(joint) < 0.02;
-        if (joint.length() > 0.02 && !coveredByCapsule) {
-          this.cylInst.push({ body: p, local: segmentMatrix(new THREE.Vector3(), joint, LINK_RADIUS) });
-          cylColors.push(boneColor);
-        }
+        if (joint.length() > 0.02 && !coveredByCapsule) add("cylinder", p, segmentMatrix(new THREE.Vector3(), joint, LINK_RADIUS), boneColor);
       }
     });
-
-    const mat = material ?? new THREE.MeshLambertMaterial({ color: 0xffffff });
+    this.parts = parts;
+    this.templates = {
+      sphere: new THREE.SphereGeometry(1, 8, 6),
+      ellipsoid: new THREE.SphereGeometry(1, 16, 10),
+      cylinder: new THREE.CylinderGeometry(1, 1, 1, 8, 1, true),
+    };
+    const solidMat = new THREE.MeshLambertMaterial({ vertexColors: true });
     // Pelvis, trunk and head are volumes, not bones: translucent, so the muscles on them show.
-    const volume = new THREE.MeshLambertMaterial({ color: 0xffffff, transparent: true, opacity: 0.55, depthWrite: false });
-    this.spheres = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 8, 6), mat, Math.max(1, this.sphereInst.length));
-    this.ellipsoids = new THREE.InstancedMesh(new THREE.SphereGeometry(1, 16, 10), volume, Math.max(1, this.ellInst.length));
-    this.cylinders = new THREE.InstancedMesh(new THREE.CylinderGeometry(1, 1, 1, 8, 1, true), mat, Math.max(1, this.cylInst.length));
-    for (const [mesh, colors] of [[this.spheres, sphereColors], [this.ellipsoids, ellColors], [this.cylinders, cylColors]] as const) {
-      mesh.instanceMatrix.setUsage(THREE.DynamicDrawUsage);
-      mesh.frustumCulled = false; // instances move every frame; the bounds would be stale
-      mesh.count = colors.length;
-      colors.forEach((c, k) => mesh.setColorAt(k, c));
-      if (mesh.instanceColor) mesh.instanceColor.needsUpdate = true;
-      this.group.add(mesh);
-    }
+    const volumeMat = new THREE.MeshLambertMaterial({ vertexColors: true, transparent: true, opacity: 0.55, depthWrite: false });
+    this.solid = new MergedParts(parts.filter((q) => q.kind !== "ellipsoid"), this.templates, solidMat);
+    this.volumes = new MergedParts(parts.filter((q) => q.kind === "ellipsoid"), this.templates, volumeMat);
+    this.group.add(this.solid.mesh, this.volumes.mesh);
     this.group.visible = false;
   }
 
   get sphereCount(): number {
-    return this.sphereInst.length;
+    return this.parts.filter((p) => p.kind === "sphere").length;
   }
 
   get ellipsoidCount(): number {
-    return this.ellInst.length;
+    return this.parts.filter((p) => p.kind === "ellipsoid").length;
   }
 
   get cylinderCount(): number {
-    return this.cylInst.length;
+    return this.parts.filter((p) => p.kind === "cylinder").length;
+  }
+
+  /** The template geometry of a part kind (unit sphere, unit cylinder along y). */
+  template(kind: PartKind): THREE.BufferGeometry {
+    return this.templates[kind];
+  }
+
+  /** World transform of the k-th part of a kind in the last applied frame (R_WB · local). */
+  partMatrix(kind: PartKind, k: number, out = new THREE.Matrix4()): THREE.Matrix4 {
+    const p = this.parts.filter((q) => q.kind === kind)[k];
+    return out.multiplyMatrices(this.world[p.body], p.local);
   }
 
   /**
@@ -155,29 +248,24 @@ export class Skeleton {
       this.quat.set(rotations[4 * i + 1], rotations[4 * i + 2], rotations[4 * i + 3], rotations[4 * i]);
       const len = this.quat.length();
       if (len > 0) this.quat.set(this.quat.x / len, this.quat.y / len, this.quat.z / len, this.quat.w / len);
-      this.world[i].compose(this.pos, this.quat, this.one);
+      const w = this.world[i].compose(this.pos, this.quat, this.one).elements; // column-major
+      const r = 9 * i;
+      this.rot[r] = w[0]; this.rot[r + 1] = w[4]; this.rot[r + 2] = w[8];
+      this.rot[r + 3] = w[1]; this.rot[r + 4] = w[5]; this.rot[r + 5] = w[9];
+      this.rot[r + 6] = w[2]; this.rot[r + 7] = w[6]; this.rot[r + 8] = w[10];
       this.jointPositions[3 * i] = positions[3 * i];
       this.jointPositions[3 * i + 1] = positions[3 * i + 1];
       this.jointPositions[3 * i + 2] = positions[3 * i + 2];
     }
-    this.place(this.spheres, this.sphereInst);
-    this.place(this.ellipsoids, this.ellInst);
-    this.place(this.cylinders, this.cylInst);
+    this.solid.place(this.rot, this.jointPositions);
+    this.volumes.place(this.rot, this.jointPositions);
     this.group.visible = true;
     this.visibleBodies = n;
   }
 
-  private place(mesh: THREE.InstancedMesh, inst: Instance[]): void {
-    for (let k = 0; k < inst.length; k++) {
-      this.tmp.multiplyMatrices(this.world[inst[k].body], inst[k].local);
-      mesh.setMatrixAt(k, this.tmp);
-    }
-    mesh.instanceMatrix.needsUpdate = true;
-  }
-
   dispose(): void {
-    this.spheres.geometry.dispose();
-    this.ellipsoids.geometry.dispose();
-    this.cylinders.geometry.dispose();
+    this.solid.dispose();
+    this.volumes.dispose();
+    for (const t of Object.values(this.templates)) t.dispose();
   }
 }
