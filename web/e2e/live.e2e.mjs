@@ -62,10 +62,11 @@ function target(name, ok, detail) {
   return ok;
 }
 
+class E2eFailure extends Error {}
+
+/** Aborts the run (the top level reports it and exits 1); soft waits may catch it. */
 function fail(msg) {
-  console.error(`e2e: ${msg}`);
-  process.exitCode = 1;
-  throw new Error(msg);
+  throw new E2eFailure(msg);
 }
 
 async function waitFor(what, fn, timeoutMs, stepMs = 100) {
@@ -429,7 +430,7 @@ try {
   await main();
 } catch (e) {
   process.exitCode = 1;
-  console.error(`e2e: ${e instanceof Error ? e.stack : e}`);
+  console.error(`e2e: ${e instanceof E2eFailure ? e.message : e instanceof Error ? e.stack : e}`);
 } finally {
   if (browser) await browser.close().catch(() => {});
   for (const p of servers) if (p.exitCode === null && p.signalCode === null) p.kill("SIGINT");

@@ -124,6 +124,9 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
       connState = s;
       if (s === "open") connectedAt = performance.now();
       if (s !== "open") setText(overlay, detail ? `${s} (${detail})` : s);
+      // A refused upgrade looks like any lost connection: if the login expired, go to the form.
+      if (s === "closed" && !session.demo)
+        void fetch("/api/v1/session", { cache: "no-store" }).then((r) => { if (r.status === 401) window.location.reload(); }, () => undefined);
     },
   });
   conn.start();
@@ -155,7 +158,9 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
       sinceRebootMs: now - rebootAt,
       connectedForMs: now - connectedAt,
     });
+    const seen = new Set<string>();
     for (const it of a.items) {
+      seen.add(it.key);
       let t = tileEls.get(it.key);
       if (!t) {
         t = { box: h("div.tile", { "data-key": it.key }), value: h("span.value") };
@@ -165,6 +170,11 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
       }
       setText(t.value, it.value);
       setLevel(t.box, it.level);
+    }
+    for (const [key, t] of tileEls) {
+      if (seen.has(key)) continue;
+      setText(t.value, "—"); // not in this frame: no stale figures
+      setLevel(t.box, "idle");
     }
     const stateText = f ? STATE_TEXT[f.state] ?? "—" : "—";
     setText(stateBadge, stateText);

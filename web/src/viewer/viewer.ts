@@ -187,10 +187,10 @@ export class Viewer {
     this.fpsWindowRenders++;
     this.stats.drawCalls = this.renderer.info.render.calls;
     this.stats.triangles = this.renderer.info.render.triangles;
-    const window = now - this.fpsWindowStart;
-    if (window >= 1000 || (this.stats.renderFps === 0 && window >= 250)) {
-      this.stats.renderFps = (this.fpsWindowRenders * 1000) / window;
-      if (window >= 1000) {
+    const span = now - this.fpsWindowStart;
+    if (span >= 1000 || (this.stats.renderFps === 0 && span >= 250)) {
+      this.stats.renderFps = (this.fpsWindowRenders * 1000) / span;
+      if (span >= 1000) {
         this.fpsWindowStart = now;
         this.fpsWindowRenders = 0;
       }
