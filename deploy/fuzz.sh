@@ -12,9 +12,9 @@ flags=(-std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recov
 clang++ "${flags[@]}" tests/fuzz/fuzz_trc.cc storage/opensim_files.cc -o "$out/fuzz_trc"
 clang++ "${flags[@]}" tests/fuzz/fuzz_storage.cc storage/opensim_files.cc -o "$out/fuzz_storage"
 clang++ "${flags[@]}" -Wno-deprecated-declarations tests/fuzz/fuzz_model.cc \
-  server/models/model_loader.cc build/server/default_model_json.cc server/biomech/model.cc \
-  server/biomech/kinematics.cc server/biomech/body_parameters.cc build/proto/myolive/v1/model.pb.cc \
-  -lprotobuf -o "$out/fuzz_model"
+  server/models/model_loader.cc build/server/default_model_json.cc build/server/default_muscles_json.cc \
+  server/biomech/model.cc server/biomech/kinematics.cc server/biomech/body_parameters.cc \
+  server/biomech/dynamics.cc build/proto/myolive/v1/model.pb.cc -lprotobuf -o "$out/fuzz_model"
 # Seeds: small valid files written by the project itself.
 mkdir -p "$out/seeds_trc" "$out/seeds_sto" "$out/seeds_model"
 build/bin/myolive synth --motion squat --duration 0.05 --seed 1 --out "$out/seed_take" 2>/dev/null

@@ -11,6 +11,7 @@ packages=(
   libpugixml-dev                     # XML: importing OpenSim .osim muscle data
   libsqlite3-dev                     # storage: sessions, trials, frames, users
   libsodium-dev                      # Argon2id password hashing, random tokens
+  libssl-dev                         # TLS (HTTPS/WSS) through Boost.Asio
   nodejs $(command -v npm >/dev/null || echo npm)  # web client build (NodeSource's nodejs carries npm)
 )
 test_packages=(

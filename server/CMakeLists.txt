@@ -50,7 +50,9 @@ target_link_libraries(myolive_pipeline PUBLIC myolive_biomech myolive_proto Thre
 # api: the HTTP/WebSocket server (Boost.Beast, header-only).
 find_package(Boost 1.74 REQUIRED)
 add_library(myolive_api STATIC api/server.cc)
-target_link_libraries(myolive_api PUBLIC myolive_pipeline myolive_store Boost::boost PRIVATE myolive_warnings)
+find_package(OpenSSL REQUIRED)
+target_link_libraries(myolive_api PUBLIC myolive_pipeline myolive_store Boost::boost
+                      PRIVATE OpenSSL::SSL OpenSSL::Crypto myolive_warnings)
 
 add_executable(myolive app/main.cc app/model_info.cc app/synth.cc app/id.cc app/subject_file.cc
                app/offline.cc app/process.cc app/bench.cc app/serve.cc app/import_osim.cc

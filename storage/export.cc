@@ -165,11 +165,11 @@ std::string ExportTrial(Database& db, int64_t trial, const ExportNames& names, c
       for (const auto& foot : names.feet)
         for (const char* c : {"_force_x", "_force_y", "_force_z", "_cop_x", "_cop_y", "_cop_z"}) ts.labels.push_back(foot + c);
       column([](const v1::Frame& f, int c) -> double {
-        const int foot = c / 6, k = c % 6;
+        const int foot = c / 6, comp = c % 6;
         if (foot >= f.feet_size()) return NAN;
         const auto& r = f.feet(foot);
-        if (k < 3) return k < r.force_size() ? r.force(k) : 0.0;
-        return k - 3 < r.cop_size() ? r.cop(k - 3) : 0.0;
+        if (comp < 3) return comp < r.force_size() ? r.force(comp) : 0.0;
+        return comp - 3 < r.cop_size() ? r.cop(comp - 3) : 0.0;
       }, ts.labels.size());
       unit = "N|m";
       break;

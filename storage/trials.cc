@@ -88,28 +88,29 @@ std::optional<v1::TrialRecord> GetTrial(Database& db, int64_t id) {
   return t;
 }
 
-std::vector<v1::Frame> ReadResultFrames(Database& db, int64_t trial, double from, double to, int limit) {
-  std::vector<v1::Frame> out;
-  Statement s = db.Prepare(
-      "SELECT data FROM result_frames WHERE trial_id = ? AND time >= ? AND time <= ? ORDER BY number LIMIT ?");
+namespace {
+template <class Message>
+std::vector<Message> ReadFrames(Database& db, const char* table, int64_t trial, double from, double to,
+                                int limit) {
+  std::vector<Message> out;
+  Statement s = db.Prepare(std::string("SELECT data FROM ") + table +
+                           " WHERE trial_id = ? AND time >= ? AND time <= ? ORDER BY number LIMIT ?");
   s.Bind(1, trial).Bind(2, from).Bind(3, to).Bind(4, static_cast<int64_t>(limit));
   while (s.Step()) {
     out.emplace_back();
-    if (!out.back().ParseFromString(s.Blob(0))) throw DatabaseError("trial " + std::to_string(trial) + ": a corrupt result frame");
+    if (!out.back().ParseFromString(s.Blob(0)))
+      throw DatabaseError("trial " + std::to_string(trial) + ": a corrupt row in " + table);
   }
   return out;
 }
+}  // namespace
+
+std::vector<v1::Frame> ReadResultFrames(Database& db, int64_t trial, double from, double to, int limit) {
+  return ReadFrames<v1::Frame>(db, "result_frames", trial, from, to, limit);
+}
 
 std::vector<v1::RawFrame> ReadRawFrames(Database& db, int64_t trial, double from, double to, int limit) {
-  std::vector<v1::RawFrame> out;
-  Statement s = db.Prepare(
-      "SELECT data FROM raw_frames WHERE trial_id = ? AND time >= ? AND time <= ? ORDER BY number LIMIT ?");
-  s.Bind(1, trial).Bind(2, from).Bind(3, to).Bind(4, static_cast<int64_t>(limit));
-  while (s.Step()) {
-    out.emplace_back();
-    if (!out.back().ParseFromString(s.Blob(0))) throw DatabaseError("trial " + std::to_string(trial) + ": a corrupt raw frame");
-  }
-  return out;
+  return ReadFrames<v1::RawFrame>(db, "raw_frames", trial, from, to, limit);
 }
 
 }  // namespace myolive::storage

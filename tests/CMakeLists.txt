@@ -52,7 +52,8 @@ target_link_libraries(pipeline_tests PRIVATE myolive_pipeline myolive_drivers my
 gtest_discover_tests(pipeline_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(api_tests api/server_test.cc)
-target_link_libraries(api_tests PRIVATE myolive_api myolive_drivers myolive_models
+find_package(OpenSSL REQUIRED)
+target_link_libraries(api_tests PRIVATE myolive_api myolive_drivers myolive_models OpenSSL::SSL
                       GTest::gtest_main myolive_warnings)
 gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60)
 

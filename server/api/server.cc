@@ -8,7 +8,9 @@
 
 #include <boost/asio.hpp>
 #include <boost/beast.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket.hpp>
+#include <boost/beast/websocket/ssl.hpp>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -27,7 +29,14 @@ namespace net = boost::asio;
 using tcp = net::ip::tcp;
 using Clock = std::chrono::steady_clock;
 
-class WebSocketSession;
+// A live WebSocket client, over TCP or TLS: what the fan-out needs of it.
+class LiveClient {
+ public:
+  virtual ~LiveClient() = default;
+  virtual void Send(std::shared_ptr<const std::string> msg, Clock::time_point arrival = {}) = 0;
+};
+
+using TlsStream = beast::ssl_stream<beast::tcp_stream>;
 
 struct Server::State {
   pipeline::Runtime* runtime;
@@ -36,7 +45,8 @@ struct Server::State {
   std::vector<std::thread> threads;
   std::unique_ptr<tcp::acceptor> acceptor;
   std::mutex mu;
-  std::set<WebSocketSession*> sessions;
+  std::set<LiveClient*> sessions;
+  std::unique_ptr<net::ssl::context> tls;  // set: every connection is TLS
   std::atomic<uint64_t> dropped{0};
   // Frame arrival → its bytes handed to the kernel, µs, the last 8192 writes of any client.
   std::mutex latency_mu;
@@ -172,9 +182,9 @@ std::optional<storage::User> Authenticate(const http::request<http::string_body>
   return storage::UserForToken(*db, token);
 }
 
-std::string SessionCookie(const std::string& token, double max_age_s) {
-  return "myolive_session=" + token + "; Path=/; HttpOnly; SameSite=Strict; Max-Age=" +
-         std::to_string(static_cast<long>(max_age_s));
+std::string SessionCookie(const std::string& token, double max_age_s, bool secure) {
+  return "myolive_session=" + token + "; Path=/; HttpOnly; SameSite=Strict" + (secure ? "; Secure" : "") +
+         "; Max-Age=" + std::to_string(static_cast<long>(max_age_s));
 }
 
 // A WebSocket upgrade must come from a page the server served: its Origin's host equals Host.
@@ -188,15 +198,7 @@ bool SameOrigin(const http::request<http::string_body>& req) {
 
 bool MayCommand(const storage::User& u) { return u.role != storage::Role::kReviewer; }
 
-storage::ExportNames ExportNamesOf(const biomech::Model& m) {
-  storage::ExportNames n;
-  n.coordinates = m.dof_names;
-  n.efforts = biomech::EffortNames(m);
-  for (const auto& mu : m.muscles) n.muscles.push_back(mu.name);
-  for (const auto& mk : m.markers) n.markers.push_back(mk.name);
-  for (int f : m.feet) n.feet.push_back(m.bodies[f].name);
-  return n;
-}
+
 
 // The query string's parameters, percent-decoded; numbers are checked.
 class Query {
@@ -253,10 +255,11 @@ class Query {
 
 }  // namespace
 
-class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
+template <class Stream>
+class WebSocketSession : public LiveClient, public std::enable_shared_from_this<WebSocketSession<Stream>> {
  public:
-  WebSocketSession(tcp::socket&& socket, std::shared_ptr<Server::State> state, storage::User user)
-      : ws_(std::move(socket)), state_(std::move(state)), watchdog_(ws_.get_executor()),
+  WebSocketSession(Stream&& stream, std::shared_ptr<Server::State> state, storage::User user)
+      : ws_(std::move(stream)), state_(std::move(state)), watchdog_(ws_.get_executor()),
         user_(std::move(user)) {}
   ~WebSocketSession() {
     std::lock_guard<std::mutex> lock(state_->mu);
@@ -264,6 +267,7 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
   }
 
   void Run(http::request<http::string_body> req) {
+    beast::get_lowest_layer(ws_).expires_never();  // the WebSocket's own timeouts apply
     if (state_->options.socket_send_buffer > 0) {
       beast::error_code ec;
       beast::get_lowest_layer(ws_).socket().set_option(
@@ -272,12 +276,12 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
     ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
     ws_.read_message_max(64 * 1024);
     ws_.binary(true);
-    ws_.async_accept(req, beast::bind_front_handler(&WebSocketSession::OnAccept, shared_from_this()));
+    ws_.async_accept(req, beast::bind_front_handler(&WebSocketSession::OnAccept, this->shared_from_this()));
   }
 
   // Called from any thread: hands the message to this session's strand.
-  void Send(std::shared_ptr<const std::string> msg, Clock::time_point arrival = {}) {
-    net::post(ws_.get_executor(), [self = shared_from_this(), msg = std::move(msg), arrival]() mutable {
+  void Send(std::shared_ptr<const std::string> msg, Clock::time_point arrival = {}) override {
+    net::post(ws_.get_executor(), [self = this->shared_from_this(), msg = std::move(msg), arrival]() mutable {
       self->Enqueue(std::move(msg), arrival);
     });
   }
@@ -298,7 +302,7 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
   // reading (its TCP window is full); close it so that it holds no resources.
   void Watch() {
     watchdog_.expires_after(std::chrono::seconds(1));
-    watchdog_.async_wait([self = shared_from_this()](beast::error_code ec) {
+    watchdog_.async_wait([self = this->shared_from_this()](beast::error_code ec) {
       if (ec) return;
       if (self->writing_ &&
           std::chrono::steady_clock::now() - self->write_started_ > self->state_->options.write_stall_limit) {
@@ -310,7 +314,7 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
   }
 
   void Read() {
-    ws_.async_read(buffer_, beast::bind_front_handler(&WebSocketSession::OnRead, shared_from_this()));
+    ws_.async_read(buffer_, beast::bind_front_handler(&WebSocketSession::OnRead, this->shared_from_this()));
   }
 
   void OnRead(beast::error_code ec, size_t) {
@@ -324,7 +328,7 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
     buffer_.consume(buffer_.size());
     if (!ok) {  // garbage or a text message: close cleanly, the server goes on
       ws_.async_close(websocket::close_reason(websocket::close_code::policy_error, "expected a binary myolive.v1.ClientMessage"),
-                      [self = shared_from_this()](beast::error_code) {});
+                      [self = this->shared_from_this()](beast::error_code) {});
       return;
     }
     if (m.has_subscribe()) {
@@ -371,7 +375,7 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
     writing_ = true;
     write_started_ = Clock::now();
     ws_.async_write(net::buffer(*queue_.front().first),
-                    beast::bind_front_handler(&WebSocketSession::OnWrite, shared_from_this()));
+                    beast::bind_front_handler(&WebSocketSession::OnWrite, this->shared_from_this()));
   }
 
   void OnWrite(beast::error_code ec, size_t) {
@@ -386,7 +390,7 @@ class WebSocketSession : public std::enable_shared_from_this<WebSocketSession> {
     if (!queue_.empty()) Write();
   }
 
-  websocket::stream<beast::tcp_stream> ws_;
+  websocket::stream<Stream> ws_;
   std::shared_ptr<Server::State> state_;
   beast::flat_buffer buffer_;
   std::deque<std::pair<std::shared_ptr<const std::string>, Clock::time_point>> queue_;
@@ -427,29 +431,47 @@ v1::Status StatusOf(Server::State& st) {
   return s;
 }
 
-class HttpSession : public std::enable_shared_from_this<HttpSession> {
+template <class Stream>
+class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
  public:
-  HttpSession(tcp::socket&& socket, std::shared_ptr<Server::State> state)
-      : stream_(std::move(socket)), state_(std::move(state)) {}
+  static constexpr bool kTls = std::is_same_v<Stream, TlsStream>;
+  HttpSession(Stream&& stream, std::shared_ptr<Server::State> state)
+      : stream_(std::move(stream)), state_(std::move(state)) {}
 
-  void Run() { Read(); }
+  void Run() {
+    if constexpr (kTls) {
+      beast::get_lowest_layer(stream_).expires_after(std::chrono::seconds(30));
+      stream_.async_handshake(net::ssl::stream_base::server, [self = this->shared_from_this()](beast::error_code ec) {
+        if (!ec) self->Read();  // a failed handshake (plain HTTP, bad client) just closes
+      });
+    } else {
+      Read();
+    }
+  }
 
  private:
+  void Close() {
+    beast::error_code ec;
+    if constexpr (kTls) {
+      beast::get_lowest_layer(stream_).expires_after(std::chrono::seconds(5));
+      stream_.async_shutdown([self = this->shared_from_this()](beast::error_code) {});
+    } else {
+      stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    }
+  }
+
   void Read() {
     parser_.emplace();
     parser_->body_limit(64 * 1024);
-    stream_.expires_after(std::chrono::seconds(30));
+    beast::get_lowest_layer(stream_).expires_after(std::chrono::seconds(30));
     http::async_read(stream_, buffer_, *parser_,
-                     beast::bind_front_handler(&HttpSession::OnRead, shared_from_this()));
+                     beast::bind_front_handler(&HttpSession::OnRead, this->shared_from_this()));
   }
 
   void OnRead(beast::error_code ec, size_t) {
-    if (ec == http::error::end_of_stream) {
-      stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
-      return;
-    }
+    if (ec == http::error::end_of_stream) return Close();
     if (ec) {  // malformed HTTP, too large, timeout: answer 400 when possible, then close
-      if (ec != beast::error::timeout && stream_.socket().is_open()) {
+      if (ec != beast::error::timeout && beast::get_lowest_layer(stream_).socket().is_open()) {
         http::request<http::string_body> dummy;
         dummy.version(11);
         Send(Problem(dummy, http::status::bad_request, ec.message()), true);
@@ -463,7 +485,11 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         return Send(Problem(req, http::status::forbidden, "WebSocket from another origin"), true);
       auto user = Authenticate(req, state_->options.db);
       if (!user) return Send(Problem(req, http::status::unauthorized, "log in first (POST /api/v1/login)"), true);
-      std::make_shared<WebSocketSession>(stream_.release_socket(), state_, std::move(*user))->Run(std::move(req));
+      if constexpr (kTls)
+        std::make_shared<WebSocketSession<TlsStream>>(std::move(stream_), state_, std::move(*user))->Run(std::move(req));
+      else
+        std::make_shared<WebSocketSession<beast::tcp_stream>>(beast::tcp_stream(stream_.release_socket()), state_,
+                                                              std::move(*user))->Run(std::move(req));
       return;
     }
     Send(Handle(req), !req.keep_alive());
@@ -491,7 +517,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         storage::RevokeToken(*db, CookieToken(req));
         storage::Audit(*db, user->name, "logout");
       }
-      res.set(http::field::set_cookie, SessionCookie("", 0));
+      res.set(http::field::set_cookie, SessionCookie("", 0, state_->tls != nullptr));
       return res;
     }
     if (req.method() == http::verb::get) {
@@ -635,22 +661,19 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     storage::Audit(*db, user->name, "login");
     info.set_name(user->name), info.set_role(storage::ToString(user->role));
     auto res = Ok(req, "application/json", Json(info));
-    res.set(http::field::set_cookie, SessionCookie(token, ttl));
+    res.set(http::field::set_cookie, SessionCookie(token, ttl, state_->tls != nullptr));
     return res;
   }
 
   void Send(http::response<http::string_body> res, bool close) {
     auto sp = std::make_shared<http::response<http::string_body>>(std::move(res));
-    http::async_write(stream_, *sp, [self = shared_from_this(), sp, close](beast::error_code ec, size_t) {
-      if (ec || close) {
-        self->stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
-        return;
-      }
+    http::async_write(stream_, *sp, [self = this->shared_from_this(), sp, close](beast::error_code ec, size_t) {
+      if (ec || close) return self->Close();
       self->Read();
     });
   }
 
-  beast::tcp_stream stream_;
+  Stream stream_;
   beast::flat_buffer buffer_;
   std::shared_ptr<Server::State> state_;
   std::optional<http::request_parser<http::string_body>> parser_;
@@ -663,7 +686,10 @@ void Accept(std::shared_ptr<Server::State> state) {
     if (!ec) {
       beast::error_code ignored;
       s.set_option(tcp::no_delay(true), ignored);  // no Nagle: frames leave at once
-      std::make_shared<HttpSession>(std::move(s), state)->Run();
+      if (state->tls)
+        std::make_shared<HttpSession<TlsStream>>(TlsStream(std::move(s), *state->tls), state)->Run();
+      else
+        std::make_shared<HttpSession<beast::tcp_stream>>(beast::tcp_stream(std::move(s)), state)->Run();
     }
     Accept(state);
   });
@@ -711,7 +737,7 @@ void Server::State::Event(const std::string& kind, const std::string& message) {
   m.mutable_event()->set_message(message);
   auto bytes = std::make_shared<const std::string>(m.SerializeAsString());
   std::lock_guard<std::mutex> lock(mu);
-  for (WebSocketSession* s : sessions) s->Send(bytes);
+  for (LiveClient* s : sessions) s->Send(bytes);
 }
 
 Server::Server(pipeline::Runtime* runtime, const ServerOptions& options)
@@ -723,6 +749,20 @@ Server::Server(pipeline::Runtime* runtime, const ServerOptions& options)
 Server::~Server() { Stop(); }
 
 uint16_t Server::Start() {
+  const ServerOptions& o = state_->options;
+  if (!o.tls_certificate.empty() || !o.tls_private_key.empty()) {
+    auto ctx = std::make_unique<net::ssl::context>(net::ssl::context::tls_server);
+    ctx->set_options(net::ssl::context::default_workarounds | net::ssl::context::no_sslv2 |
+                     net::ssl::context::no_sslv3 | net::ssl::context::no_tlsv1 | net::ssl::context::no_tlsv1_1);
+    try {
+      ctx->use_certificate_chain_file(o.tls_certificate);
+      ctx->use_private_key_file(o.tls_private_key, net::ssl::context::pem);
+    } catch (const boost::system::system_error& e) {
+      throw std::runtime_error("TLS: cannot use certificate " + o.tls_certificate + " and key " +
+                               o.tls_private_key + ": " + e.what());
+    }
+    state_->tls = std::move(ctx);
+  }
   const tcp::endpoint ep(net::ip::make_address(state_->options.bind), state_->options.port);
   state_->acceptor = std::make_unique<tcp::acceptor>(net::make_strand(state_->ioc));
   state_->acceptor->open(ep.protocol());
@@ -751,9 +791,19 @@ void Server::Stop() {
 
 v1::Status Server::status() const { return StatusOf(*state_); }
 
+storage::ExportNames ExportNamesOf(const biomech::Model& m) {
+  storage::ExportNames n;
+  n.coordinates = m.dof_names;
+  n.efforts = biomech::EffortNames(m);
+  for (const auto& mu : m.muscles) n.muscles.push_back(mu.name);
+  for (const auto& mk : m.markers) n.markers.push_back(mk.name);
+  for (int f : m.feet) n.feet.push_back(m.bodies[f].name);
+  return n;
+}
+
 void Server::Broadcast(std::shared_ptr<const std::string> message, Clock::time_point arrival) {
   std::lock_guard<std::mutex> lock(state_->mu);
-  for (WebSocketSession* s : state_->sessions) s->Send(message, arrival);
+  for (LiveClient* s : state_->sessions) s->Send(message, arrival);
 }
 
 }  // namespace myolive::api

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "server/pipeline/runtime.h"
+#include "storage/export.h"
 #include "storage/recorder.h"
 #include "storage/users.h"
 
@@ -32,6 +33,8 @@ struct ServerOptions {
   // commands need the operator or admin role.
   storage::Database* db = nullptr;
   double session_hours = 12;
+  // TLS (PEM files): when set, every connection is HTTPS/WSS and the session cookie is Secure.
+  std::string tls_certificate, tls_private_key;
   // Recording (start/stop commands); none: the commands answer 409.
   storage::Recorder* recorder = nullptr;
 };
@@ -56,5 +59,8 @@ class Server {
  private:
   std::shared_ptr<State> state_;
 };
+
+// The names an export of a trial recorded with model m uses (storage/export.h).
+storage::ExportNames ExportNamesOf(const biomech::Model& m);
 
 }  // namespace myolive::api

@@ -4,7 +4,7 @@
 #include <iostream>
 
 #include "server/app/cli.h"
-#include "server/biomech/dynamics.h"
+#include "server/api/server.h"
 #include "server/models/model_loader.h"
 #include "storage/export.h"
 #include "storage/users.h"
@@ -17,12 +17,7 @@ int RunExport(const std::vector<std::string>& argv) {
     throw UsageError("export needs --db FILE --trial N --out FILE");
   const v1::ModelSpec spec = a.has("--model") ? models::LoadModelSpecFile(a.get("--model")) : models::DefaultModelSpec();
   const biomech::Model m = models::BuildModelWithProtocolArg(spec, a.get("--protocol"));
-  storage::ExportNames n;
-  n.coordinates = m.dof_names;
-  n.efforts = biomech::EffortNames(m);
-  for (const auto& mu : m.muscles) n.muscles.push_back(mu.name);
-  for (const auto& mk : m.markers) n.markers.push_back(mk.name);
-  for (int f : m.feet) n.feet.push_back(m.bodies[f].name);
+  const storage::ExportNames n = api::ExportNamesOf(m);
   storage::ExportOptions o;
   o.what = storage::ParseExportWhat(a.get("--what", "kinematics"));
   o.format = storage::ParseExportFormat(a.get("--format", "sto"));

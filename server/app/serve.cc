@@ -57,13 +57,15 @@ int RunServe(const std::vector<std::string>& argv) {
                      "force-plate drivers come with the drivers issue)");
   if (cfg.database().empty() && !Loopback(cfg.bind()))
     throw UsageError("without --db there is no login, so only on the loopback address");
-  if (!cfg.tls().certificate().empty() || !cfg.tls().private_key().empty())
-    throw UsageError("TLS is not built in yet: terminate it in a reverse proxy (deploy/README)");
+  if (cfg.tls().certificate().empty() != cfg.tls().private_key().empty())
+    throw UsageError("tls needs both certificate and privateKey");
 
   api::ServerOptions so;
   so.port = static_cast<uint16_t>(cfg.port());
   so.bind = cfg.bind();
   so.session_hours = cfg.session_hours() > 0 ? cfg.session_hours() : 12;
+  so.tls_certificate = cfg.tls().certificate();
+  so.tls_private_key = cfg.tls().private_key();
   so.web_root = cfg.web_root().empty() ? MYOLIVE_WEB_DIST : cfg.web_root();
   if (!std::filesystem::is_regular_file(std::filesystem::path(so.web_root) / "index.html")) {
     std::cerr << "serve: no web client at " << so.web_root
@@ -95,12 +97,13 @@ int RunServe(const std::vector<std::string>& argv) {
   api::Server server(&runtime, so);
   const uint16_t port = server.Start();
   runtime.Start([&server](std::shared_ptr<const std::string> m, auto arrival) { server.Broadcast(std::move(m), arrival); });
+  const char* scheme = so.tls_certificate.empty() ? "http" : "https";
   if (db)
-    std::cerr << "serve: demo source, login required (users in " << cfg.database() << ") on http://"
+    std::cerr << "serve: demo source, login required (users in " << cfg.database() << ") on " << scheme << "://"
               << so.bind << ":" << port << "/. Ctrl-C stops.\n";
   else
-    std::cerr << "serve: demo mode — serving WITHOUT login on http://" << so.bind << ":" << port
-              << "/ (loopback only); live frames at ws://" << so.bind << ":" << port
+    std::cerr << "serve: demo mode — serving WITHOUT login on " << scheme << "://" << so.bind << ":" << port
+              << "/ (loopback only); live frames at " << (so.tls_certificate.empty() ? "ws" : "wss") << "://" << so.bind << ":" << port
               << "/ws/live. Ctrl-C stops.\n";
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);

@@ -7,13 +7,16 @@
 
 #include <boost/asio.hpp>
 #include <boost/beast.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket.hpp>
+#include <boost/beast/websocket/ssl.hpp>
 #include <thread>
 
 #include <google/protobuf/util/json_util.h>
 
 #include "drivers/virtual_lab/live_source.h"
 #include "storage/trials.h"
+#include "tests/storage/temp_db.h"
 #include "tests/biomech/test_util.h"
 
 namespace myolive::api {
@@ -240,9 +243,69 @@ TEST(Server, ASubscribeRateLimitThinsTheFramesOfThatClientOnly) {
   EXPECT_LE(n, 22);
 }
 
+TEST(Server, ServesHttpsAndWssWithACertificateAndRefusesPlainText) {
+  const std::string dir = ::testing::TempDir();
+  const std::string cert = dir + "/myolive_cert.pem", key = dir + "/myolive_key.pem";
+  ASSERT_EQ(std::system(("openssl req -x509 -newkey rsa:2048 -nodes -days 1 -subj /CN=localhost -keyout " +
+                         key + " -out " + cert + " 2>/dev/null").c_str()), 0);
+  pipeline::TrackerOptions o;
+  pipeline::Runtime runtime(testing::DefaultModel(), o, std::make_unique<vlab::LiveSource>(testing::DefaultModel()), true);
+  ServerOptions so;
+  so.port = 0;
+  so.tls_certificate = cert, so.tls_private_key = key;
+  Server server(&runtime, so);
+  const uint16_t port = server.Start();
+  runtime.Start([&server](std::shared_ptr<const std::string> m, auto arrival) { server.Broadcast(std::move(m), arrival); });
+  net::ssl::context ctx(net::ssl::context::tls_client);
+  ctx.set_verify_mode(net::ssl::verify_none);  // self-signed for the test
+  net::io_context ioc;
+  {  // HTTPS
+    beast::ssl_stream<beast::tcp_stream> s(ioc, ctx);
+    beast::get_lowest_layer(s).connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+    s.handshake(net::ssl::stream_base::client);
+    http::request<http::string_body> req{http::verb::get, "/api/v1/status", 11};
+    req.set(http::field::host, "127.0.0.1");
+    http::write(s, req);
+    beast::flat_buffer b;
+    http::response<http::string_body> res;
+    http::read(s, b, res);
+    EXPECT_EQ(res.result_int(), 200);
+    EXPECT_NE(res.body().find("serverVersion"), std::string::npos);
+  }
+  {  // WSS: the hello and frames
+    websocket::stream<beast::ssl_stream<tcp::socket>> ws(ioc, ctx);
+    beast::get_lowest_layer(ws).connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+    ws.next_layer().handshake(net::ssl::stream_base::client);
+    ws.handshake("127.0.0.1:" + std::to_string(port), "/ws/live");
+    beast::flat_buffer b;
+    ws.read(b);
+    v1::ServerMessage m;
+    ASSERT_TRUE(m.ParseFromArray(b.data().data(), static_cast<int>(b.size())));
+    EXPECT_TRUE(m.has_hello());
+    b.consume(b.size());
+    ws.read(b);
+    ASSERT_TRUE(m.ParseFromArray(b.data().data(), static_cast<int>(b.size())));
+    EXPECT_TRUE(m.has_frame());
+  }
+  {  // Plain HTTP to the TLS port: no answer but a closed connection.
+    tcp::socket s(ioc);
+    s.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
+    net::write(s, net::buffer(std::string("GET /api/v1/status HTTP/1.1\r\nHost: x\r\n\r\n")));
+    char buf[512];
+    beast::error_code ec;
+    size_t n = 0, total = 0;
+    while (!ec) n = s.read_some(net::buffer(buf), ec), total += n;
+    EXPECT_EQ(std::string(buf, std::min(n, size_t(12))).find("HTTP/1.1 200"), std::string::npos);
+  }
+  runtime.Stop();
+  server.Stop();
+  so.tls_private_key = dir + "/nope.pem";
+  Server bad(&runtime, so);
+  EXPECT_THROW(bad.Start(), std::runtime_error);
+}
+
 TEST(Server, LoginRolesAndTokensGuardTheApiAndTheWebSocket) {
-  const std::string file = ::testing::TempDir() + "/myolive_auth.db";
-  std::remove(file.c_str());
+  const std::string file = testing::TempDb("myolive_auth.db");
   storage::Database db(file);
   storage::AddUser(db, "olga", storage::Role::kOperator, "operator-password");
   const storage::User rita = storage::AddUser(db, "rita", storage::Role::kReviewer, "reviewer-password");
@@ -317,8 +380,7 @@ TEST(Server, LoginRolesAndTokensGuardTheApiAndTheWebSocket) {
 }
 
 TEST(Server, OperatorsRecordReviewersReviewAndExportAndInjectionIsData) {
-  const std::string file = ::testing::TempDir() + "/myolive_review.db";
-  for (const char* ext : {"", "-wal", "-shm"}) std::remove((file + ext).c_str());
+  const std::string file = testing::TempDb("myolive_review.db");
   storage::Database db(file);
   storage::Recorder recorder(file);
   const storage::User olga = storage::AddUser(db, "olga", storage::Role::kOperator, "operator-password");

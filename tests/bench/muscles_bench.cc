@@ -63,7 +63,8 @@ void BM_MusclePathsAndMomentArms(benchmark::State& state) {
 }
 BENCHMARK(BM_MusclePathsAndMomentArms)->Apply(myolive::bench::Configure);
 
-void BM_StaticOptimizationWarm(benchmark::State& state) {
+// Frame after frame through the take; warm: from the previous frame's solution.
+void RunStaticOptimization(benchmark::State& state, bool warm) {
   const GaitFrames& f = Frames();
   Eigen::VectorXd f0(f.model.num_muscles());
   for (int m = 0; m < f0.size(); ++m) f0[m] = f.model.muscles[m].max_force;
@@ -71,28 +72,15 @@ void BM_StaticOptimizationWarm(benchmark::State& state) {
   size_t i = 0;
   double iterations = 0, n = 0;
   for (auto _ : state) {
-    qp.Solve(f.A[i], f0, f.T[i], true);
+    qp.Solve(f.A[i], f0, f.T[i], warm);
     iterations += qp.iterations(), ++n;
     i = (i + 1) % f.A.size();
   }
   state.counters["iterations"] = iterations / n;
 }
+void BM_StaticOptimizationWarm(benchmark::State& state) { RunStaticOptimization(state, true); }
+void BM_StaticOptimizationCold(benchmark::State& state) { RunStaticOptimization(state, false); }
 BENCHMARK(BM_StaticOptimizationWarm)->Apply(myolive::bench::Configure);
-
-void BM_StaticOptimizationCold(benchmark::State& state) {
-  const GaitFrames& f = Frames();
-  Eigen::VectorXd f0(f.model.num_muscles());
-  for (int m = 0; m < f0.size(); ++m) f0[m] = f.model.muscles[m].max_force;
-  biomech::StaticOptimizer qp(f.model.num_muscles(), static_cast<int>(f.model.actuated_efforts.size()));
-  size_t i = 0;
-  double iterations = 0, n = 0;
-  for (auto _ : state) {
-    qp.Solve(f.A[i], f0, f.T[i], false);
-    iterations += qp.iterations(), ++n;
-    i = (i + 1) % f.A.size();
-  }
-  state.counters["iterations"] = iterations / n;
-}
 BENCHMARK(BM_StaticOptimizationCold)->Apply(myolive::bench::Configure);
 
 }  // namespace

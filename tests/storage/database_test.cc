@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/storage/temp_db.h"
+
 #include <cstdio>
 
 #include "storage/users.h"
@@ -11,11 +13,7 @@
 namespace myolive::storage {
 namespace {
 
-std::string TempDb(const char* name) {
-  const std::string f = ::testing::TempDir() + "/" + name;
-  for (const char* ext : {"", "-wal", "-shm"}) std::remove((f + ext).c_str());
-  return f;
-}
+using testing::TempDb;
 
 std::string One(Database& db, const std::string& sql) {
   Statement s = db.Prepare(sql);
@@ -46,7 +44,9 @@ TEST(Database, MigratesFromEveryEarlierVersionKeepingTheData) {
     }
     Database db(f);
     EXPECT_EQ(db.schema_version(), Database::kSchemaVersion) << "from " << v;
-    if (v >= 1) EXPECT_EQ(One(db, "SELECT mass FROM subjects WHERE code = 'S01'"), "61.5");
+    if (v >= 1) {
+      EXPECT_EQ(One(db, "SELECT mass FROM subjects WHERE code = 'S01'"), "61.5");
+    }
     EXPECT_EQ(One(db, "PRAGMA integrity_check"), "ok");
   }
 }

@@ -9,16 +9,16 @@
 
 #include "storage/opensim_files.h"
 #include "storage/recorder.h"
+#include "tests/storage/temp_db.h"
 
 namespace myolive::storage {
 namespace {
 
 struct RecordedTrial {
-  std::string file = ::testing::TempDir() + "/export.db";
+  std::string file = testing::TempDb("export.db");
   int64_t trial = 0;
   ExportNames names;
   RecordedTrial() {
-    for (const char* ext : {"", "-wal", "-shm"}) std::remove((file + ext).c_str());
     names.coordinates = {"q0", "q1"};
     names.efforts = {"e0", "e1"};
     names.muscles = {"m0"};

@@ -4,6 +4,8 @@
 #include "storage/recorder.h"
 
 #include <gtest/gtest.h>
+
+#include "tests/storage/temp_db.h"
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -18,11 +20,7 @@
 namespace myolive::storage {
 namespace {
 
-std::string TempDb(const char* name) {
-  const std::string f = ::testing::TempDir() + "/" + name;
-  for (const char* ext : {"", "-wal", "-shm"}) std::remove((f + ext).c_str());
-  return f;
-}
+using testing::TempDb;
 
 // A frame as the pipeline hands it over: raw points and a result message.
 void PushFrame(Recorder* r, uint64_t n) {
