@@ -8,12 +8,9 @@ import { mountReviewPage } from "./review/review-page.js";
 async function main(): Promise<void> {
   const root = document.getElementById("root");
   if (!root) throw new Error("index.html lacks #root");
-  if (window.location.pathname.startsWith("/review")) {
-    mountReviewPage(root);
-    return;
-  }
   const s = await loadSession();
-  if (s.kind === "login") mountLoginPage(root, s.reason);
+  if (s.kind === "login") mountLoginPage(root, s.reason); // reloads into the same path
+  else if (window.location.pathname.startsWith("/review")) mountReviewPage(root, s.session);
   else mountLivePage(root, s.session);
 }
 

@@ -9,9 +9,10 @@ import { h, setLevel, setText } from "./dom.js";
 import { ServerStatusPoller, type ServerStatusView } from "./server-status.js";
 import { applyRole, logOut, type Session } from "./session.js";
 import { assessLive, STATE_TEXT, type Level } from "./status-logic.js";
-import { Workbench } from "./workbench.js";
+import { StatusTiles } from "./status-tiles.js";
+import { buildWorkbench } from "./workbench-ui.js";
 
-function logoutButton(): HTMLButtonElement {
+export function logoutButton(): HTMLButtonElement {
   const b = h("button#logout", { type: "button" }, "Log out");
   b.addEventListener("click", async () => {
     await logOut();
@@ -20,22 +21,9 @@ function logoutButton(): HTMLButtonElement {
   return b;
 }
 
-const hex = (c: number) => `#${c.toString(16).padStart(6, "0")}`;
-
 export function mountLivePage(root: HTMLElement, session: Session): void {
   // ---- layout
-  const canvas = h("canvas#view3d", { "aria-label": "3-D view" });
-  const presetButtons = (["front", "side", "top", "oblique"] as CameraPreset[]).map((p) =>
-    h("button.preset", { type: "button", "data-preset": p }, p === "oblique" ? "3/4" : p[0].toUpperCase() + p.slice(1)));
-  const follow = h("input#follow", { type: "checkbox", checked: true });
-  const legend = h("div.legend", null,
-    ...([["bone", "skeleton"], ["joint", "joints"], ["point", "measured"], ["ghost", "unlabeled"], ["marker", "estimated"], ["grf", "ground reaction"]] as const)
-      .map(([k, label]) => h("span", null, h("i", { style: `background:${hex(PALETTE[k])}` }), label)),
-    h("span", null, h("i.gradient"), "muscle 0→1"));
-  const overlay = h("div.view-info");
-  const view = h("section.view", null, canvas,
-    h("div.view-tools", null, ...presetButtons, h("label", null, follow, "follow")),
-    legend, overlay);
+  const { view, overlay, plotCard, gaugeCard, follow, bench } = buildWorkbench();
 
   const stateBadge = h("span.badge#pipeline-state", null, "—");
   const recBadge = h("span.badge.rec#recording", { hidden: true }, "● REC");
@@ -43,31 +31,13 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
   const problems = h("div.problems#problems", { role: "status", "aria-live": "polite" });
   const header = h("header.topbar", null,
     h("span.brand", null, "myolive"), stateBadge, connBadge, recBadge,
-    h("nav", null, h("a.active", { href: "/" }, "Live"), h("a.disabled", { href: "/review", title: "comes with storage" }, "Review")),
+    h("nav", null, h("a.active", { href: "/" }, "Live"), h("a", { href: "/review" }, "Review")),
     h("span.user#user", null, session.demo ? `demo · ${session.role} (no login)` : `${session.name} · ${session.role}`),
     session.demo ? null : logoutButton());
 
-  const tiles = h("div.tiles#status");
-  const statusCard = h("section.card", null, h("h2", null, "Status"), tiles);
+  const tiles = new StatusTiles();
+  const statusCard = h("section.card", null, h("h2", null, "Status"), tiles.el);
   const serverLine = h("div.server#server-status", null, "server: …");
-
-  const plotSelect = h("select#plot-var", { "aria-label": "plot variable" });
-  const plotTitle = h("div.plot-title#plot-title");
-  const perKg = h("input#per-kg", { type: "checkbox" });
-  const plotBox = h("div.plot#plot");
-  const plotCard = h("section.card.plot-card", null,
-    h("div.row", null, h("h2", null, "Plot"), plotSelect, h("label", null, perKg, "per kg")), plotTitle, plotBox);
-
-  const gaugeSelect = h("select#gauge-var", { "aria-label": "gauge variable" });
-  const bandLo = h("input#band-lo", { type: "number", step: "any", "aria-label": "band low" });
-  const bandHi = h("input#band-hi", { type: "number", step: "any", "aria-label": "band high" });
-  const bandAuto = h("button#band-auto", { type: "button", title: "the middle half of the last 3 s" }, "auto");
-  const tone = h("input#tone", { type: "checkbox" });
-  const gaugeBox = h("div.gauge");
-  const gaugeCard = h("section.card.gauge-card#gauge", { "data-band": "unknown" },
-    h("div.row", null, h("h2", null, "Biofeedback"), gaugeSelect),
-    h("div.row", null, h("label", null, "target ", bandLo), h("label", null, "to ", bandHi), bandAuto, h("label", null, tone, "tone")),
-    gaugeBox);
 
   const reinit = h("button#reinitialize", { type: "button", title: "label and scale again (a new tracker)" }, "Reinitialize");
   const trialName = h("input#trial-name", { type: "text", value: "trial", "aria-label": "trial name", size: 10 });
@@ -87,10 +57,6 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
   applyRole(root, session.role);
 
   // ---- behaviour
-  const bench = new Workbench({ canvas, plotBox, plotSelect, plotTitle, perKg, gaugeCard, gaugeBox, gaugeSelect, bandLo, bandHi, bandAuto, tone });
-  presetButtons.forEach((b) => b.addEventListener("click", () => bench.viewer.setPreset(b.dataset.preset as CameraPreset)));
-  follow.addEventListener("change", () => (bench.viewer.follow = follow.checked));
-
   let hello: Hello | null = null;
   let connState: ConnectionState = "connecting";
   let connectedAt = 0;
@@ -143,7 +109,6 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
   stopRec.addEventListener("click", () => command("stop recording", { case: "stopRecording", value: {} }));
 
   // ---- status at a glance (5 Hz: DOM text is not free)
-  const tileEls = new Map<string, { box: HTMLElement; value: HTMLElement }>();
   function renderStatus(now: number): void {
     const f = bench.latest;
     const model = hello?.model;
@@ -158,24 +123,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
       sinceRebootMs: now - rebootAt,
       connectedForMs: now - connectedAt,
     });
-    const seen = new Set<string>();
-    for (const it of a.items) {
-      seen.add(it.key);
-      let t = tileEls.get(it.key);
-      if (!t) {
-        t = { box: h("div.tile", { "data-key": it.key }), value: h("span.value") };
-        t.box.append(h("span.label", null, it.label), t.value);
-        tiles.append(t.box);
-        tileEls.set(it.key, t);
-      }
-      setText(t.value, it.value);
-      setLevel(t.box, it.level);
-    }
-    for (const [key, t] of tileEls) {
-      if (seen.has(key)) continue;
-      setText(t.value, "—"); // not in this frame: no stale figures
-      setLevel(t.box, "idle");
-    }
+    tiles.update(a.items);
     const stateText = f ? STATE_TEXT[f.state] ?? "—" : "—";
     setText(stateBadge, stateText);
     setLevel(stateBadge, !f ? "idle" : f.state === PipelineState.TRACKING ? "ok" : f.state === PipelineState.REBOOTING ? "error" : "warn");

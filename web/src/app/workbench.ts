@@ -1,6 +1,6 @@
 // The view, the plot and the gauge over one model and a stream of frames, whatever their
 // source: the live page feeds it from the WebSocket; the review page will feed it from a
-// recorded trial (REST) with the same calls.
+// recorded trial (REST) with the same calls (and resetHistory when the reviewer jumps).
 import type { Frame, ModelDrawing } from "../gen/myolive/v1/live_pb.js";
 import { ChannelSet, GROUP_LABELS, type ChannelGroup } from "../data/channels.js";
 import { SampleRing } from "../data/ring.js";
@@ -114,6 +114,12 @@ export class Workbench {
     this.ingestTotal += performance.now() - t0;
     this.ingestCount++;
     this.ingestMs = this.ingestTotal / this.ingestCount;
+  }
+
+  /** Empties the history (review: after a jump in time); the drawn pose stays. */
+  resetHistory(): void {
+    this.ring?.clear();
+    this.lastTime = -Infinity;
   }
 
   /** One display frame: the latest pose into the scene, render, plot and gauge. */

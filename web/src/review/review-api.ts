@@ -1,0 +1,79 @@
+// The storage's review endpoints (any logged-in role): subjects, sessions, trials, a trial's
+// frames (binary myolive.v1.FrameList) and its exports. JSON answers follow the Protobuf JSON
+// mapping of the messages in proto/myolive/v1/live.proto.
+import { fromBinary, fromJson, type DescMessage, type MessageShape } from "@bufbuild/protobuf";
+import {
+  FrameListSchema, ModelDrawingSchema, SessionListSchema, SubjectListSchema, TrialListSchema, TrialRecordSchema,
+  type Frame, type ModelDrawing, type SessionRecord, type SubjectRecord, type TrialRecord,
+} from "../gen/myolive/v1/live_pb.js";
+
+export class HttpError extends Error {
+  constructor(readonly status: number, readonly url: string, detail: string) {
+    super(`${url}: ${status}${detail ? ` ${detail}` : ""}`);
+  }
+}
+
+async function check(r: Response, url: string): Promise<Response> {
+  if (r.ok) return r;
+  let detail = "";
+  try { detail = ((await r.json()) as { detail?: string }).detail ?? ""; } catch { /* not JSON */ }
+  throw new HttpError(r.status, url, detail);
+}
+
+async function getJson<S extends DescMessage>(schema: S, url: string): Promise<MessageShape<S>> {
+  const r = await check(await fetch(url, { headers: { Accept: "application/json" }, cache: "no-store" }), url);
+  return fromJson(schema, await r.json(), { ignoreUnknownFields: true });
+}
+
+function query(params: Record<string, string | number | undefined>): string {
+  const q = new URLSearchParams();
+  for (const [k, v] of Object.entries(params)) if (v !== undefined && v !== "") q.set(k, String(v));
+  const s = q.toString();
+  return s ? `?${s}` : "";
+}
+
+export async function listSubjects(): Promise<SubjectRecord[]> {
+  return (await getJson(SubjectListSchema, "/api/v1/subjects")).subjects;
+}
+
+export async function listSessions(subject = ""): Promise<SessionRecord[]> {
+  return (await getJson(SessionListSchema, `/api/v1/sessions${query({ subject })}`)).sessions;
+}
+
+export interface TrialFilter { subject?: string; session?: string; name?: string; limit?: number }
+
+export async function listTrials(f: TrialFilter = {}): Promise<TrialRecord[]> {
+  return (await getJson(TrialListSchema, `/api/v1/trials${query({ subject: f.subject, session: f.session, name: f.name, limit: f.limit })}`)).trials;
+}
+
+export async function getTrial(id: bigint | string): Promise<TrialRecord> {
+  return getJson(TrialRecordSchema, `/api/v1/trials/${id}`);
+}
+
+export async function getModel(): Promise<ModelDrawing> {
+  return getJson(ModelDrawingSchema, "/api/v1/model");
+}
+
+/** Frames with from ≤ time ≤ to (source clock, s), decoded from the binary FrameList. */
+export async function fetchFrames(id: bigint | string, from: number, to: number, limit: number): Promise<{ frames: Frame[]; bytes: number }> {
+  const url = `/api/v1/trials/${id}/frames${query({ from: from.toFixed(4), to: to.toFixed(4), limit, format: "protobuf" })}`;
+  const r = await check(await fetch(url, { headers: { Accept: "application/x-protobuf" }, cache: "no-store" }), url);
+  const bytes = new Uint8Array(await r.arrayBuffer());
+  return { frames: fromBinary(FrameListSchema, bytes).frames, bytes: bytes.byteLength };
+}
+
+export type ExportWhat = "markers" | "kinematics" | "torques" | "grf" | "muscles";
+export type ExportFormat = "trc" | "mot" | "sto" | "csv";
+
+/** The exports the storage offers: markers as TRC or CSV, the others as MOT, STO or CSV. */
+export const EXPORTS: readonly { what: ExportWhat; label: string; formats: readonly ExportFormat[]; perKg?: boolean }[] = [
+  { what: "markers", label: "Markers", formats: ["trc", "csv"] },
+  { what: "kinematics", label: "Kinematics", formats: ["mot", "sto", "csv"] },
+  { what: "torques", label: "Joint moments", formats: ["sto", "mot", "csv"], perKg: true },
+  { what: "grf", label: "Ground reactions", formats: ["mot", "sto", "csv"] },
+  { what: "muscles", label: "Muscle activations", formats: ["sto", "mot", "csv"] },
+];
+
+export function exportUrl(id: bigint | string, what: ExportWhat, format: ExportFormat, perKg = false): string {
+  return `/api/v1/trials/${id}/export${query({ what, format, per_kg: perKg ? 1 : undefined })}`;
+}
