@@ -14,7 +14,7 @@
 // instead of starting one), CHROMIUM (default /usr/bin/chromium),
 // E2E_MIN_RENDER_FPS (50), E2E_MAX_DECODE_APPLY_MS (2), E2E_MIN_FRAME_RATE (90), E2E_STRICT_PERF.
 import { spawn, spawnSync } from "node:child_process";
-import { existsSync, mkdirSync, mkdtempSync, rmSync, writeFileSync } from "node:fs";
+import { existsSync, mkdirSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { dirname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
@@ -29,6 +29,8 @@ const MIN_RENDER_FPS = Number(process.env.E2E_MIN_RENDER_FPS ?? 50);
 const MAX_DECODE_APPLY_MS = Number(process.env.E2E_MAX_DECODE_APPLY_MS ?? 2);
 const MIN_FRAME_RATE = Number(process.env.E2E_MIN_FRAME_RATE ?? 90);
 const STRICT_PERF = process.env.E2E_STRICT_PERF === "1";
+/** E2E_ONLY=review: only the login, recording and review part (while working on it). */
+const ONLY = process.env.E2E_ONLY ?? "";
 
 // The flags headless Chromium needs on a closed network, and software WebGL that does not
 // depend on Chromium's automatic SwiftShader fallback (removed upstream).
@@ -197,19 +199,8 @@ async function openPage(context, url) {
   return page;
 }
 
-async function main() {
-  mkdirSync(outDir, { recursive: true });
-  if (!existsSync(browserPath)) fail(`no Chromium at ${browserPath} (Debian package chromium; deploy/setup.sh --tests)`);
-  let base = process.env.MYOLIVE_E2E_URL;
-  if (!base) {
-    await findBinary();
-    if (!existsSync(join(web, "dist", "index.html"))) fail("no web/dist/index.html: run bash deploy/web.sh first");
-    base = `http://127.0.0.1:${await startServer()}`;
-  }
-  log(`server on ${base}`);
-
-  browser = await chromium.launch({ executablePath: browserPath, headless: true, args: CHROMIUM_ARGS });
-  const context = await browser.newContext({ viewport: { width: 1280, height: 800 }, deviceScaleFactor: 1 });
+/** The live page against `serve --demo` (no login). */
+async function liveChecks(context, base) {
   const page = await openPage(context, `${base}/`);
   const gl = await page.evaluate(() => {
     const g = document.createElement("canvas").getContext("webgl2");
@@ -346,6 +337,140 @@ async function main() {
     await ctx.close();
   }
 
+}
+
+/**
+ * Review (serve --demo --db, after the operator recorded the ~3 s trial "e2e"): the reviewer
+ * logs in at /review, sees no operator controls, opens the trial, plays it (the time advances
+ * at the chosen speed, the view shows the skeleton), pauses, scrubs and downloads exports.
+ */
+async function reviewChecks(authBase) {
+  const ctx = await browser.newContext({ viewport: { width: 1280, height: 800 }, deviceScaleFactor: 1, acceptDownloads: true });
+  const rp = await ctx.newPage();
+  rp.on("pageerror", (e) => check("no page errors (review)", false, e.message));
+  rp.on("response", (r) => { if (r.status() >= 400 && !r.url().endsWith("/api/v1/session")) log(`HTTP ${r.status()} ${r.url()}`); });
+  await rp.goto(`${authBase}/review`);
+  await rp.waitForSelector("#login-name", { timeout: 10000 });
+  await rp.fill("#login-name", "rev");
+  await rp.fill("#login-password", "rev-password-1");
+  await rp.click("#login-submit");
+  await rp.waitForSelector("#trial-list", { timeout: 10000 });
+  const ops = await rp.evaluate(() => ({
+    path: location.pathname,
+    user: document.querySelector("#user")?.textContent ?? "",
+    visibleOperatorControls: [...document.querySelectorAll('[data-role="operator"], #start-recording, #stop-recording, #reinitialize')]
+      .filter((e) => e.getClientRects().length > 0).length,
+  }));
+  check("reviewer at /review: logged in, no operator controls", ops.path === "/review" && ops.user.includes("rev · reviewer") && ops.visibleOperatorControls === 0,
+    `path ${ops.path}, header "${ops.user}", visible operator controls: ${ops.visibleOperatorControls}`);
+
+  // The list: the operator's trial, then open it.
+  const item = rp.locator("button.trial", { hasText: "e2e" }).first();
+  await item.waitFor({ timeout: 10000 });
+  const listed = await rp.locator("button.trial").count();
+  const t0 = Date.now();
+  await item.click();
+  const opened = await waitFor("the trial's first frames", async () => {
+    const s = await rp.evaluate(() => ({ r: window.__myolive.review, f: window.__myolive.frame }));
+    return s.r && !s.r.loading && s.f && s.f.bodies > 0 ? s : null;
+  }, 15000);
+  const openMs = Date.now() - t0;
+  const dur = opened.r.end - opened.r.start;
+  check("trial listed and opened", listed >= 1 && dur > 2 && dur < 6 && opened.f.bodies > 0,
+    `${listed} trial(s) listed; "e2e" #${opened.r.trialId}: ${dur.toFixed(2)} s, ${opened.r.chunks} chunks, first frame ${opened.f.number} ` +
+    `with ${opened.f.bodies} bodies, ${opened.f.musclePoints} muscle points, drawn in ${openMs} ms`);
+
+  // Play at 1×: the position advances with the wall clock; measure the render rate meanwhile.
+  await rp.evaluate(() => { window.__myolive.setPreset("front"); window.__myolive.resetStats(); });
+  const p0 = await rp.evaluate(() => ({ t: window.__myolive.review.time, n: window.__myolive.render.renders, w: performance.now(), f: window.__myolive.frame.number }));
+  await rp.click("#play");
+  await rp.waitForTimeout(1500);
+  const p1 = await rp.evaluate(() => ({ t: window.__myolive.review.time, n: window.__myolive.render.renders, w: performance.now(),
+    f: window.__myolive.frame.number, playing: window.__myolive.review.playing, text: document.querySelector("#time").textContent,
+    button: document.querySelector("#play").textContent, plot: window.__myolive.plot, render: window.__myolive.render }));
+  const advanced = p1.t - p0.t, wall = (p1.w - p0.w) / 1000;
+  const playFps = (p1.n - p0.n) / wall;
+  results.figures.reviewRenderFps = playFps;
+  check("play advances the time (1×)", p1.playing && advanced > 0.6 * wall && advanced < 1.2 * wall && p1.f > p0.f && /Pause/.test(p1.button) && p1.plot.points > 50,
+    `${advanced.toFixed(2)} s of trial in ${wall.toFixed(2)} s wall; frame ${p0.f} → ${p1.f}; shows "${p1.text}"; plot ${p1.plot.points} points`);
+  target(`review render ≥ ${MIN_RENDER_FPS} fps while playing (software GL)`, playFps >= MIN_RENDER_FPS,
+    `${playFps.toFixed(1)} fps, render() ${p1.render.renderMs.toFixed(2)} ms CPU`);
+
+  // A screenshot of the playing trial, pixel-checked for the skeleton where the body is.
+  const box = await rp.evaluate(() => window.__myolive.bodyScreenBox());
+  await rp.evaluate(() => document.querySelectorAll(".view-tools, .legend, .view-info").forEach((e) => { e.style.visibility = "hidden"; }));
+  const shot = await rp.locator("#view3d").screenshot();
+  await rp.evaluate(() => document.querySelectorAll(".view-tools, .legend, .view-info").forEach((e) => { e.style.visibility = ""; }));
+  writeFileSync(join(outDir, "review-3d.png"), shot);
+  results.screenshots.push("review-3d.png");
+  const palette = await rp.evaluate(() => window.__myolive.palette);
+  const px = await analyse(rp, shot, box, palette);
+  const skel = px.inBox.bone + px.inBox.joint;
+  results.figures.reviewPixels = px;
+  check("review: skeleton colours where the body is", px.nonBackground > 0.02 * px.total && !!box && skel > 300 && skel > 0.03 * px.inBox.area,
+    `${((100 * px.nonBackground) / px.total).toFixed(1)} % drawn; ${skel} skeleton pixels in the body's ${px.inBox.area} px box; ${px.inBox.muscle} muscle-coloured`);
+
+  // Speed 2× (the rest of the trial may end first: judged over 0.5 s), then pause.
+  await rp.selectOption("#speed", "2");
+  const s0 = await rp.evaluate(() => ({ t: window.__myolive.review.time, w: performance.now() }));
+  await rp.waitForTimeout(500);
+  const s1 = await rp.evaluate(() => ({ t: window.__myolive.review.time, w: performance.now(), end: window.__myolive.review.end }));
+  const ratio = (s1.t - s0.t) / ((s1.w - s0.w) / 1000);
+  await rp.click("#play"); // pause
+  const q0 = await rp.evaluate(() => window.__myolive.review);
+  await rp.waitForTimeout(300);
+  const q1 = await rp.evaluate(() => window.__myolive.review);
+  check("speed 2× and pause", q1.speed === 2 && (ratio > 1.4 || s1.t >= s1.end - 1e-6) && !q1.playing && q1.time === q0.time,
+    `${ratio.toFixed(2)} s of trial per s at 2×; paused at ${(q1.time - q1.start).toFixed(2)} s, stays ${q1.time === q0.time}`);
+
+  // Scrub to 1.0 s with the slider: the position and the drawn frame follow.
+  await rp.evaluate(() => { const el = document.querySelector("#scrub"); el.value = "1.00"; el.dispatchEvent(new Event("input", { bubbles: true })); });
+  const sc = await waitFor("the scrubbed frame", async () => {
+    const s = await rp.evaluate(() => ({ r: window.__myolive.review, f: window.__myolive.frame, text: document.querySelector("#time").textContent }));
+    return !s.r.loading && Math.abs(s.f.time - (s.r.start + 1)) < 0.02 ? s : null;
+  }, 5000).catch(() => null);
+  check("scrub moves to the chosen time", !!sc && Math.abs(sc.r.time - sc.r.start - 1) < 1e-6,
+    sc ? `at ${(sc.r.time - sc.r.start).toFixed(2)} s, frame ${sc.f.number} at ${sc.f.time.toFixed(2)} s, shows "${sc.text}"` : "frame did not follow");
+  await rp.screenshot({ path: join(outDir, "review-page.png") });
+  results.screenshots.push("review-page.png");
+  const fetched = (await rp.evaluate(() => window.__myolive.review)).fetch;
+  results.figures.reviewFetch = fetched;
+  log(`frames fetched: ${fetched.requests} requests, ${fetched.frames} frames, ${(fetched.bytes / 1024).toFixed(0)} KiB, ` +
+    `${(fetched.ms / Math.max(1, fetched.requests)).toFixed(0)} ms per request (fetch + decode), last ${fetched.lastFrames} frames ${(fetched.lastBytes / 1024).toFixed(0)} KiB in ${fetched.lastMs.toFixed(0)} ms`);
+
+  // Exports: downloads with the formats' headers.
+  const download = async (what, format, perKg) => {
+    if (perKg !== undefined) await rp.setChecked("#export-per-kg", perKg);
+    const [dl] = await Promise.all([rp.waitForEvent("download", { timeout: 10000 }), rp.click(`a.export[data-what="${what}"][data-format="${format}"]`)]);
+    const path = join(outDir, `review-export-${dl.suggestedFilename()}`);
+    await dl.saveAs(path);
+    return { name: dl.suggestedFilename(), text: readFileSync(path, "utf8") };
+  };
+  const sto = await download("torques", "sto", true);
+  const trc = await download("markers", "trc");
+  const stoLines = sto.text.split("\n");
+  check("export: joint moments per kg as STO", /\.sto$/.test(sto.name) && stoLines.some((l) => l.trim() === "endheader") && sto.text.length > 1000,
+    `${sto.name}: ${sto.text.length} bytes, first line "${stoLines[0]}", endheader at line ${stoLines.findIndex((l) => l.trim() === "endheader") + 1}`);
+  check("export: markers as TRC", /\.trc$/.test(trc.name) && trc.text.startsWith("PathFileType"),
+    `${trc.name}: ${trc.text.length} bytes, starts "${trc.text.split("\n")[0].slice(0, 40)}"`);
+  await ctx.close();
+}
+
+async function main() {
+  mkdirSync(outDir, { recursive: true });
+  if (!existsSync(browserPath)) fail(`no Chromium at ${browserPath} (Debian package chromium; deploy/setup.sh --tests)`);
+  let base = process.env.MYOLIVE_E2E_URL;
+  if (!base) {
+    await findBinary();
+    if (!existsSync(join(web, "dist", "index.html"))) fail("no web/dist/index.html: run bash deploy/web.sh first");
+    base = `http://127.0.0.1:${await startServer()}`;
+  }
+  log(`server on ${base}`);
+
+  browser = await chromium.launch({ executablePath: browserPath, headless: true, args: CHROMIUM_ARGS });
+  const context = await browser.newContext({ viewport: { width: 1280, height: 800 }, deviceScaleFactor: 1 });
+  if (ONLY !== "review") await liveChecks(context, base);
+
   // Login and roles against a server with users (serve --demo --db): the page asks for a login;
   // a reviewer gets the live view without operator controls, an operator with them.
   const tmp = mkdtempSync(join(tmpdir(), "myolive-e2e-"));
@@ -368,7 +493,8 @@ async function main() {
     for (const [name, role, controls] of [["rev", "reviewer", false], ["op", "operator", true]]) {
       const { ctx, lp } = await loginAs(name, `${name}-password-1`);
       await waitFor(`the ${role}'s live view`, async () => {
-        const s = await lp.evaluate(() => window.__myolive && window.__myolive.connection);
+        // (the page reloads after the login: an evaluate during the navigation is retried)
+        const s = await lp.evaluate(() => window.__myolive && window.__myolive.connection).catch(() => null);
         return s && s.state === "open" && s.frames > 10;
       }, 20000);
       const who = await lp.locator("#user").textContent();
@@ -388,7 +514,7 @@ async function main() {
           (await lp.evaluate(() => window.__myolive.events)).slice(n0).find((e) => e.kind === "recording_started" || e.kind === "command_failed") ?? null, 5000);
         // GET /api/v1/status (polled each second) says recording; the header shows REC.
         const badge = await waitFor("the REC badge", () => lp.locator("#recording").isVisible(), 4000).catch(() => false);
-        await lp.waitForTimeout(500);
+        await lp.waitForTimeout(3000); // a ~3 s trial for the review below
         await lp.click("#stop-recording");
         const stopped = await waitFor("recording_stopped", async () =>
           (await lp.evaluate(() => window.__myolive.events)).slice(n0).find((e) => e.kind === "recording_stopped" || (e.kind === "command_failed" && e !== started)) ?? null, 5000);
@@ -402,10 +528,12 @@ async function main() {
       }
       await ctx.close();
     }
+    await reviewChecks(authBase);
   } finally {
     rmSync(tmp, { recursive: true, force: true });
   }
 
+  if (ONLY === "review") return;
   // Last, as the pipeline may need a while to track again afterwards.
   const opage = await openPage(context, `${base}/`);
   // Operator control: Reinitialize goes over the WebSocket; the server confirms with an event
