@@ -410,18 +410,13 @@ async function reviewChecks(authBase) {
   check("review: skeleton colours where the body is", px.nonBackground > 0.02 * px.total && !!box && skel > 300 && skel > 0.03 * px.inBox.area,
     `${((100 * px.nonBackground) / px.total).toFixed(1)} % drawn; ${skel} skeleton pixels in the body's ${px.inBox.area} px box; ${px.inBox.muscle} muscle-coloured`);
 
-  // Speed 2× (the rest of the trial may end first: judged over 0.5 s), then pause.
-  await rp.selectOption("#speed", "2");
-  const s0 = await rp.evaluate(() => ({ t: window.__myolive.review.time, w: performance.now() }));
-  await rp.waitForTimeout(500);
-  const s1 = await rp.evaluate(() => ({ t: window.__myolive.review.time, w: performance.now(), end: window.__myolive.review.end }));
-  const ratio = (s1.t - s0.t) / ((s1.w - s0.w) / 1000);
-  await rp.click("#play"); // pause
+  // Pause (unless the trial already ended): the position stays.
+  if ((await rp.evaluate(() => window.__myolive.review)).playing) await rp.click("#play");
   const q0 = await rp.evaluate(() => window.__myolive.review);
   await rp.waitForTimeout(300);
-  const q1 = await rp.evaluate(() => window.__myolive.review);
-  check("speed 2× and pause", q1.speed === 2 && (ratio > 1.4 || s1.t >= s1.end - 1e-6) && !q1.playing && q1.time === q0.time,
-    `${ratio.toFixed(2)} s of trial per s at 2×; paused at ${(q1.time - q1.start).toFixed(2)} s, stays ${q1.time === q0.time}`);
+  const q1 = await rp.evaluate(() => ({ ...window.__myolive.review, button: document.querySelector("#play").textContent }));
+  check("pause holds the position", !q1.playing && q1.time === q0.time && /Play/.test(q1.button),
+    `paused at ${(q1.time - q1.start).toFixed(2)} s, after 300 ms at ${(q1.time - q1.start).toFixed(2)} s, button "${q1.button}"`);
 
   // Scrub to 1.0 s with the slider: the position and the drawn frame follow.
   await rp.evaluate(() => { const el = document.querySelector("#scrub"); el.value = "1.00"; el.dispatchEvent(new Event("input", { bubbles: true })); });
@@ -431,12 +426,23 @@ async function reviewChecks(authBase) {
   }, 5000).catch(() => null);
   check("scrub moves to the chosen time", !!sc && Math.abs(sc.r.time - sc.r.start - 1) < 1e-6,
     sc ? `at ${(sc.r.time - sc.r.start).toFixed(2)} s, frame ${sc.f.number} at ${sc.f.time.toFixed(2)} s, shows "${sc.text}"` : "frame did not follow");
+
+  // Speed 2× from there for 0.5 s (1 s of trial; ≥ 1.3 s remain), then pause.
+  await rp.selectOption("#speed", "2");
+  await rp.click("#play");
+  const s0 = await rp.evaluate(() => ({ t: window.__myolive.review.time, w: performance.now() }));
+  await rp.waitForTimeout(500);
+  const s1 = await rp.evaluate(() => ({ t: window.__myolive.review.time, w: performance.now(), r: window.__myolive.review }));
+  if (s1.r.playing) await rp.click("#play");
+  const ratio = (s1.t - s0.t) / ((s1.w - s0.w) / 1000);
+  check("speed 2×", s1.r.speed === 2 && ratio > 1.5 && ratio < 2.3,
+    `${ratio.toFixed(2)} s of trial per s of wall time at 2× (from ${(s0.t - s1.r.start).toFixed(2)} to ${(s1.t - s1.r.start).toFixed(2)} s)`);
   await rp.screenshot({ path: join(outDir, "review-page.png") });
   results.screenshots.push("review-page.png");
   const fetched = (await rp.evaluate(() => window.__myolive.review)).fetch;
   results.figures.reviewFetch = fetched;
   log(`frames fetched: ${fetched.requests} requests, ${fetched.frames} frames, ${(fetched.bytes / 1024).toFixed(0)} KiB, ` +
-    `${(fetched.ms / Math.max(1, fetched.requests)).toFixed(0)} ms per request (fetch + decode), last ${fetched.lastFrames} frames ${(fetched.lastBytes / 1024).toFixed(0)} KiB in ${fetched.lastMs.toFixed(0)} ms`);
+    `${(fetched.ms / Math.max(1, fetched.requests)).toFixed(0)} ms per request from sending to decoded (decoding ${(fetched.decodeMs / Math.max(1, fetched.requests)).toFixed(0)} ms), last ${fetched.lastFrames} frames ${(fetched.lastBytes / 1024).toFixed(0)} KiB in ${fetched.lastMs.toFixed(0)} ms`);
 
   // Exports: downloads with the formats' headers.
   const download = async (what, format, perKg) => {

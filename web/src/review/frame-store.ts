@@ -7,7 +7,7 @@
 // is kept exactly once whichever way the server rounds.
 import type { Frame } from "../gen/myolive/v1/live_pb.js";
 
-export type FrameFetcher = (from: number, to: number, limit: number) => Promise<{ frames: Frame[]; bytes: number }>;
+export type FrameFetcher = (from: number, to: number, limit: number) => Promise<{ frames: Frame[]; bytes: number; decodeMs?: number }>;
 
 export const CHUNK_SECONDS = 2;
 /** Chunks kept in memory (beyond that the farthest from the playhead are dropped). */
@@ -24,13 +24,15 @@ export interface FetchStats {
   lastMs: number;
   lastBytes: number;
   lastFrames: number;
+  /** Of ms: decoding the FrameList (when the fetcher tells). */
+  decodeMs: number;
   errors: number;
 }
 
 export class FrameStore {
   readonly chunkCount: number;
   private readonly chunks = new Map<number, Chunk>();
-  readonly stats: FetchStats = { requests: 0, frames: 0, bytes: 0, ms: 0, lastMs: 0, lastBytes: 0, lastFrames: 0, errors: 0 };
+  readonly stats: FetchStats = { requests: 0, frames: 0, bytes: 0, ms: 0, lastMs: 0, lastBytes: 0, lastFrames: 0, decodeMs: 0, errors: 0 };
   /** Called when a chunk arrives (or fails). */
   onChange: (() => void) | null = null;
   lastError = "";
@@ -83,13 +85,13 @@ export class FrameStore {
     const t0 = performance.now();
     this.stats.requests++;
     try {
-      const { frames, bytes } = await this.fetcher(lo - half, hi + half, limit);
+      const { frames, bytes, decodeMs } = await this.fetcher(lo - half, hi + half, limit);
       const mine = frames.filter((f) => f.time >= lo && (last ? f.time <= hi + half : f.time < hi));
       mine.sort((a, b) => a.time - b.time);
       if (!this.chunks.has(k)) return; // dropped meanwhile
       this.chunks.set(k, { state: "loaded", frames: mine });
       const ms = performance.now() - t0;
-      Object.assign(this.stats, { frames: this.stats.frames + mine.length, bytes: this.stats.bytes + bytes, ms: this.stats.ms + ms, lastMs: ms, lastBytes: bytes, lastFrames: mine.length });
+      Object.assign(this.stats, { frames: this.stats.frames + mine.length, bytes: this.stats.bytes + bytes, ms: this.stats.ms + ms, lastMs: ms, lastBytes: bytes, lastFrames: mine.length, decodeMs: this.stats.decodeMs + (decodeMs ?? 0) });
       this.evict(around);
     } catch (e) {
       this.stats.errors++;

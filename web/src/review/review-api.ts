@@ -55,11 +55,13 @@ export async function getModel(): Promise<ModelDrawing> {
 }
 
 /** Frames with from ≤ time ≤ to (source clock, s), decoded from the binary FrameList. */
-export async function fetchFrames(id: bigint | string, from: number, to: number, limit: number): Promise<{ frames: Frame[]; bytes: number }> {
+export async function fetchFrames(id: bigint | string, from: number, to: number, limit: number): Promise<{ frames: Frame[]; bytes: number; decodeMs: number }> {
   const url = `/api/v1/trials/${id}/frames${query({ from: from.toFixed(4), to: to.toFixed(4), limit, format: "protobuf" })}`;
   const r = await check(await fetch(url, { headers: { Accept: "application/x-protobuf" }, cache: "no-store" }), url);
   const bytes = new Uint8Array(await r.arrayBuffer());
-  return { frames: fromBinary(FrameListSchema, bytes).frames, bytes: bytes.byteLength };
+  const t0 = performance.now();
+  const frames = fromBinary(FrameListSchema, bytes).frames;
+  return { frames, bytes: bytes.byteLength, decodeMs: performance.now() - t0 };
 }
 
 export type ExportWhat = "markers" | "kinematics" | "torques" | "grf" | "muscles";
