@@ -91,6 +91,7 @@ biomech::Shape ToShape(const std::string& where, const v1::Shape& s) {
       out.to = Vec3(where + ".to", s.to());
       CheckFinite(where + ".radius", s.radius(), kMaxLength);
       if (s.radius() <= 0) Fail(where + ".radius", "must be positive");
+      out.radius = s.radius();
       break;
     case v1::Shape::ELLIPSOID:
       out.kind = biomech::Shape::Kind::kEllipsoid;

@@ -71,7 +71,27 @@ v1::ModelDrawing MakeDrawing(const biomech::Model& m) {
     for (int i = 0; i < 3; ++i) fp->add_origin(p.origin[i]);
   }
   for (int f : m.feet) d.add_feet(m.bodies[f].name);
-  for (const auto& mu : m.muscles) d.add_muscle_names(mu.name);
+  for (const auto& mu : m.muscles) {
+    d.add_muscle_names(mu.name);
+    v1::MuscleDrawing* md = d.add_muscles();
+    md->set_name(mu.name);
+    md->set_max_isometric_force(static_cast<float>(mu.max_force));
+    for (int k = mu.first_point; k < mu.first_point + mu.num_points; ++k) {
+      const biomech::MusclePoint& p = m.muscle_points[k];
+      Eigen::Vector3d q = p.p_B;
+      if (p.moving)
+        for (int c = 0; c < 3; ++c) q[c] = p.scale[c] * p.spline[c].Value(0.0);
+      md->add_point_bodies(p.body);
+      for (int c = 0; c < 3; ++c) md->add_points(static_cast<float>(q[c]));
+    }
+  }
+  for (int j = 0; j < m.num_dofs; ++j) {
+    const biomech::Body& b = m.bodies[m.dof_body[j]];
+    const bool translation = b.joint == biomech::JointType::kFree && j - b.first_dof < 3;
+    d.add_coordinate_units(translation ? "m" : "rad");
+    // Efforts: the root's residual force, then moments.
+    d.add_effort_units(translation ? "N" : "N*m");
+  }
   for (int b : biomech::ReactionBodies(m)) d.add_reaction_joints(m.bodies[b].joint_name);
   double mass = 0;
   for (const auto& b : m.bodies) mass += b.mass;

@@ -110,6 +110,15 @@ TEST(Server, StreamsFramesAtTheCameraRateAndASlowClientDoesNotHurt) {
   ASSERT_TRUE(hello.has_hello());
   EXPECT_EQ(hello.hello().model().bodies_size(), 18);
   EXPECT_EQ(hello.hello().model().marker_names_size(), 36);
+  const v1::ModelDrawing& md = hello.hello().model();
+  ASSERT_EQ(md.muscles_size(), 86);
+  EXPECT_EQ(md.muscles(0).points_size(), 3 * md.muscles(0).point_bodies_size());
+  ASSERT_EQ(md.coordinate_units_size(), 52);
+  EXPECT_EQ(md.coordinate_units(0), "m");
+  EXPECT_EQ(md.coordinate_units(3), "rad");
+  EXPECT_EQ(md.effort_units(0), "N");
+  EXPECT_EQ(md.effort_units(51), "N*m");
+  EXPECT_GT(md.bodies(md.bodies_size() - 1).shape().radius() + md.bodies(1).shape().radii_size(), 0);
   // 30 s of frames (the acceptance), content checked, muscles included.
   uint64_t first = 0, last = 0;
   int frames = 0, tracked = 0;

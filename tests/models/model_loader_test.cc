@@ -34,6 +34,17 @@ TEST(ModelLoader, DefaultModelIsValid) {
     EXPECT_NO_THROW(BuildModel(DefaultModelSpec(), p.name())) << p.name();
 }
 
+TEST(ModelLoader, ShapesKeepTheirDimensions) {
+  const biomech::Model m = BuildModel(DefaultModelSpec());
+  const biomech::Shape& thigh = m.bodies[m.FindBody("thigh_r").value].shape;
+  EXPECT_EQ(thigh.kind, biomech::Shape::Kind::kCapsule);
+  EXPECT_DOUBLE_EQ(thigh.radius, 0.07);
+  EXPECT_DOUBLE_EQ(thigh.to.z(), -0.3875);
+  const biomech::Shape& pelvis = m.bodies[m.FindBody("pelvis").value].shape;
+  EXPECT_EQ(pelvis.kind, biomech::Shape::Kind::kEllipsoid);
+  EXPECT_DOUBLE_EQ(pelvis.radii.y(), 0.15);
+}
+
 TEST(ModelLoader, UnknownParent) {
   ExpectError([](auto* s) { Find(s, "head")->set_parent("nek"); },
               "bodies[3] \"head\".parent: unknown parent \"nek\"");
