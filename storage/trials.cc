@@ -1,5 +1,7 @@
 #include "storage/trials.h"
 
+#include <stdexcept>
+
 namespace myolive::storage {
 
 namespace {
@@ -46,6 +48,58 @@ v1::SubjectList ListSubjects(Database& db, const std::string& code) {
     r->set_notes(s.Text(4)), r->set_created(s.Text(5));
   }
   return out;
+}
+
+v1::SubjectRecord AddSubject(Database& db, const v1::SubjectRecord& r) {
+  if (r.code().empty() || r.code().size() > 64) throw std::invalid_argument("a subject code has 1 to 64 characters");
+  Statement s = db.Prepare("INSERT INTO subjects (code, mass, height, notes) VALUES (?, ?, ?, ?)");
+  s.Bind(1, r.code()).Bind(2, r.mass()).Bind(3, r.height()).Bind(4, r.notes());
+  try {
+    s.Step();
+  } catch (const DatabaseError&) {
+    throw DatabaseError("subject " + r.code() + " exists already");
+  }
+  return *FindSubject(db, r.code());
+}
+
+std::optional<v1::SubjectRecord> FindSubject(Database& db, const std::string& code) {
+  Statement s = db.Prepare(
+      "SELECT id, code, coalesce(mass, 0), coalesce(height, 0), notes, created FROM subjects WHERE code = ?");
+  s.Bind(1, code);
+  if (!s.Step()) return std::nullopt;
+  v1::SubjectRecord r;
+  r.set_id(s.Int(0)), r.set_code(s.Text(1)), r.set_mass(s.Double(2)), r.set_height(s.Double(3));
+  r.set_notes(s.Text(4)), r.set_created(s.Text(5));
+  return r;
+}
+
+void StoreCalibration(Database& db, const std::string& code, const v1::Subject& c) {
+  const auto subject = FindSubject(db, code);
+  if (!subject) throw DatabaseError("no subject " + code);
+  const std::string blob = c.SerializeAsString();
+  Statement s = db.Prepare(
+      "INSERT INTO calibrations (subject_id, subject, model, model_version, protocol) VALUES (?, ?, ?, '', ?)");
+  s.Bind(1, subject->id()).BindBlob(2, blob.data(), blob.size()).Bind(3, c.model()).Bind(4, c.protocol());
+  s.Step();
+}
+
+std::optional<v1::Subject> LatestCalibration(Database& db, const std::string& code) {
+  Statement s = db.Prepare(
+      "SELECT calibrations.subject FROM calibrations JOIN subjects ON subjects.id = calibrations.subject_id "
+      "WHERE subjects.code = ? ORDER BY calibrations.id DESC LIMIT 1");
+  s.Bind(1, code);
+  if (!s.Step()) return std::nullopt;
+  v1::Subject c;
+  if (!c.ParseFromString(s.Blob(0))) throw DatabaseError("subject " + code + ": a corrupt calibration");
+  return c;
+}
+
+int CountCalibrations(Database& db, const std::string& code) {
+  Statement s = db.Prepare(
+      "SELECT count(*) FROM calibrations JOIN subjects ON subjects.id = calibrations.subject_id WHERE subjects.code = ?");
+  s.Bind(1, code);
+  s.Step();
+  return static_cast<int>(s.Int(0));
 }
 
 v1::SessionList ListSessions(Database& db, const std::string& subject_code) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "myolive/v1/live.pb.h"
+#include "myolive/v1/subject.pb.h"
 #include "storage/database.h"
 
 namespace myolive::storage {
@@ -19,6 +20,13 @@ struct TrialFilter {
 };
 
 v1::SubjectList ListSubjects(Database& db, const std::string& code_substring = "");
+// Throws DatabaseError on a duplicate code, std::invalid_argument on an empty one.
+v1::SubjectRecord AddSubject(Database& db, const v1::SubjectRecord& subject);
+std::optional<v1::SubjectRecord> FindSubject(Database& db, const std::string& code);
+// Calibrations: append-only per subject; the latest is the one used.
+void StoreCalibration(Database& db, const std::string& code, const v1::Subject& calibration);
+std::optional<v1::Subject> LatestCalibration(Database& db, const std::string& code);
+int CountCalibrations(Database& db, const std::string& code);
 v1::SessionList ListSessions(Database& db, const std::string& subject_code = "");
 v1::TrialList ListTrials(Database& db, const TrialFilter& filter);
 std::optional<v1::TrialRecord> GetTrial(Database& db, int64_t id);  // with its events

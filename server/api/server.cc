@@ -3,6 +3,7 @@
 #include <google/protobuf/util/json_util.h>
 
 #include "myolive/v1/server.pb.h"
+#include "server/pipeline/calibration.h"
 #include "storage/export.h"
 #include "storage/trials.h"
 
@@ -61,7 +62,14 @@ struct Server::State {
   // answer (or the problem's detail).
   std::pair<int, std::string> Command(const v1::Command& c, const storage::User& user);
   void Event(const std::string& kind, const std::string& message);
+  // Calibrations the tracker made for the chosen subject go to the database (io thread, 4 Hz).
+  void StoreNewCalibrations();
+  std::unique_ptr<net::steady_timer> calibration_timer;
+  uint64_t stored_generation = 0;
+  std::atomic<uint32_t> calibrations_stored{0};
+  std::string chosen_subject;  // under mu: for the trials recorded
 };
+void CalibrationTimer(std::shared_ptr<Server::State> state);
 
 namespace {
 
@@ -421,6 +429,7 @@ v1::Status StatusOf(Server::State& st) {
       s.set_send_latency_p99_us(l[std::min(l.size() - 1, static_cast<size_t>(0.99 * l.size()))]);
     }
   }
+  s.set_calibrations_stored(st.calibrations_stored);
   if (storage::Recorder* r = st.options.recorder) {
     const storage::RecorderStats rs = r->stats();
     s.set_recording(rs.trial_id != 0);
@@ -542,6 +551,24 @@ class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
           path.rfind("/api/v1/trials", 0) == 0)
         return Review(req, path, target, *user);
       return Problem(req, http::status::not_found, "no resource " + path);
+    }
+    if (req.method() == http::verb::post && path == "/api/v1/subjects") {
+      if (!MayCommand(*user)) return Problem(req, http::status::forbidden, "creating subjects needs the operator role");
+      if (!db) return Problem(req, http::status::conflict, "this server stores no subjects: start it with --db");
+      v1::SubjectRecord r;
+      if (!google::protobuf::util::JsonStringToMessage(req.body(), &r).ok())
+        return Problem(req, http::status::bad_request, "expected {\"code\": …, \"mass\": kg, \"height\": m, \"notes\": …}");
+      if (!(r.mass() >= 0 && r.mass() < 500) || !(r.height() >= 0 && r.height() < 3))
+        return Problem(req, http::status::bad_request, "implausible mass or height");
+      try {
+        const v1::SubjectRecord created = storage::AddSubject(*db, r);
+        storage::Audit(*db, user->name, "subject_added", created.code());
+        return Ok(req, "application/json", Json(created));
+      } catch (const storage::DatabaseError& e) {
+        return Problem(req, http::status::conflict, e.what());
+      } catch (const std::invalid_argument& e) {
+        return Problem(req, http::status::bad_request, e.what());
+      }
     }
     if (req.method() == http::verb::post && path == "/api/v1/live/commands") {
       if (!MayCommand(*user))
@@ -711,6 +738,10 @@ std::pair<int, std::string> Server::State::Command(const v1::Command& c, const s
         storage::TrialSpec spec;
         spec.name = c.start_recording().trial_name().empty() ? "trial" : c.start_recording().trial_name();
         spec.operator_name = user.name;
+        {
+          std::lock_guard<std::mutex> lock(mu);
+          spec.subject_code = chosen_subject;
+        }
         spec.camera_rate = runtime->camera_rate();
         spec.settings = Json(runtime->settings());
         const int64_t id = rec->Start(spec);
@@ -728,7 +759,64 @@ std::pair<int, std::string> Server::State::Command(const v1::Command& c, const s
       return {409, e.what()};
     }
   }
-  return {501, "choosing a subject comes with the storage issue's subjects"};
+  if (c.has_choose_subject() || c.has_recalibrate()) {
+    if (!audit) return {409, "this server stores no subjects: start it with a database (--db)"};
+    if (c.has_recalibrate()) {
+      runtime->Recalibrate();
+      storage::Audit(*audit, user.name, "recalibrate", runtime->status().subject());
+      Event("recalibrating", "by " + user.name);
+      return {200, "{}"};
+    }
+    const std::string& code = c.choose_subject().code();
+    const auto subject = storage::FindSubject(*audit, code);
+    if (!subject) return {404, "no subject " + code + " (create it: POST /api/v1/subjects)"};
+    std::optional<biomech::Model> calibrated;
+    if (const auto cal = storage::LatestCalibration(*audit, code)) {
+      calibrated = runtime->reference();
+      try {
+        v1::Subject s = *cal;
+        if (subject->mass() > 0) s.set_mass(subject->mass());
+        pipeline::ApplySubject(s, &*calibrated);
+      } catch (const std::runtime_error& e) {  // e.g. another protocol: scale anew
+        calibrated.reset();
+        Event("calibration_unusable", e.what());
+      }
+    }
+    const bool stored = calibrated.has_value();
+    runtime->ChooseSubject(code, subject->mass(), std::move(calibrated));
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      chosen_subject = code;
+    }
+    storage::Audit(*audit, user.name, "choose_subject", code);
+    Event("subject_chosen", code + (stored ? ": stored calibration" : ": to be scaled"));
+    return {200, std::string("{\"calibration\":\"") + (stored ? "stored" : "to be scaled") + "\"}"};
+  }
+  return {400, "an empty command"};
+}
+
+void Server::State::StoreNewCalibrations() {
+  if (!options.db) return;
+  const pipeline::Runtime::Calibration c = runtime->last_calibration();
+  if (c.generation <= stored_generation || c.subject.empty()) return;
+  stored_generation = c.generation;
+  try {
+    storage::StoreCalibration(*options.db, c.subject, c.calibration);
+    storage::Audit(*options.db, "server", "calibration_stored", c.subject);
+    ++calibrations_stored;
+    Event("calibration_stored", c.subject);
+  } catch (const storage::DatabaseError& e) {
+    Event("calibration_not_stored", e.what());
+  }
+}
+
+void CalibrationTimer(std::shared_ptr<Server::State> state) {
+  state->calibration_timer->expires_after(std::chrono::milliseconds(250));
+  state->calibration_timer->async_wait([state](beast::error_code ec) {
+    if (ec) return;
+    state->StoreNewCalibrations();
+    CalibrationTimer(state);
+  });
 }
 
 void Server::State::Event(const std::string& kind, const std::string& message) {
@@ -770,6 +858,8 @@ uint16_t Server::Start() {
   state_->acceptor->bind(ep);
   state_->acceptor->listen(net::socket_base::max_listen_connections);
   Accept(state_);
+  state_->calibration_timer = std::make_unique<net::steady_timer>(state_->ioc);
+  CalibrationTimer(state_);
   for (int i = 0; i < std::max(1, state_->options.threads); ++i)
     state_->threads.emplace_back([s = state_] {
       pipeline::RaiseToRealtime(10);  // below the pipeline: frames leave as soon as they exist
@@ -783,6 +873,7 @@ void Server::Stop() {
   net::post(state_->ioc, [s = state_] {
     beast::error_code ec;
     s->acceptor->close(ec);
+    s->calibration_timer->cancel();
   });
   state_->ioc.stop();
   for (auto& t : state_->threads) t.join();

@@ -6,11 +6,11 @@
 
 #include "myolive/v1/subject.pb.h"
 #include "server/biomech/model.h"
+#include "server/pipeline/calibration.h"
 
 namespace myolive::app {
 
 v1::Subject LoadSubjectFile(const std::string& path);
-// Throws std::runtime_error when the factor count does not match the model.
-void ApplySubject(const v1::Subject& subject, biomech::Model* model);
+using pipeline::ApplySubject;
 
 }  // namespace myolive::app

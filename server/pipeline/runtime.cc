@@ -1,5 +1,7 @@
 #include "server/pipeline/runtime.h"
 
+#include "server/pipeline/calibration.h"
+
 #include <pthread.h>
 #include <sched.h>
 
@@ -202,11 +204,34 @@ void Runtime::PipelineLoop() {
   v1::ServerMessage msg;
   while (running_) {
     if (!queue_.Pop(&in, std::chrono::milliseconds(100))) continue;
-    if (reinitialize_.exchange(false)) tracker_ = std::make_unique<Tracker>(reference_, options_);
+    std::optional<PendingSubject> change;
+    {
+      std::lock_guard<std::mutex> lock(latest_mu_);
+      change.swap(pending_subject_);
+    }
+    if (change) {  // a new tracker for the subject (off the hot path: a rare, explicit command)
+      if (change->mass > 0) options_.subject_mass = change->mass;
+      calibrated_ = std::move(change->calibrated);
+      {
+        std::lock_guard<std::mutex> lock(latest_mu_);
+        subject_ = change->code;
+        subject_mass_ = options_.subject_mass;
+        from_store_ = calibrated_.has_value();
+      }
+      tracker_ = std::make_unique<Tracker>(reference_, options_, calibrated_ ? &*calibrated_ : nullptr);
+    } else if (reinitialize_.exchange(false)) {
+      tracker_ = std::make_unique<Tracker>(reference_, options_, calibrated_ ? &*calibrated_ : nullptr);
+    }
+    const bool was_scaled = tracker_->scaled();
     const auto t0 = Clock::now();
     const TrackResult& r = tracker_->Step(in.time, in.points, false, in.plates);
     if (r.initialized) {  // a new calibration: kept for the trials recorded with it
       std::lock_guard<std::mutex> lock(latest_mu_);
+      if (!was_scaled && tracker_->scaled()) {
+        calibration_.generation++;
+        calibration_.subject = subject_;
+        calibration_.calibration = SubjectFromModel(tracker_->model(), subject_, options_.subject_mass);
+      }
       settings_.clear_scale_factors();
       for (int i = 0; i < tracker_->model().k.size(); ++i) settings_.add_scale_factors(tracker_->model().k[i]);
       settings_.set_subject_mass(options_.subject_mass);
@@ -255,7 +280,25 @@ v1::Status Runtime::status() const {
   s.set_demo(demo_);
   s.set_source(source_->name());
   s.set_realtime(realtime_);
+  std::lock_guard<std::mutex> lock(latest_mu_);
+  s.set_subject(subject_);
+  s.set_calibration_from_store(from_store_);
   return s;
+}
+
+void Runtime::ChooseSubject(const std::string& code, double mass, std::optional<biomech::Model> calibrated) {
+  std::lock_guard<std::mutex> lock(latest_mu_);
+  pending_subject_ = PendingSubject{code, mass, std::move(calibrated)};
+}
+
+void Runtime::Recalibrate() {
+  std::lock_guard<std::mutex> lock(latest_mu_);
+  pending_subject_ = PendingSubject{subject_, subject_mass_, std::nullopt};
+}
+
+Runtime::Calibration Runtime::last_calibration() const {
+  std::lock_guard<std::mutex> lock(latest_mu_);
+  return calibration_;
 }
 
 v1::TrialSettings Runtime::settings() const {

@@ -11,11 +11,13 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "myolive/v1/live.pb.h"
+#include "myolive/v1/subject.pb.h"
 #include "server/biomech/force_plates.h"
 #include "server/pipeline/tracker.h"
 
@@ -113,6 +115,20 @@ class Runtime {
   // The latest frame as a message (for REST), empty before the first one.
   v1::Frame latest_frame() const;
   void Reinitialize() { reinitialize_ = true; }
+  // The subject in front of the cameras, applied at the next frame (a new tracker): with a
+  // calibrated model only the pose is labeled; without one the next initialization scales.
+  // Thread-safe.
+  void ChooseSubject(const std::string& code, double mass, std::optional<biomech::Model> calibrated);
+  // Scale the chosen subject again at the next initialization (explicit recalibration).
+  void Recalibrate();
+  // The last calibration the tracker made by scaling (not one it was given), counted up: the
+  // server stores each new one for the chosen subject. Thread-safe.
+  struct Calibration {
+    uint64_t generation = 0;  // 0: none yet
+    std::string subject;      // chosen when it was made; empty: none
+    v1::Subject calibration;
+  };
+  Calibration last_calibration() const;
   double camera_rate() const { return source_->rate(); }
   const biomech::Model& reference() const { return reference_; }
   // The current subject calibration (scale factors, mass) for a trial's settings.
@@ -130,6 +146,18 @@ class Runtime {
   std::unique_ptr<biomech::KinematicsWorkspace> kin_;  // the estimate's poses, for the frame
   std::unique_ptr<biomech::MuscleWorkspace> mus_;
   v1::TrialSettings settings_;  // under latest_mu_
+  // Subject changes for the pipeline thread, and the calibrations it made (under latest_mu_).
+  struct PendingSubject {
+    std::string code;
+    double mass = 0;
+    std::optional<biomech::Model> calibrated;
+  };
+  std::optional<PendingSubject> pending_subject_;
+  std::string subject_;      // under latest_mu_, with subject_mass_ and from_store_
+  double subject_mass_ = 0;
+  bool from_store_ = false;
+  std::optional<biomech::Model> calibrated_;  // pipeline thread: the tracker's, when from the store
+  Calibration calibration_;
   DropOldestQueue<SourceFrame> queue_{64};
   Publish publish_;
   Record record_;

@@ -388,6 +388,55 @@ TEST(Server, LoginRolesAndTokensGuardTheApiAndTheWebSocket) {
   EXPECT_EQ(a.Text(0), "rita:login_failed rita:login rita:logout");
 }
 
+TEST(Server, ASubjectIsScaledOnceThenItsStoredCalibrationIsUsedUntilRecalibrated) {
+  const std::string file = testing::TempDb("myolive_subjects.db");
+  storage::Database db(file);
+  const storage::User olga = storage::AddUser(db, "olga", storage::Role::kOperator, "operator-password");
+  const storage::User rita = storage::AddUser(db, "rita", storage::Role::kReviewer, "reviewer-password");
+  const std::string op = "Bearer " + storage::IssueToken(db, olga, storage::TokenKind::kApi, 600);
+  const std::string rev = "Bearer " + storage::IssueToken(db, rita, storage::TokenKind::kApi, 600);
+  DemoServer demo(&db);
+  int status = 0;
+  auto as = [](const std::string& who) { return std::vector<std::pair<http::field, std::string>>{{http::field::authorization, who}}; };
+  auto command = [&](const std::string& json, const std::string& who) {
+    return Get(demo.port, "/api/v1/live/commands", http::verb::post, json, &status, as(who));
+  };
+  auto wait_for = [&](int calibrations) {
+    for (int i = 0; i < 100 && storage::CountCalibrations(db, "S07") < calibrations; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    return storage::CountCalibrations(db, "S07");
+  };
+  Get(demo.port, "/api/v1/subjects", http::verb::post, "{\"code\":\"S07\",\"mass\":68.5,\"height\":1.74}", &status, as(rev));
+  EXPECT_EQ(status, 403);
+  Get(demo.port, "/api/v1/subjects", http::verb::post, "{\"code\":\"S07\",\"mass\":68.5,\"height\":1.74}", &status, as(op));
+  ASSERT_EQ(status, 200);
+  Get(demo.port, "/api/v1/subjects", http::verb::post, "{\"code\":\"S07\"}", &status, as(op));
+  EXPECT_EQ(status, 409);  // exists
+  command("{\"chooseSubject\":{\"code\":\"nobody\"}}", op);
+  EXPECT_EQ(status, 404);
+  // First choice: no calibration yet, so the tracker scales and the result is stored.
+  EXPECT_NE(command("{\"chooseSubject\":{\"code\":\"S07\"}}", op).find("to be scaled"), std::string::npos);
+  ASSERT_EQ(wait_for(1), 1);
+  const auto cal = storage::LatestCalibration(db, "S07");
+  ASSERT_TRUE(cal);
+  EXPECT_EQ(cal->scale_factors_size(), 17);
+  EXPECT_EQ(cal->marker_offsets_size(), 3 * 36);
+  EXPECT_DOUBLE_EQ(cal->mass(), 68.5);
+  // Chosen again: the stored calibration is used (only the pose is labeled), nothing new stored.
+  EXPECT_NE(command("{\"chooseSubject\":{\"code\":\"S07\"}}", op).find("stored"), std::string::npos);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  const std::string st = Get(demo.port, "/api/v1/status", http::verb::get, "", &status, as(rev));
+  EXPECT_NE(st.find("\"subject\":\"S07\""), std::string::npos) << st;
+  EXPECT_NE(st.find("\"calibrationFromStore\":true"), std::string::npos) << st;
+  EXPECT_EQ(storage::CountCalibrations(db, "S07"), 1);
+  // Recalibration is explicit: a reviewer may not, an operator may; a second calibration appears.
+  command("{\"recalibrate\":{}}", rev);
+  EXPECT_EQ(status, 403);
+  command("{\"recalibrate\":{}}", op);
+  ASSERT_EQ(status, 200);
+  EXPECT_EQ(wait_for(2), 2);
+}
+
 TEST(Server, OperatorsRecordReviewersReviewAndExportAndInjectionIsData) {
   const std::string file = testing::TempDb("myolive_review.db");
   storage::Database db(file);
