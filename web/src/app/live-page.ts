@@ -7,9 +7,11 @@ import type { CameraPreset } from "../viewer/viewer.js";
 import { decodeServerMessage, LiveConnection, liveUrl, type ConnectionState } from "./connection.js";
 import { h, setLevel, setText } from "./dom.js";
 import { ServerStatusPoller, type ServerStatusView } from "./server-status.js";
-import { applyRole, logOut, type Session } from "./session.js";
+import { applyRole, logOut, mayOperate, type Session } from "./session.js";
 import { assessLive, STATE_TEXT, type Level } from "./status-logic.js";
 import { StatusTiles } from "./status-tiles.js";
+import { buildSubjectControls } from "./subject-controls.js";
+import { describeSubject, NO_SUBJECT, subjectOnEvent, subjectOnStatus, type SubjectState } from "./subject-logic.js";
 import { buildWorkbench } from "./workbench-ui.js";
 
 export function logoutButton(): HTMLButtonElement {
@@ -36,7 +38,9 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
     session.demo ? null : logoutButton());
 
   const tiles = new StatusTiles();
-  const statusCard = h("section.card", null, h("h2", null, "Status"), tiles.el);
+  // The chosen subject and its calibration: for everyone (reviewers too).
+  const subjectLine = h("div.subject-status#subject-status", { "data-level": "idle" }, "Subject: …");
+  const statusCard = h("section.card", null, h("h2", null, "Status"), subjectLine, tiles.el);
   const serverLine = h("div.server#server-status", null, "server: …");
 
   const reinit = h("button#reinitialize", { type: "button", title: "label and scale again (a new tracker)" }, "Reinitialize");
@@ -44,10 +48,16 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
   const startRec = h("button#start-recording", { type: "button" }, "● Record");
   const stopRec = h("button#stop-recording", { type: "button" }, "■ Stop");
   const controlsNote = h("div.note#controls-note");
+  // Commands go over the WebSocket; the server answers with events (done, failed, forbidden).
+  const command = (what: string, c: Parameters<LiveConnection["send"]>[0]) => {
+    const ok = conn.send(c);
+    setText(controlsNote, ok ? `${what} sent ${new Date().toLocaleTimeString()}` : "not connected: nothing sent");
+  };
+  const subjectControls = buildSubjectControls(command);
   const controls = h("section.card.controls#controls", { "data-role": "operator" },
     h("h2", null, "Operator"),
-    h("div.row", null, reinit,
-      h("select", { disabled: true, title: "choosing a subject comes with the subjects of storage", "aria-label": "subject" }, h("option", null, "subject: default"))),
+    subjectControls.el,
+    h("div.row", null, reinit),
     h("div.row", null, trialName, startRec, stopRec),
     controlsNote);
 
@@ -66,6 +76,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
   let rebootAt = -Infinity;
   let serverView: ServerStatusView | null = null;
   const events: { kind: string; message: string; at: number }[] = [];
+  let subject: SubjectState = NO_SUBJECT;
 
   const conn = new LiveConnection(liveUrl(), {
     hello(hm) {
@@ -84,6 +95,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
     event(e) {
       events.push({ kind: e.kind, message: e.message, at: performance.now() });
       if (events.length > 50) events.shift();
+      subject = subjectOnEvent(subject, e.kind, e.message, performance.now());
       setText(controlsNote, `${e.kind.replace(/_/g, " ")}: ${e.message}`);
     },
     state(s, detail) {
@@ -96,13 +108,15 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
     },
   });
   conn.start();
-  new ServerStatusPoller((v) => (serverView = v)).start(1000);
-
-  // Commands go over the WebSocket; the server answers with events (done, failed, forbidden).
-  const command = (what: string, c: Parameters<LiveConnection["send"]>[0]) => {
-    const ok = conn.send(c);
-    setText(controlsNote, ok ? `${what} sent ${new Date().toLocaleTimeString()}` : "not connected: nothing sent");
-  };
+  new ServerStatusPoller((v) => {
+    serverView = v;
+    const s = v.status;
+    if (!s || v.error) return;
+    subject = subjectOnStatus(subject, { subject: s.subject, calibrationFromStore: s.calibrationFromStore,
+      calibrationsStored: s.calibrationsStored, tracking: s.state === PipelineState.TRACKING }, performance.now());
+    subjectControls.setChosen(s.subject);
+  }).start(1000);
+  if (mayOperate(session.role)) void subjectControls.refresh();
   reinit.addEventListener("click", () => command("reinitialize", { case: "reinitialize", value: {} }));
   startRec.addEventListener("click", () =>
     command("start recording", { case: "startRecording", value: { trialName: trialName.value.trim() || "trial" } }));
@@ -124,6 +138,9 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
       connectedForMs: now - connectedAt,
     });
     tiles.update(a.items);
+    const sub = describeSubject(subject, now);
+    setText(subjectLine, sub.text);
+    setLevel(subjectLine, sub.level);
     const stateText = f ? STATE_TEXT[f.state] ?? "—" : "—";
     setText(stateBadge, stateText);
     setLevel(stateBadge, !f ? "idle" : f.state === PipelineState.TRACKING ? "ok" : f.state === PipelineState.REBOOTING ? "error" : "warn");
@@ -132,6 +149,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
     const list = [...a.problems];
     const musclesError = bench.viewer.model?.muscles.error;
     if (musclesError) list.push({ level: "warn", text: `Muscles not drawn: ${musclesError}` });
+    if (sub.level === "error") list.push({ level: "error", text: sub.text });
     if (conn.stats.decodeErrors > 0) list.push({ level: "warn", text: `${conn.stats.decodeErrors} messages could not be decoded` });
     // Server-level problems from REST.
     if (serverView) {
@@ -185,6 +203,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
     get problems() { return problems.textContent; },
     get events() { return events.slice(); },
     get recording() { return serverView?.status?.recording ?? null; },
+    get subject() { return { ...subject, text: subjectLine.textContent ?? "", subjects: subjectControls.subjects.map((x) => x.code), listError: subjectControls.listError }; },
     channels: () => bench.channels?.channels.map((c) => c.id) ?? [],
     selectPlot: (id: string) => bench.selectPlot(id),
     selectGauge: (id: string) => bench.selectGauge(id),

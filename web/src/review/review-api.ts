@@ -8,12 +8,13 @@ import {
 } from "../gen/myolive/v1/live_pb.js";
 
 export class HttpError extends Error {
-  constructor(readonly status: number, readonly url: string, detail: string) {
+  constructor(readonly status: number, readonly url: string, readonly detail: string) {
     super(`${url}: ${status}${detail ? ` ${detail}` : ""}`);
   }
 }
 
-async function check(r: Response, url: string): Promise<Response> {
+/** The response if it is OK, else an HttpError with the problem+json `detail`. */
+export async function check(r: Response, url: string): Promise<Response> {
   if (r.ok) return r;
   let detail = "";
   try { detail = ((await r.json()) as { detail?: string }).detail ?? ""; } catch { /* not JSON */ }
