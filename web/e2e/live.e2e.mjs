@@ -340,6 +340,73 @@ async function liveChecks(context, base) {
 }
 
 /**
+ * Subjects (the operator's live page on serve --demo --db): the new-subject form refuses a
+ * height in cm, creates E2E1, shows the server's 409 for it again; choosing it says "to be
+ * scaled" until the server stores the tracker's calibration (calibration_stored); choosing it
+ * again uses the stored calibration.
+ */
+async function subjectChecks(lp) {
+  const events = () => lp.evaluate(() => window.__myolive.events);
+  const line = () => lp.locator("#subject-status").textContent();
+  const fillForm = async (code, mass, height) => {
+    await lp.fill("#subject-code", code);
+    await lp.fill("#subject-mass", mass);
+    await lp.fill("#subject-height", height);
+    await lp.fill("#subject-notes", "e2e");
+    await lp.click("#create-subject");
+  };
+  await lp.click("#new-subject summary");
+  await fillForm("E2E1", "70", "175");
+  const invalid = await lp.locator("#subject-height-error").textContent();
+  await fillForm("E2E1", "70", "1.75");
+  const created = await waitFor("the subject created", async () => {
+    const m = await lp.locator("#subject-form-message").textContent();
+    return /Created|Not created/.test(m) ? m : null;
+  }, 5000);
+  const selected = await lp.locator("#subject-select").inputValue();
+  await fillForm("E2E1", "70", "1.75");
+  const duplicate = await waitFor("the server's refusal", async () => {
+    const m = await lp.locator("#subject-form-message").textContent();
+    return /Not created/.test(m) ? m : null;
+  }, 5000).catch(() => "no refusal shown");
+  check("new subject: validated, created, the server's 409 shown", /in m \(1\.75, not 175\)/.test(invalid) && /Created E2E1/.test(created) &&
+    selected === "E2E1" && /exists already.*409/.test(duplicate),
+    `height 175: "${invalid}"; then "${created}", selected "${selected}"; again: "${duplicate}"`);
+
+  const t0 = Date.now();
+  let n0 = (await events()).length;
+  await lp.click("#choose-subject");
+  const chosen = await waitFor("subject_chosen", async () => (await events()).slice(n0).find((e) => e.kind === "subject_chosen" || e.kind === "command_failed"), 5000);
+  // Every status line shown until the calibration is stored (the page's state with it).
+  const seen = [];
+  let stored = null;
+  await waitFor("calibration_stored and 'stored just now'", async () => {
+    const [t, st, ev] = await lp.evaluate(() => [document.querySelector("#subject-status").textContent,
+      window.__myolive.subject.calibration, window.__myolive.events]);
+    if (seen.at(-1)?.t !== t) seen.push({ t, st, at: Date.now() - t0 });
+    stored ??= ev.slice(n0).find((e) => e.kind === "calibration_stored") ?? null;
+    return stored && /stored just now/.test(t);
+  }, 30000, 50).catch(() => null);
+  const storedMs = Date.now() - t0;
+  const scaling = seen.find((x) => /^Subject E2E1 · being scaled/.test(x.t));
+  const storedLine = seen.at(-1)?.t ?? "";
+  check("choose a new subject: to be scaled, then calibration stored", chosen.message === "E2E1: to be scaled" && !!scaling && stored?.message === "E2E1" && /E2E1 · calibration stored just now/.test(storedLine),
+    `${chosen.kind}: ${chosen.message}; ${stored ? `${stored.kind}: ${stored.message} after ${(storedMs / 1000).toFixed(1)} s` : "no calibration_stored"}; ` +
+    `status lines: ${seen.map((x) => `"${x.t}" (${x.st}, ${(x.at / 1000).toFixed(1)} s)`).join(" → ")}`);
+  results.figures.subjectScaledAndStoredSeconds = storedMs / 1000;
+
+  n0 = (await events()).length;
+  await lp.click("#choose-subject");
+  const again = await waitFor("subject_chosen (again)", async () => (await events()).slice(n0).find((e) => e.kind === "subject_chosen" || e.kind === "command_failed"), 5000);
+  const againLine = await waitFor("'stored calibration'", async () => { const t = await line(); return /stored calibration/.test(t) ? t : null; }, 3000).catch(async () => line());
+  const recalEnabled = await lp.locator("#recalibrate").isEnabled();
+  check("choose it again: its stored calibration", again.message === "E2E1: stored calibration" && againLine === "Subject E2E1 · stored calibration" && recalEnabled,
+    `${again.kind}: ${again.message}; status "${againLine}"; Recalibrate enabled: ${recalEnabled}`);
+  await lp.screenshot({ path: join(outDir, "operator-subject.png") });
+  results.screenshots.push("operator-subject.png");
+}
+
+/**
  * Review (serve --demo --db, after the operator recorded the ~3 s trial "e2e"): the reviewer
  * logs in at /review, sees no operator controls, opens the trial, plays it (the time advances
  * at the chosen speed, the view shows the skeleton), pauses, scrubs and downloads exports.
@@ -496,7 +563,9 @@ async function main() {
     await bad.lp.waitForFunction(() => /Wrong/.test(document.querySelector("#login-message")?.textContent ?? ""), null, { timeout: 15000 });
     check("login refuses a wrong password", true, await bad.lp.locator("#login-message").textContent());
     await bad.ctx.close();
-    for (const [name, role, controls] of [["rev", "reviewer", false], ["op", "operator", true]]) {
+    // The operator first (records a trial, creates and chooses a subject), then the reviewer
+    // (sees the subject's state, no controls).
+    for (const [name, role, controls] of [["op", "operator", true], ["rev", "reviewer", false]]) {
       const { ctx, lp } = await loginAs(name, `${name}-password-1`);
       await waitFor(`the ${role}'s live view`, async () => {
         // (the page reloads after the login: an evaluate during the navigation is retried)
@@ -526,6 +595,20 @@ async function main() {
           (await lp.evaluate(() => window.__myolive.events)).slice(n0).find((e) => e.kind === "recording_stopped" || (e.kind === "command_failed" && e !== started)) ?? null, 5000);
         check("operator records a trial", started.kind === "recording_started" && badge && stopped.kind === "recording_stopped",
           `${started.kind}: ${started.message}; REC badge shown: ${badge}; ${stopped.kind}: ${stopped.message}`);
+        await subjectChecks(lp);
+      }
+      if (role === "reviewer") {
+        const seen = await lp.evaluate(() => ({
+          controls: ["#subject-select", "#choose-subject", "#recalibrate", "#new-subject", "#subject-code"]
+            .filter((sel) => document.querySelector(sel)?.getClientRects().length > 0),
+          line: document.querySelector("#subject-status")?.textContent ?? "",
+        }));
+        const line = await waitFor("the subject in the reviewer's status", async () => {
+          const t = await lp.locator("#subject-status").textContent();
+          return /E2E1/.test(t) ? t : null;
+        }, 3000).catch(() => seen.line);
+        check("reviewer: no subject controls, the subject in the status", seen.controls.length === 0 && /E2E1 · stored calibration/.test(line),
+          `visible subject controls: ${seen.controls.length ? seen.controls.join(", ") : "none"}; status "${line}"`);
       }
       if (role === "reviewer") {
         await lp.click("#logout");

@@ -98,10 +98,10 @@ export function buildSubjectControls(send: (what: string, c: CommandInit) => voi
     formMessage.removeAttribute("data-level");
     try {
       const made = await createSubject(v.subject);
-      setText(formMessage, `Created ${made.code}; choose it to use it.`);
-      formMessage.setAttribute("data-level", "ok");
       for (const f of Object.values(fields)) f.input.value = "";
       await refresh(made.code);
+      setText(formMessage, `Created ${made.code}; choose it to use it.`);
+      formMessage.setAttribute("data-level", "ok");
     } catch (e) {
       const why = e instanceof HttpError ? `${e.detail || "refused"} (${e.status})` : e instanceof Error ? e.message : String(e);
       setText(formMessage, `Not created: ${why}`);
