@@ -49,7 +49,7 @@ target_link_libraries(myolive_pipeline PUBLIC myolive_biomech myolive_proto Thre
 
 # api: the HTTP/WebSocket server (Boost.Beast, header-only).
 find_package(Boost 1.74 REQUIRED)
-add_library(myolive_api STATIC api/server.cc)
+add_library(myolive_api STATIC api/server.cc api/reprocess.cc)
 find_package(OpenSSL REQUIRED)
 target_link_libraries(myolive_api PUBLIC myolive_pipeline myolive_store Boost::boost
                       PRIVATE OpenSSL::SSL OpenSSL::Crypto myolive_warnings)

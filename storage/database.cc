@@ -88,6 +88,11 @@ CREATE TRIGGER audit_log_no_update BEFORE UPDATE ON audit_log
 CREATE TRIGGER audit_log_no_delete BEFORE DELETE ON audit_log
   BEGIN SELECT RAISE(ABORT, 'the audit log is append-only'); END;
 )sql",
+      // 2 → 3: reprocessed trials (results of another trial's raw frames) and their progress.
+      R"sql(
+ALTER TABLE trials ADD COLUMN source_trial INTEGER REFERENCES trials(id) ON DELETE CASCADE;
+ALTER TABLE trials ADD COLUMN state TEXT NOT NULL DEFAULT 'done';  -- 'processing', 'done', 'failed: …'
+)sql",
   };
   return m;
 }

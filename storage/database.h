@@ -57,7 +57,7 @@ class Database {
   Database(const Database&) = delete;
   Database& operator=(const Database&) = delete;
 
-  static constexpr int kSchemaVersion = 2;
+  static constexpr int kSchemaVersion = 3;
   int schema_version();
   // Applies the migrations from the file's version up to `target` (tests: every earlier version).
   void Migrate(int target = kSchemaVersion);

@@ -101,7 +101,8 @@ std::string ExportTrial(Database& db, int64_t trial, const ExportNames& names, c
   for (const auto& f : frames) time.push_back(f.time());
   std::ostringstream out;
   if (o.what == ExportWhat::kMarkers) {
-    const std::vector<v1::RawFrame> raw = ReadRawFrames(db, trial, -1e300, 1e300, 100000000);
+    const std::vector<v1::RawFrame> raw =
+        ReadRawFrames(db, t->source_trial() ? t->source_trial() : trial, -1e300, 1e300, 100000000);
     files::MarkerTable m;
     m.rate = t->camera_rate() > 0 ? t->camera_rate() : 100;
     m.names = names.markers;

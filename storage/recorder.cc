@@ -2,6 +2,11 @@
 
 namespace myolive::storage {
 
+void CompactForStorage(v1::Frame* f) {
+  f->clear_body_positions(), f->clear_body_rotations(), f->clear_markers();
+  f->clear_muscle_points(), f->clear_muscle_point_counts(), f->clear_points();
+}
+
 Recorder::Recorder(const std::string& path, size_t memory_budget, int batch_ms)
     : db_(path), budget_(memory_budget), batch_ms_(batch_ms), thread_([this] { Loop(); }) {}
 
@@ -120,8 +125,7 @@ void Recorder::Write(std::vector<Item>* batch) {
       // Compact: what the model recomputes from z is left out.
       if (!m.ParseFromString(*it.result) || !m.has_frame()) continue;
       v1::Frame* f = m.mutable_frame();
-      f->clear_body_positions(), f->clear_body_rotations(), f->clear_markers();
-      f->clear_muscle_points(), f->clear_muscle_point_counts(), f->clear_points();
+      CompactForStorage(f);
       f->SerializeToString(&compact);
       res.Bind(1, it.trial).Bind(2, static_cast<int64_t>(it.number)).Bind(3, it.time)
           .BindBlob(4, compact.data(), compact.size());

@@ -36,6 +36,10 @@ struct RecorderStats {
   uint64_t bytes = 0;          // blob bytes written (all trials)
 };
 
+// A result frame as stored: without what the model recomputes from the coordinates (poses,
+// estimated markers, muscle paths) and without the points (they are in the raw frame).
+void CompactForStorage(v1::Frame* f);
+
 class Recorder {
  public:
   // Opens its own connection to `path`. batch_ms: the commit period.

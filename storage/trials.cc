@@ -26,12 +26,15 @@ void FillTrial(const Statement& s, v1::TrialRecord* t) {
   t->set_frames(static_cast<uint64_t>(s.Int(8)));
   t->set_subject_code(s.Text(9));
   t->set_created(s.Text(10));
+  t->set_source_trial(s.Int(11));
+  t->set_state(s.Text(12));
 }
 
 constexpr const char* kTrialColumns =
     "SELECT trials.id, trials.session_id, trials.name, coalesce(trials.started, 0), "
     "coalesce(trials.ended, 0), coalesce(trials.camera_rate, 0), trials.filter, trials.settings, "
-    "trials.frames, coalesce(subjects.code, ''), trials.created FROM trials "
+    "trials.frames, coalesce(subjects.code, ''), trials.created, coalesce(trials.source_trial, 0), "
+    "trials.state FROM trials "
     "JOIN sessions ON sessions.id = trials.session_id "
     "LEFT JOIN subjects ON subjects.id = sessions.subject_id ";
 }  // namespace

@@ -3,6 +3,7 @@
 #include <google/protobuf/util/json_util.h>
 
 #include "myolive/v1/server.pb.h"
+#include "server/api/reprocess.h"
 #include "server/pipeline/calibration.h"
 #include "storage/export.h"
 #include "storage/trials.h"
@@ -68,6 +69,7 @@ struct Server::State {
   uint64_t stored_generation = 0;
   std::atomic<uint32_t> calibrations_stored{0};
   std::string chosen_subject;  // under mu: for the trials recorded
+  std::unique_ptr<Reprocessor> reprocessor;  // with a database
 };
 void CalibrationTimer(std::shared_ptr<Server::State> state);
 
@@ -570,6 +572,29 @@ class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
         return Problem(req, http::status::bad_request, e.what());
       }
     }
+    if (req.method() == http::verb::post && path.rfind("/api/v1/trials/", 0) == 0 &&
+        path.size() > 25 && path.compare(path.size() - 10, 10, "/reprocess") == 0) {
+      if (!MayCommand(*user)) return Problem(req, http::status::forbidden, "reprocessing needs the operator role");
+      if (!state_->reprocessor) return Problem(req, http::status::conflict, "this server stores nothing: start it with --db");
+      const std::string id_text = path.substr(15, path.size() - 15 - 10);
+      char* end = nullptr;
+      const long long id = std::strtoll(id_text.c_str(), &end, 10);
+      if (id_text.empty() || *end != '\0' || id <= 0) return Problem(req, http::status::not_found, "no resource " + path);
+      v1::ReprocessRequest rq;
+      if (!req.body().empty() && !google::protobuf::util::JsonStringToMessage(req.body(), &rq).ok())
+        return Problem(req, http::status::bad_request, "expected {\"filter\": \"ekf-k\"|\"reference\", \"sigmaW2\": …, \"subjectMass\": …}");
+      ReprocessOptions ro;
+      if (!rq.filter().empty()) ro.filter = rq.filter();
+      ro.sigma_w2 = rq.sigma_w2(), ro.subject_mass = rq.subject_mass();
+      try {
+        const int64_t created = state_->reprocessor->Start(id, ro, user->name);
+        return Ok(req, "application/json", "{\"trialId\":\"" + std::to_string(created) + "\"}");
+      } catch (const std::invalid_argument& e) {
+        return Problem(req, http::status::bad_request, e.what());
+      } catch (const std::runtime_error& e) {
+        return Problem(req, http::status::conflict, e.what());
+      }
+    }
     if (req.method() == http::verb::post && path == "/api/v1/live/commands") {
       if (!MayCommand(*user))
         return Problem(req, http::status::forbidden,
@@ -630,7 +655,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
         biomech::MuscleWorkspace mus(model);
         const double from = q.Double("from", -1e300), to = q.Double("to", 1e300);
         const int limit = static_cast<int>(q.Int("limit", 6000));
-        const std::vector<v1::RawFrame> raw = storage::ReadRawFrames(*db, id, from, to, limit);
+        const int64_t raw_id = trial->source_trial() ? trial->source_trial() : id;
+        const std::vector<v1::RawFrame> raw = storage::ReadRawFrames(*db, raw_id, from, to, limit);
         size_t r = 0;
         for (v1::Frame& f : storage::ReadResultFrames(*db, id, from, to, limit)) {
           // The measured points from the raw frame (the finite ones, as the live frame has them).
@@ -858,6 +884,7 @@ uint16_t Server::Start() {
   state_->acceptor->bind(ep);
   state_->acceptor->listen(net::socket_base::max_listen_connections);
   Accept(state_);
+  if (o.db) state_->reprocessor = std::make_unique<Reprocessor>(o.db->path(), state_->runtime->reference());
   state_->calibration_timer = std::make_unique<net::steady_timer>(state_->ioc);
   CalibrationTimer(state_);
   for (int i = 0; i < std::max(1, state_->options.threads); ++i)

@@ -145,30 +145,31 @@ void Runtime::SourceLoop() {
   }
 }
 
-void Runtime::Fill(const SourceFrame& in, const TrackResult& r, v1::Frame* f) {
-  const biomech::Model& m = tracker_->model();
-  f->set_time(in.time);
+void FillFrame(const Tracker& tracker, const TrackResult& r, double time, const Eigen::Matrix3Xd& points,
+               biomech::KinematicsWorkspace* kin, biomech::MuscleWorkspace* mus_ws, v1::Frame* f) {
+  const biomech::Model& m = tracker.model();
+  f->set_time(time);
   f->set_state(r.state == TrackState::kTracking ? v1::TRACKING
                : r.rebooted                      ? v1::REBOOTING
-               : in.points.cols() > 0            ? v1::LABELING
+               : points.cols() > 0            ? v1::LABELING
                                                  : v1::WAITING_FOR_MARKERS);
-  for (int c = 0; c < in.points.cols(); ++c) {
-    if (!in.points.col(c).allFinite()) continue;
-    for (int i = 0; i < 3; ++i) f->add_points(static_cast<float>(in.points(i, c)));
-    f->add_point_labels(c < kMaxInputColumns ? tracker_->marker_of_point()[c] : -1);
+  for (int c = 0; c < points.cols(); ++c) {
+    if (!points.col(c).allFinite()) continue;
+    for (int i = 0; i < 3; ++i) f->add_points(static_cast<float>(points(i, c)));
+    f->add_point_labels(c < kMaxInputColumns ? tracker.marker_of_point()[c] : -1);
   }
   if (r.tracked) {
-    FillGeometry(m, tracker_->filter().z(), kin_.get(), mus_.get(), f);
-    const auto z = tracker_->filter().z();
+    FillGeometry(m, tracker.filter().z(), kin, mus_ws, f);
+    const auto z = tracker.filter().z();
     for (int j = 0; j < z.size(); ++j) f->add_coordinates(static_cast<float>(z[j]));
-    const Eigen::VectorXd& T = tracker_->efforts();
+    const Eigen::VectorXd& T = tracker.efforts();
     for (int j = 0; j < T.size(); ++j) f->add_efforts(static_cast<float>(T[j]));
     for (size_t s = 0; s < m.feet.size(); ++s) {
-      const biomech::BodyWrench& w = tracker_->foot_wrenches()[m.feet[s]];
+      const biomech::BodyWrench& w = tracker.foot_wrenches()[m.feet[s]];
       v1::FootReaction* fr = f->add_feet();
       fr->set_body(m.feet[s]);
       for (int i = 0; i < 3; ++i) fr->add_force(static_cast<float>(w.f_W[i]));
-      const auto& a = tracker_->plate_assignment();
+      const auto& a = tracker.plate_assignment();
       int plate = -1;
       for (int p = 0; p < a.num_plates; ++p)
         if (a.foot[p] == static_cast<int>(s) && a.reading[p].loaded) plate = p;
@@ -176,7 +177,7 @@ void Runtime::Fill(const SourceFrame& in, const TrackResult& r, v1::Frame* f) {
       if (plate >= 0)
         for (int i = 0; i < 3; ++i) fr->add_cop(static_cast<float>(a.reading[plate].cop_W[i]));
     }
-    const biomech::MuscleAnalysis& mus = tracker_->muscles();
+    const biomech::MuscleAnalysis& mus = tracker.muscles();
     for (int i = 0; i < mus.activations().size(); ++i)
       f->add_muscle_activations(static_cast<float>(mus.activations()[i]));
     for (const biomech::JointReactionLoad& jr : mus.reactions()) {
@@ -193,10 +194,14 @@ void Runtime::Fill(const SourceFrame& in, const TrackResult& r, v1::Frame* f) {
   q->set_markers_lost(r.lost);
   q->set_unassigned_points(r.unassigned_points);
   q->set_innovation(static_cast<float>(r.nis));
-  q->set_reboots(tracker_->reboots());
+  q->set_reboots(tracker.reboots());
   v1::StageTimes* t = f->mutable_timings();
   t->set_label_us(r.times.label_us), t->set_ekf_us(r.times.ekf_us), t->set_id_us(r.times.id_us);
   t->set_muscles_us(r.times.muscles_us), t->set_muscle_iterations(r.muscle_iterations);
+}
+
+void Runtime::Fill(const SourceFrame& in, const TrackResult& r, v1::Frame* f) {
+  FillFrame(*tracker_, r, in.time, in.points, kin_.get(), mus_.get(), f);
 }
 
 void Runtime::PipelineLoop() {

@@ -94,6 +94,11 @@ void FillGeometry(const biomech::Model& m, const Eigen::Ref<const Eigen::VectorX
 // CAP_SYS_NICE / an rtprio limit, e.g. the systemd unit's LimitRTPRIO).
 bool RaiseToRealtime(int priority);
 
+// One frame's results from the tracker after Step(): state, points and labels, geometry,
+// coordinates, efforts, feet, muscles, quality and stage times (live and reprocessing alike).
+void FillFrame(const Tracker& tracker, const TrackResult& r, double time, const Eigen::Matrix3Xd& points,
+               biomech::KinematicsWorkspace* kin, biomech::MuscleWorkspace* mus, v1::Frame* f);
+
 class Runtime {
  public:
   // Serialized ServerMessage bytes and the input frame's arrival; called on the pipeline

@@ -437,6 +437,65 @@ TEST(Server, ASubjectIsScaledOnceThenItsStoredCalibrationIsUsedUntilRecalibrated
   EXPECT_EQ(wait_for(2), 2);
 }
 
+TEST(Server, ReprocessingATrialRerunsItsRawFramesIntoANewTrialWithProgress) {
+  const std::string file = testing::TempDb("myolive_reprocess.db");
+  storage::Database db(file);
+  storage::Recorder recorder(file);
+  const storage::User olga = storage::AddUser(db, "olga", storage::Role::kOperator, "operator-password");
+  const storage::User rita = storage::AddUser(db, "rita", storage::Role::kReviewer, "reviewer-password");
+  const std::string op = "Bearer " + storage::IssueToken(db, olga, storage::TokenKind::kApi, 600);
+  const std::string rev = "Bearer " + storage::IssueToken(db, rita, storage::TokenKind::kApi, 600);
+  DemoServer demo(&db, &recorder);
+  int status = 0;
+  auto as = [](const std::string& who) { return std::vector<std::pair<http::field, std::string>>{{http::field::authorization, who}}; };
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // tracking before the recording
+  Get(demo.port, "/api/v1/live/commands", http::verb::post, "{\"startRecording\":{\"trialName\":\"walk\"}}", &status, as(op));
+  ASSERT_EQ(status, 200);
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  Get(demo.port, "/api/v1/live/commands", http::verb::post, "{\"stopRecording\":{}}", &status, as(op));
+  const v1::TrialRecord source = storage::ListTrials(db, {}).trials(0);
+  const std::string url = "/api/v1/trials/" + std::to_string(source.id()) + "/reprocess";
+  Get(demo.port, url, http::verb::post, "{}", &status, as(rev));
+  EXPECT_EQ(status, 403);
+  Get(demo.port, url, http::verb::post, "{\"filter\":\"ekf-d\"}", &status, as(op));
+  EXPECT_EQ(status, 400);
+  const std::string answer = Get(demo.port, url, http::verb::post, "{\"filter\":\"ekf-k\"}", &status, as(op));
+  ASSERT_EQ(status, 200) << answer;
+  const int64_t target = std::stoll(answer.substr(answer.find(':') + 2));
+  std::optional<v1::TrialRecord> t;
+  for (int i = 0; i < 200; ++i) {
+    t = storage::GetTrial(db, target);
+    if (t && t->state() != "processing") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(t);
+  EXPECT_EQ(t->state(), "done");
+  EXPECT_EQ(t->source_trial(), source.id());
+  EXPECT_EQ(t->frames(), source.frames());
+  EXPECT_NE(t->name().find("reprocessed"), std::string::npos);
+  // The same causal pipeline on the same raw frames: after its own start-up (labeling and
+  // scaling at the first frames) it tracks like the live run.
+  const auto live = storage::ReadResultFrames(db, source.id(), -1e300, 1e300);
+  const auto again = storage::ReadResultFrames(db, target, -1e300, 1e300);
+  ASSERT_EQ(live.size(), again.size());
+  int tracked = 0;
+  double worst = 0;
+  for (size_t i = 0; i < again.size(); ++i) {
+    tracked += again[i].state() == v1::TRACKING;
+    if (i + 50 >= again.size() && again[i].coordinates_size() == 52 && live[i].coordinates_size() == 52)
+      for (int j = 0; j < 3; ++j) worst = std::max(worst, std::abs(double(again[i].coordinates(j)) - live[i].coordinates(j)));
+  }
+  EXPECT_GT(tracked, 0.8 * again.size());
+  EXPECT_LT(worst, 0.02) << "pelvis position, last 50 frames, reprocessed vs live (m)";
+  // Its frames read like any trial's (raw points from the source trial).
+  const std::string frames = Get(demo.port, "/api/v1/trials/" + std::to_string(target) + "/frames?format=protobuf&limit=5",
+                                 http::verb::get, "", &status, as(rev));
+  v1::FrameList fl;
+  ASSERT_TRUE(fl.ParseFromString(frames));
+  ASSERT_EQ(fl.frames_size(), 5);
+  EXPECT_GT(fl.frames(4).points_size(), 0);
+}
+
 TEST(Server, OperatorsRecordReviewersReviewAndExportAndInjectionIsData) {
   const std::string file = testing::TempDb("myolive_review.db");
   storage::Database db(file);

@@ -1,0 +1,129 @@
+#include "server/api/reprocess.h"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "server/pipeline/runtime.h"
+#include "storage/recorder.h"
+#include "storage/trials.h"
+#include "storage/users.h"
+
+namespace myolive::api {
+
+Reprocessor::Reprocessor(std::string db_path, const biomech::Model& reference)
+    : path_(std::move(db_path)), reference_(reference) {}
+
+Reprocessor::~Reprocessor() {
+  if (thread_.joinable()) thread_.join();
+}
+
+int64_t Reprocessor::Start(int64_t source, const ReprocessOptions& o, const std::string& user) {
+  if (o.filter != "ekf-k" && o.filter != "reference")
+    throw std::invalid_argument("filter takes ekf-k or reference (ekf-d comes with the EKF-D issue)");
+  if (!(o.sigma_w2 >= 0 && o.sigma_w2 < 1e9) || !(o.subject_mass >= 0 && o.subject_mass < 500))
+    throw std::invalid_argument("implausible sigma_w2 or subject_mass");
+  if (busy_.exchange(true)) throw std::runtime_error("a reprocessing is running; wait for it");
+  if (thread_.joinable()) thread_.join();
+  int64_t target = 0;
+  try {
+    storage::Database db(path_);
+    const auto t = storage::GetTrial(db, source);
+    if (!t) throw std::invalid_argument("no trial " + std::to_string(source));
+    const int64_t raw_trial = t->source_trial() ? t->source_trial() : source;
+    db.Transaction([&] {
+      storage::Statement s = db.Prepare(
+          "INSERT INTO trials (session_id, name, camera_rate, filter, settings, model_hash, source_trial, state) "
+          "SELECT session_id, name || ' (reprocessed, ' || ? || ')', camera_rate, ?, settings, model_hash, ?, "
+          "'processing' FROM trials WHERE id = ?");
+      s.Bind(1, o.filter).Bind(2, o.filter).Bind(3, raw_trial).Bind(4, source).Step();
+      target = db.LastInsertId();
+    });
+    storage::Audit(db, user, "reprocess", "trial " + std::to_string(source) + " → " + std::to_string(target));
+    thread_ = std::thread([this, raw_trial, target, o] { Run(raw_trial, target, o); });
+  } catch (...) {
+    busy_ = false;
+    throw;
+  }
+  return target;
+}
+
+void Reprocessor::Run(int64_t source, int64_t target, ReprocessOptions o) {
+  storage::Database db(path_);
+  try {
+    const auto t = storage::GetTrial(db, target);
+    v1::TrialSettings settings;
+    (void)google::protobuf::util::JsonStringToMessage(t->settings(), &settings);
+    pipeline::TrackerOptions opt;
+    opt.subject_mass = o.subject_mass > 0 ? o.subject_mass : settings.subject_mass();
+    if (o.filter == "reference") {  // the paper's offline reference settings (process --filter reference)
+      opt.ekf.order = 2, opt.ekf.sigma_m2 = 1e-6, opt.ekf.sigma_w2 = 1, opt.reboot_nis = INFINITY;
+    }
+    if (o.sigma_w2 > 0) opt.ekf.sigma_w2 = o.sigma_w2;
+    pipeline::Tracker tracker(reference_, opt);
+    biomech::KinematicsWorkspace kin(reference_);
+    biomech::MuscleWorkspace mus(reference_);
+    storage::Statement insert = db.Prepare(
+        "INSERT INTO result_frames (trial_id, number, time, data) VALUES (?, ?, ?, ?)");
+    storage::Statement progress = db.Prepare("UPDATE trials SET frames = ? WHERE id = ?");
+    int64_t done = 0, last_number = -1;
+    double first_time = NAN, last_time = NAN;
+    std::vector<biomech::PlateSample> plates;
+    Eigen::Matrix3Xd points;
+    std::string bytes;
+    constexpr int kChunk = 500;
+    while (true) {  // chunks of raw frames by number, one transaction each
+      std::vector<v1::RawFrame> raw;
+      {
+        storage::Statement s = db.Prepare(
+            "SELECT data FROM raw_frames WHERE trial_id = ? AND number > ? ORDER BY number LIMIT ?");
+        s.Bind(1, source).Bind(2, last_number).Bind(3, static_cast<int64_t>(kChunk));
+        while (s.Step()) {
+          raw.emplace_back();
+          if (!raw.back().ParseFromString(s.Blob(0))) throw std::runtime_error("a corrupt raw frame");
+        }
+      }
+      if (raw.empty()) break;
+      db.Transaction([&] {
+        for (const v1::RawFrame& r : raw) {
+          points.resize(3, r.points_size() / 3);
+          for (int c = 0; c < points.cols(); ++c)
+            for (int i = 0; i < 3; ++i) points(i, c) = r.points(3 * c + i);
+          plates.assign(r.plates_size() / 6, {});
+          for (size_t p = 0; p < plates.size(); ++p)
+            for (int i = 0; i < 3; ++i)
+              plates[p].f_W[i] = r.plates(6 * p + i), plates[p].n_WO[i] = r.plates(6 * p + 3 + i);
+          const pipeline::TrackResult& res = tracker.Step(r.time(), points, false, plates);
+          v1::Frame f;
+          f.set_number(r.number());
+          pipeline::FillFrame(tracker, res, r.time(), points, &kin, &mus, &f);
+          storage::CompactForStorage(&f);
+          f.SerializeToString(&bytes);
+          insert.Bind(1, target).Bind(2, static_cast<int64_t>(r.number())).Bind(3, r.time())
+              .BindBlob(4, bytes.data(), bytes.size());
+          insert.Step();
+          insert.Reset();
+          if (std::isnan(first_time)) first_time = r.time();
+          last_time = r.time();
+          last_number = static_cast<int64_t>(r.number());
+          ++done;
+        }
+        progress.Bind(1, done).Bind(2, target).Step();
+        progress.Reset();
+      });
+    }
+    storage::Statement end = db.Prepare("UPDATE trials SET state = 'done', started = ?, ended = ? WHERE id = ?");
+    end.Bind(1, std::isnan(first_time) ? 0.0 : first_time).Bind(2, std::isnan(last_time) ? 0.0 : last_time)
+        .Bind(3, target).Step();
+  } catch (const std::exception& e) {
+    try {
+      storage::Statement s = db.Prepare("UPDATE trials SET state = ? WHERE id = ?");
+      s.Bind(1, std::string("failed: ") + e.what()).Bind(2, target).Step();
+    } catch (...) {
+    }
+  }
+  busy_ = false;
+}
+
+}  // namespace myolive::api
