@@ -189,7 +189,8 @@ async function openPage(context, url) {
   const page = await context.newPage();
   page.on("pageerror", (e) => check("no page errors", false, e.message));
   // /api/v1/session answers 404 until login exists (the page then assumes the demo's operator).
-  page.on("response", (r) => { if (r.status() >= 400 && !r.url().endsWith("/api/v1/session")) log(`HTTP ${r.status()} ${r.url()}`); });
+  // /api/v1/subjects answers 404 on a server without --db (the picker then says so).
+  page.on("response", (r) => { if (r.status() >= 400 && !/\/api\/v1\/(session|subjects)$/.test(r.url())) log(`HTTP ${r.status()} ${r.url()}`); });
   page.on("console", (m) => { if (m.type() === "error" && !m.text().startsWith("Failed to load resource")) log(`console error: ${m.text()}`); });
   await page.goto(url);
   await waitFor("the page to connect and receive frames", async () => {

@@ -3,7 +3,7 @@ import { fromBinary } from "@bufbuild/protobuf";
 import { encodeCommand } from "../src/app/connection.js";
 import { ClientMessageSchema } from "../src/gen/myolive/v1/live_pb.js";
 import {
-  describeSubject, NO_SUBJECT, parseDecimal, subjectOnEvent, subjectOnStatus, validateSubjectForm,
+  describeSubject, NO_SUBJECT, parseDecimal, STATUS_STALE_MS, subjectOnEvent, subjectOnStatus, validateSubjectForm,
   type StatusSubjectFields, type SubjectState,
 } from "../src/app/subject-logic.js";
 
@@ -83,6 +83,17 @@ describe("the chosen subject's calibration", () => {
     expect(subjectOnStatus(NO_SUBJECT, status("S07", true, 0), 0).calibration).toBe("stored");
     expect(subjectOnStatus(NO_SUBJECT, status("S07", false, 1, true), 0).calibration).toBe("scaled");
     expect(subjectOnStatus(NO_SUBJECT, status("S07", false, 0, false), 0).calibration).toBe("scaling");
+  });
+
+  it("ignores a status polled before the choice (it arrives after the event)", () => {
+    let s = subjectOnStatus(NO_SUBJECT, status("", false, 4), 0);
+    s = subjectOnEvent(s, "subject_chosen", "S07: stored calibration", 1000);
+    s = subjectOnStatus(s, status("", false, 3), 1500);
+    expect(s).toMatchObject({ code: "S07", calibration: "stored", storedCount: 4 });
+    s = subjectOnStatus(s, status("S07", true, 4), 2000);
+    expect(s.calibration).toBe("stored");
+    // Long after the event, the status rules: the server was restarted without a subject.
+    expect(subjectOnStatus(s, status("", false, 0), 1000 + STATUS_STALE_MS).calibration).toBe("none");
   });
 
   it("follows another operator's choice and a server without a subject", () => {

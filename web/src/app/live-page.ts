@@ -96,6 +96,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
       events.push({ kind: e.kind, message: e.message, at: performance.now() });
       if (events.length > 50) events.shift();
       subject = subjectOnEvent(subject, e.kind, e.message, performance.now());
+      subjectControls.setChosen(subject.code);
       setText(controlsNote, `${e.kind.replace(/_/g, " ")}: ${e.message}`);
     },
     state(s, detail) {
@@ -114,7 +115,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
     if (!s || v.error) return;
     subject = subjectOnStatus(subject, { subject: s.subject, calibrationFromStore: s.calibrationFromStore,
       calibrationsStored: s.calibrationsStored, tracking: s.state === PipelineState.TRACKING }, performance.now());
-    subjectControls.setChosen(s.subject);
+    subjectControls.setChosen(subject.code);
   }).start(1000);
   if (mayOperate(session.role)) void subjectControls.refresh();
   reinit.addEventListener("click", () => command("reinitialize", { case: "reinitialize", value: {} }));

@@ -82,12 +82,22 @@ export interface SubjectState {
   detail: string;
   /** Status.calibrations_stored when last seen; -1 before the first status. */
   storedCount: number;
+  /** When an event last changed the state (a status polled before it may still arrive). */
+  eventAt: number;
 }
 
-export const NO_SUBJECT: SubjectState = { code: "", calibration: "none", since: 0, detail: "", storedCount: -1 };
+/** A status that disagrees with an event younger than this is taken as polled before it. */
+export const STATUS_STALE_MS = 2500;
+
+export const NO_SUBJECT: SubjectState = { code: "", calibration: "none", since: 0, detail: "", storedCount: -1, eventAt: -Infinity };
 
 /** The state after one of the server's events (others leave it as it is). */
 export function subjectOnEvent(s: SubjectState, kind: string, message: string, now: number): SubjectState {
+  const next = eventChange(s, kind, message, now);
+  return next === s ? s : { ...next, eventAt: now };
+}
+
+function eventChange(s: SubjectState, kind: string, message: string, now: number): SubjectState {
   switch (kind) {
     case "subject_chosen": {
       // "S07: stored calibration" or "S07: to be scaled"
@@ -123,11 +133,13 @@ export interface StatusSubjectFields {
  */
 export function subjectOnStatus(s: SubjectState, st: StatusSubjectFields, now: number): SubjectState {
   const first = s.storedCount < 0;
-  const count = st.calibrationsStored;
+  const count = Math.max(st.calibrationsStored, s.storedCount);
+  // Polled before the event that changed the subject: only the count.
+  if (st.subject !== s.code && now - s.eventAt < STATUS_STALE_MS) return count === s.storedCount ? s : { ...s, storedCount: count };
   if (!st.subject) return s.code || first ? { ...NO_SUBJECT, since: s.code ? now : s.since, storedCount: count } : { ...s, storedCount: count };
   if (st.subject !== s.code) {
     const calibration: CalibrationState = st.calibrationFromStore ? "stored" : first && st.tracking ? "scaled" : "scaling";
-    return { code: st.subject, calibration, since: now, detail: "", storedCount: count };
+    return { ...NO_SUBJECT, code: st.subject, calibration, since: now, storedCount: count };
   }
   if (s.calibration === "scaling" && !first && count > s.storedCount) return { ...s, calibration: "storedNow", since: now, storedCount: count };
   return s.storedCount === count ? s : { ...s, storedCount: count };
