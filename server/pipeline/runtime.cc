@@ -107,13 +107,17 @@ Runtime::Runtime(const biomech::Model& reference, const TrackerOptions& options,
       tracker_(std::make_unique<Tracker>(reference, options)),
       kin_(std::make_unique<biomech::KinematicsWorkspace>(reference)),
       mus_(std::make_unique<biomech::MuscleWorkspace>(reference)), demo_(demo) {
+  hello_ = MakeHello(reference_);
+}
+
+std::shared_ptr<const std::string> Runtime::MakeHello(const biomech::Model& m) const {
   v1::ServerMessage msg;
   v1::Hello* h = msg.mutable_hello();
   h->set_server_version("myolive 0.1.0");
-  *h->mutable_model() = MakeDrawing(reference_);
+  *h->mutable_model() = MakeDrawing(m);
   h->set_camera_rate(source_->rate());
   h->set_demo(demo_);
-  hello_ = std::make_shared<const std::string>(msg.SerializeAsString());
+  return std::make_shared<const std::string>(msg.SerializeAsString());
 }
 
 Runtime::~Runtime() { Stop(); }
@@ -230,8 +234,11 @@ void Runtime::PipelineLoop() {
     const bool was_scaled = tracker_->scaled();
     const auto t0 = Clock::now();
     const TrackResult& r = tracker_->Step(in.time, in.points, false, in.plates);
+    std::shared_ptr<const std::string> new_hello;
+    if (r.initialized) new_hello = MakeHello(tracker_->model());  // the scaled model to draw
     if (r.initialized) {  // a new calibration: kept for the trials recorded with it
       std::lock_guard<std::mutex> lock(latest_mu_);
+      hello_ = new_hello;
       if (!was_scaled && tracker_->scaled()) {
         calibration_.generation++;
         calibration_.subject = subject_;
@@ -271,6 +278,7 @@ void Runtime::PipelineLoop() {
       }
       record_(raw_, bytes);
     }
+    if (publish_ && new_hello) publish_(new_hello, {});
     if (publish_) publish_(std::move(bytes), in.arrival);
   }
 }

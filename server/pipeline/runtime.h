@@ -115,7 +115,12 @@ class Runtime {
   void Start(Publish publish);
   void Stop();
 
-  std::shared_ptr<const std::string> hello() const { return hello_; }  // serialized Hello
+  // The serialized Hello: the model for drawing, the subject's scaled one once calibrated (sent
+  // again to every client then). Thread-safe.
+  std::shared_ptr<const std::string> hello() const {
+    std::lock_guard<std::mutex> lock(latest_mu_);
+    return hello_;
+  }
   v1::Status status() const;
   // The latest frame as a message (for REST), empty before the first one.
   v1::Frame latest_frame() const;
@@ -169,7 +174,8 @@ class Runtime {
   v1::RawFrame raw_;
   std::thread source_thread_, pipeline_thread_;
   std::atomic<bool> running_{false}, reinitialize_{false}, realtime_{false};
-  std::shared_ptr<const std::string> hello_;
+  std::shared_ptr<const std::string> hello_;  // under latest_mu_
+  std::shared_ptr<const std::string> MakeHello(const biomech::Model& m) const;
   mutable std::mutex latest_mu_;
   v1::Frame latest_;
   std::atomic<uint64_t> frames_{0};

@@ -122,9 +122,11 @@ TEST(Server, StreamsFramesAtTheCameraRateAndASlowClientDoesNotHurt) {
   // 30 s of frames (the acceptance), content checked, muscles included.
   uint64_t first = 0, last = 0;
   int frames = 0, tracked = 0;
+  std::optional<v1::ModelDrawing> scaled;  // the Hello sent again once the subject is scaled
   const auto t0 = std::chrono::steady_clock::now();
   while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30)) {
     const v1::ServerMessage m = fast.Read();
+    if (m.has_hello()) scaled = m.hello().model();
     if (!m.has_frame()) continue;
     if (frames == 0) first = m.frame().number();
     last = m.frame().number();
@@ -143,6 +145,11 @@ TEST(Server, StreamsFramesAtTheCameraRateAndASlowClientDoesNotHurt) {
   printf("fast client: %d frames in %.2f s (%.1f Hz), numbers %llu–%llu, %d tracked\n", frames,
          seconds, frames / seconds, (unsigned long long)first, (unsigned long long)last, tracked);
   EXPECT_GE(frames, 0.99 * (last - first + 1));  // none missing for the reading client
+  ASSERT_TRUE(scaled) << "no Hello with the scaled model";
+  const int thigh = 6;  // a body with a joint offset that scaling changes
+  ASSERT_EQ(scaled->bodies_size(), 18);
+  EXPECT_NE(scaled->bodies(thigh).joint(2), md.bodies(thigh).joint(2)) << scaled->bodies(thigh).name();
+  EXPECT_NE(scaled->body_mass(), md.body_mass());
   EXPECT_GE(frames / seconds, 95.0);
   EXPECT_GT(tracked, frames / 2);
   int status = 0;

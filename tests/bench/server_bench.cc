@@ -11,6 +11,7 @@
 #include <boost/beast.hpp>
 #include <boost/beast/websocket.hpp>
 #include <cstdio>
+#include <cstdlib>
 #include <thread>
 
 #include "drivers/virtual_lab/live_source.h"
@@ -78,6 +79,7 @@ int main(int argc, char** argv) {
     pipeline::Runtime runtime(model, o, std::make_unique<vlab::LiveSource>(model), true);
     api::ServerOptions so;
     so.port = 0;
+    if (const char* t = std::getenv("SERVER_THREADS")) so.threads = std::atoi(t);
     api::Server server(&runtime, so);
     const uint16_t port = server.Start();
     net::io_context ioc;
