@@ -395,16 +395,35 @@ TEST(Server, LoginRolesAndTokensGuardTheApiAndTheWebSocket) {
   EXPECT_EQ(a.Text(0), "rita:login_failed rita:login rita:logout");
 }
 
+// A demo server with a database and a recorder, an operator "olga" and a reviewer "rita" with
+// API tokens ("Bearer …" in op and rev).
+struct StoreServer {
+  std::string file;
+  storage::Database db;
+  storage::Recorder recorder;
+  storage::User olga, rita;
+  std::string op, rev;
+  DemoServer demo;
+  explicit StoreServer(const std::string& name)
+      : file(testing::TempDb(name)), db(file), recorder(file),
+        olga(storage::AddUser(db, "olga", storage::Role::kOperator, "operator-password")),
+        rita(storage::AddUser(db, "rita", storage::Role::kReviewer, "reviewer-password")),
+        op("Bearer " + storage::IssueToken(db, olga, storage::TokenKind::kApi, 600)),
+        rev("Bearer " + storage::IssueToken(db, rita, storage::TokenKind::kApi, 600)),
+        demo(&db, &recorder) {}
+};
+
+std::vector<std::pair<http::field, std::string>> AsUser(const std::string& bearer) {
+  return {{http::field::authorization, bearer}};
+}
+
 TEST(Server, ASubjectIsScaledOnceThenItsStoredCalibrationIsUsedUntilRecalibrated) {
-  const std::string file = testing::TempDb("myolive_subjects.db");
-  storage::Database db(file);
-  const storage::User olga = storage::AddUser(db, "olga", storage::Role::kOperator, "operator-password");
-  const storage::User rita = storage::AddUser(db, "rita", storage::Role::kReviewer, "reviewer-password");
-  const std::string op = "Bearer " + storage::IssueToken(db, olga, storage::TokenKind::kApi, 600);
-  const std::string rev = "Bearer " + storage::IssueToken(db, rita, storage::TokenKind::kApi, 600);
-  DemoServer demo(&db);
+  StoreServer server("myolive_subjects.db");
+  storage::Database& db = server.db;
+  DemoServer& demo = server.demo;
+  const std::string &op = server.op, &rev = server.rev;
   int status = 0;
-  auto as = [](const std::string& who) { return std::vector<std::pair<http::field, std::string>>{{http::field::authorization, who}}; };
+  const auto as = AsUser;
   auto command = [&](const std::string& json, const std::string& who) {
     return Get(demo.port, "/api/v1/live/commands", http::verb::post, json, &status, as(who));
   };
@@ -445,16 +464,12 @@ TEST(Server, ASubjectIsScaledOnceThenItsStoredCalibrationIsUsedUntilRecalibrated
 }
 
 TEST(Server, ReprocessingATrialRerunsItsRawFramesIntoANewTrialWithProgress) {
-  const std::string file = testing::TempDb("myolive_reprocess.db");
-  storage::Database db(file);
-  storage::Recorder recorder(file);
-  const storage::User olga = storage::AddUser(db, "olga", storage::Role::kOperator, "operator-password");
-  const storage::User rita = storage::AddUser(db, "rita", storage::Role::kReviewer, "reviewer-password");
-  const std::string op = "Bearer " + storage::IssueToken(db, olga, storage::TokenKind::kApi, 600);
-  const std::string rev = "Bearer " + storage::IssueToken(db, rita, storage::TokenKind::kApi, 600);
-  DemoServer demo(&db, &recorder);
+  StoreServer server("myolive_reprocess.db");
+  storage::Database& db = server.db;
+  DemoServer& demo = server.demo;
+  const std::string &op = server.op, &rev = server.rev;
   int status = 0;
-  auto as = [](const std::string& who) { return std::vector<std::pair<http::field, std::string>>{{http::field::authorization, who}}; };
+  const auto as = AsUser;
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // tracking before the recording
   Get(demo.port, "/api/v1/live/commands", http::verb::post, "{\"startRecording\":{\"trialName\":\"walk\"}}", &status, as(op));
   ASSERT_EQ(status, 200);
@@ -504,16 +519,12 @@ TEST(Server, ReprocessingATrialRerunsItsRawFramesIntoANewTrialWithProgress) {
 }
 
 TEST(Server, OperatorsRecordReviewersReviewAndExportAndInjectionIsData) {
-  const std::string file = testing::TempDb("myolive_review.db");
-  storage::Database db(file);
-  storage::Recorder recorder(file);
-  const storage::User olga = storage::AddUser(db, "olga", storage::Role::kOperator, "operator-password");
-  const storage::User rita = storage::AddUser(db, "rita", storage::Role::kReviewer, "reviewer-password");
-  const std::string op = "Bearer " + storage::IssueToken(db, olga, storage::TokenKind::kApi, 600);
-  const std::string rev = "Bearer " + storage::IssueToken(db, rita, storage::TokenKind::kApi, 600);
-  DemoServer demo(&db, &recorder);
+  StoreServer server("myolive_review.db");
+  storage::Database& db = server.db;
+  DemoServer& demo = server.demo;
+  const std::string &op = server.op, &rev = server.rev;
   int status = 0;
-  auto as = [](const std::string& who) { return std::vector<std::pair<http::field, std::string>>{{http::field::authorization, who}}; };
+  const auto as = AsUser;
   // The reviewer may not record; the operator records 1.5 s.
   Get(demo.port, "/api/v1/live/commands", http::verb::post, "{\"startRecording\":{\"trialName\":\"walk\"}}", &status, as(rev));
   EXPECT_EQ(status, 403);
