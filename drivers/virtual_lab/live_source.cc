@@ -11,7 +11,7 @@ LiveSource::LiveSource(const biomech::Model& reference, uint64_t seed) {
     SynthOptions o;
     o.motion = motion;
     o.duration = duration;
-    o.seed = seed++;
+    o.seed = seed;  // one subject (the seed draws its height and proportions) for every motion
     o.unlabeled = true;
     o.ghosts = 2;
     o.occlusion = 0.02;
