@@ -148,8 +148,12 @@ TEST(Server, StreamsFramesAtTheCameraRateAndASlowClientDoesNotHurt) {
   ASSERT_TRUE(scaled) << "no Hello with the scaled model";
   const int thigh = 6;  // a body with a joint offset that scaling changes
   ASSERT_EQ(scaled->bodies_size(), 18);
-  EXPECT_NE(scaled->bodies(thigh).joint(2), md.bodies(thigh).joint(2)) << scaled->bodies(thigh).name();
-  EXPECT_NE(scaled->body_mass(), md.body_mass());
+  const biomech::Model& ref = testing::DefaultModel();  // the first Hello may be the scaled one already
+  EXPECT_NE(scaled->bodies(thigh).joint(2), static_cast<float>(ref.bodies[thigh].p_PJ_ref.z())) << ref.bodies[thigh].name;
+  double ref_mass = 0;
+  for (const auto& b : ref.bodies) ref_mass += b.mass;
+  EXPECT_NEAR(scaled->body_mass(), 70.0, 1e-9);  // the subject's mass, not the reference's
+  EXPECT_GT(std::abs(ref_mass - 70.0), 1.0);
   EXPECT_GE(frames / seconds, 95.0);
   EXPECT_GT(tracked, frames / 2);
   int status = 0;

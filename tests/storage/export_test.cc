@@ -15,7 +15,9 @@ namespace myolive::storage {
 namespace {
 
 struct RecordedTrial {
-  std::string file = testing::TempDb("export.db");
+  // One file per test: ctest runs the tests of this file in parallel processes.
+  std::string file = testing::TempDb(std::string("export-") +
+                                     ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".db");
   int64_t trial = 0;
   ExportNames names;
   RecordedTrial() {
