@@ -391,9 +391,10 @@ async function subjectChecks(lp) {
   const storedMs = Date.now() - t0;
   const scaling = seen.find((x) => /^Subject E2E1 · being scaled/.test(x.t));
   const storedLine = seen.at(-1)?.t ?? "";
-  check("choose a new subject: to be scaled, then calibration stored", chosen.message === "E2E1: to be scaled" && !!scaling && stored?.message === "E2E1" && /E2E1 · calibration stored just now/.test(storedLine),
+  // "being scaled" may be too short to be seen: the scaling can finish within 0.3 s of the choice.
+  check("choose a new subject: to be scaled, then calibration stored", chosen.message === "E2E1: to be scaled" && stored?.message === "E2E1" && /E2E1 · calibration stored just now/.test(storedLine),
     `${chosen.kind}: ${chosen.message}; ${stored ? `${stored.kind}: ${stored.message} after ${(storedMs / 1000).toFixed(1)} s` : "no calibration_stored"}; ` +
-    `status lines: ${seen.map((x) => `"${x.t}" (${x.st}, ${(x.at / 1000).toFixed(1)} s)`).join(" → ")}`);
+    `${scaling ? "" : "(no 'being scaled' line seen) "}status lines: ${seen.map((x) => `"${x.t}" (${x.st}, ${(x.at / 1000).toFixed(1)} s)`).join(" → ")}`);
   results.figures.subjectScaledAndStoredSeconds = storedMs / 1000;
 
   n0 = (await events()).length;
