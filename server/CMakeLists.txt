@@ -18,23 +18,21 @@ target_include_directories(myolive_biomech PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(myolive_biomech PUBLIC Eigen3::Eigen PRIVATE myolive_warnings)
 
 # models: model files (validated through the Protobuf schema) and the default model data.
-set(DEFAULT_MODEL_JSON ${CMAKE_CURRENT_SOURCE_DIR}/models/fullbody18.json)
-set(DEFAULT_MODEL_CC ${CMAKE_CURRENT_BINARY_DIR}/default_model_json.cc)
-add_custom_command(
-  OUTPUT ${DEFAULT_MODEL_CC}
-  COMMAND ${CMAKE_COMMAND} -DIN=${DEFAULT_MODEL_JSON} -DOUT=${DEFAULT_MODEL_CC}
-          -DSYMBOL=kDefaultModelJson -P ${PROJECT_SOURCE_DIR}/server/models/embed.cmake
-  DEPENDS ${DEFAULT_MODEL_JSON} ${PROJECT_SOURCE_DIR}/server/models/embed.cmake)
-set(DEFAULT_MUSCLES_JSON ${CMAKE_CURRENT_SOURCE_DIR}/models/gait2392_muscles.json)
-set(DEFAULT_MUSCLES_CC ${CMAKE_CURRENT_BINARY_DIR}/default_muscles_json.cc)
-add_custom_command(
-  OUTPUT ${DEFAULT_MUSCLES_CC}
-  COMMAND ${CMAKE_COMMAND} -DIN=${DEFAULT_MUSCLES_JSON} -DOUT=${DEFAULT_MUSCLES_CC}
-          -DSYMBOL=kDefaultMusclesJson -P ${PROJECT_SOURCE_DIR}/server/models/embed.cmake
-  DEPENDS ${DEFAULT_MUSCLES_JSON} ${PROJECT_SOURCE_DIR}/server/models/embed.cmake)
+# A data file compiled in as `const char SYMBOL[]` (build/server/NAME.cc; deploy/fuzz.sh uses it).
+function(myolive_embed json name symbol)
+  set(out ${CMAKE_CURRENT_BINARY_DIR}/${name}.cc)
+  add_custom_command(
+    OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -DIN=${CMAKE_CURRENT_SOURCE_DIR}/${json} -DOUT=${out}
+            -DSYMBOL=${symbol} -P ${PROJECT_SOURCE_DIR}/server/models/embed.cmake
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${json} ${PROJECT_SOURCE_DIR}/server/models/embed.cmake)
+endfunction()
+myolive_embed(models/fullbody18.json default_model_json kDefaultModelJson)
+myolive_embed(models/gait2392_muscles.json default_muscles_json kDefaultMusclesJson)
 find_package(pugixml REQUIRED)
 add_library(myolive_models STATIC models/model_loader.cc models/osim_import.cc
-            ${DEFAULT_MODEL_CC} ${DEFAULT_MUSCLES_CC})
+            ${CMAKE_CURRENT_BINARY_DIR}/default_model_json.cc
+            ${CMAKE_CURRENT_BINARY_DIR}/default_muscles_json.cc)
 target_link_libraries(myolive_models PUBLIC myolive_biomech myolive_proto
                       PRIVATE pugixml::pugixml myolive_warnings)
 

@@ -2,6 +2,7 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include "server/biomech/body_parameters.h"
 #include "storage/opensim_files.h"
 
 #include <algorithm>
@@ -50,9 +51,7 @@ void WriteMuscleFiles(const biomech::Model& model, const OfflineOutput& out, con
   r.name = "joint_reactions";
   r.time = out.time;
   const std::vector<int> bodies = biomech::ReactionBodies(model);
-  double mass = 0;
-  for (const auto& b : model.bodies) mass += b.mass;
-  const double weight = mass * model.gravity.norm();
+  const double weight = biomech::TotalMass(model) * model.gravity.norm();
   for (const char* unit : {"", "_bw"})
     for (int b : bodies)
       for (const char* c : {"_fx", "_fy", "_fz", "_mx", "_my", "_mz"})

@@ -1,5 +1,6 @@
 #include "server/pipeline/runtime.h"
 
+#include "server/biomech/body_parameters.h"
 #include "server/pipeline/calibration.h"
 
 #include <pthread.h>
@@ -95,9 +96,7 @@ v1::ModelDrawing MakeDrawing(const biomech::Model& m) {
     d.add_effort_units(translation ? "N" : "N*m");
   }
   for (int b : biomech::ReactionBodies(m)) d.add_reaction_joints(m.bodies[b].joint_name);
-  double mass = 0;
-  for (const auto& b : m.bodies) mass += b.mass;
-  d.set_body_mass(mass);
+  d.set_body_mass(biomech::TotalMass(m));
   return d;
 }
 

@@ -8,6 +8,14 @@ import { LineSegmentsGeometry } from "three/examples/jsm/lines/LineSegmentsGeome
 import { LineMaterial } from "three/examples/jsm/lines/LineMaterial.js";
 import { buildMuscleSegments } from "./muscle-paths.js";
 
+/** Segment capacity for paths of `counts` points: `cap`, doubled until it holds them all. */
+function grownCapacity(counts: ArrayLike<number>, cap: number): number {
+  let needed = 0;
+  for (let i = 0; i < counts.length; i++) if (counts[i] > 1) needed += counts[i] - 1;
+  while (cap < needed) cap *= 2;
+  return cap;
+}
+
 export class MuscleLines {
   readonly material: LineMaterial;
   readonly group = new THREE.Group();
@@ -35,11 +43,8 @@ export class MuscleLines {
   }
 
   apply(points: ArrayLike<number>, counts: ArrayLike<number>, activations: ArrayLike<number>): void {
-    let needed = 0;
-    for (let i = 0; i < counts.length; i++) if (counts[i] > 1) needed += counts[i] - 1;
-    if (needed > this.cap) {
-      let cap = this.cap;
-      while (cap < needed) cap *= 2;
+    const cap = grownCapacity(counts, this.cap);
+    if (cap > this.cap) {
       this.allocate(cap);
       this.grows++;
     }
@@ -124,11 +129,8 @@ export class MuscleRibbons {
   }
 
   apply(points: ArrayLike<number>, counts: ArrayLike<number>, activations: ArrayLike<number>): void {
-    let needed = 0;
-    for (let i = 0; i < counts.length; i++) if (counts[i] > 1) needed += counts[i] - 1;
-    if (needed > this.cap) {
-      let cap = this.cap;
-      while (cap < needed) cap *= 2;
+    const cap = grownCapacity(counts, this.cap);
+    if (cap > this.cap) {
       this.allocate(cap);
       this.grows++;
     }
