@@ -1,5 +1,5 @@
-# files: OpenSim's TRC and MOT/STO text formats (readers and writers).
-add_library(myolive_files STATIC opensim_files.cc)
+# files: OpenSim's TRC and MOT/STO text formats and C3D (readers and writers).
+add_library(myolive_files STATIC opensim_files.cc c3d.cc)
 target_include_directories(myolive_files PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(myolive_files PUBLIC Eigen3::Eigen PRIVATE myolive_warnings)
 

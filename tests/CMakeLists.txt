@@ -36,7 +36,7 @@ target_link_libraries(models_tests PRIVATE myolive_models pugixml::pugixml GTest
 gtest_discover_tests(models_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(storage_tests storage/opensim_files_test.cc storage/database_test.cc
-  storage/recorder_test.cc storage/export_test.cc)
+  storage/recorder_test.cc storage/export_test.cc storage/c3d_test.cc)
 target_link_libraries(storage_tests PRIVATE myolive_files myolive_store GTest::gtest_main myolive_warnings)
 gtest_discover_tests(storage_tests DISCOVERY_TIMEOUT 60)
 

@@ -1,0 +1,108 @@
+#include "drivers/replay/c3d_trial.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace myolive::replay {
+namespace {
+
+double LengthToMetres(const std::string& units) {
+  std::string u;
+  for (char c : units) u.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(c))));
+  if (u == "m") return 1;
+  if (u == "cm") return 1e-2;
+  return 1e-3;  // "mm", and files that leave the unit empty
+}
+
+struct PlateAxes {
+  Eigen::Matrix3d R_WP;      // file lab axes
+  Eigen::Vector3d center_W;  // file lab axes, point units
+};
+
+PlateAxes AxesOf(const files::C3dForcePlate& p) {
+  biomech::ForcePlate g;
+  g.corners = p.corners;
+  const biomech::PlateFrame f = biomech::CalcPlateFrame(g);
+  return {f.R_WP, f.center_W};
+}
+
+Eigen::Vector3d OriginVector(const files::C3dForcePlate& p) {
+  if (p.type == 3) return Eigen::Vector3d::Zero();  // moments already about the surface centre
+  Eigen::Vector3d o = p.origin;
+  if (o.z() > 0) o.z() = -o.z();
+  return o;
+}
+
+}  // namespace
+
+files::UpAxis C3dUpAxis(const files::C3dFile& f) {
+  const files::C3dParameter* y = f.Find("POINT", "Y_SCREEN");
+  if (y && !y->strings.empty() && (y->strings[0] == "+Y" || y->strings[0] == "-Y"))
+    return files::UpAxis::kY;
+  return files::UpAxis::kZ;
+}
+
+std::vector<std::string> C3dModelOutputs(const files::C3dFile& f) {
+  std::vector<std::string> out;
+  for (const char* name : {"ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS"})
+    if (const files::C3dParameter* p = f.Find("POINT", name))
+      out.insert(out.end(), p->strings.begin(), p->strings.end());
+  return out;
+}
+
+biomech::ForcePlate PlateGeometry(const files::C3dFile& f, int plate) {
+  const files::C3dForcePlate& p = f.plates.at(plate);
+  const double s = LengthToMetres(f.point_units);
+  const files::UpAxis up = C3dUpAxis(f);
+  const PlateAxes axes = AxesOf(p);
+  biomech::ForcePlate g;
+  g.name = "plate" + std::to_string(plate + 1);
+  for (int k = 0; k < 4; ++k) g.corners[k] = files::FromFileAxes(p.corners[k] * s, up);
+  g.origin = files::FromFileAxes((axes.center_W - axes.R_WP * OriginVector(p)) * s, up);
+  if (biomech::CalcPlateFrame(g).R_WP(2, 2) < 0) std::reverse(g.corners.begin(), g.corners.end());
+  return g;
+}
+
+biomech::PlateSample PlateSampleAt(const files::C3dFile& f, int plate, int row) {
+  const files::C3dForcePlate& p = f.plates.at(plate);
+  const files::C3dWrench w = files::PlateWrench(f, plate, row);
+  const Eigen::Matrix3d R = AxesOf(p).R_WP;
+  const files::UpAxis up = C3dUpAxis(f);
+  biomech::PlateSample s;
+  s.f_W = files::FromFileAxes(R * w.force, up);
+  s.n_WO = files::FromFileAxes(R * w.moment, up);
+  if (!s.f_W.allFinite() || !s.n_WO.allFinite()) s = biomech::PlateSample();
+  return s;
+}
+
+C3dTrial ToTrial(const files::C3dFile& f) {
+  C3dTrial t;
+  t.file_up = C3dUpAxis(f);
+  t.analog_rate = f.analog_rate();
+  const std::vector<std::string> outputs = C3dModelOutputs(f);
+  std::vector<int> keep;
+  for (int i = 0; i < f.num_points(); ++i)
+    if (std::find(outputs.begin(), outputs.end(), f.point_labels[i]) == outputs.end()) keep.push_back(i);
+  const double s = LengthToMetres(f.point_units);
+  t.markers.rate = f.point_rate;
+  for (int i : keep) t.markers.names.emplace_back(files::WithoutSubject(f.point_labels[i]));
+  const int n = f.num_frames();
+  t.markers.xyz.resize(n, 3 * static_cast<long>(keep.size()));
+  t.markers.time.resize(n);
+  for (int fr = 0; fr < n; ++fr) {
+    t.markers.time[fr] = (f.first_frame - 1 + fr) / f.point_rate;
+    for (size_t k = 0; k < keep.size(); ++k) {
+      const Eigen::Vector3d v = f.points.block<1, 3>(fr, 3 * keep[k]).transpose();
+      t.markers.xyz.block<1, 3>(fr, 3 * k) = files::FromFileAxes(v * s, t.file_up).transpose();
+    }
+  }
+  for (int p = 0; p < static_cast<int>(f.plates.size()); ++p) t.plates.push_back(PlateGeometry(f, p));
+  t.samples.assign(n, std::vector<biomech::PlateSample>(f.plates.size()));
+  if (f.analog_per_frame > 0)
+    for (int fr = 0; fr < n; ++fr)
+      for (int p = 0; p < static_cast<int>(f.plates.size()); ++p)
+        t.samples[fr][p] = PlateSampleAt(f, p, fr * f.analog_per_frame);
+  return t;
+}
+
+}  // namespace myolive::replay
