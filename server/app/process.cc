@@ -5,6 +5,7 @@
 #include <iostream>
 #include <random>
 
+#include "drivers/replay/c3d_trial.h"
 #include "drivers/replay/forces_file.h"
 #include "drivers/replay/kinematics_file.h"
 #include "server/app/cli.h"
@@ -52,6 +53,43 @@ std::vector<InputFrame> FramesFromTrc(const files::MarkerTable& t, const biomech
     }
   }
   return frames;
+}
+
+bool IsC3d(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".c3d";
+}
+
+// The camera points of a C3D: the protocol's markers and unlabeled reconstructions (Vicon's
+// "*12"), not the virtual points a processing model added (segment axes such as PELO).
+files::MarkerTable CameraPoints(const files::MarkerTable& all, const biomech::Model& model) {
+  files::MarkerTable t;
+  t.rate = all.rate;
+  t.time = all.time;
+  std::vector<int> keep;
+  for (int c = 0; c < all.num_markers(); ++c)
+    if (all.names[c].starts_with('*') || model.FindMarker(all.names[c]).value >= 0) keep.push_back(c);
+  t.xyz.resize(all.num_frames(), 3 * static_cast<long>(keep.size()));
+  for (size_t k = 0; k < keep.size(); ++k) {
+    t.names.push_back(all.names[keep[k]]);
+    t.xyz.middleCols<3>(3 * k) = all.xyz.middleCols<3>(3 * keep[k]);
+  }
+  return t;
+}
+
+files::UpAxis Up(const Args& a, const std::string& k);
+
+// A TRC, or a C3D with its force plates (in trial->plates / samples when given).
+files::MarkerTable ReadMarkers(const std::string& path, const Args& a, const biomech::Model& model,
+                               replay::C3dTrial* trial = nullptr) {
+  if (!IsC3d(path)) return files::ReadTrcFile(path, Up(a, "--up"));
+  replay::C3dTrial t = replay::ToTrial(files::ReadC3dFile(path));
+  files::MarkerTable markers = CameraPoints(t.markers, model);
+  std::cerr << "process: " << path << ": " << markers.num_markers() << " camera points of "
+            << t.markers.num_markers() << ", " << t.plates.size() << " force plates\n";
+  if (trial) *trial = std::move(t);
+  return markers;
 }
 
 double Number(const Args& a, const std::string& k, double fallback) {
@@ -119,7 +157,13 @@ int RunProcess(const std::vector<std::string>& argv) {
   const uint64_t seed = static_cast<uint64_t>(Number(a, "--seed", 1));
   const v1::ModelSpec spec =
       a.has("--model") ? models::LoadModelSpecFile(a.get("--model")) : models::DefaultModelSpec();
-  const biomech::Model reference = models::BuildModelWithProtocolArg(spec, a.get("--protocol"));
+  biomech::Model reference = models::BuildModelWithProtocolArg(spec, a.get("--protocol"));
+  // The recording first: a C3D brings its force plates, which replace the model's when no
+  // --forces file is given.
+  replay::C3dTrial c3d;
+  const files::MarkerTable markers = ReadMarkers(a.get("--markers"), a, reference, &c3d);
+  const bool c3d_plates = IsC3d(a.get("--markers")) && !a.has("--forces") && !c3d.plates.empty();
+  if (c3d_plates) reference.force_plates = c3d.plates;
 
   pipeline::TrackerOptions opt;
   opt.subject_mass = Number(a, "--mass", 0);
@@ -138,7 +182,7 @@ int RunProcess(const std::vector<std::string>& argv) {
     if (!a.has("--mass")) opt.subject_mass = subject.mass();
   }
   if (a.has("--static")) {
-    const files::MarkerTable st = files::ReadTrcFile(a.get("--static"), Up(a, "--up"));
+    const files::MarkerTable st = ReadMarkers(a.get("--static"), a, reference);
     // A static trial is used labeled when its columns carry the protocol's names (it is
     // recorded for calibration, usually labeled, and its pose need not be the reference one).
     bool static_labeled = false;
@@ -161,8 +205,9 @@ int RunProcess(const std::vector<std::string>& argv) {
     std::cerr << "process: static trial scaled (rms " << tracker.last_scaling().rms * 1e3
               << " mm)\n";
   }
-  const files::MarkerTable markers = files::ReadTrcFile(a.get("--markers"), Up(a, "--up"));
   std::vector<InputFrame> frames = FramesFromTrc(markers, reference, unlabeled, seed, a.get("--markers"));
+  if (c3d_plates)
+    for (size_t f = 0; f < frames.size(); ++f) frames[f].plates = c3d.samples[f];
   if (a.has("--forces")) {
     const replay::PlateForces forces = replay::PlateForcesFromStorage(
         reference, files::ReadStorageFile(a.get("--forces")), Up(a, "--forces-up"));
@@ -182,7 +227,7 @@ int RunProcess(const std::vector<std::string>& argv) {
   std::filesystem::create_directories(dir);
   files::WriteStorageFile(dir + "/kinematics.mot",
                           replay::KinematicsToStorage(model, out.time, out.z, out.zd, out.zdd));
-  if (a.has("--forces")) {
+  if (a.has("--forces") || c3d_plates) {
     files::TimeSeries t;
     t.name = "torques";
     t.time = out.time;

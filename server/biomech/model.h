@@ -76,6 +76,7 @@ struct Marker {
   Eigen::Vector3d p_BM_ref = Eigen::Vector3d::Zero();  // unscaled, from the protocol
   Eigen::Vector3d p_BM = Eigen::Vector3d::Zero();      // scaled (and adjusted after scaling)
   double sigma = 0;                                    // 0: the filter's default
+  bool placement_free = false;  // a wand marker: not in the labeled scale fit (model.proto)
 };
 
 struct ForcePlate {

@@ -269,6 +269,7 @@ std::vector<biomech::Marker> BuildMarkers(const biomech::Model& model,
     CheckFinite(where + ".sigma", m.sigma(), kMaxLength);
     if (m.sigma() < 0) Fail(where + ".sigma", "must not be negative");
     M.sigma = m.sigma();
+    M.placement_free = m.placement_free();
     out.push_back(std::move(M));
   }
   return out;

@@ -77,7 +77,12 @@ bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool lab
     so.max_iterations = std::max(so.max_iterations, 150);  // far from the reference pose
   }
   const Eigen::VectorXd k0 = scaled_ ? model_.k : Eigen::VectorXd::Constant(templ.num_scale_factors, s);
-  scaling_ = biomech::SolveScaling(templ, y_, z0, k0, so);
+  // Labeled calibration: wand markers do not pull the scale factors (AdjustMarkers places them).
+  y_fit_ = y_;
+  if (labeled && !scaled_)
+    for (int i = 0; i < nm; ++i)
+      if (templ.markers[i].placement_free) y_fit_.segment<3>(3 * i).setConstant(NAN);
+  scaling_ = biomech::SolveScaling(templ, y_fit_, z0, k0, so);
   if (!scaling_.ok()) return false;
   if (!scaled_) {
     model_ = reference_;

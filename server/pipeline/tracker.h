@@ -99,7 +99,7 @@ class Tracker {
   biomech::ScalingResult scaling_;
   Eigen::Matrix3Xd points_;
   Eigen::MatrixXd P_post_, dP_;  // position block of the last posterior; what prediction added
-  Eigen::VectorXd y_;
+  Eigen::VectorXd y_, y_fit_;
   std::vector<int> marker_of_point_, index_of_point_;
   TrackResult result_;
   TrackState state_ = TrackState::kWaiting;
