@@ -5,6 +5,7 @@ add_library(myolive_drivers STATIC
   replay/forces_file.cc
   replay/kinematics_file.cc
   replay/c3d_trial.cc
+  natnet/natnet.cc
   virtual_lab/live_source.cc
   virtual_lab/pendulum.cc)
 target_include_directories(myolive_drivers PUBLIC ${PROJECT_SOURCE_DIR})
