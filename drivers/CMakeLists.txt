@@ -6,8 +6,12 @@ add_library(myolive_drivers STATIC
   replay/kinematics_file.cc
   replay/c3d_trial.cc
   natnet/natnet.cc
+  natnet/client.cc
+  natnet/emulator.cc
   virtual_lab/live_source.cc
   virtual_lab/pendulum.cc)
 target_include_directories(myolive_drivers PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(myolive_drivers PUBLIC myolive_biomech myolive_files myolive_pipeline
+find_package(Boost 1.74 REQUIRED)
+find_package(Threads REQUIRED)
+target_link_libraries(myolive_drivers PUBLIC myolive_biomech myolive_files myolive_pipeline Boost::boost Threads::Threads
                       PRIVATE myolive_warnings)

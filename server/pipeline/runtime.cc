@@ -291,6 +291,12 @@ v1::Status Runtime::status() const {
   s.set_uptime(std::chrono::duration<double>(Clock::now() - started_).count());
   s.set_demo(demo_);
   s.set_source(source_->name());
+  const SourceStatus src = source_->status();
+  s.set_source_connected(src.connected);
+  s.set_source_rate(src.rate);
+  s.set_source_drops(src.drops);
+  s.set_source_errors(src.errors);
+  s.set_source_error(src.last_error);
   s.set_realtime(realtime_);
   std::lock_guard<std::mutex> lock(latest_mu_);
   s.set_subject(subject_);

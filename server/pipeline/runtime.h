@@ -30,11 +30,20 @@ struct SourceFrame {
   std::vector<biomech::PlateSample> plates;
 };
 
+// What a source reports of itself (thread-safe to read while it runs).
+struct SourceStatus {
+  bool connected = true;
+  double rate = 0;          // Hz, measured over the last second of frames
+  uint64_t frames = 0, drops = 0, errors = 0;
+  std::string last_error;
+};
+
 // A source of frames. Next() blocks until the next frame is due (a replay paces itself, a
 // device waits for data) and returns false at the end or when asked to stop.
 class FrameSource {
  public:
   virtual ~FrameSource() = default;
+  virtual SourceStatus status() const { return {}; }
   virtual std::string name() const = 0;
   virtual double rate() const = 0;
   virtual bool Next(SourceFrame* frame) = 0;

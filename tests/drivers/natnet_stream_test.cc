@@ -1,0 +1,122 @@
+// NatNet end to end over loopback UDP: our emulator (a NatNet server) → the NatNet client
+// source → the real-time pipeline; and the captured Motive session replayed byte for byte.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+#include "drivers/natnet/client.h"
+#include "drivers/natnet/emulator.h"
+#include "drivers/virtual_lab/virtual_lab.h"
+#include "myolive/v1/live.pb.h"
+#include "server/models/model_loader.h"
+#include "tests/shared_data.h"
+
+namespace myolive::natnet {
+namespace {
+
+using namespace std::chrono_literals;
+
+EmulatorOptions FreePorts(Version v, double rate) {
+  EmulatorOptions o;
+  o.command_port = 0, o.data_port = 0;
+  o.version = v;
+  o.rate = rate;
+  return o;
+}
+
+ClientOptions To(const NatNetEmulator& e) {
+  ClientOptions c;
+  c.command_port = e.command_port();
+  return c;
+}
+
+vlab::Take Gait(double seconds) {
+  vlab::SynthOptions o;
+  o.motion = "gait";
+  o.duration = seconds;
+  o.seed = 4;
+  return vlab::GenerateTake(models::BuildModel(models::DefaultModelSpec()), o);
+}
+
+TEST(NatNetStream, EveryFrameArrivesWithItsPointsInEveryVersion) {
+  const vlab::Take take = Gait(0.5);
+  for (Version v : {Version{2, 9}, Version{3, 0}, Version{4, 1}}) {
+    SCOPED_TRACE(v.ToString());
+    NatNetEmulator server(StreamFromMarkers(take.markers, v), FreePorts(v, 500));
+    NatNetSource client(To(server));
+    pipeline::SourceFrame f;
+    for (int fr = 0; fr < take.num_frames(); ++fr) {
+      ASSERT_TRUE(client.Next(&f)) << fr;
+      EXPECT_DOUBLE_EQ(f.time, take.time[fr]);
+      // Visible markers, in order, back in z-up axes to float precision.
+      int k = 0;
+      for (int m = 0; m < take.markers.num_markers(); ++m) {
+        const Eigen::Vector3d p = take.markers.xyz.row(fr).segment<3>(3 * m).transpose();
+        if (!p.allFinite()) continue;
+        ASSERT_LT(k, f.points.cols());
+        EXPECT_LT((f.points.col(k++) - p).norm(), 1e-6);
+      }
+      EXPECT_EQ(k, f.points.cols());
+    }
+    server.Wait();
+    const pipeline::SourceStatus s = client.status();
+    EXPECT_TRUE(s.connected);
+    EXPECT_EQ(s.frames, static_cast<uint64_t>(take.num_frames()));
+    EXPECT_EQ(s.errors, 0u) << s.last_error;
+    EXPECT_EQ(client.server_info().natnet().minor, v.minor);
+    ASSERT_EQ(client.model_def().marker_sets.size(), 1u);
+    EXPECT_EQ(client.model_def().marker_sets[0].second, take.markers.names);
+  }
+}
+
+TEST(NatNetStream, TheCapturedMotiveSessionReplaysByteForByte) {
+  MYOLIVE_REQUIRE_SHARED_DATA(path, "natnet/python_natnet/raw/traffic_datagrams.nndg");
+  Stream capture = StreamFromFile(path, {});
+  ASSERT_EQ(capture.frames.size(), 518u);
+  EXPECT_NEAR(capture.rate, 120, 1);
+  const std::vector<std::string> frames = capture.frames;
+  NatNetEmulator server(std::move(capture), FreePorts({3, 0}, 1000));
+  NatNetSource client(To(server));
+  pipeline::SourceFrame f;
+  FrameOfData expected;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    ASSERT_TRUE(client.Next(&f)) << i;
+    ParseFrame(frames[i], {3, 0}, &expected);
+    EXPECT_DOUBLE_EQ(f.time, expected.timestamp);
+    EXPECT_EQ(f.points.cols(), 6);  // the labeled list: 5 rigid-body markers and 1 unlabeled
+  }
+  EXPECT_EQ(client.status().errors, 0u);
+}
+
+TEST(NatNetStream, EmulatorToClientToPipelineTracks) {
+  const vlab::Take take = Gait(3);
+  NatNetEmulator server(StreamFromMarkers(take.markers, {3, 0}), FreePorts({3, 0}, 200));
+  const biomech::Model reference = models::BuildModel(models::DefaultModelSpec());
+  pipeline::TrackerOptions to;
+  to.subject_mass = take.mass;
+  pipeline::Runtime runtime(reference, to, std::make_unique<NatNetSource>(To(server)), false);
+  std::atomic<int> frames{0}, tracked{0};
+  runtime.Start([&](std::shared_ptr<const std::string> bytes, std::chrono::steady_clock::time_point) {
+    v1::ServerMessage m;
+    if (!m.ParseFromString(*bytes) || !m.has_frame()) return;
+    ++frames;
+    tracked += m.frame().state() == v1::TRACKING;
+  });
+  server.Wait();
+  std::this_thread::sleep_for(200ms);
+  const v1::Status s = runtime.status();
+  runtime.Stop();
+  std::printf("emulator → client → pipeline: %d of %d frames through, %d tracked; source %s, "
+              "%.0f Hz measured\n", frames.load(), take.num_frames(), tracked.load(),
+              s.source().c_str(), s.source_rate());
+  EXPECT_EQ(frames, take.num_frames());
+  EXPECT_GT(tracked, take.num_frames() * 9 / 10);
+  EXPECT_TRUE(s.source_connected());
+  EXPECT_EQ(s.source_errors(), 0u);
+  EXPECT_NEAR(s.source_rate(), 200, 20);
+}
+
+}  // namespace
+}  // namespace myolive::natnet
