@@ -5,6 +5,7 @@ add_library(myolive_drivers STATIC
   replay/forces_file.cc
   replay/kinematics_file.cc
   replay/c3d_trial.cc
+  replay/replay_source.cc
   natnet/natnet.cc
   natnet/client.cc
   natnet/emulator.cc

@@ -33,5 +33,6 @@ int RunUser(const std::vector<std::string>& argv);
 int RunExport(const std::vector<std::string>& argv);
 int RunBench(const std::vector<std::string>& argv);
 int RunServe(const std::vector<std::string>& argv);
+int RunNatNetEmulate(const std::vector<std::string>& argv);
 
 }  // namespace myolive::app

@@ -64,13 +64,17 @@ commands:
                                              forces.mot, truth.sto, subject.json (labels.csv)
   id --kinematics FILE --forces FILE --out DIR [--subject FILE] [--forces-up y|z]
                                              inverse dynamics: torques.sto
-  process --markers FILE [--forces FILE] [--static FILE] [--mass KG] [--protocol NAME|FILE]
+  process --markers FILE.trc|.c3d [--forces FILE] [--static FILE] [--mass KG] [--protocol NAME|FILE]
           [--filter ekf-k|reference] [--unlabeled] [--subject FILE] [--up y|z] --out DIR
                                              the causal pipeline over a recording:
                                              kinematics.mot, torques.sto, grf.sto, summary.json
   import-osim FILE.osim --out FILE.json [--model FILE]
                                              muscle paths of an OpenSim model (Gait2392) mapped
                                              onto our skeleton (myolive.v1.MuscleSet)
+  natnet-emulate --from FILE.c3d|.trc|.nndg [--version 2.5..4.4] [--rate HZ] [--loop]
+                 [--command-port N] [--data-port N]
+                                             a NatNet server on 127.0.0.1 streaming a recording
+                                             or a capture (for clients without Motive)
   bench [--json] [--duration S]              per-stage timings (median, p99) on a standard
                                              virtual-lab take
 )";
@@ -96,6 +100,7 @@ int main(int argc, char** argv) {
     if (cmd == "import-osim") return app::RunImportOsim({args.begin() + 1, args.end()});
     if (cmd == "bench") return app::RunBench({args.begin() + 1, args.end()});
     if (cmd == "serve") return app::RunServe({args.begin() + 1, args.end()});
+    if (cmd == "natnet-emulate") return app::RunNatNetEmulate({args.begin() + 1, args.end()});
     throw app::UsageError("unknown command '" + cmd + "'");
   } catch (const app::UsageError& e) {
     std::cerr << "myolive: " << e.what() << "\n\n" << kUsage;

@@ -9,6 +9,8 @@
 #include <sstream>
 #include <thread>
 
+#include "drivers/natnet/client.h"
+#include "drivers/replay/replay_source.h"
 #include "drivers/virtual_lab/live_source.h"
 #include "myolive/v1/server.pb.h"
 #include "server/api/server.h"
@@ -52,9 +54,10 @@ int RunServe(const std::vector<std::string>& argv) {
   if (cfg.bind().empty() || cfg.bind() == "localhost") cfg.set_bind("127.0.0.1");
   if (cfg.port() == 0 && !a.has("--port")) cfg.set_port(8080);
   if (cfg.port() > 65535) throw UsageError("port " + std::to_string(cfg.port()) + " is out of range");
-  if (!cfg.demo())
-    throw UsageError("the only source so far is the virtual lab: use --demo (camera and "
-                     "force-plate drivers come with the drivers issue)");
+  const int sources = cfg.demo() + cfg.has_natnet() + cfg.has_replay();
+  if (sources != 1)
+    throw UsageError(sources == 0 ? "no camera source: use --demo, or give natnet or replay in --config"
+                                  : "more than one camera source (demo, natnet, replay): choose one");
   if (cfg.database().empty() && !Loopback(cfg.bind()))
     throw UsageError("without --db there is no login, so only on the loopback address");
   if (cfg.tls().certificate().empty() != cfg.tls().private_key().empty())
@@ -85,11 +88,28 @@ int RunServe(const std::vector<std::string>& argv) {
   }
   const v1::ModelSpec spec =
       cfg.model().empty() ? models::DefaultModelSpec() : models::LoadModelSpecFile(cfg.model());
-  const biomech::Model reference = models::BuildModelWithProtocolArg(spec, cfg.protocol());
-  std::cerr << "serve: generating the demo's virtual-lab takes…\n";
+  biomech::Model reference = models::BuildModelWithProtocolArg(spec, cfg.protocol());
+  std::unique_ptr<pipeline::FrameSource> source;
+  if (cfg.has_natnet()) {
+    natnet::ClientOptions no;
+    no.server = cfg.natnet().server().empty() ? "127.0.0.1" : cfg.natnet().server();
+    if (cfg.natnet().command_port()) no.command_port = static_cast<uint16_t>(cfg.natnet().command_port());
+    if (!cfg.natnet().local_interface().empty()) no.local = cfg.natnet().local_interface();
+    no.up = cfg.natnet().z_up() ? files::UpAxis::kZ : files::UpAxis::kY;
+    source = std::make_unique<natnet::NatNetSource>(no);
+  } else if (cfg.has_replay()) {
+    replay::ReplayOptions ro;
+    ro.speed = cfg.replay().speed() > 0 ? cfg.replay().speed() : 1;
+    ro.loop = cfg.replay().loop();
+    source = replay::OpenReplay(cfg.replay().file(), ro, &reference);
+  } else {
+    std::cerr << "serve: generating the demo's virtual-lab takes…\n";
+    source = std::make_unique<vlab::LiveSource>(reference);
+  }
+  std::cerr << "serve: camera source: " << source->name() << "\n";
   pipeline::TrackerOptions to;
   to.subject_mass = cfg.subject_mass() > 0 ? cfg.subject_mass() : 70;
-  pipeline::Runtime runtime(reference, to, std::make_unique<vlab::LiveSource>(reference), true);
+  pipeline::Runtime runtime(reference, to, std::move(source), cfg.demo());
   if (recorder)
     runtime.SetRecord([r = recorder.get()](const v1::RawFrame& raw, std::shared_ptr<const std::string> bytes) {
       r->Push(raw, std::move(bytes));
@@ -99,10 +119,10 @@ int RunServe(const std::vector<std::string>& argv) {
   runtime.Start([&server](std::shared_ptr<const std::string> m, auto arrival) { server.Broadcast(std::move(m), arrival); });
   const char* scheme = so.tls_certificate.empty() ? "http" : "https";
   if (db)
-    std::cerr << "serve: demo source, login required (users in " << cfg.database() << ") on " << scheme << "://"
+    std::cerr << "serve: login required (users in " << cfg.database() << ") on " << scheme << "://"
               << so.bind << ":" << port << "/. Ctrl-C stops.\n";
   else
-    std::cerr << "serve: demo mode — serving WITHOUT login on " << scheme << "://" << so.bind << ":" << port
+    std::cerr << "serve: no --db — serving WITHOUT login on " << scheme << "://" << so.bind << ":" << port
               << "/ (loopback only); live frames at " << (so.tls_certificate.empty() ? "ws" : "wss") << "://" << so.bind << ":" << port
               << "/ws/live. Ctrl-C stops.\n";
   std::signal(SIGINT, OnSignal);
