@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
-# Builds the libFuzzer targets with clang (AddressSanitizer + UBSan) and runs each for a short
-# time on seeds made here (FUZZ_SECONDS, default 20). A crash fails the script.
+# Builds the libFuzzer targets with clang (AddressSanitizer + UBSan) and runs each on seeds made
+# here or taken from ../shared/data: the text formats for FUZZ_SECONDS (default 20), the binary
+# C3D and NatNet readers for at least 60 s (FUZZ_BINARY_SECONDS). A crash fails the script.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${FUZZ_SECONDS:-20}"
+binary_seconds="${FUZZ_BINARY_SECONDS:-60}"
+shared="${MYOLIVE_SHARED_DATA:-../shared/data}"
 out=build/fuzz
 mkdir -p "$out"
 flags=(-std=c++20 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
@@ -15,6 +18,8 @@ clang++ "${flags[@]}" -Wno-deprecated-declarations tests/fuzz/fuzz_model.cc \
   server/models/model_loader.cc build/server/default_model_json.cc build/server/default_muscles_json.cc \
   server/biomech/model.cc server/biomech/kinematics.cc server/biomech/body_parameters.cc \
   server/biomech/dynamics.cc build/proto/myolive/v1/model.pb.cc -lprotobuf -o "$out/fuzz_model"
+clang++ "${flags[@]}" tests/fuzz/fuzz_c3d.cc storage/c3d.cc -o "$out/fuzz_c3d"
+clang++ "${flags[@]}" tests/fuzz/fuzz_natnet.cc drivers/natnet/natnet.cc -o "$out/fuzz_natnet"
 # Seeds: small valid files written by the project itself.
 mkdir -p "$out/seeds_trc" "$out/seeds_sto" "$out/seeds_model"
 build/bin/myolive synth --motion squat --duration 0.05 --seed 1 --out "$out/seed_take" 2>/dev/null
@@ -22,10 +27,22 @@ cp "$out/seed_take/markers.trc" "$out/seeds_trc/"
 cp "$out/seed_take/forces.mot" "$out/seed_take/truth.sto" "$out/seeds_sto/"
 printf '{"scaleFactorCount":1,"bodies":[{"name":"a","joint":{"type":"FREE"},"mass":1,"com":[0,0,0],"inertia":[1,1,1],"scale":[{"factors":[1]},{"factors":[1]},{"factors":[1]}]}]}' > "$out/seeds_model/min.json"
 cp server/models/fullbody18.json "$out/seeds_model/"
-for t in trc sto model; do
-  name=$t; [[ $t == sto ]] && name=storage
-  echo "fuzz: $name for ${seconds}s"
-  "$out/fuzz_$name" -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \
-    -print_final_stats=0 "$out/seeds_$t" 2>"$out/fuzz_$name.log" || { tail -30 "$out/fuzz_$name.log"; exit 1; }
-  grep -E "^#[0-9]+.*DONE|Done [0-9]+ runs" "$out/fuzz_$name.log" | tail -1 || true
-done
+# Binary formats: real files (c3d.org's sample 10, the NatNet captures) where present.
+mkdir -p "$out/seeds_c3d" "$out/seeds_natnet"
+if [[ -d "$shared/c3d" ]]; then
+  cp "$shared/c3d/c3d.org/sample_10/TYPE-2.C3D" "$shared/c3d/c3d.org/sample_10/TYPE-4.C3D" "$out/seeds_c3d/"
+  cp "$shared"/natnet/python_natnet/*.bin "$shared"/natnet/natnet-decode/*.bin "$out/seeds_natnet/"
+elif [[ "${CI:-}" == true ]]; then
+  echo "fuzz: shared data missing under CI: $shared" >&2; exit 1
+fi
+run() {  # name seeds seconds max_len
+  echo "fuzz: $1 for $3 s"
+  "$out/fuzz_$1" -max_total_time="$3" -max_len="$4" -timeout=10 -rss_limit_mb=2048 \
+    -print_final_stats=0 "$out/seeds_$2" 2>"$out/fuzz_$1.log" || { tail -30 "$out/fuzz_$1.log"; exit 1; }
+  grep -E "^#[0-9]+.*DONE|Done [0-9]+ runs" "$out/fuzz_$1.log" | tail -1 || true
+}
+run trc trc "$seconds" 65536
+run storage sto "$seconds" 65536
+run model model "$seconds" 65536
+run c3d c3d "$binary_seconds" 131072
+run natnet natnet "$binary_seconds" 65536
