@@ -385,7 +385,7 @@ C3dFile ReadC3d(std::string_view bytes, const std::string& source) {
              " bytes from block " + std::to_string(data_start) + " need " +
              std::to_string(data_at + frames * frame_bytes) + " bytes, the file has " +
              std::to_string(r.size()));
-  } else if (frame_bytes == 0) {
+  } else if (frame_bytes == 0) {  // nothing stored per frame: no 32-bit count to believe
     frames = last >= first ? last - first + 1 : 0;
   }
 
