@@ -18,7 +18,7 @@ if(MYOLIVE_NATIVE)
   add_compile_options(-march=native)
   # GCC 12 reports false positives inside its own AVX headers when inlining Eigen's kernels.
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-    add_compile_options(-Wno-maybe-uninitialized -Wno-array-bounds)
+    add_compile_options(-Wno-maybe-uninitialized -Wno-array-bounds -Wno-stringop-overread)
   endif()
 endif()
 

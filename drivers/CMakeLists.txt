@@ -9,6 +9,8 @@ add_library(myolive_drivers STATIC
   natnet/natnet.cc
   natnet/client.cc
   natnet/emulator.cc
+  plates/plate_clock.cc
+  plates/amti.cc
   virtual_lab/live_source.cc
   virtual_lab/pendulum.cc)
 target_include_directories(myolive_drivers PUBLIC ${PROJECT_SOURCE_DIR})

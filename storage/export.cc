@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "storage/c3d.h"
 #include "storage/opensim_files.h"
 #include "storage/trials.h"
 
@@ -26,8 +27,8 @@ ExportFormat ParseExportFormat(const std::string& s) {
   if (s == "trc") return ExportFormat::kTrc;
   if (s == "mot") return ExportFormat::kMot;
   if (s == "sto") return ExportFormat::kSto;
-  if (s == "c3d") throw std::invalid_argument("format=c3d comes with the drivers issue's C3D reader and writer");
-  throw std::invalid_argument("format= takes csv, trc, mot or sto, not '" + s + "'");
+  if (s == "c3d") return ExportFormat::kC3d;
+  throw std::invalid_argument("format= takes csv, trc, mot, sto or c3d, not '" + s + "'");
 }
 
 namespace {
@@ -67,17 +68,91 @@ std::string Conventions(ExportWhat w, bool per_kg) {
   return "";
 }
 
+// The labeled measured markers of the result frames (m, lab axes; NaN where not seen).
+files::MarkerTable LabeledMarkers(const v1::TrialRecord& t, const std::vector<v1::Frame>& frames,
+                                  const std::vector<v1::RawFrame>& raw, const ExportNames& names) {
+  files::MarkerTable m;
+  m.rate = t.camera_rate() > 0 ? t.camera_rate() : 100;
+  m.names = names.markers;
+  for (const auto& f : frames) m.time.push_back(f.time());
+  m.xyz = Eigen::MatrixXd::Constant(frames.size(), 3 * m.names.size(), NAN);
+  size_t r = 0;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    while (r < raw.size() && raw[r].number() < frames[i].number()) ++r;
+    if (r == raw.size() || raw[r].number() != frames[i].number()) continue;
+    int finite = 0;  // the frame's labels index its finite points
+    for (int c = 0; c + 2 < raw[r].points_size(); c += 3) {
+      if (!std::isfinite(raw[r].points(c)) || !std::isfinite(raw[r].points(c + 1)) || !std::isfinite(raw[r].points(c + 2))) continue;
+      const int label = finite < frames[i].point_labels_size() ? frames[i].point_labels(finite) : -1;
+      ++finite;
+      if (label < 0 || label >= static_cast<int>(m.names.size())) continue;
+      for (int a = 0; a < 3; ++a) m.xyz(i, 3 * label + a) = raw[r].points(c + a);
+    }
+  }
+  return m;
+}
+
+// The take as C3D: markers (mm), each plate a TYPE-2 platform whose six channels (N, N·mm, in
+// the plate's z-down axes as C3D files carry them: the reaction on the subject) are sampled once
+// per camera frame; the trial's events.
+std::string ExportC3d(const v1::TrialRecord& t, const std::vector<v1::Frame>& frames,
+                      const std::vector<v1::RawFrame>& raw, const files::MarkerTable& m,
+                      const ExportNames& names) {
+  files::C3dFile c;
+  c.point_rate = m.rate;
+  c.point_units = "mm";
+  c.point_labels = m.names;
+  c.points = m.xyz * 1e3;
+  c.residuals = Eigen::MatrixXd::Zero(m.num_frames(), m.num_markers());
+  for (int i = 0; i < m.num_frames(); ++i)
+    for (int k = 0; k < m.num_markers(); ++k)
+      if (!m.xyz.block<1, 3>(i, 3 * k).allFinite()) c.residuals(i, k) = -1;
+  const int np = static_cast<int>(names.plates.size());
+  c.analog_per_frame = np > 0 ? 1 : 0;
+  c.analog = Eigen::MatrixXd::Zero(np > 0 ? m.num_frames() : 0, 6 * np);
+  std::vector<Eigen::Matrix3d> R_WP(np);
+  for (int p = 0; p < np; ++p) {
+    const ExportNames::Plate& g = names.plates[p];
+    files::C3dForcePlate plate;
+    plate.type = 2;
+    // C3D plates are described in their own z-down axes: the corners in reverse order, which
+    // keeps x̂ and turns ŷ and ẑ over.
+    for (int k = 0; k < 4; ++k) plate.corners[k] = g.corners[3 - k] * 1e3;
+    R_WP[p] = g.R_WP * Eigen::Vector3d(1, -1, -1).asDiagonal();
+    plate.origin = R_WP[p].transpose() * (g.center - g.origin) * 1e3;
+    for (int k = 0; k < 6; ++k) plate.channels.push_back(6 * p + k);
+    c.plates.push_back(plate);
+    for (const char* a : {"Fx", "Fy", "Fz"}) c.analog_labels.push_back(a + std::to_string(p + 1)), c.analog_units.push_back("N");
+    for (const char* a : {"Mx", "My", "Mz"}) c.analog_labels.push_back(a + std::to_string(p + 1)), c.analog_units.push_back("Nmm");
+  }
+  size_t r = 0;
+  for (size_t i = 0; i < frames.size() && np > 0; ++i) {
+    while (r < raw.size() && raw[r].number() < frames[i].number()) ++r;
+    if (r == raw.size() || raw[r].number() != frames[i].number()) continue;
+    for (int p = 0; p < np && 6 * p + 5 < raw[r].plates_size(); ++p) {
+      const Eigen::Vector3d f(raw[r].plates(6 * p), raw[r].plates(6 * p + 1), raw[r].plates(6 * p + 2));
+      const Eigen::Vector3d n(raw[r].plates(6 * p + 3), raw[r].plates(6 * p + 4), raw[r].plates(6 * p + 5));
+      c.analog.block<1, 3>(i, 6 * p) = (R_WP[p].transpose() * f).transpose();
+      c.analog.block<1, 3>(i, 6 * p + 3) = (R_WP[p].transpose() * n * 1e3).transpose();
+    }
+  }
+  for (const v1::Event& e : t.events()) c.events.push_back({"", e.kind(), e.time()});
+  return files::WriteC3d(c);
+}
+
 }  // namespace
 
 std::string ExportFileName(int64_t trial, const ExportOptions& o) {
-  static const char* ext[] = {"csv", "trc", "mot", "sto"};
-  return "trial-" + std::to_string(trial) + "-" + WhatName(o.what) + "." + ext[static_cast<int>(o.format)];
+  static const char* ext[] = {"csv", "trc", "mot", "sto", "c3d"};
+  return "trial-" + std::to_string(trial) + "-" + (o.format == ExportFormat::kC3d ? "take" : WhatName(o.what)) +
+         "." + ext[static_cast<int>(o.format)];
 }
 
 std::string ExportTrial(Database& db, int64_t trial, const ExportNames& names, const ExportOptions& o) {
   const auto t = GetTrial(db, trial);
   if (!t) throw std::invalid_argument("no trial " + std::to_string(trial));
-  if ((o.format == ExportFormat::kTrc) != (o.what == ExportWhat::kMarkers) && o.format != ExportFormat::kCsv)
+  if ((o.format == ExportFormat::kTrc) != (o.what == ExportWhat::kMarkers) && o.format != ExportFormat::kCsv &&
+      o.format != ExportFormat::kC3d)
     throw std::invalid_argument(o.what == ExportWhat::kMarkers ? "markers export as trc or csv"
                                                                 : "time series export as mot, sto or csv");
   v1::TrialSettings settings;
@@ -100,27 +175,11 @@ std::string ExportTrial(Database& db, int64_t trial, const ExportNames& names, c
   std::vector<double> time;
   for (const auto& f : frames) time.push_back(f.time());
   std::ostringstream out;
-  if (o.what == ExportWhat::kMarkers) {
+  if (o.what == ExportWhat::kMarkers || o.format == ExportFormat::kC3d) {
     const std::vector<v1::RawFrame> raw =
         ReadRawFrames(db, t->source_trial() ? t->source_trial() : trial, -1e300, 1e300, 100000000);
-    files::MarkerTable m;
-    m.rate = t->camera_rate() > 0 ? t->camera_rate() : 100;
-    m.names = names.markers;
-    m.time = time;
-    m.xyz = Eigen::MatrixXd::Constant(frames.size(), 3 * m.names.size(), NAN);
-    size_t r = 0;
-    for (size_t i = 0; i < frames.size(); ++i) {
-      while (r < raw.size() && raw[r].number() < frames[i].number()) ++r;
-      if (r == raw.size() || raw[r].number() != frames[i].number()) continue;
-      int finite = 0;  // the frame's labels index its finite points
-      for (int c = 0; c + 2 < raw[r].points_size(); c += 3) {
-        if (!std::isfinite(raw[r].points(c)) || !std::isfinite(raw[r].points(c + 1)) || !std::isfinite(raw[r].points(c + 2))) continue;
-        const int label = finite < frames[i].point_labels_size() ? frames[i].point_labels(finite) : -1;
-        ++finite;
-        if (label < 0 || label >= static_cast<int>(m.names.size())) continue;
-        for (int a = 0; a < 3; ++a) m.xyz(i, 3 * label + a) = raw[r].points(c + a);
-      }
-    }
+    const files::MarkerTable m = LabeledMarkers(*t, frames, raw, names);
+    if (o.format == ExportFormat::kC3d) return ExportC3d(*t, frames, raw, m, names);
     if (o.format == ExportFormat::kTrc) {
       files::WriteTrc(out, m, ExportFileName(trial, o));
       return out.str();

@@ -1,9 +1,13 @@
 // Exports of a recorded trial (storage issue, section 5): markers as TRC or CSV; kinematics,
-// torques, ground reactions and muscle activations as MOT/STO (OpenSim's header rules) or CSV.
+// torques, ground reactions and muscle activations as MOT/STO (OpenSim's header rules) or CSV;
+// the whole take as C3D (labeled markers in mm, the plates as TYPE-2 analog channels at the
+// camera rate, the trial's events), which drivers/replay/c3d_trial.h reads back equal.
 // Every file states its conventions (frames, signs, units, normalisation) and its provenance
 // (subject, mass, scale factors, model, protocol, filter, software version) in its header.
 #pragma once
 
+#include <Eigen/Core>
+#include <array>
 #include <string>
 #include <vector>
 
@@ -12,7 +16,7 @@
 namespace myolive::storage {
 
 enum class ExportWhat { kMarkers, kKinematics, kTorques, kGrf, kMuscles };
-enum class ExportFormat { kCsv, kTrc, kMot, kSto };
+enum class ExportFormat { kCsv, kTrc, kMot, kSto, kC3d };
 // Throw std::invalid_argument naming the accepted values.
 ExportWhat ParseExportWhat(const std::string& s);
 ExportFormat ParseExportFormat(const std::string& s);
@@ -20,6 +24,12 @@ ExportFormat ParseExportFormat(const std::string& s);
 // Names from the model the trial was recorded with.
 struct ExportNames {
   std::vector<std::string> coordinates, efforts, muscles, markers, feet;
+  struct Plate {  // lab axes, m: the model's plate (ẑ up; biomech::CalcPlateFrame)
+    std::array<Eigen::Vector3d, 4> corners;  // C3D order
+    Eigen::Vector3d origin = Eigen::Vector3d::Zero(), center = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d R_WP = Eigen::Matrix3d::Identity();
+  };
+  std::vector<Plate> plates;  // the recorded RawFrame plates, in order
   std::string software = "myolive 0.1.0";
 };
 

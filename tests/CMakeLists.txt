@@ -37,12 +37,15 @@ gtest_discover_tests(models_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(storage_tests storage/opensim_files_test.cc storage/database_test.cc
   storage/recorder_test.cc storage/export_test.cc storage/c3d_test.cc)
-target_link_libraries(storage_tests PRIVATE myolive_files myolive_store GTest::gtest_main myolive_warnings)
+# The C3D export is read back in lab terms by the drivers' C3D trial.
+target_link_libraries(storage_tests PRIVATE myolive_files myolive_store myolive_drivers GTest::gtest_main
+                      myolive_warnings)
 gtest_discover_tests(storage_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(drivers_tests drivers/virtual_lab_test.cc drivers/force_plates_test.cc
   drivers/pendulum_test.cc drivers/muscles_gait_test.cc drivers/c3d_trial_test.cc
-  drivers/natnet_test.cc drivers/natnet_stream_test.cc)
+  drivers/natnet_test.cc drivers/natnet_stream_test.cc drivers/plate_clock_test.cc
+  drivers/amti_test.cc)
 target_link_libraries(drivers_tests PRIVATE myolive_drivers myolive_models GTest::gtest_main
                       myolive_warnings)
 gtest_discover_tests(drivers_tests DISCOVERY_TIMEOUT 60)

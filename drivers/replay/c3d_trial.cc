@@ -59,8 +59,7 @@ biomech::ForcePlate PlateGeometry(const files::C3dFile& f, int plate) {
   g.name = "plate" + std::to_string(plate + 1);
   for (int k = 0; k < 4; ++k) g.corners[k] = files::FromFileAxes(p.corners[k] * s, up);
   g.origin = files::FromFileAxes((axes.center_W - axes.R_WP * OriginVector(p)) * s, up);
-  if (biomech::CalcPlateFrame(g).R_WP(2, 2) < 0) std::reverse(g.corners.begin(), g.corners.end());
-  return g;
+  return biomech::FacingUp(g);
 }
 
 biomech::PlateSample PlateSampleAt(const files::C3dFile& f, int plate, int row) {

@@ -683,7 +683,10 @@ class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
         const std::string body = storage::ExportTrial(*db, id, ExportNamesOf(state_->runtime->reference()), eo);
         const std::string file = storage::ExportFileName(id, eo);
         storage::Audit(*db, user.name, "export", file);
-        auto res = Ok(req, eo.format == storage::ExportFormat::kCsv ? "text/csv; charset=utf-8" : "text/plain; charset=utf-8", body);
+        const char* type = eo.format == storage::ExportFormat::kCsv   ? "text/csv; charset=utf-8"
+                           : eo.format == storage::ExportFormat::kC3d ? "application/octet-stream"
+                                                                       : "text/plain; charset=utf-8";
+        auto res = Ok(req, type, body);
         res.set(http::field::content_disposition, "attachment; filename=\"" + file + "\"");
         return res;
       }
@@ -915,6 +918,10 @@ storage::ExportNames ExportNamesOf(const biomech::Model& m) {
   n.efforts = biomech::EffortNames(m);
   for (const auto& mu : m.muscles) n.muscles.push_back(mu.name);
   for (const auto& mk : m.markers) n.markers.push_back(mk.name);
+  for (const auto& p : m.force_plates) {
+    const biomech::PlateFrame f = biomech::CalcPlateFrame(p);
+    n.plates.push_back({p.corners, p.origin, f.center_W, f.R_WP});
+  }
   for (int f : m.feet) n.feet.push_back(m.bodies[f].name);
   return n;
 }

@@ -52,7 +52,7 @@ commands:
   user list|remove NAME|token NAME [--days N] --db FILE
                                              users, roles and API tokens
   export --db FILE --trial N [--what markers|kinematics|torques|grf|muscles]
-         [--format csv|trc|mot|sto] [--per-kg] --out FILE
+         [--format csv|trc|mot|sto|c3d] [--per-kg] --out FILE
                                              a recorded trial for OpenSim, Python, spreadsheets
   model info [FILE] [--protocol NAME|FILE]   JSON summary of a model file (default: the
                                              built-in full-body model) with a protocol

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "drivers/natnet/client.h"
+#include "drivers/plates/amti.h"
 #include "drivers/replay/replay_source.h"
 #include "drivers/virtual_lab/live_source.h"
 #include "myolive/v1/server.pb.h"
@@ -39,6 +40,30 @@ v1::ServerConfig LoadConfig(const std::string& path) {
                              std::string(st.message()));
   return c;
 }
+// The amplifier's plates from the config; their geometry replaces the model's plates.
+std::vector<amti::PlateConfig> AmtiPlates(const v1::AmtiConfig& c) {
+  if (c.plates_size() != 1 && c.plates_size() != 2)
+    throw UsageError("amti.plates: an AMTI serial amplifier has 1 or 2 plates, the config gives " +
+                     std::to_string(c.plates_size()));
+  std::vector<amti::PlateConfig> out;
+  for (int i = 0; i < c.plates_size(); ++i) {
+    const v1::ServerPlate& p = c.plates(i);
+    const std::string where = "amti.plates[" + std::to_string(i) + "]";
+    if (p.corners_size() != 12 || p.origin_size() != 3 || p.calibration_size() != 72)
+      throw UsageError(where + ": needs 12 corners values, 3 origin values and the 72 of the 6×12 calibration");
+    amti::PlateConfig pc;
+    pc.geometry.name = p.name().empty() ? "plate" + std::to_string(i + 1) : p.name();
+    for (int k = 0; k < 4; ++k) pc.geometry.corners[k] = Eigen::Vector3d(p.corners(3 * k), p.corners(3 * k + 1), p.corners(3 * k + 2));
+    pc.geometry.origin = Eigen::Vector3d(p.origin(0), p.origin(1), p.origin(2));
+    for (int r = 0; r < 6; ++r)
+      for (int k = 0; k < 12; ++k) pc.calibration(r, k) = p.calibration(12 * r + k);
+    if (!pc.geometry.origin.allFinite() || !pc.calibration.allFinite())
+      throw UsageError(where + ": values must be finite");
+    out.push_back(pc);
+  }
+  return out;
+}
+
 }  // namespace
 
 int RunServe(const std::vector<std::string>& argv) {
@@ -105,6 +130,24 @@ int RunServe(const std::vector<std::string>& argv) {
   } else {
     std::cerr << "serve: generating the demo's virtual-lab takes…\n";
     source = std::make_unique<vlab::LiveSource>(reference);
+  }
+  std::unique_ptr<amti::SerialPlates> amti_plates;
+  if (cfg.has_amti()) {
+    if (cfg.demo()) throw UsageError("the demo brings its own plates: amti needs natnet or replay");
+    amti::SerialOptions ao;
+    ao.port = cfg.amti().port();
+    ao.rate = cfg.amti().rate() ? static_cast<int>(cfg.amti().rate()) : 100;
+    const std::vector<amti::PlateConfig> plates = AmtiPlates(cfg.amti());
+    std::cerr << "serve: AMTI amplifier on " << ao.port << ": stop, rate, auto-zero (up to "
+              << ao.zero_timeout << " s), start…\n";
+    amti_plates = std::make_unique<amti::SerialPlates>(ao, plates);
+    reference.force_plates.clear();
+    std::vector<plates::PlateRoute> routes;
+    for (size_t i = 0; i < plates.size(); ++i) {
+      reference.force_plates.push_back(biomech::FacingUp(plates[i].geometry));
+      routes.push_back({amti_plates->buffer(), static_cast<int>(i)});
+    }
+    source = std::make_unique<plates::CombinedSource>(std::move(source), std::move(routes), cfg.camera_latency());
   }
   std::cerr << "serve: camera source: " << source->name() << "\n";
   pipeline::TrackerOptions to;

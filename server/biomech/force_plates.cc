@@ -1,5 +1,6 @@
 #include "server/biomech/force_plates.h"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
 
@@ -14,6 +15,11 @@ PlateFrame CalcPlateFrame(const ForcePlate& p) {
   f.R_WP << x, y, x.cross(y);
   f.center_W = 0.25 * (C[0] + C[1] + C[2] + C[3]);
   return f;
+}
+
+ForcePlate FacingUp(ForcePlate p) {
+  if (CalcPlateFrame(p).R_WP(2, 2) < 0) std::reverse(p.corners.begin(), p.corners.end());
+  return p;
 }
 
 CenterOfPressure CalcCenterOfPressure(const Eigen::Vector3d& F_W, const Eigen::Vector3d& M_WO,

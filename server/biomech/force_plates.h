@@ -28,6 +28,10 @@ struct PlateFrame {
 };
 PlateFrame CalcPlateFrame(const ForcePlate& plate);
 
+// The plate with its corners in reverse order when its ẑ points down (AMTI's own axes), so that
+// the model's plate faces up (normal force positive under load); the surface is unchanged.
+ForcePlate FacingUp(ForcePlate plate);
+
 struct PlateReading {
   double normal_force = 0;  // F · ẑ (the vertical load when the plate faces up)
   bool loaded = false;      // normal_force above the threshold

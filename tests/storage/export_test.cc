@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include "drivers/replay/c3d_trial.h"
+#include "storage/c3d.h"
 #include "storage/opensim_files.h"
 #include "storage/recorder.h"
 #include "tests/storage/temp_db.h"
@@ -26,6 +28,12 @@ struct RecordedTrial {
     names.muscles = {"m0"};
     names.markers = {"A", "B", "C"};
     names.feet = {"foot_r"};
+    ExportNames::Plate plate;  // 0.6 × 0.4 m at x ∈ [0, 0.6], y ∈ [0, 0.4], facing up, origin 4 cm below
+    plate.corners = {Eigen::Vector3d(0.6, 0.4, 0), Eigen::Vector3d(0, 0.4, 0), Eigen::Vector3d(0, 0, 0),
+                     Eigen::Vector3d(0.6, 0, 0)};
+    plate.center = Eigen::Vector3d(0.3, 0.2, 0);
+    plate.origin = Eigen::Vector3d(0.3, 0.2, -0.04);
+    names.plates = {plate};
     Recorder r(file);
     trial = r.Start({"t", "", "olga", 100});
     for (uint64_t n = 0; n < 50; ++n) {
@@ -33,6 +41,8 @@ struct RecordedTrial {
       v1::RawFrame raw;
       raw.set_number(n), raw.set_time(0.01 * n);
       for (float v : {0.2f, 0.f, 1.f, NAN, NAN, NAN, 5.f, 5.f, 5.f, 0.1f * n, 0.f, 1.f}) raw.add_points(v);
+      // One plate: the reaction on the subject and its moment about the transducer origin.
+      for (float v : {10.f + n, -5.f, 700.f + n, 3.f, -40.f, 0.5f * n}) raw.add_plates(v);
       v1::ServerMessage m;
       v1::Frame* f = m.mutable_frame();
       f->set_number(n), f->set_time(0.01 * n);
@@ -99,8 +109,46 @@ TEST(Export, CsvStatesUnitsAndConventionsAndRejectsWhatDoesNotFit) {
   EXPECT_THROW(ExportTrial(db, rt.trial, rt.names, {ExportWhat::kMarkers, ExportFormat::kSto}), std::invalid_argument);
   EXPECT_THROW(ExportTrial(db, rt.trial, rt.names, {ExportWhat::kTorques, ExportFormat::kTrc}), std::invalid_argument);
   EXPECT_THROW(ExportTrial(db, 999, rt.names, {}), std::invalid_argument);
-  EXPECT_THROW(ParseExportFormat("c3d"), std::invalid_argument);
+  EXPECT_THROW(ParseExportFormat("xlsx"), std::invalid_argument);
+  EXPECT_EQ(ParseExportFormat("c3d"), ExportFormat::kC3d);
   EXPECT_THROW(ParseExportWhat("'; DROP TABLE trials; --"), std::invalid_argument);
+}
+
+TEST(Export, C3dRoundTripsThroughOurReaderInLabTerms) {
+  RecordedTrial rt;
+  Database db(rt.file);
+  db.Exec("INSERT INTO events (trial_id, time, kind, message) VALUES (" + std::to_string(rt.trial) +
+          ", 0.25, 'foot strike', 'right')");
+  const ExportOptions o{ExportWhat::kMarkers, ExportFormat::kC3d};
+  EXPECT_EQ(ExportFileName(rt.trial, o), "trial-" + std::to_string(rt.trial) + "-take.c3d");
+  const std::string bytes = ExportTrial(db, rt.trial, rt.names, o);
+  const replay::C3dTrial t = replay::ToTrial(files::ReadC3d(bytes, "export.c3d"));
+  // Markers: the labeled measured points (as the TRC export), in metres, z up.
+  ASSERT_EQ(t.markers.num_frames(), 50);
+  EXPECT_EQ(t.markers.names, rt.names.markers);
+  EXPECT_NEAR(t.markers.time[10], 0.1, 1e-9);
+  EXPECT_NEAR(t.markers.xyz(10, 0), 1.0, 1e-6);  // A = (0.1 n, 0, 1)
+  EXPECT_NEAR(t.markers.xyz(10, 2), 1.0, 1e-6);
+  EXPECT_NEAR(t.markers.xyz(10, 3), 0.2, 1e-6);  // B
+  EXPECT_TRUE(std::isnan(t.markers.xyz(10, 6)));  // C never seen
+  // Plates: the same geometry and the same samples within float precision.
+  ASSERT_EQ(t.plates.size(), 1u);
+  for (int k = 0; k < 4; ++k) EXPECT_LT((t.plates[0].corners[k] - rt.names.plates[0].corners[k]).norm(), 1e-6);
+  EXPECT_LT((t.plates[0].origin - rt.names.plates[0].origin).norm(), 1e-6);
+  for (int n : {0, 17, 49}) {
+    const biomech::PlateSample& s = t.samples[n][0];
+    EXPECT_LT((s.f_W - Eigen::Vector3d(10 + n, -5, 700 + n)).norm(), 1e-3) << n;
+    EXPECT_LT((s.n_WO - Eigen::Vector3d(3, -40, 0.5 * n)).norm(), 1e-3) << n;
+  }
+  // Its centre of pressure is where the sample puts it.
+  const biomech::PlateReading r = biomech::CalcPlateReading(t.plates[0], t.samples[17][0]);
+  const biomech::PlateReading e = biomech::CalcPlateReading(
+      t.plates[0], {Eigen::Vector3d(27, -5, 717), Eigen::Vector3d(3, -40, 8.5)});
+  EXPECT_LT((r.cop_W - e.cop_W).norm(), 1e-6);
+  const files::C3dFile f = files::ReadC3d(bytes, "export.c3d");
+  ASSERT_EQ(f.events.size(), 1u);
+  EXPECT_EQ(f.events[0].label, "foot strike");
+  EXPECT_NEAR(f.events[0].time, 0.25, 1e-6);
 }
 
 }  // namespace

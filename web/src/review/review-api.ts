@@ -66,11 +66,12 @@ export async function fetchFrames(id: bigint | string, from: number, to: number,
 }
 
 export type ExportWhat = "markers" | "kinematics" | "torques" | "grf" | "muscles";
-export type ExportFormat = "trc" | "mot" | "sto" | "csv";
+export type ExportFormat = "trc" | "mot" | "sto" | "csv" | "c3d";
 
-/** The exports the storage offers: markers as TRC or CSV, the others as MOT, STO or CSV. */
+/** The exports the storage offers: markers as TRC or CSV (or the whole take — markers, plates,
+ * events — as C3D), the others as MOT, STO or CSV. */
 export const EXPORTS: readonly { what: ExportWhat; label: string; formats: readonly ExportFormat[]; perKg?: boolean }[] = [
-  { what: "markers", label: "Markers", formats: ["trc", "csv"] },
+  { what: "markers", label: "Markers", formats: ["trc", "csv", "c3d"] },
   { what: "kinematics", label: "Kinematics", formats: ["mot", "sto", "csv"] },
   { what: "torques", label: "Joint moments", formats: ["sto", "mot", "csv"], perKg: true },
   { what: "grf", label: "Ground reactions", formats: ["mot", "sto", "csv"] },
