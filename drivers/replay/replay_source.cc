@@ -1,5 +1,7 @@
 #include "drivers/replay/replay_source.h"
 
+#include "drivers/replay/forces_file.h"
+
 #include <algorithm>
 #include <filesystem>
 #include <thread>
@@ -57,11 +59,21 @@ pipeline::SourceStatus ReplaySource::status() const {
 }
 
 std::unique_ptr<ReplaySource> OpenReplay(const std::string& path, ReplayOptions options,
-                                         biomech::Model* model) {
+                                         biomech::Model* model, const std::string& forces) {
   std::string ext = std::filesystem::path(path).extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   const std::string name = "replay " + std::filesystem::path(path).filename().string();
-  if (ext == ".trc") return std::make_unique<ReplaySource>(name, files::ReadTrcFile(path), std::vector<std::vector<biomech::PlateSample>>{}, options);
+  if (ext == ".trc") {
+    files::MarkerTable markers = files::ReadTrcFile(path);
+    std::vector<std::vector<biomech::PlateSample>> samples;
+    if (!forces.empty()) {
+      const PlateForces plates = PlateForcesFromStorage(*model, files::ReadStorageFile(forces));
+      samples.resize(markers.num_frames());
+      for (int f = 0; f < markers.num_frames(); ++f) plates.At(markers.time[f], &samples[f]);
+    }
+    return std::make_unique<ReplaySource>(name, std::move(markers), std::move(samples), options);
+  }
+  if (!forces.empty()) throw files::FormatError(forces + ": a C3D replay takes its plates from the C3D");
   if (ext != ".c3d") throw files::FormatError(path + ": a replay reads .trc or .c3d");
   C3dTrial t = ToTrial(files::ReadC3dFile(path));
   if (!t.plates.empty()) model->force_plates = t.plates;

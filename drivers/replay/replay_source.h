@@ -44,8 +44,9 @@ class ReplaySource : public pipeline::FrameSource {
   std::atomic<bool> stop_{false};
 };
 
-// A .trc or .c3d file as a replay source; a C3D's plates replace `model`'s when it has any.
+// A .trc (with its plates from `forces`, a MOT for the model's plates, when given) or a .c3d
+// (whose plates replace `model`'s when it has any) as a replay source.
 std::unique_ptr<ReplaySource> OpenReplay(const std::string& path, ReplayOptions options,
-                                         biomech::Model* model);
+                                         biomech::Model* model, const std::string& forces = "");
 
 }  // namespace myolive::replay

@@ -126,7 +126,7 @@ int RunServe(const std::vector<std::string>& argv) {
     replay::ReplayOptions ro;
     ro.speed = cfg.replay().speed() > 0 ? cfg.replay().speed() : 1;
     ro.loop = cfg.replay().loop();
-    source = replay::OpenReplay(cfg.replay().file(), ro, &reference);
+    source = replay::OpenReplay(cfg.replay().file(), ro, &reference, cfg.replay().forces());
   } else {
     std::cerr << "serve: generating the demo's virtual-lab takes…\n";
     source = std::make_unique<vlab::LiveSource>(reference);
