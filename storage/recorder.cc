@@ -1,10 +1,32 @@
 #include "storage/recorder.h"
 
+#include <algorithm>
+#include <cmath>
+
 namespace myolive::storage {
 
 void CompactForStorage(v1::Frame* f) {
   f->clear_body_positions(), f->clear_body_rotations(), f->clear_markers();
   f->clear_muscle_points(), f->clear_muscle_point_counts(), f->clear_points();
+  // Activations (a third of a frame as floats) as 16-bit fractions, when they are in [0, 1].
+  const auto& a = f->muscle_activations();
+  if (a.empty() || !std::all_of(a.begin(), a.end(), [](float v) { return v >= 0 && v <= 1; })) return;
+  std::string packed(2 * a.size(), '\0');
+  for (int i = 0; i < a.size(); ++i) {
+    const auto q = static_cast<uint16_t>(std::lround(a[i] * 65535.0));
+    packed[2 * i] = static_cast<char>(q & 0xff), packed[2 * i + 1] = static_cast<char>(q >> 8);
+  }
+  f->set_muscle_activations_u16(std::move(packed));
+  f->clear_muscle_activations();
+}
+
+void ExpandFromStorage(v1::Frame* f) {
+  const std::string& p = f->muscle_activations_u16();
+  if (p.empty()) return;
+  f->clear_muscle_activations();
+  for (size_t i = 0; i + 1 < p.size(); i += 2)
+    f->add_muscle_activations(static_cast<float>((static_cast<uint8_t>(p[i]) | static_cast<uint8_t>(p[i + 1]) << 8) / 65535.0));
+  f->clear_muscle_activations_u16();
 }
 
 Recorder::Recorder(const std::string& path, size_t memory_budget, int batch_ms)

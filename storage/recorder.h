@@ -39,6 +39,8 @@ struct RecorderStats {
 // A result frame as stored: without what the model recomputes from the coordinates (poses,
 // estimated markers, muscle paths) and without the points (they are in the raw frame).
 void CompactForStorage(v1::Frame* f);
+// Undoes the packing of CompactForStorage (what ReadResultFrames returns).
+void ExpandFromStorage(v1::Frame* f);
 
 class Recorder {
  public:

@@ -1,5 +1,7 @@
 #include "storage/trials.h"
 
+#include "storage/recorder.h"
+
 #include <stdexcept>
 
 namespace myolive::storage {
@@ -163,7 +165,9 @@ std::vector<Message> ReadFrames(Database& db, const char* table, int64_t trial, 
 }  // namespace
 
 std::vector<v1::Frame> ReadResultFrames(Database& db, int64_t trial, double from, double to, int limit) {
-  return ReadFrames<v1::Frame>(db, "result_frames", trial, from, to, limit);
+  std::vector<v1::Frame> frames = ReadFrames<v1::Frame>(db, "result_frames", trial, from, to, limit);
+  for (v1::Frame& f : frames) ExpandFromStorage(&f);
+  return frames;
 }
 
 std::vector<v1::RawFrame> ReadRawFrames(Database& db, int64_t trial, double from, double to, int limit) {

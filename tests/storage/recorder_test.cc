@@ -71,6 +71,26 @@ TEST(Recorder, RecordsEveryFrameCompactlyAndClosesTheTrial) {
   EXPECT_EQ(ReadRawFrames(db, trial, 1.0, 1.0).at(0).points(5), 0.005f + 100);
 }
 
+TEST(Recorder, ActivationsArePackedToSixteenBitsAndReadBackWithin1e5) {
+  v1::Frame f;
+  for (int i = 0; i < 86; ++i) f.add_muscle_activations(static_cast<float>(i) / 85.0f * 0.999f + 0.0003f);
+  const v1::Frame original = f;
+  CompactForStorage(&f);
+  EXPECT_EQ(f.muscle_activations_size(), 0);
+  EXPECT_EQ(f.muscle_activations_u16().size(), 172u);
+  const size_t packed = f.ByteSizeLong();
+  ExpandFromStorage(&f);
+  ASSERT_EQ(f.muscle_activations_size(), 86);
+  for (int i = 0; i < 86; ++i) EXPECT_NEAR(f.muscle_activations(i), original.muscle_activations(i), 0.5 / 65535 + 1e-7);
+  EXPECT_LT(packed, original.ByteSizeLong() - 160);
+  // Outside [0, 1] (not an activation the optimizer gives): kept as floats, exactly.
+  v1::Frame odd;
+  odd.add_muscle_activations(1.25f);
+  CompactForStorage(&odd);
+  EXPECT_TRUE(odd.muscle_activations_u16().empty());
+  EXPECT_EQ(odd.muscle_activations(0), 1.25f);
+}
+
 TEST(Recorder, OverflowBeyondTheBudgetIsAnExplicitGap) {
   const std::string f = TempDb("gap.db");
   int64_t trial = 0;
