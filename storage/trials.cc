@@ -164,6 +164,17 @@ std::vector<Message> ReadFrames(Database& db, const char* table, int64_t trial, 
 }
 }  // namespace
 
+bool DeleteTrial(Database& db, int64_t id) {
+  bool found = false;
+  db.Transaction([&] {
+    Statement s = db.Prepare("DELETE FROM trials WHERE id = ?");
+    s.Bind(1, id);
+    s.Step();
+    found = db.Changes() > 0;
+  });
+  return found;
+}
+
 std::vector<v1::Frame> ReadResultFrames(Database& db, int64_t trial, double from, double to, int limit) {
   std::vector<v1::Frame> frames = ReadFrames<v1::Frame>(db, "result_frames", trial, from, to, limit);
   for (v1::Frame& f : frames) ExpandFromStorage(&f);

@@ -30,6 +30,9 @@ int CountCalibrations(Database& db, const std::string& code);
 v1::SessionList ListSessions(Database& db, const std::string& subject_code = "");
 v1::TrialList ListTrials(Database& db, const TrialFilter& filter);
 std::optional<v1::TrialRecord> GetTrial(Database& db, int64_t id);  // with its events
+// Deletes a trial with its raw and result frames, events and annotations, and the trials
+// reprocessed from it (they read its raw frames). False when there is no such trial.
+bool DeleteTrial(Database& db, int64_t id);
 // Result frames with from ≤ time ≤ to (s), in order, at most `limit`.
 std::vector<v1::Frame> ReadResultFrames(Database& db, int64_t trial, double from, double to,
                                         int limit = 100000);

@@ -595,6 +595,20 @@ class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
         return Problem(req, http::status::conflict, e.what());
       }
     }
+    if (req.method() == http::verb::delete_ && path.rfind("/api/v1/trials/", 0) == 0) {
+      if (!MayCommand(*user)) return Problem(req, http::status::forbidden, "deleting trials needs the operator role");
+      if (!db) return Problem(req, http::status::conflict, "this server stores nothing: start it with --db");
+      const std::string id_text = path.substr(15);
+      char* end = nullptr;
+      const long long id = std::strtoll(id_text.c_str(), &end, 10);
+      if (id_text.empty() || *end != '\0' || id <= 0) return Problem(req, http::status::not_found, "no resource " + path);
+      if (state_->options.recorder && state_->options.recorder->stats().trial_id == id)
+        return Problem(req, http::status::conflict, "trial " + id_text + " is being recorded: stop the recording first");
+      const auto t = storage::GetTrial(*db, id);
+      if (!t || !storage::DeleteTrial(*db, id)) return Problem(req, http::status::not_found, "no trial " + id_text);
+      storage::Audit(*db, user->name, "trial_deleted", id_text + " " + t->name());
+      return Ok(req, "application/json", "{\"deleted\":\"" + id_text + "\"}");
+    }
     if (req.method() == http::verb::post && path == "/api/v1/live/commands") {
       if (!MayCommand(*user))
         return Problem(req, http::status::forbidden,

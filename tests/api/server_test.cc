@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include "storage/c3d.h"
+
 #include <boost/asio.hpp>
 #include <boost/beast.hpp>
 #include <boost/beast/ssl.hpp>
@@ -581,9 +583,31 @@ TEST(Server, OperatorsRecordReviewersReviewAndExportAndInjectionIsData) {
   ASSERT_TRUE(c.Step());
   EXPECT_EQ(c.Int(0), 1);
   EXPECT_EQ(c.Int(1), 2);
+  c.Reset();
+  // The whole take as C3D, read back by our reader.
+  const std::string c3d = Get(demo.port, "/api/v1/trials/" + std::to_string(t.id()) + "/export?format=c3d",
+                              http::verb::get, "", &status, as(rev));
+  ASSERT_EQ(status, 200);
+  const files::C3dFile cf = files::ReadC3d(c3d, "export.c3d");
+  EXPECT_EQ(static_cast<uint64_t>(cf.num_frames()), t.frames());
+  EXPECT_EQ(cf.num_points(), 36);
+  EXPECT_EQ(cf.plates.size(), 2u);
+  // A reviewer may not delete; an operator may, and the trial's frames go with it.
+  const std::string trial_path = "/api/v1/trials/" + std::to_string(t.id());
+  Get(demo.port, trial_path, http::verb::delete_, "", &status, as(rev));
+  EXPECT_EQ(status, 403);
+  Get(demo.port, trial_path, http::verb::delete_, "", &status, as(op));
+  EXPECT_EQ(status, 200);
+  Get(demo.port, trial_path, http::verb::delete_, "", &status, as(op));
+  EXPECT_EQ(status, 404);
+  storage::Statement gone = db.Prepare("SELECT (SELECT count(*) FROM trials), (SELECT count(*) FROM raw_frames), (SELECT count(*) FROM result_frames)");
+  ASSERT_TRUE(gone.Step());
+  EXPECT_EQ(gone.Int(0), 0);
+  EXPECT_EQ(gone.Int(1), 0);
+  EXPECT_EQ(gone.Int(2), 0);
   storage::Statement a = db.Prepare("SELECT group_concat(user || ':' || action, ' ') FROM audit_log");
   ASSERT_TRUE(a.Step());
-  EXPECT_EQ(a.Text(0), "olga:recording_started olga:recording_stopped rita:export");
+  EXPECT_EQ(a.Text(0), "olga:recording_started olga:recording_stopped rita:export rita:export olga:trial_deleted");
 }
 
 }  // namespace
