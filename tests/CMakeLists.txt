@@ -61,7 +61,7 @@ target_link_libraries(api_tests PRIVATE myolive_api myolive_drivers myolive_mode
                       GTest::gtest_main myolive_warnings)
 gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(app_tests app/synth_id_test.cc)
+add_executable(app_tests app/synth_id_test.cc app/process_c3d_test.cc)
 target_compile_definitions(app_tests PRIVATE MYOLIVE_BIN="$<TARGET_FILE:myolive>")
 target_link_libraries(app_tests PRIVATE myolive_files GTest::gtest_main myolive_warnings)
 add_dependencies(app_tests myolive)

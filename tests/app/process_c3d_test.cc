@@ -1,0 +1,45 @@
+// CLI contract on real data: `myolive process` straight from BTK's Plug-in Gait C3D, its plates
+// from the file and its calibration trial as --static.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "storage/opensim_files.h"
+#include "tests/shared_data.h"
+
+namespace myolive {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(ProcessC3d, PlugInGaitTrialWithItsCalibrationAndPlates) {
+  MYOLIVE_REQUIRE_SHARED_DATA(dir, "c3d/btk");
+  const fs::path out = fs::temp_directory_path() / "myolive_process_pig";
+  fs::remove_all(out);
+  const std::string cmd = std::string(MYOLIVE_BIN) + " process --markers " + dir + "/PiG_Motion3_FF.c3d --static " +
+                          dir + "/PiG_Calibration3_FF.c3d --protocol plug_in_gait_lower_body --mass 74 --out " +
+                          out.string() + " 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  std::ifstream in(out / "summary.json");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string summary = ss.str();
+  EXPECT_NE(summary.find("\"frames\": 293"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"tracked_frames\": 293"), std::string::npos) << summary;
+  // The plates came from the file: the feet carry about body weight in stance.
+  const files::TimeSeries grf = files::ReadStorageFile((out / "grf.sto").string());
+  double peak = 0;
+  for (const char* foot : {"foot_r_force_z", "foot_l_force_z"})
+    peak = std::max(peak, grf.data.col(grf.Column(foot)).maxCoeff());
+  std::printf("process PiG_Motion3_FF.c3d: peak vertical reaction %.2f BW\n", peak / (74 * 9.81));
+  EXPECT_GT(peak, 0.9 * 74 * 9.81);
+  EXPECT_LT(peak, 1.5 * 74 * 9.81);
+  EXPECT_TRUE(fs::exists(out / "torques.sto"));
+  EXPECT_TRUE(fs::exists(out / "muscles.sto"));
+}
+
+}  // namespace
+}  // namespace myolive
