@@ -248,7 +248,7 @@ void ParsePlates(const Reader& r, C3dFile* f) {
     } else {
       plate.moment_to_si = length;
     }
-    if (plate.type == 2 && plate.moment_to_si == 1) {
+    if (plate.type == 2 && plate.moment_to_si == 1 && f->analog.rows() > 0) {
       double fmax = 0, mmax = 0;
       for (int k = 0; k < 3; ++k) {
         fmax = std::max(fmax, f->analog.col(plate.channels[k]).cwiseAbs().maxCoeff());
@@ -612,7 +612,7 @@ std::string WriteC3d(const C3dFile& f) {
   std::vector<double> analog_scale(na, 1.0);
   if (!f.float_storage)
     for (int c = 0; c < na; ++c) {
-      const double m = na ? f.analog.col(c).cwiseAbs().maxCoeff() : 0;
+      const double m = f.analog.rows() > 0 ? f.analog.col(c).cwiseAbs().maxCoeff() : 0;
       analog_scale[c] = m > 0 ? m / 32000 : 1.0;
     }
 

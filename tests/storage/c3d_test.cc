@@ -194,6 +194,15 @@ TEST(C3d, WriterRoundTripsInEveryFormat) {
     }
 }
 
+TEST(C3d, AFileWithPlatesButNoFramesReads) {  // found by the fuzzer
+  C3dFile a = Synthetic(C3dProcessor::kIntel, true);
+  a.points.resize(0, 9), a.residuals.resize(0, 3), a.analog.resize(0, 6);
+  a.plates[0].type = 2;
+  const C3dFile b = ReadC3d(WriteC3d(a), "empty.c3d");
+  EXPECT_EQ(b.num_frames(), 0);
+  EXPECT_EQ(b.plates.size(), 1u);
+}
+
 TEST(C3d, RejectsTruncatedAndGarbageInputWithAClearError) {
   const std::string good = WriteC3d(Synthetic(C3dProcessor::kIntel, true));
   auto error = [](const std::string& bytes) -> std::string {
