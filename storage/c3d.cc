@@ -161,6 +161,17 @@ void ParseParameters(const Reader& r, size_t start, size_t end, C3dFile* f) {
   }
 }
 
+// A parameter value used as a count, an index or a type. Counts are stored as signed 16-bit
+// words (65535 reads −1) or as floats; anything that is not a finite number in range fails.
+int Whole(const Reader& r, double v, const std::string& what, bool unsigned16 = true) {
+  if (!std::isfinite(v) || std::abs(v) > 2147483647.0)
+    r.Fail(what + " is " + std::to_string(v) + ", not a count");
+  long n = std::lround(v);
+  if (unsigned16 && n < 0 && n >= -32768) n += 65536;
+  if (unsigned16 && n < 0) r.Fail(what + " is " + std::to_string(n) + ", not a count");
+  return static_cast<int>(n);
+}
+
 double Number(const C3dFile& f, const char* group, const char* name, double fallback) {
   const C3dParameter* p = f.Find(group, name);
   return p && !p->numbers.empty() ? p->numbers[0] : fallback;
@@ -193,7 +204,7 @@ double MomentUnitToSi(const std::string& units) {
 }
 
 void ParsePlates(const Reader& r, C3dFile* f) {
-  const int used = static_cast<int>(Number(*f, "FORCE_PLATFORM", "USED", 0));
+  const int used = Whole(r, Number(*f, "FORCE_PLATFORM", "USED", 0), "FORCE_PLATFORM:USED");
   if (used <= 0) return;
   const C3dParameter* type = f->Find("FORCE_PLATFORM", "TYPE");
   const C3dParameter* channel = f->Find("FORCE_PLATFORM", "CHANNEL");
@@ -211,7 +222,7 @@ void ParsePlates(const Reader& r, C3dFile* f) {
   int cal_index = 0;
   for (size_t p = 0; p < n; ++p) {
     C3dForcePlate plate;
-    plate.type = static_cast<int>(type->numbers[p]);
+    plate.type = Whole(r, type->numbers[p], "FORCE_PLATFORM:TYPE", false);
     const size_t need = plate.type == 3 ? 8 : 6;
     if (plate.type < 1 || plate.type > 4)
       r.Fail("force plate " + std::to_string(p + 1) + ": TYPE " + std::to_string(plate.type) +
@@ -220,7 +231,7 @@ void ParsePlates(const Reader& r, C3dFile* f) {
       r.Fail("force plate " + std::to_string(p + 1) + ": TYPE " + std::to_string(plate.type) +
              " needs " + std::to_string(need) + " channels, CHANNEL has " + std::to_string(per));
     for (size_t c = 0; c < need; ++c) {
-      const int ch = static_cast<int>(channel->numbers[p * per + c]) - 1;
+      const int ch = Whole(r, channel->numbers[p * per + c], "FORCE_PLATFORM:CHANNEL") - 1;
       if (ch < 0 || ch >= f->num_analog())
         r.Fail("force plate " + std::to_string(p + 1) + ": CHANNEL " + std::to_string(ch + 1) +
                " is not one of the " + std::to_string(f->num_analog()) + " analog channels");
@@ -270,7 +281,7 @@ void ParseEvents(const Reader& r, C3dFile* f) {
   if (times) {
     const std::vector<std::string> labels = Strings(*f, "EVENT", "LABELS");
     const std::vector<std::string> contexts = Strings(*f, "EVENT", "CONTEXTS");
-    const size_t n = std::min(static_cast<size_t>(Number(*f, "EVENT", "USED", 0)),
+    const size_t n = std::min(static_cast<size_t>(Whole(r, Number(*f, "EVENT", "USED", 0), "EVENT:USED")),
                               times->numbers.size() / 2);
     for (size_t e = 0; e < n; ++e)
       f->events.push_back({e < contexts.size() ? contexts[e] : "",
@@ -336,8 +347,7 @@ C3dFile ReadC3d(std::string_view bytes, const std::string& source) {
   const int header_apf = r.U16(18, "header analog samples per frame");
   const float header_rate = r.F32(20, "header frame rate");
 
-  int points = static_cast<int>(Number(f, "POINT", "USED", header_points));
-  if (points < 0) points += 65536;  // stored as a signed word
+  const int points = Whole(r, Number(f, "POINT", "USED", header_points), "POINT:USED");
   f.point_scale = Number(f, "POINT", "SCALE", header_scale);
   f.point_rate = Number(f, "POINT", "RATE", header_rate);
   if (!std::isfinite(f.point_scale) || f.point_scale == 0)
@@ -351,9 +361,9 @@ C3dFile ReadC3d(std::string_view bytes, const std::string& source) {
       s && s->numbers.size() >= 2) {
     const C3dParameter* e = f.Find("TRIAL", "ACTUAL_END_FIELD");
     if (e && e->numbers.size() >= 2) {
-      auto u32 = [](const C3dParameter* p) {
-        return static_cast<long>(static_cast<uint16_t>(p->numbers[0])) +
-               65536L * static_cast<uint16_t>(p->numbers[1]);
+      auto u32 = [&](const C3dParameter* p) {  // two 16-bit words, the low one first
+        return static_cast<long>(Whole(r, p->numbers[0], "TRIAL:ACTUAL_*_FIELD") & 0xffff) +
+               65536L * (Whole(r, p->numbers[1], "TRIAL:ACTUAL_*_FIELD") & 0xffff);
       };
       if (u32(e) >= u32(s)) f.first_frame = static_cast<int>(u32(s)), frames = u32(e) - u32(s) + 1;
     }
@@ -361,22 +371,21 @@ C3dFile ReadC3d(std::string_view bytes, const std::string& source) {
   int apf = header_apf;
   int channels = 0;
   if (const C3dParameter* used = f.Find("ANALOG", "USED"); used && !used->numbers.empty()) {
-    channels = static_cast<int>(used->numbers[0]);
-    if (channels < 0) channels += 65536;
+    channels = Whole(r, used->numbers[0], "ANALOG:USED");
   } else if (apf > 0) {
     channels = header_analog / apf;
   }
   if (channels == 0) apf = 0;
   if (channels > 0 && apf <= 0) {
     const double rate = Number(f, "ANALOG", "RATE", 0);
-    apf = static_cast<int>(std::lround(rate / f.point_rate));
+    apf = Whole(r, rate / f.point_rate, "ANALOG:RATE / POINT:RATE", false);
     if (apf <= 0) r.Fail(std::to_string(channels) + " analog channels but no samples per frame");
   }
   f.analog_per_frame = apf;
   const size_t word = f.float_storage ? 4 : 2;
   const size_t frame_words = 4 * static_cast<size_t>(points) + static_cast<size_t>(apf) * channels;
   const size_t frame_bytes = frame_words * word;
-  const size_t data_start = static_cast<size_t>(Number(f, "POINT", "DATA_START", data_block));
+  const size_t data_start = static_cast<size_t>(Whole(r, Number(f, "POINT", "DATA_START", data_block), "POINT:DATA_START"));
   if (data_start < 1) r.Fail("POINT:DATA_START is 0");
   const size_t data_at = (data_start - 1) * kBlock;
   if (frames > 0 && frame_bytes > 0) {
@@ -440,7 +449,7 @@ C3dFile ReadC3d(std::string_view bytes, const std::string& source) {
       f.points(fr, 3 * p) = x * s;
       f.points(fr, 3 * p + 1) = y * s;
       f.points(fr, 3 * p + 2) = z * s;
-      f.residuals(fr, p) = (static_cast<int>(res) & 0xff) * pscale;
+      f.residuals(fr, p) = std::floor(std::fmod(res, 256.0)) * pscale;
     }
     for (int a = 0; a < apf; ++a)
       for (int c = 0; c < channels; ++c) {
@@ -740,7 +749,7 @@ std::string WriteC3d(const C3dFile& f) {
     for (int a = 0; a < apf; ++a)
       for (int c = 0; c < na; ++c) {
         const double v = f.analog(static_cast<long>(fr) * apf + a, c) / analog_scale[c];
-        f.float_storage ? w.F32(v) : w.I16(static_cast<int>(std::lround(v)));
+        f.float_storage ? w.F32(v) : w.I16(std::isfinite(v) ? static_cast<int>(std::lround(v)) : 0);
       }
   }
   w.Pad();
