@@ -92,18 +92,20 @@ NatNetSource::NatNetSource(ClientOptions o)
         f.time = s.frame.timestamp;
         f.arrival = now;
         FramePoints(s.frame, s.version, options_.up, &f.points);
-        queue_.Push(std::move(f));
         s.last_frame = now;
         ++s.window_frames;
         const double window = std::chrono::duration<double>(now - s.window_start).count();
-        std::lock_guard<std::mutex> lock(mu_);
-        ++status_.frames;
-        status_.connected = true;
-        if (window >= 1.0) {
-          status_.rate = s.window_frames / window;
-          s.window_frames = 0;
-          s.window_start = now;
+        {  // counted before it is handed over, so a reader that has it sees it counted
+          std::lock_guard<std::mutex> lock(mu_);
+          ++status_.frames;
+          status_.connected = true;
+          if (window >= 1.0) {
+            status_.rate = s.window_frames / window;
+            s.window_frames = 0;
+            s.window_start = now;
+          }
         }
+        queue_.Push(std::move(f));
       }
     } catch (const std::exception& e) {
       Fail(e.what());

@@ -105,7 +105,7 @@ TEST(NatNetStream, EmulatorToClientToPipelineTracks) {
     tracked += m.frame().state() == v1::TRACKING;
   });
   server.Wait();
-  std::this_thread::sleep_for(200ms);
+  for (int i = 0; i < 100 && frames < take.num_frames(); ++i) std::this_thread::sleep_for(50ms);
   const v1::Status s = runtime.status();
   runtime.Stop();
   std::printf("emulator → client → pipeline: %d of %d frames through, %d tracked; source %s, "
