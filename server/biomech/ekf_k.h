@@ -10,7 +10,8 @@
 // determine never diverge and G stays positive definite),
 //   A = P_zz + G⁻¹,   x ← x + P_{·z} A⁻¹ G⁻¹ b,   P ← P − P_{·z} A⁻¹ P_{z·},
 // computed without G⁻¹ as A⁻¹ = L (I + Lᵀ P_zz L)⁻¹ Lᵀ with G = L Lᵀ: two n_z × n_z Cholesky
-// factorizations and a symmetric rank-n_z update instead of a (3·n_markers)² factorization.
+// factorizations, one dense (3·n_z × n_z)·(n_z × n_z) product and a symmetric rank-n_z update
+// instead of a (3·n_markers)² factorization.
 // Markers that are NaN are left out. No allocation per frame.
 #pragma once
 
@@ -78,9 +79,8 @@ class EkfK {
   std::vector<std::pair<int, int>> axial_;  // (γ of child, γ of parent) pairs
   std::vector<double> marker_w_;  // 1/σ² per marker
   // Workspace.
-  Eigen::MatrixXd Hv_, G_, A_, V_;
+  Eigen::MatrixXd Hv_, G_, A_, T_, R_, V_;
   Eigen::VectorXd b_, v_, dx_;
-  Eigen::LLT<Eigen::MatrixXd> llt_G_, llt_A_;
   double last_nis_ = 0;
   int last_used_ = 0;
 };

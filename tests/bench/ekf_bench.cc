@@ -57,6 +57,18 @@ void BM_EkfCorrect(benchmark::State& state) {
 }
 BENCHMARK(BM_EkfCorrect)->Apply(bench::Configure);
 
+// One predict + correct at the steady state (a correction alone, repeated, shrinks P without
+// bound and measures arithmetic on ever smaller, eventually subnormal numbers).
+void BM_EkfPredictCorrect(benchmark::State& state) {
+  Setup s;
+  for (auto _ : state) {
+    s.ekf.Predict(0.01);
+    s.ekf.Correct(s.model, s.kin, s.y);
+    benchmark::DoNotOptimize(s.ekf.P().data());
+  }
+}
+BENCHMARK(BM_EkfPredictCorrect)->Apply(bench::Configure);
+
 void BM_OnlineLabeling(benchmark::State& state) {
   Setup s;
   biomech::OnlineLabeler labeler(s.model, biomech::OnlineLabelingOptions());
