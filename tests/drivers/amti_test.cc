@@ -101,39 +101,41 @@ class Emulator {
   std::thread thread_;
 };
 
-TEST(AmtiDecoder, JoinsMidSampleAndResynchronisesAfterALostByte) {
-  Decoder d(1);
-  std::string stream;
-  for (int n = 0; n < 20; ++n) {
-    RawSample s;
-    s.counts[0] = CountsFor(Wrench(10 * n));
-    std::string b = EncodeSample(s, 1);
-    if (n == 7) b.erase(13, 1);  // a byte lost in sample 7
-    stream += b;
-  }
-  stream = stream.substr(10);  // joined mid-sample
-  std::vector<RawSample> got;
-  d.Feed(reinterpret_cast<const uint8_t*>(stream.data()), stream.size(), [&](const RawSample& s) { got.push_back(s); });
-  EXPECT_GE(got.size(), 17u);  // sample 0 (cut) and 7 (broken) lost, perhaps one more re-aligning
-  EXPECT_EQ(d.resyncs(), 1u);
-  EXPECT_EQ(got.front().counts[0], CountsFor(Wrench(10)));
-  EXPECT_EQ(got.back().counts[0], CountsFor(Wrench(190)));
-}
-
-TEST(AmtiDecoder, TwoPlatesKeepTheirOrderAcrossAResynchronisation) {
-  Decoder d(2);
+// 20 samples (plate 1 loaded as Wrench(10 n), plate 2 as Wrench(5 n), the trigger on every
+// other sample) with a byte lost in sample 7.
+std::string StreamWithALostByte(int plates) {
   std::string stream;
   for (int n = 0; n < 20; ++n) {
     RawSample s;
     s.counts[0] = CountsFor(Wrench(10 * n));
     s.counts[1] = CountsFor(Wrench(5 * n));
     s.trigger = n % 2;
-    std::string b = EncodeSample(s, 2);
-    if (n == 7) b.erase(13, 1);  // a byte lost in sample 7
+    std::string b = EncodeSample(s, plates);
+    if (n == 7) b.erase(13, 1);
     stream += b;
   }
+  return stream;
+}
+
+std::vector<RawSample> Decode(Decoder* d, const std::string& bytes) {
   std::vector<RawSample> got;
-  d.Feed(reinterpret_cast<const uint8_t*>(stream.data()), stream.size(), [&](const RawSample& s) { got.push_back(s); });
+  d->Feed(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), [&](const RawSample& s) { got.push_back(s); });
+  return got;
+}
+
+TEST(AmtiDecoder, JoinsMidSampleAndResynchronisesAfterALostByte) {
+  Decoder d(1);
+  const std::vector<RawSample> got = Decode(&d, StreamWithALostByte(1).substr(10));  // joined mid-sample
+  EXPECT_GE(got.size(), 17u);  // sample 0 (cut) and 7 (broken) lost, perhaps one more re-aligning
+  EXPECT_EQ(d.resyncs(), 1u);
+  EXPECT_EQ(got.front().counts[0], CountsFor(Wrench(10)));
+  EXPECT_EQ(got.back().counts[0], CountsFor(Wrench(190)));
+  EXPECT_TRUE(got.back().trigger);
+}
+
+TEST(AmtiDecoder, TwoPlatesKeepTheirOrderAcrossAResynchronisation) {
+  Decoder d(2);
+  const std::vector<RawSample> got = Decode(&d, StreamWithALostByte(2));
   // The stream carries no plate number: after the lost byte the plates' order is recovered from
   // the loads' continuity. Sample 7 and perhaps 8 are lost.
   EXPECT_GE(got.size(), 18u);
