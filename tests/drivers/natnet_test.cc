@@ -74,6 +74,47 @@ TEST(NatNet, DecodesTheCapturedNatNet30FrameToItsExpectedValues) {
   EXPECT_EQ(EncodeFrame(f, {3, 0}), d);
 }
 
+TEST(NatNet, EveryCapturedPacketDecodes) {
+  MYOLIVE_REQUIRE_SHARED_DATA(dir, "natnet/python_natnet");
+  // The client's messages: discovery and connect carry the same sSender.
+  for (const char* f : {"discovery_packet_v3.bin", "connect_packet_v3.bin"}) {
+    const Sender s = ParseConnect(Slurp(dir + "/" + f));
+    EXPECT_EQ(s.name, "NatNetLib") << f;
+    EXPECT_EQ(s.natnet_version[0], 3) << f;
+  }
+  EXPECT_EQ(ReadHeader(Slurp(dir + "/requestmodeldef_packet_v3.bin")).id, kRequestModelDef);
+  const ServerInfo info = ParseServerInfo(Slurp(dir + "/serverinfo_packet_v3.bin"));
+  EXPECT_EQ(info.clock_frequency, 3312787u);
+  EXPECT_EQ(info.sender.version[0], 2);
+  EXPECT_EQ(info.sender.version[1], 1);
+  // Echo request (u64 client time) and response (that time, then the server's ticks).
+  const std::string req = Slurp(dir + "/echorequest_packet_v3.bin"), rsp = Slurp(dir + "/echoresponse_packet_v3.bin");
+  EXPECT_EQ(ReadHeader(req).id, kEchoRequest);
+  EXPECT_EQ(ReadHeader(rsp).id, kEchoResponse);
+  uint64_t t_req, t_rsp, server_ticks;
+  std::memcpy(&t_req, req.data() + 4, 8);
+  std::memcpy(&t_rsp, rsp.data() + 4, 8);
+  std::memcpy(&server_ticks, rsp.data() + 12, 8);
+  EXPECT_EQ(t_req, 278554190u);
+  EXPECT_EQ(t_rsp, t_req);
+  EXPECT_EQ(server_ticks, 1416498545924u);
+  // The other session's frame: marker sets FakeTree and all (5 each), rigid body 7, four
+  // labeled markers of which one is occluded.
+  FrameOfData f;
+  ParseFrame(Slurp(dir + "/mocapframe_packet_occluded_v3.bin"), {3, 0}, &f);
+  EXPECT_EQ(f.frame_number, 269007);
+  ASSERT_EQ(f.marker_sets.size(), 2u);
+  EXPECT_EQ(f.marker_sets[0].name, "FakeTree");
+  EXPECT_EQ(f.marker_sets[0].markers.size(), 5u);
+  EXPECT_EQ(f.marker_sets[1].name, "all");
+  ASSERT_EQ(f.rigid_bodies.size(), 1u);
+  EXPECT_EQ(f.rigid_bodies[0].id, 7);
+  ASSERT_EQ(f.labeled_markers.size(), 4u);
+  int occluded = 0;
+  for (const LabeledMarker& m : f.labeled_markers) occluded += m.occluded();
+  EXPECT_EQ(occluded, 1);
+}
+
 TEST(NatNet, DecodesTheNatNet2Captures) {
   MYOLIVE_REQUIRE_SHARED_DATA(dir, "natnet/natnet-decode");
   struct Case {
