@@ -92,12 +92,23 @@ files::MarkerTable LabeledMarkers(const v1::TrialRecord& t, const std::vector<v1
   return m;
 }
 
-// The take as C3D: markers (mm), each plate a TYPE-2 platform whose six channels (N, N·mm, in
-// the plate's z-down axes as C3D files carry them: the reaction on the subject) are sampled once
-// per camera frame; the trial's events.
-std::string ExportC3d(const v1::TrialRecord& t, const std::vector<v1::Frame>& frames,
-                      const std::vector<v1::RawFrame>& raw, const files::MarkerTable& m,
-                      const ExportNames& names) {
+// The raw frames' plate samples at the result frames (frames × 6 per plate; zero when absent).
+Eigen::MatrixXd PlateSamples(const std::vector<v1::Frame>& frames, const std::vector<v1::RawFrame>& raw,
+                             int plates) {
+  Eigen::MatrixXd s = Eigen::MatrixXd::Zero(frames.size(), 6 * plates);
+  size_t r = 0;
+  for (size_t i = 0; i < frames.size(); ++i) {
+    while (r < raw.size() && raw[r].number() < frames[i].number()) ++r;
+    if (r == raw.size() || raw[r].number() != frames[i].number()) continue;
+    for (int c = 0; c < 6 * plates && c < raw[r].plates_size(); ++c) s(i, c) = raw[r].plates(c);
+  }
+  return s;
+}
+
+}  // namespace
+
+std::string TakeToC3d(const files::MarkerTable& m, const std::vector<ExportNames::Plate>& plates,
+                      const Eigen::MatrixXd& samples, const std::vector<std::pair<std::string, double>>& events) {
   files::C3dFile c;
   c.point_rate = m.rate;
   c.point_units = "mm";
@@ -107,40 +118,32 @@ std::string ExportC3d(const v1::TrialRecord& t, const std::vector<v1::Frame>& fr
   for (int i = 0; i < m.num_frames(); ++i)
     for (int k = 0; k < m.num_markers(); ++k)
       if (!m.xyz.block<1, 3>(i, 3 * k).allFinite()) c.residuals(i, k) = -1;
-  const int np = static_cast<int>(names.plates.size());
+  const int np = static_cast<int>(plates.size());
+  if (np > 0 && (samples.rows() != m.num_frames() || samples.cols() != 6 * np))
+    throw std::invalid_argument("C3D: plate samples must be frames × 6 per plate");
   c.analog_per_frame = np > 0 ? 1 : 0;
   c.analog = Eigen::MatrixXd::Zero(np > 0 ? m.num_frames() : 0, 6 * np);
-  std::vector<Eigen::Matrix3d> R_WP(np);
   for (int p = 0; p < np; ++p) {
-    const ExportNames::Plate& g = names.plates[p];
+    const ExportNames::Plate& g = plates[p];
     files::C3dForcePlate plate;
     plate.type = 2;
     // C3D plates are described in their own z-down axes: the corners in reverse order, which
     // keeps x̂ and turns ŷ and ẑ over.
     for (int k = 0; k < 4; ++k) plate.corners[k] = g.corners[3 - k] * 1e3;
-    R_WP[p] = g.R_WP * Eigen::Vector3d(1, -1, -1).asDiagonal();
-    plate.origin = R_WP[p].transpose() * (g.center - g.origin) * 1e3;
+    const Eigen::Matrix3d R = g.R_WP * Eigen::Vector3d(1, -1, -1).asDiagonal();
+    plate.origin = R.transpose() * (g.center - g.origin) * 1e3;
     for (int k = 0; k < 6; ++k) plate.channels.push_back(6 * p + k);
     c.plates.push_back(plate);
     for (const char* a : {"Fx", "Fy", "Fz"}) c.analog_labels.push_back(a + std::to_string(p + 1)), c.analog_units.push_back("N");
     for (const char* a : {"Mx", "My", "Mz"}) c.analog_labels.push_back(a + std::to_string(p + 1)), c.analog_units.push_back("Nmm");
-  }
-  size_t r = 0;
-  for (size_t i = 0; i < frames.size() && np > 0; ++i) {
-    while (r < raw.size() && raw[r].number() < frames[i].number()) ++r;
-    if (r == raw.size() || raw[r].number() != frames[i].number()) continue;
-    for (int p = 0; p < np && 6 * p + 5 < raw[r].plates_size(); ++p) {
-      const Eigen::Vector3d f(raw[r].plates(6 * p), raw[r].plates(6 * p + 1), raw[r].plates(6 * p + 2));
-      const Eigen::Vector3d n(raw[r].plates(6 * p + 3), raw[r].plates(6 * p + 4), raw[r].plates(6 * p + 5));
-      c.analog.block<1, 3>(i, 6 * p) = (R_WP[p].transpose() * f).transpose();
-      c.analog.block<1, 3>(i, 6 * p + 3) = (R_WP[p].transpose() * n * 1e3).transpose();
+    for (int i = 0; i < m.num_frames(); ++i) {
+      c.analog.block<1, 3>(i, 6 * p) = (R.transpose() * samples.block<1, 3>(i, 6 * p).transpose()).transpose();
+      c.analog.block<1, 3>(i, 6 * p + 3) = (R.transpose() * samples.block<1, 3>(i, 6 * p + 3).transpose() * 1e3).transpose();
     }
   }
-  for (const v1::Event& e : t.events()) c.events.push_back({"", e.kind(), e.time()});
+  for (const auto& [label, time] : events) c.events.push_back({"", label, time});
   return files::WriteC3d(c);
 }
-
-}  // namespace
 
 std::string ExportFileName(int64_t trial, const ExportOptions& o) {
   static const char* ext[] = {"csv", "trc", "mot", "sto", "c3d"};
@@ -179,7 +182,11 @@ std::string ExportTrial(Database& db, int64_t trial, const ExportNames& names, c
     const std::vector<v1::RawFrame> raw =
         ReadRawFrames(db, t->source_trial() ? t->source_trial() : trial, -1e300, 1e300, 100000000);
     const files::MarkerTable m = LabeledMarkers(*t, frames, raw, names);
-    if (o.format == ExportFormat::kC3d) return ExportC3d(*t, frames, raw, m, names);
+    if (o.format == ExportFormat::kC3d) {
+      std::vector<std::pair<std::string, double>> events;
+      for (const v1::Event& e : t->events()) events.emplace_back(e.kind(), e.time());
+      return TakeToC3d(m, names.plates, PlateSamples(frames, raw, static_cast<int>(names.plates.size())), events);
+    }
     if (o.format == ExportFormat::kTrc) {
       files::WriteTrc(out, m, ExportFileName(trial, o));
       return out.str();

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "storage/database.h"
+#include "storage/opensim_files.h"
 
 namespace myolive::storage {
 
@@ -38,6 +39,14 @@ struct ExportOptions {
   ExportFormat format = ExportFormat::kSto;
   bool per_kg = false;  // torques in N·m/kg (the trial's subject mass)
 };
+
+// A take as C3D (what `format=c3d` and `synth` write): markers (m, lab axes, NaN: unseen) in mm;
+// each plate a TYPE-2 platform described in its own z-down axes, the six channels (N, N·mm) the
+// reaction on the subject as C3D files carry it, from `plate_samples` (frames × 6 per plate:
+// force, moment about the plate's origin, lab axes); events.
+std::string TakeToC3d(const files::MarkerTable& markers, const std::vector<ExportNames::Plate>& plates,
+                      const Eigen::MatrixXd& plate_samples,
+                      const std::vector<std::pair<std::string, double>>& events = {});
 
 // The file's content. Throws std::invalid_argument (no such trial, a format that does not fit).
 std::string ExportTrial(Database& db, int64_t trial, const ExportNames& names, const ExportOptions& o);

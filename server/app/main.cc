@@ -61,7 +61,8 @@ commands:
         [--occlusion-burst S] [--occlusion-burst-at S] [--ghosts N] [--unlabeled] [--no-noise]
         [--camera-noise MM] [--skin-noise MM] [--plate-noise N]
                                              virtual-lab take with known truth: markers.trc,
-                                             forces.mot, truth.sto, subject.json (labels.csv)
+                                             forces.mot, markers.c3d, truth.sto, subject.json
+                                             (labels.csv)
   id --kinematics FILE --forces FILE --out DIR [--subject FILE] [--forces-up y|z]
                                              inverse dynamics: torques.sto
   process --markers FILE.trc|.c3d [--forces FILE] [--static FILE] [--mass KG] [--protocol NAME|FILE]

@@ -14,6 +14,7 @@
 #include "server/app/offline.h"
 #include "server/biomech/dynamics.h"
 #include "server/models/model_loader.h"
+#include "storage/export.h"
 
 namespace myolive::app {
 
@@ -141,6 +142,16 @@ int RunSynth(const std::vector<std::string>& argv) {
   for (int f = 0; f < take.num_frames(); ++f) plates.push_back(vlab::PlateSamples(take.plates, f));
   files::WriteStorageFile(dir + "/forces.mot",
                           replay::PlateForcesToStorage(model, take.time, plates));
+  // The same markers and plates as a C3D (lab z-up, mm), for C3D tools and `process` alike.
+  std::vector<storage::ExportNames::Plate> geometry;
+  for (const biomech::ForcePlate& p : model.force_plates) {
+    const biomech::PlateFrame f = biomech::CalcPlateFrame(p);
+    geometry.push_back({p.corners, p.origin, f.center_W, f.R_WP});
+  }
+  {
+    const std::string c3d = storage::TakeToC3d(take.markers, geometry, take.plates);
+    std::ofstream(dir + "/markers.c3d", std::ios::binary).write(c3d.data(), static_cast<std::streamsize>(c3d.size()));
+  }
 
   // Truth: z, ż, z̈, T and the ground reaction under each foot (myolive's z-up axes).
   files::TimeSeries truth = replay::KinematicsToStorage(model, take.time, take.z, take.zd, take.zdd);

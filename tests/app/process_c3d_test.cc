@@ -41,5 +41,25 @@ TEST(ProcessC3d, PlugInGaitTrialWithItsCalibrationAndPlates) {
   EXPECT_TRUE(fs::exists(out / "muscles.sto"));
 }
 
+// `synth` writes the take as markers.c3d too (markers and plates): `process` on it gives what it
+// gives on markers.trc + forces.mot, to float precision.
+TEST(ProcessC3d, ASynthesizedC3dEqualsItsTrcAndMot) {
+  const fs::path dir = fs::temp_directory_path() / "myolive_synth_c3d";
+  fs::remove_all(dir);
+  const std::string bin = MYOLIVE_BIN, d = dir.string();
+  auto run = [&](const std::string& args) { return std::system((bin + " " + args + " > /dev/null 2>&1").c_str()); };
+  ASSERT_EQ(run("synth --motion gait --duration 3 --seed 3 --out " + d), 0);
+  ASSERT_EQ(run("process --markers " + d + "/markers.trc --forces " + d + "/forces.mot --out " + d + "/trc"), 0);
+  ASSERT_EQ(run("process --markers " + d + "/markers.c3d --out " + d + "/c3d"), 0);
+  for (const char* f : {"torques.sto", "grf.sto"}) {
+    const files::TimeSeries a = files::ReadStorageFile(d + "/trc/" + f), b = files::ReadStorageFile(d + "/c3d/" + f);
+    ASSERT_EQ(a.labels, b.labels) << f;
+    ASSERT_EQ(a.num_rows(), b.num_rows()) << f;
+    const double diff = (a.data - b.data).cwiseAbs().maxCoeff(), scale = a.data.cwiseAbs().maxCoeff();
+    std::printf("%s: TRC+MOT vs C3D, worst difference %.2g of %.0f\n", f, diff, scale);
+    EXPECT_LT(diff, 1e-4 * scale) << f;  // C3D stores float32 millimetres
+  }
+}
+
 }  // namespace
 }  // namespace myolive
