@@ -97,6 +97,11 @@ NatNetEmulator::NatNetEmulator(Stream stream, EmulatorOptions options)
   io_->command.open(udp::v4());
   io_->command.bind(udp::endpoint(loopback, options_.command_port));
   io_->data.open(udp::v4());
+  if (options_.multicast) {  // the client binds the same port on any address to join the group
+    io_->data.set_option(asio::socket_base::reuse_address(true));
+    io_->data.set_option(asio::ip::multicast::outbound_interface(loopback));
+    io_->data.set_option(asio::ip::multicast::enable_loopback(true));
+  }
   io_->data.bind(udp::endpoint(loopback, options_.data_port));
   command_port_ = io_->command.local_endpoint().port();
   data_port_ = io_->data.local_endpoint().port();
@@ -115,7 +120,7 @@ void NatNetEmulator::Serve() {
   info.has_connection_info = stream_.version.major >= 3;
   info.clock_frequency = 1000000;
   info.data_port = data_port_;
-  info.multicast = false;
+  info.multicast = options_.multicast;
   const std::string hello = EncodeServerInfo(info);
   const std::string model = EncodeModelDef(stream_.model, stream_.version);
   while (!stop_) {
@@ -158,7 +163,9 @@ void NatNetEmulator::Send() {
     std::this_thread::sleep_until(next);
     next += period;
     udp::endpoint client;
-    {
+    if (options_.multicast) {
+      client = udp::endpoint(asio::ip::make_address(kMulticastGroup), data_port_);
+    } else {
       std::lock_guard<std::mutex> lock(io_->mu);
       client = io_->client;
     }

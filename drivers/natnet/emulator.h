@@ -1,7 +1,8 @@
 // A NatNet server for tests and demos, on 127.0.0.1 only: answers NAT_CONNECT with
-// NAT_SERVERINFO (unicast, its NatNet version), NAT_REQUEST_MODELDEF with the marker set, and
-// streams NAT_FRAMEOFDATA to the connected client from a socket bound to its data port (as
-// libNatNet expects), paced at the recording's rate (or a given one), optionally in a loop.
+// NAT_SERVERINFO (its NatNet version; unicast, or multicast on the loopback interface),
+// NAT_REQUEST_MODELDEF with the marker set, and streams NAT_FRAMEOFDATA from a socket bound to its
+// data port (as libNatNet expects) to the connected client or the group, paced at the
+// recording's rate (or a given one), optionally in a loop.
 // Frames come from a C3D or TRC recording (labeled markers, Motive's y-up metres) or are the
 // datagrams of a capture (.nndg), replayed byte for byte in their own version.
 #pragma once
@@ -24,6 +25,9 @@ struct EmulatorOptions {
   Version version{3, 0};  // for recordings; a capture keeps its own
   double rate = 0;        // Hz; 0: the recording's
   bool loop = false;
+  // Frames to the multicast group 239.255.42.99 on the loopback interface (as Motive's default
+  // multicast mode), instead of unicast to the connected client.
+  bool multicast = false;
 };
 
 struct Stream {

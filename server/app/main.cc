@@ -73,7 +73,7 @@ commands:
                                              muscle paths of an OpenSim model (Gait2392) mapped
                                              onto our skeleton (myolive.v1.MuscleSet)
   natnet-emulate --from FILE.c3d|.trc|.nndg [--version 2.5..4.4] [--rate HZ] [--loop]
-                 [--command-port N] [--data-port N]
+                 [--multicast] [--command-port N] [--data-port N]
                                              a NatNet server on 127.0.0.1 streaming a recording
                                              or a capture (for clients without Motive)
   bench [--json] [--duration S]              per-stage timings (median, p99) on a standard

@@ -1,4 +1,4 @@
-// `myolive natnet-emulate --from FILE [--version X.Y] [--rate HZ] [--loop]
+// `myolive natnet-emulate --from FILE [--version X.Y] [--rate HZ] [--loop] [--multicast]
 //   [--command-port N] [--data-port N]` — a NatNet server on 127.0.0.1 streaming a C3D/TRC
 // recording (labeled markers) or a capture's datagrams (.nndg), for clients and demos without
 // Motive.
@@ -34,12 +34,13 @@ uint16_t Port(const Args& a, const std::string& k, uint16_t fallback) {
 }  // namespace
 
 int RunNatNetEmulate(const std::vector<std::string>& argv) {
-  const Args a(argv, {"--from", "--version", "--rate", "--command-port", "--data-port"}, {"--loop"});
+  const Args a(argv, {"--from", "--version", "--rate", "--command-port", "--data-port"}, {"--loop", "--multicast"});
   if (!a.positional.empty()) throw UsageError("unexpected argument '" + a.positional[0] + "'");
   if (!a.has("--from")) throw UsageError("natnet-emulate needs --from FILE (.c3d, .trc or .nndg)");
   natnet::EmulatorOptions o;
   o.version = ParseVersion(a.get("--version", "3.0"));
   o.loop = a.has("--loop");
+  o.multicast = a.has("--multicast");
   o.command_port = Port(a, "--command-port", natnet::kCommandPort);
   o.data_port = Port(a, "--data-port", natnet::kDataPort);
   if (a.has("--rate")) {
@@ -53,7 +54,8 @@ int RunNatNetEmulate(const std::vector<std::string>& argv) {
   natnet::NatNetEmulator server(std::move(stream), o);
   std::cerr << "natnet-emulate: NatNet " << v.ToString() << " server on 127.0.0.1:" << server.command_port()
             << " (data " << server.data_port() << "), " << frames << " frames at " << rate << " Hz"
-            << (o.loop ? ", looping" : "") << "; waiting for a client\n";
+            << (o.loop ? ", looping" : "") << (o.multicast ? ", multicast to 239.255.42.99 on loopback" : "")
+            << "; waiting for a client\n";
   std::signal(SIGINT, [](int) { g_interrupted = true; });
   std::signal(SIGTERM, [](int) { g_interrupted = true; });
   uint64_t reported = 0;

@@ -6,6 +6,8 @@
 #include <chrono>
 #include <thread>
 
+#include <boost/asio.hpp>
+
 #include "drivers/natnet/client.h"
 #include "drivers/natnet/emulator.h"
 #include "drivers/virtual_lab/virtual_lab.h"
@@ -69,6 +71,51 @@ TEST(NatNetStream, EveryFrameArrivesWithItsPointsInEveryVersion) {
     ASSERT_EQ(client.model_def().marker_sets.size(), 1u);
     EXPECT_EQ(client.model_def().marker_sets[0].second, take.markers.names);
   }
+}
+
+// Whether this machine delivers multicast on the loopback interface (containers may not).
+bool LoopbackMulticastWorks() {
+  namespace asio = boost::asio;
+  using asio::ip::udp;
+  asio::io_context io;
+  boost::system::error_code ec;
+  udp::socket r(io), s(io);
+  r.open(udp::v4(), ec);
+  r.set_option(asio::socket_base::reuse_address(true), ec);
+  r.bind(udp::endpoint(udp::v4(), 0), ec);
+  r.set_option(asio::ip::multicast::join_group(asio::ip::make_address_v4(kMulticastGroup),
+                                               asio::ip::address_v4::loopback()), ec);
+  if (ec) return false;
+  s.open(udp::v4(), ec);
+  s.set_option(asio::ip::multicast::outbound_interface(asio::ip::address_v4::loopback()), ec);
+  s.set_option(asio::ip::multicast::enable_loopback(true), ec);
+  s.send_to(asio::buffer("probe", 5), udp::endpoint(asio::ip::make_address(kMulticastGroup), r.local_endpoint().port()), 0, ec);
+  if (ec) return false;
+  r.non_blocking(true);
+  char buf[8];
+  for (int i = 0; i < 50; ++i) {
+    if (r.receive(asio::buffer(buf), 0, ec) == 5) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return false;
+}
+
+TEST(NatNetStream, MulticastFramesReachAClientThatJoinedTheGroup) {
+  if (!LoopbackMulticastWorks()) GTEST_SKIP() << "this machine does not deliver multicast on the loopback interface";
+  const vlab::Take take = Gait(0.3);
+  EmulatorOptions o = FreePorts({3, 0}, 500);
+  o.multicast = true;
+  NatNetEmulator server(StreamFromMarkers(take.markers, {3, 0}), o);
+  ClientOptions c = To(server);
+  c.local = "127.0.0.1";  // the interface the group is joined on
+  NatNetSource client(c);
+  pipeline::SourceFrame f;
+  for (int fr = 0; fr < take.num_frames(); ++fr) {
+    ASSERT_TRUE(client.Next(&f)) << fr;
+    EXPECT_DOUBLE_EQ(f.time, take.time[fr]);
+  }
+  EXPECT_TRUE(client.server_info().multicast);
+  EXPECT_EQ(client.status().errors, 0u) << client.status().last_error;
 }
 
 TEST(NatNetStream, TheCapturedMotiveSessionReplaysByteForByte) {
