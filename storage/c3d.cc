@@ -272,6 +272,17 @@ void ParsePlates(const Reader& r, C3dFile* f) {
                               " m × the largest force; read as N·mm");
       }
     }
+    // The baseline over FORCE_PLATFORM:ZERO's frames (unloaded plates' offsets: without it the
+    // centre of pressure of c3d.org's TYPE-3 file runs up to 0.2 m off its plates at low loads).
+    plate.baseline.assign(plate.channels.size(), 0.0);
+    if (const C3dParameter* zero = f->Find("FORCE_PLATFORM", "ZERO"); zero && zero->numbers.size() >= 2) {
+      const long first = Whole(r, zero->numbers[0], "FORCE_PLATFORM:ZERO"),
+                 last = Whole(r, zero->numbers[1], "FORCE_PLATFORM:ZERO");
+      const long rows = f->analog.rows(), apf = f->analog_per_frame;
+      if (first >= 1 && last >= first && last * apf <= rows && apf > 0)
+        for (size_t k = 0; k < plate.channels.size(); ++k)
+          plate.baseline[k] = f->analog.col(plate.channels[k]).segment((first - 1) * apf, (last - first + 1) * apf).mean();
+    }
     f->plates.push_back(std::move(plate));
   }
 }
@@ -475,7 +486,7 @@ C3dFile ReadC3dFile(const std::string& path) {
 
 C3dWrench PlateWrench(const C3dFile& file, int plate, int sample) {
   const C3dForcePlate& p = file.plates.at(plate);
-  auto ch = [&](int k) { return file.analog(sample, p.channels[k]); };
+  auto ch = [&](int k) { return file.analog(sample, p.channels[k]) - (k < static_cast<int>(p.baseline.size()) ? p.baseline[k] : 0.0); };
   const double length = MomentUnitToSi(file.point_units);  // point units → m
   const double moment = p.moment_to_si;
   C3dWrench w;

@@ -41,6 +41,9 @@ struct C3dForcePlate {
   // A unit that cannot be right — moments over 5 m × the largest force, as in Vicon 370 files
   // labelled "Nm" that hold N·mm — is taken as N·mm, with a warning.
   double moment_to_si = 1e-3;
+  // Per channel, subtracted before the plate's maths: the mean over the frames FORCE_PLATFORM:ZERO
+  // names (1-based, first ≤ last; "0 0" or a range outside the file: none).
+  std::vector<double> baseline;
 };
 
 struct C3dEvent {

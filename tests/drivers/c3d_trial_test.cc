@@ -52,6 +52,35 @@ TEST(C3dTrial, PlatesMatchPlugInGaitsGroundReactions) {
   }
 }
 
+// The centre of pressure from the standard formulas, with our signs, stays on the plate under
+// load in real files (with a wrong sign of a moment or of the origin's offset it runs off it).
+TEST(C3dTrial, CentresOfPressureOfRealFilesLieOnTheirPlates) {
+  MYOLIVE_REQUIRE_SHARED_DATA(root, "c3d");
+  for (const char* name : {"c3d.org/sample_10/TYPE-2.C3D", "c3d.org/sample_10/TYPE-4.C3D",
+                           "c3d.org/sample_10/TYPE-3.c3d", "btk/PiG_Motion3_FF.c3d"}) {
+    SCOPED_TRACE(name);
+    const files::C3dFile f = files::ReadC3dFile(root + "/" + name);
+    int loaded = 0;
+    double worst = 0;  // how far outside its plate a centre of pressure came, m
+    for (int p = 0; p < static_cast<int>(f.plates.size()); ++p) {
+      const biomech::ForcePlate plate = PlateGeometry(f, p);
+      const biomech::PlateFrame frame = biomech::CalcPlateFrame(plate);
+      const Eigen::Vector3d half = 0.5 * (frame.R_WP.transpose() * (plate.corners[0] - plate.corners[2])).cwiseAbs();
+      for (int s = 0; s < f.analog.rows(); ++s) {
+        const biomech::PlateReading r = biomech::CalcPlateReading(plate, PlateSampleAt(f, p, s), 100);
+        if (!r.loaded) continue;
+        ++loaded;
+        const Eigen::Vector3d local = frame.R_WP.transpose() * (r.cop_W - frame.center_W);
+        worst = std::max({worst, std::abs(local.x()) - half.x(), std::abs(local.y()) - half.y()});
+      }
+    }
+    std::printf("%s: %d loaded samples, centre of pressure at most %.1f mm outside its plate\n", name,
+                loaded, 1e3 * std::max(worst, 0.0));
+    EXPECT_GT(loaded, 100);
+    EXPECT_LT(worst, 0.01);
+  }
+}
+
 TEST(C3dTrial, LabeledCalibrationAndWalkingTrack) {
   MYOLIVE_REQUIRE_SHARED_DATA(dir, "c3d/btk");
   const biomech::Model reference =
