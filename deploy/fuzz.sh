@@ -18,7 +18,7 @@ clang++ "${flags[@]}" -Wno-deprecated-declarations tests/fuzz/fuzz_model.cc \
   server/models/model_loader.cc build/server/default_model_json.cc build/server/default_muscles_json.cc \
   server/biomech/model.cc server/biomech/kinematics.cc server/biomech/body_parameters.cc \
   server/biomech/dynamics.cc build/proto/myolive/v1/model.pb.cc -lprotobuf -o "$out/fuzz_model"
-clang++ "${flags[@]}" tests/fuzz/fuzz_c3d.cc storage/c3d.cc -o "$out/fuzz_c3d"
+clang++ "${flags[@]}" tests/fuzz/fuzz_c3d.cc storage/c3d.cc storage/opensim_files.cc -o "$out/fuzz_c3d"
 clang++ "${flags[@]}" tests/fuzz/fuzz_natnet.cc drivers/natnet/natnet.cc -o "$out/fuzz_natnet"
 # Seeds: small valid files written by the project itself.
 mkdir -p "$out/seeds_trc" "$out/seeds_sto" "$out/seeds_model"

@@ -7,7 +7,6 @@
 #include <cstring>
 #include <fstream>
 #include <map>
-#include <sstream>
 #include <stdexcept>
 
 namespace myolive::files {
@@ -475,14 +474,7 @@ C3dFile ReadC3d(std::string_view bytes, const std::string& source) {
   return f;
 }
 
-C3dFile ReadC3dFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw FormatError(path + ": cannot open");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string bytes = ss.str();
-  return ReadC3d(bytes, path);
-}
+C3dFile ReadC3dFile(const std::string& path) { return ReadC3d(ReadBinaryFile(path), path); }
 
 C3dWrench PlateWrench(const C3dFile& file, int plate, int sample) {
   const C3dForcePlate& p = file.plates.at(plate);

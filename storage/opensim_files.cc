@@ -1,5 +1,7 @@
 #include "storage/opensim_files.h"
 
+#include <filesystem>
+
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -101,6 +103,20 @@ std::string Format(double v) {
 }
 
 }  // namespace
+
+std::string LowerExtension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+
+std::string ReadBinaryFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw FormatError(path + ": cannot open");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
 
 Eigen::Vector3d FromFileAxes(const Eigen::Vector3d& v, UpAxis up) {
   return up == UpAxis::kZ ? v : Eigen::Vector3d(v.x(), -v.z(), v.y());

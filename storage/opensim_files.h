@@ -22,6 +22,11 @@ struct FormatError : std::runtime_error {
 
 enum class UpAxis { kY, kZ };
 
+// A path's extension in lower case, with its dot (".c3d"); empty when it has none.
+std::string LowerExtension(const std::string& path);
+// A whole file's bytes; FormatError "<path>: cannot open" when it cannot be read.
+std::string ReadBinaryFile(const std::string& path);
+
 Eigen::Vector3d FromFileAxes(const Eigen::Vector3d& v, UpAxis up);
 Eigen::Vector3d ToFileAxes(const Eigen::Vector3d& v, UpAxis up);
 

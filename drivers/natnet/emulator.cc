@@ -3,9 +3,6 @@
 #include <boost/asio.hpp>
 #include <chrono>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "drivers/replay/c3d_trial.h"
 #include "storage/c3d.h"
@@ -48,16 +45,11 @@ Stream StreamFromMarkers(const files::MarkerTable& t, Version v, const std::stri
 }
 
 Stream StreamFromFile(const std::string& path, Version v) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const std::string ext = files::LowerExtension(path);
   if (ext == ".c3d") return StreamFromMarkers(replay::ToTrial(files::ReadC3dFile(path)).markers, v);
   if (ext == ".trc") return StreamFromMarkers(files::ReadTrcFile(path), v);
   if (ext != ".nndg") throw files::FormatError(path + ": natnet-emulate reads .c3d, .trc or .nndg");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw files::FormatError(path + ": cannot open");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string b = ss.str();
+  const std::string b = files::ReadBinaryFile(path);
   if (b.compare(0, 8, "NNDG0001") != 0) throw files::FormatError(path + ": not an NNDG0001 capture");
   Stream s;
   std::vector<double> stamps;

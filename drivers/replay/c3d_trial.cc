@@ -104,4 +104,19 @@ C3dTrial ToTrial(const files::C3dFile& f) {
   return t;
 }
 
+files::MarkerTable CameraPoints(const files::MarkerTable& all, const biomech::Model& model) {
+  files::MarkerTable t;
+  t.rate = all.rate;
+  t.time = all.time;
+  std::vector<int> keep;
+  for (int c = 0; c < all.num_markers(); ++c)
+    if (all.names[c].starts_with('*') || model.FindMarker(all.names[c]).value >= 0) keep.push_back(c);
+  t.xyz.resize(all.num_frames(), 3 * static_cast<long>(keep.size()));
+  for (size_t k = 0; k < keep.size(); ++k) {
+    t.names.push_back(all.names[keep[k]]);
+    t.xyz.middleCols<3>(3 * k) = all.xyz.middleCols<3>(3 * keep[k]);
+  }
+  return t;
+}
+
 }  // namespace myolive::replay

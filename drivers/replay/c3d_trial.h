@@ -39,6 +39,11 @@ std::vector<std::string> C3dModelOutputs(const files::C3dFile& f);
 
 C3dTrial ToTrial(const files::C3dFile& f);
 
+// The camera points of a C3D trial's markers: the protocol's markers and unlabeled
+// reconstructions (Vicon's "*12"), not the virtual points a processing model added (segment
+// axes such as PELO) — what cameras would stream live.
+files::MarkerTable CameraPoints(const files::MarkerTable& all, const biomech::Model& model);
+
 // One plate sample (analog row) of plate p on the subject, in the trial's lab axes.
 biomech::PlateSample PlateSampleAt(const files::C3dFile& f, int plate, int row);
 

@@ -60,8 +60,7 @@ pipeline::SourceStatus ReplaySource::status() const {
 
 std::unique_ptr<ReplaySource> OpenReplay(const std::string& path, ReplayOptions options,
                                          biomech::Model* model, const std::string& forces) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const std::string ext = files::LowerExtension(path);
   const std::string name = "replay " + std::filesystem::path(path).filename().string();
   if (ext == ".trc") {
     files::MarkerTable markers = files::ReadTrcFile(path);
@@ -78,7 +77,7 @@ std::unique_ptr<ReplaySource> OpenReplay(const std::string& path, ReplayOptions 
   C3dTrial t = ToTrial(files::ReadC3dFile(path));
   if (!t.plates.empty()) model->force_plates = t.plates;
   else t.samples.clear();
-  return std::make_unique<ReplaySource>(name, std::move(t.markers), std::move(t.samples), options);
+  return std::make_unique<ReplaySource>(name, CameraPoints(t.markers, *model), std::move(t.samples), options);
 }
 
 }  // namespace myolive::replay

@@ -45,7 +45,7 @@ class ReplaySource : public pipeline::FrameSource {
 };
 
 // A .trc (with its plates from `forces`, a MOT for the model's plates, when given) or a .c3d
-// (whose plates replace `model`'s when it has any) as a replay source.
+// (its camera points; its plates replace `model`'s when it has any) as a replay source.
 std::unique_ptr<ReplaySource> OpenReplay(const std::string& path, ReplayOptions options,
                                          biomech::Model* model, const std::string& forces = "");
 

@@ -55,28 +55,7 @@ std::vector<InputFrame> FramesFromTrc(const files::MarkerTable& t, const biomech
   return frames;
 }
 
-bool IsC3d(const std::string& path) {
-  std::string ext = std::filesystem::path(path).extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return ext == ".c3d";
-}
-
-// The camera points of a C3D: the protocol's markers and unlabeled reconstructions (Vicon's
-// "*12"), not the virtual points a processing model added (segment axes such as PELO).
-files::MarkerTable CameraPoints(const files::MarkerTable& all, const biomech::Model& model) {
-  files::MarkerTable t;
-  t.rate = all.rate;
-  t.time = all.time;
-  std::vector<int> keep;
-  for (int c = 0; c < all.num_markers(); ++c)
-    if (all.names[c].starts_with('*') || model.FindMarker(all.names[c]).value >= 0) keep.push_back(c);
-  t.xyz.resize(all.num_frames(), 3 * static_cast<long>(keep.size()));
-  for (size_t k = 0; k < keep.size(); ++k) {
-    t.names.push_back(all.names[keep[k]]);
-    t.xyz.middleCols<3>(3 * k) = all.xyz.middleCols<3>(3 * keep[k]);
-  }
-  return t;
-}
+bool IsC3d(const std::string& path) { return files::LowerExtension(path) == ".c3d"; }
 
 files::UpAxis Up(const Args& a, const std::string& k);
 
@@ -85,7 +64,7 @@ files::MarkerTable ReadMarkers(const std::string& path, const Args& a, const bio
                                replay::C3dTrial* trial = nullptr) {
   if (!IsC3d(path)) return files::ReadTrcFile(path, Up(a, "--up"));
   replay::C3dTrial t = replay::ToTrial(files::ReadC3dFile(path));
-  files::MarkerTable markers = CameraPoints(t.markers, model);
+  files::MarkerTable markers = replay::CameraPoints(t.markers, model);
   std::cerr << "process: " << path << ": " << markers.num_markers() << " camera points of "
             << t.markers.num_markers() << ", " << t.plates.size() << " force plates\n";
   if (trial) *trial = std::move(t);

@@ -12,17 +12,13 @@
 #include <random>
 #include <sstream>
 
+#include "storage/opensim_files.h"
 #include "tests/shared_data.h"
 
 namespace myolive::natnet {
 namespace {
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+std::string Slurp(const std::string& path) { return files::ReadBinaryFile(path); }
 
 // The datagrams of traffic_datagrams.nndg (SOURCES.md: magic, then per record u64 time, src
 // ip/port, dst ip/port, u32 length, payload).
