@@ -389,11 +389,14 @@ class Gait : public MotionBase {
   static constexpr double kPause = 1.0;             // s standing between passes
   static constexpr double kPass = (kSteps + 2) * kT;
   static constexpr double kReach = 0.99;         // hip–ankle distance / leg length, at most
-  static constexpr double kStrikePitch = -0.4;   // rad, toes up at heel strike
+  static constexpr double kStrikePitch = -0.5;   // rad, toes up at heel strike
   static constexpr double kLoading = 0.12;       // s from heel strike to foot flat
-  static constexpr double kToeOffPitch = 0.6;    // rad, heel up at toe-off
-  static constexpr double kToeOffRate = 4.0;     // rad/s, still rising at toe-off
-  static constexpr double kHeelRise = 0.3;       // s from heel rise to toe-off
+  static constexpr double kToeOffPitch = 0.8;    // rad, heel up at toe-off
+  static constexpr double kToeOffRate = 8.0;     // rad/s, still rising at toe-off
+  static constexpr double kHeelRise = 0.25;       // s from heel rise to toe-off
+  // The heel rise (a quintic from flat at rest) must not first dip below flat: its cubic
+  // coefficient 10·pitch − 4·rate·time stays ≥ 0.
+  static_assert(4 * kToeOffRate * kHeelRise <= 10 * kToeOffPitch, "heel rise dips below flat");
   static constexpr double kClearance = 0.033;    // m, extra swing ankle lift (peak at 3/8 of swing)
   static constexpr int kCopRounds = 3;            // pendulum re-solutions; corrections between them
   static constexpr double kHeightSmoothing = 0.4;   // s, kernel radius of the pelvis height

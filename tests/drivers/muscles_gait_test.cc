@@ -155,17 +155,18 @@ TEST(MusclesOnTheVirtualLab, JointReactionsBalanceEachSegment) {
 
 TEST(MusclesOnTheVirtualLab, GaitActivationsAndReactionsAreInTheRangeOfWalking) {
   const TakeRun run = RunTake("gait", 8, [](const auto&, const auto&, const auto&) {});
-  const double hip = run.hip.maxCoeff(), knee = run.knee.maxCoeff();
-  std::printf("peak joint-reaction forces over 8 s of gait: hip %.2f BW, knee %.2f BW\n", hip, knee);
-  // Walking: hip 2.5–5 BW, knee 2–4 BW from instrumented implants; static optimization without
-  // wrapping estimates higher. The virtual lab's gait (stance knee 16–44°, heel strike and heel
-  // rise, the centre of pressure on the support foot) peaks at 4.8 BW hip and 5.3 BW knee, both
-  // in loading response. Bounds that catch regressions of the gait and errors of units, signs
-  // and moment arms.
-  EXPECT_GT(hip, 1.5);
-  EXPECT_LT(hip, 5.5);
-  EXPECT_GT(knee, 1.5);
-  EXPECT_LT(knee, 6.0);
+  Eigen::Index hip_frame, knee_frame, side;
+  const double hip = run.hip.maxCoeff(&hip_frame, &side), knee = run.knee.maxCoeff(&knee_frame, &side);
+  std::printf("peak joint-reaction forces over 8 s of gait: hip %.2f BW (t = %.2f s), knee %.2f BW (t = %.2f s)\n",
+              hip, run.time[hip_frame], knee, run.time[knee_frame]);
+  // Walking: hip 2.5–5 BW, knee 2–4 BW (instrumented implants 2.2–3 BW; static-optimization
+  // models with generic geometry up to about 5 and 4 BW).
+  // The virtual lab's gait (stance knee 16–44°, heel strike and heel rise, the centre of
+  // pressure on the support foot) peaks at 4.2 BW hip and 3.9 BW knee, in terminal stance.
+  EXPECT_GT(hip, 2.5);
+  EXPECT_LT(hip, 5.0);
+  EXPECT_GT(knee, 2.0);
+  EXPECT_LT(knee, 4.0);
   // Right heel strikes (vertical force rising through 20 N), then each muscle's mean activation
   // over the gait cycle in 10 % bins (0 % = heel strike; stance ends near 60 %).
   std::vector<int> strikes;
