@@ -22,7 +22,7 @@ struct GaitFrames {
     const biomech::Model ref = models::BuildModel(models::DefaultModelSpec());
     vlab::SynthOptions o;
     o.motion = "gait";
-    o.duration = 4;
+    o.duration = 8;
     o.seed = 1;
     const vlab::Take take = vlab::GenerateTake(ref, o);
     model = take.model;
@@ -31,7 +31,10 @@ struct GaitFrames {
     biomech::DynamicsWorkspace dyn(model);
     biomech::MuscleAnalysis mus(model);
     vlab::FrameTruth truth;
+    // Walking only: the pass starts 1 s after the blend into the motion (standing frames would
+    // make the warm start trivial).
     for (int i = 0; i < take.num_frames(); ++i) {
+      if (take.time[i] < vlab::kBlendEnd + 1.0) continue;
       vlab::CalcFrameTruth(model, *motion, take.time[i], &kin, &dyn, &truth);
       biomech::SolveInverseDynamics(model, kin, truth.zd, truth.zdd, &dyn);
       mus.Run(model, kin, dyn);
