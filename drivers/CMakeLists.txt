@@ -13,7 +13,7 @@ add_library(myolive_drivers STATIC
   plates/amti.cc
   virtual_lab/live_source.cc
   virtual_lab/pendulum.cc
-  virtual_lab/pendulum_study.cc)
+  virtual_lab/pendulum_study.cc virtual_lab/full_body_study.cc)
 target_include_directories(myolive_drivers PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)

@@ -11,6 +11,7 @@ namespace myolive::app {
 
 int RunBench(const std::vector<std::string>& argv) {
   if (!argv.empty() && argv[0] == "pendulum") return RunBenchPendulum({argv.begin() + 1, argv.end()});
+  if (!argv.empty() && argv[0] == "body") return RunBenchBody({argv.begin() + 1, argv.end()});
   const Args a(argv, {"--duration"}, {"--json"});
   vlab::SynthOptions o;
   o.motion = "gait";

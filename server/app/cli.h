@@ -33,6 +33,7 @@ int RunUser(const std::vector<std::string>& argv);
 int RunExport(const std::vector<std::string>& argv);
 int RunBench(const std::vector<std::string>& argv);
 int RunBenchPendulum(const std::vector<std::string>& argv);
+int RunBenchBody(const std::vector<std::string>& argv);
 int RunServe(const std::vector<std::string>& argv);
 int RunNatNetEmulate(const std::vector<std::string>& argv);
 

@@ -3,6 +3,9 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <cassert>
+#include <unsupported/Eigen/AutoDiff>
+
+#include "server/biomech/euler_zyx.h"
 
 namespace myolive::biomech {
 
@@ -279,6 +282,165 @@ std::vector<std::string> EffortNames(const Model& model) {
     }
   }
   return names;
+}
+
+// ---- Derivatives of the inverse dynamics (forward-mode automatic differentiation) ----------
+
+namespace {
+
+// One tangent direction: value and derivative.
+using Dual = Eigen::AutoDiffScalar<Eigen::Matrix<double, 1, 1>>;
+template <class S>
+using V3 = Eigen::Matrix<S, 3, 1>;
+template <class S>
+using M3 = Eigen::Matrix<S, 3, 3>;
+
+template <class S>
+M3<S> AxisRotation(const Eigen::Vector3d& a, const S& q) {  // Rodrigues, unit axis a
+  using std::cos;
+  using std::sin;
+  M3<S> K;
+  K << S(0), S(-a.z()), S(a.y()), S(a.z()), S(0), S(-a.x()), S(-a.y()), S(a.x()), S(0);
+  return M3<S>::Identity() + sin(q) * K + (S(1) - cos(q)) * (K * K);
+}
+
+// SolveInverseDynamics (with CalcBodyPoses, CalcBodyVelocities, CalcBodyAccelerations) over
+// scalars S, the external wrenches about the bodies' origins.
+template <class S>
+void InverseDynamicsOver(const Model& model, const S* z, const S* zd, const double* zdd,
+                         const std::vector<OriginWrench>& external, S* T) {
+  const int nb = model.num_bodies();
+  std::vector<M3<S>> R(nb);
+  std::vector<V3<S>> p(nb), w(nb), al(nb), a(nb), f(nb), n(nb);
+  Eigen::Matrix<S, 3, Eigen::Dynamic> e(3, model.num_dofs);
+  for (int b = 0; b < nb; ++b) {
+    const Body& B = model.bodies[b];
+    const S* q = z + B.first_dof;
+    const int P = B.parent;
+    const M3<S> R_WP = P < 0 ? M3<S>(M3<S>::Identity()) : R[P];
+    if (B.joint == JointType::kFree) {
+      p[b] << q[0], q[1], q[2];
+      for (int k = 0; k < 3; ++k) e.col(B.first_dof + k) = Eigen::Vector3d::Unit(k).cast<S>();
+      EulerZYXWithAxes(q + 3, &R[b], &e, B.first_dof + 3);
+    } else {
+      p[b] = P < 0 ? V3<S>(B.p_PJ.cast<S>()) : V3<S>(p[P] + R_WP * B.p_PJ.cast<S>());
+      switch (B.joint) {
+        case JointType::kSpherical:
+          EulerZYXWithAxes(q, &R[b], &e, B.first_dof);
+          break;
+        case JointType::kUniversal: {
+          e.col(B.first_dof) = R_WP * B.axis[0].cast<S>();
+          const M3<S> R_W1 = R_WP * AxisRotation(B.axis[0], q[0]);
+          e.col(B.first_dof + 1) = R_W1 * B.axis[1].cast<S>();
+          R[b] = R_W1 * AxisRotation(B.axis[1], q[1]);
+          break;
+        }
+        case JointType::kRevolute:
+          e.col(B.first_dof) = R_WP * B.axis[0].cast<S>();
+          R[b] = R_WP * AxisRotation(B.axis[0], q[0]);
+          break;
+        case JointType::kFree:
+          break;
+      }
+    }
+    // Velocity and acceleration along the rotation chain (CalcBodyAccelerations).
+    V3<S> wb = FollowsParent(B) ? w[P] : V3<S>::Zero();
+    V3<S> ab = FollowsParent(B) ? al[P] : V3<S>::Zero();
+    int chain[3];
+    const int nc = ChainDofs(B, chain);
+    for (int c = 0; c < nc; ++c) {
+      const int j = chain[c];
+      const V3<S> ej = e.col(j);
+      ab += ej * S(zdd[j]) + wb.cross(ej) * zd[j];
+      wb += ej * zd[j];
+    }
+    w[b] = wb, al[b] = ab;
+    if (B.joint == JointType::kFree) {
+      a[b] << S(zdd[B.first_dof]), S(zdd[B.first_dof + 1]), S(zdd[B.first_dof + 2]);
+    } else if (P < 0) {
+      a[b].setZero();
+    } else {
+      const V3<S> r = p[b] - p[P];
+      a[b] = a[P] + al[P].cross(r) + w[P].cross(w[P].cross(r));
+    }
+    // Newton–Euler: the wrench the joint applies, about the body's origin.
+    const V3<S> rG = R[b] * B.p_BCm.cast<S>();
+    const V3<S> aG = a[b] + al[b].cross(rG) + w[b].cross(w[b].cross(rG));
+    const M3<S> I = R[b] * B.I_Bcm.cast<S>() * R[b].transpose();
+    V3<S> F = S(B.mass) * (aG - model.gravity.cast<S>());
+    V3<S> N = I * al[b] + w[b].cross(I * w[b]);
+    if (!external.empty()) {
+      const V3<S> fe = external[b].f_W.cast<S>();
+      F -= fe;
+      N -= external[b].n_WO.cast<S>() - rG.cross(fe);  // the moment about G
+    }
+    f[b] = F;
+    n[b] = N + rG.cross(F);
+  }
+  for (int b = nb - 1; b >= 0; --b) {
+    const int P = model.bodies[b].parent;
+    if (P < 0) continue;
+    f[P] += f[b];
+    n[P] += n[b] + (p[b] - p[P]).cross(f[b]);
+  }
+  for (int b = 0; b < nb; ++b) {
+    const Body& B = model.bodies[b];
+    const M3<S> R_WP = B.parent < 0 ? M3<S>(M3<S>::Identity()) : R[B.parent];
+    S* t = T + B.first_dof;
+    switch (B.joint) {
+      case JointType::kFree:
+        for (int k = 0; k < 3; ++k) t[k] = f[b][k], t[3 + k] = n[b][k];
+        break;
+      case JointType::kSpherical: {
+        const V3<S> c = R_WP.transpose() * n[b];
+        for (int k = 0; k < 3; ++k) t[k] = c[k];
+        break;
+      }
+      case JointType::kUniversal: {
+        M3<S> U;
+        U.col(0) = R_WP * B.axis[0].cast<S>();
+        U.col(1) = R_WP * B.axis[1].cast<S>();
+        U.col(2) = e.col(B.first_dof).cross(e.col(B.first_dof + 1));
+        const V3<S> c = U.inverse() * n[b];
+        t[0] = c[0], t[1] = c[1];
+        break;
+      }
+      case JointType::kRevolute:
+        t[0] = e.col(B.first_dof).dot(n[b]);
+        break;
+    }
+  }
+}
+
+}  // namespace
+
+void CalcInverseDynamicsDerivatives(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& z,
+                                    const Eigen::Ref<const Eigen::VectorXd>& zdot,
+                                    const Eigen::Ref<const Eigen::VectorXd>& zddot,
+                                    const std::vector<OriginWrench>& external, Eigen::VectorXd* T,
+                                    Eigen::MatrixXd* dT_dz, Eigen::MatrixXd* dT_dzdot) {
+  const int nz = model.num_dofs;
+  assert(z.size() == nz && zdot.size() == nz && zddot.size() == nz);
+  assert(external.empty() || static_cast<int>(external.size()) == model.num_bodies());
+  std::vector<Dual> zs(nz), vs(nz), ts(nz);
+  for (int i = 0; i < nz; ++i) {
+    zs[i] = Dual(z[i], Eigen::Matrix<double, 1, 1>::Zero());
+    vs[i] = Dual(zdot[i], Eigen::Matrix<double, 1, 1>::Zero());
+  }
+  T->resize(nz);
+  dT_dz->resize(nz, nz);
+  dT_dzdot->resize(nz, nz);
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<Dual>& x = pass == 0 ? zs : vs;
+    Eigen::MatrixXd& out = pass == 0 ? *dT_dz : *dT_dzdot;
+    for (int j = 0; j < nz; ++j) {
+      x[j].derivatives()[0] = 1;
+      InverseDynamicsOver(model, zs.data(), vs.data(), zddot.data(), external, ts.data());
+      x[j].derivatives()[0] = 0;
+      for (int i = 0; i < nz; ++i) out(i, j) = ts[i].derivatives()[0];
+    }
+  }
+  for (int i = 0; i < nz; ++i) (*T)[i] = ts[i].value();
 }
 
 }  // namespace myolive::biomech

@@ -73,3 +73,25 @@ void CalcInputMatrix(const Model& model, const KinematicsWorkspace& kin, Eigen::
 std::vector<std::string> EffortNames(const Model& model);
 
 }  // namespace myolive::biomech
+
+namespace myolive::biomech {
+
+// An external wrench held fixed in the world while the pose changes: a force and its moment
+// about the body's origin, world axes (the EKF-D's feet: the ground's wrench about the ankle).
+struct OriginWrench {
+  Eigen::Vector3d f_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d n_WO = Eigen::Vector3d::Zero();
+};
+
+// The inverse dynamics' efforts T(z, ż, z̈) (SolveInverseDynamics, with `external` per body,
+// empty: none) and their exact derivatives ∂T/∂z and ∂T/∂ż at fixed z̈ and external wrenches,
+// by forward-mode automatic differentiation of the same recursion (one tangent pass per
+// coordinate). T is quadratic in ż, so ∂T/∂ż could also be had from central differences
+// exactly; ∂T/∂z could not. Allocates (a diagnostic and EKF-D linearization tool).
+void CalcInverseDynamicsDerivatives(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& z,
+                                    const Eigen::Ref<const Eigen::VectorXd>& zdot,
+                                    const Eigen::Ref<const Eigen::VectorXd>& zddot,
+                                    const std::vector<OriginWrench>& external, Eigen::VectorXd* T,
+                                    Eigen::MatrixXd* dT_dz, Eigen::MatrixXd* dT_dzdot);
+
+}  // namespace myolive::biomech

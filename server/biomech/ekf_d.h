@@ -16,6 +16,7 @@
 #pragma once
 
 #include <Eigen/Cholesky>
+#include <Eigen/QR>
 #include <Eigen/Core>
 #include <string>
 #include <vector>
@@ -39,8 +40,6 @@ class DynamicPlant {
                          Eigen::Ref<Eigen::MatrixXd> dT) const = 0;
   // m(z) and ∂m/∂z.
   virtual void Markers(In z, Eigen::Ref<Eigen::VectorXd> m, Eigen::Ref<Eigen::MatrixXd> J) const = 0;
-  // Whether Jacobians() can give ∂z̈/∂z and ∂z̈/∂ż (the full F); the filter refuses kFull if not.
-  virtual bool has_full_linearization() const { return true; }
 };
 
 enum class EkfDIntegrator { kForwardEuler, kHeun, kTrapezoidal };
@@ -48,6 +47,15 @@ enum class EkfDTransition { kFirstOrder, kSecondOrder, kExponential };
 enum class EkfDProcessNoise { kFirstOrder, kVanLoan };
 enum class EkfDLinearization { kFull, kSimplified };
 enum class EkfDNoiseDensity { kVariancePerStep, kVarianceTimesStep };
+// The efforts' random walk: independent per effort (σ_t, the paper), or shaped by the plant
+// (kAccelerations): the efforts' increments are those that change the generalized
+// accelerations by white noise of σ_a per coordinate — S_T = D⁺ S_a D⁺ᵀ with D = ∂z̈/∂T at
+// the current state and D⁺ = Dᵀ(DDᵀ)⁻¹ — plus σ_t projected onto D's null space (what moves
+// no coordinate: how the feet share a load, seen only by the plates), N S_t Nᵀ with
+// N = I − D⁺D. A light segment (toe, hand) then gets the torque noise that its inertia can take
+// instead of the heavy segments' σ_t, and an ankle torque moves with the ground moment it
+// balances.
+enum class EkfDEffortNoise { kPerEffort, kAccelerations };
 
 struct EkfDOptions {
   EkfDIntegrator integrator = EkfDIntegrator::kHeun;
@@ -55,6 +63,8 @@ struct EkfDOptions {
   EkfDProcessNoise process_noise = EkfDProcessNoise::kFirstOrder;
   EkfDLinearization linearization = EkfDLinearization::kSimplified;
   EkfDNoiseDensity density = EkfDNoiseDensity::kVariancePerStep;
+  EkfDEffortNoise effort_noise = EkfDEffortNoise::kPerEffort;
+  double sigma_a = 100;         // rad/s² or m/s², per coordinate (kAccelerations)
   double dt = 0.01;             // s
   Eigen::VectorXd sigma_t;      // per effort (N or N·m), n_T
   double sigma_marker = 0.01;   // m
@@ -110,6 +120,7 @@ class EkfDT {
 
  private:
   void Linearize();   // F_ at x_ (and z̈ there)
+  void ShapeEffortNoise();  // ST_ from dT_ (kAccelerations)
   void Transition();  // Phi_ (or E_), Qk_ from F_
   void Integrate();   // x_ over one step
 
@@ -118,6 +129,12 @@ class EkfDT {
   int nz_, nT_, nr_, nm_, n_, k_;
   VecN x_;
   Eigen::Matrix<double, NT, 1> S_, T_;  // S_: the noise's spectral density per effort
+  double Sa_ = 0;                       // kAccelerations: the accelerations' density
+  Eigen::Matrix<double, NT, NT> ST_;    // kAccelerations: the efforts' density matrix
+  Eigen::Matrix<double, NT, NZ> Dp_;    // D⁺
+  Eigen::Matrix<double, NT, NT> Np_;    // I − D⁺D
+  Eigen::HouseholderQR<Eigen::Matrix<double, NT, NZ>> qr_;  // of Dᵀ
+  Eigen::Matrix<double, NT, NT> Qfull_;
   MatN P_, F_, Phi_, Qk_;
   // Workspace.
   Eigen::Matrix<double, NZ, 1> zdd0_, zdd1_, zp_, zdp_, z1_, zd1_;

@@ -49,12 +49,19 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
   if (!(opt_.dt > 0) || !(opt_.sigma_marker > 0) || (opt_.sigma_t.array() <= 0).any() ||
       (opt_.sigma_plate.array() <= 0).any())
     throw std::invalid_argument("EKF-D: dt and every σ must be positive");
-  if (opt_.linearization == EkfDLinearization::kFull && !plant.has_full_linearization())
-    throw std::invalid_argument("EKF-D: this plant has no full linearization (∂z̈/∂z, ∂z̈/∂ż) yet");
   if (opt_.process_noise == EkfDProcessNoise::kVanLoan) opt_.transition = EkfDTransition::kExponential;
   const double dt = opt_.dt;
   S_ = opt_.density == EkfDNoiseDensity::kVariancePerStep ? Eigen::VectorXd(opt_.sigma_t.array().square() / dt)
                                                            : Eigen::VectorXd(opt_.sigma_t.array().square() * dt);
+  if (opt_.effort_noise == EkfDEffortNoise::kAccelerations) {
+    if (!(opt_.sigma_a > 0)) throw std::invalid_argument("EKF-D: sigma_a must be positive");
+    if (nT_ < nz_) throw std::invalid_argument("EKF-D: acceleration-shaped effort noise needs n_T ≥ n_z");
+    const double a2 = opt_.sigma_a * opt_.sigma_a;
+    Sa_ = opt_.density == EkfDNoiseDensity::kVariancePerStep ? a2 / dt : a2 * dt;
+    ST_.setZero(nT_, nT_), Dp_.setZero(nT_, nz_), Np_.setZero(nT_, nT_);
+    qr_ = Eigen::HouseholderQR<Eigen::Matrix<double, NT, NZ>>(nT_, nz_);
+    Qfull_.setZero(nT_, nT_);
+  }
   x_.setZero(n_);
   P_.setIdentity(n_, n_);
   F_.setZero(n_, n_);
@@ -94,16 +101,36 @@ void EkfDT<NZ, NT, NR, NM>::Linearize() {
 }
 
 template <int NZ, int NT, int NR, int NM>
+void EkfDT<NZ, NT, NR, NM>::ShapeEffortNoise() {
+  // D's singular values span the segments' inertias (toes ~1e4, trunk ~1e-2 per N·m): D Dᵀ
+  // would square that condition number. With Dᵀ = Q R = [Q₁ Q₂] [R₁; 0]: D⁺ = Q₁ R₁⁻ᵀ and
+  // N = Q₂ Q₂ᵀ, so S_T = S_a D⁺D⁺ᵀ + Q₂ Q₂ᵀ diag(S) Q₂ Q₂ᵀ.
+  qr_.compute(dT_.transpose());
+  Qfull_ = qr_.householderQ();
+  Dp_ = Qfull_.leftCols(nz_);
+  qr_.matrixQR().topRows(nz_).template triangularView<Eigen::Upper>().transpose().template solveInPlace<Eigen::OnTheRight>(Dp_);
+  Np_.noalias() = ekf_d_detail::Prod(Qfull_.rightCols(nT_ - nz_), Qfull_.rightCols(nT_ - nz_).transpose());
+  ST_.noalias() = Sa_ * ekf_d_detail::Prod(Dp_, Dp_.transpose());
+  ST_.noalias() += ekf_d_detail::Prod(Np_ * S_.asDiagonal(), Np_.transpose());
+  ekf_d_detail::Symmetrize(&ST_);
+}
+
+template <int NZ, int NT, int NR, int NM>
 void EkfDT<NZ, NT, NR, NM>::Transition() {
   const double dt = opt_.dt;
+  const bool shaped = opt_.effort_noise == EkfDEffortNoise::kAccelerations;
+  if (shaped) ShapeEffortNoise();
   if (opt_.process_noise == EkfDProcessNoise::kVanLoan) {
     // exp([[−F, Q′], [0, Fᵀ]] Δt) = [[·, Φ⁻¹ Q_k], [0, Φᵀ]]. The upper-right block is linear
     // in Q′: scaled to unit size so that it does not set the exponential's scaling.
-    const double scale = S_.maxCoeff();
+    const double scale = shaped ? ST_.diagonal().maxCoeff() : S_.maxCoeff();
     Eigen::MatrixXd V = Eigen::MatrixXd::Zero(2 * n_, 2 * n_);
     V.topLeftCorner(n_, n_) = -F_ * dt;
     V.bottomRightCorner(n_, n_) = F_.transpose() * dt;
-    V.block(n_ - nT_, 2 * n_ - nT_, nT_, nT_).diagonal() = S_ * (dt / scale);
+    if (shaped)
+      V.block(n_ - nT_, 2 * n_ - nT_, nT_, nT_) = ST_ * (dt / scale);
+    else
+      V.block(n_ - nT_, 2 * n_ - nT_, nT_, nT_).diagonal() = S_ * (dt / scale);
     const Eigen::MatrixXd Ex = V.exp();
     Phi_ = Ex.bottomRightCorner(n_, n_).transpose();
     Qk_.noalias() = scale * Phi_ * Ex.topRightCorner(n_, n_);
@@ -122,9 +149,14 @@ void EkfDT<NZ, NT, NR, NM>::Transition() {
   }
   // Eq. 19 with Q′ = G Q Gᵀ (S on the efforts' diagonal block): F Q′ is F's last n_T columns
   // scaled by S.
-  FQ_.noalias() = F_.template rightCols<NT>(nT_) * S_.asDiagonal();  // a column scaling
   Qk_.setZero();
-  Qk_.template bottomRightCorner<NT, NT>(nT_, nT_).diagonal() = S_ * dt;
+  if (shaped) {
+    FQ_.noalias() = ekf_d_detail::Prod(F_.template rightCols<NT>(nT_), ST_);
+    Qk_.template bottomRightCorner<NT, NT>(nT_, nT_) = ST_ * dt;
+  } else {
+    FQ_.noalias() = F_.template rightCols<NT>(nT_) * S_.asDiagonal();  // a column scaling
+    Qk_.template bottomRightCorner<NT, NT>(nT_, nT_).diagonal() = S_ * dt;
+  }
   Qk_.template rightCols<NT>(nT_) += 0.5 * dt * dt * FQ_;
   Qk_.template bottomRows<NT>(nT_) += 0.5 * dt * dt * FQ_.transpose();
   Qk_.noalias() += (dt * dt * dt / 3) * ekf_d_detail::Prod(FQ_, F_.template rightCols<NT>(nT_).transpose());

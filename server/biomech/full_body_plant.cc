@@ -1,11 +1,12 @@
 #include "server/biomech/full_body_plant.h"
 
+#include <cmath>
 #include <stdexcept>
 
 namespace myolive::biomech {
 
 
-FullBodyPlant::FullBodyPlant(const Model& model)
+FullBodyPlant::FullBodyPlant(const Model& model, const FullBodyPriors& p)
     : model_(model),
       nz_(model.num_dofs),
       nj_(model.num_dofs - 6),
@@ -16,9 +17,23 @@ FullBodyPlant::FullBodyPlant(const Model& model)
       external_(model.num_bodies()),
       llt_(model.num_dofs),
       rhs_(model.num_dofs),
-      cols_(model.num_dofs, model.num_dofs - 6 + 6 * model.feet.size()) {
+      cols_(model.num_dofs, model.num_dofs - 6 + 6 * model.feet.size()),
+      fixed_(model.num_bodies()) {
   if (model.bodies.empty() || model.bodies[0].joint != JointType::kFree)
     throw std::invalid_argument("EKF-D full body: the root must be a free joint");
+  auto weight = [&](double s2) { return p.sigma_marker / std::sqrt(s2); };
+  for (const Body& b : model.bodies) {
+    const bool relative = !HasAbsoluteOrientation(b.joint);
+    const double s2 = relative ? p.sigma2_relative : p.sigma2;
+    if (s2 > 0)
+      for (int i = b.joint == JointType::kFree ? 3 : 0; i < b.num_dofs; ++i)
+        priors_.push_back({b.first_dof + i, -1, weight(s2)});
+    if (p.sigma2_axial > 0 && b.joint == JointType::kSpherical && b.parent >= 0) {
+      const Body& P = model.bodies[b.parent];
+      if (HasAbsoluteOrientation(P.joint))
+        priors_.push_back({b.first_dof + 2, P.first_dof + (P.joint == JointType::kFree ? 5 : 2), weight(p.sigma2_axial)});
+    }
+  }
 }
 
 void FullBodyPlant::Evaluate(In z, In zd, In T) const {
@@ -27,8 +42,10 @@ void FullBodyPlant::Evaluate(In z, In zd, In T) const {
   for (auto& w : external_) w = BodyWrench();
   for (int f = 0; f < nf_; ++f) {
     const int b = model_.feet[f];
-    external_[b].f_W = T.segment<3>(nj_ + 6 * f);
-    external_[b].n_WG = T.segment<3>(nj_ + 6 * f + 3);
+    // Moment about the ankle (the foot's origin) → about G: n_G = n_A + (A − G) × F.
+    const Eigen::Vector3d F = T.segment<3>(nj_ + 6 * f);
+    external_[b].f_W = F;
+    external_[b].n_WG = T.segment<3>(nj_ + 6 * f + 3) - (kin_.R_WB[b] * model_.bodies[b].p_BCm).cross(F);
   }
   CalcEquationsOfMotion(model_, kin_, zd, external_, &eom_);
   llt_.compute(eom_.M);
@@ -44,32 +61,54 @@ void FullBodyPlant::Accelerations(In z, In zd, In T, Eigen::Ref<Eigen::VectorXd>
 void FullBodyPlant::Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::VectorXd> zdd,
                               Eigen::Ref<Eigen::MatrixXd> dz, Eigen::Ref<Eigen::MatrixXd> dzd,
                               Eigen::Ref<Eigen::MatrixXd> dT) const {
-  if (full) throw std::invalid_argument("EKF-D full body: the full linearization (∂z̈/∂z, ∂z̈/∂ż) is not built yet");
-  (void)dz, (void)dzd;
   Evaluate(z, zd, T);
   zdd = llt_.solve(rhs_);
   // Generalized forces per unit effort: the joints' rows of B; a foot's force at G and its
-  // moment about G (world axes) through the foot's rows of R ([ṙ_G; ω̄ in body axes]).
+  // moment about G (world axes) through the foot's rows of R ([ṙ_G; ω̄ in body axes]): the
+  // moment about the ankle directly, the force also through its lever (A − G) ×.
   cols_.leftCols(nj_) = eom_.B.bottomRows(nj_).transpose();
   for (int f = 0; f < nf_; ++f) {
     const int b = model_.feet[f];
-    cols_.middleCols(nj_ + 6 * f, 3) = eom_.R.middleRows(6 * b, 3).transpose();
+    const Eigen::Vector3d AG = -kin_.R_WB[b] * model_.bodies[b].p_BCm;
+    Eigen::Matrix3d lever;
+    lever << 0, -AG.z(), AG.y(), AG.z(), 0, -AG.x(), -AG.y(), AG.x(), 0;
+    const auto moment = cols_.middleCols(nj_ + 6 * f + 3, 3);
     cols_.middleCols(nj_ + 6 * f + 3, 3) = eom_.R.middleRows(6 * b + 3, 3).transpose() * kin_.R_WB[b].transpose();
+    cols_.middleCols(nj_ + 6 * f, 3) = eom_.R.middleRows(6 * b, 3).transpose() + moment * lever;
   }
   dT = llt_.solve(cols_);
+  if (!full) return;
+  // ∂z̈/∂(z, ż) = −M⁻¹ Bᵀ ∂T_ID/∂(z, ż) at this z̈, the feet's wrenches held about their
+  // ankles (the inverse dynamics' efforts are the state's joint efforts there, with no
+  // residual on the root, whatever B is: so only ∂T_ID enters).
+  for (int f = 0; f < nf_; ++f) {
+    const int b = model_.feet[f];
+    fixed_[b].f_W = T.segment<3>(nj_ + 6 * f);
+    fixed_[b].n_WO = T.segment<3>(nj_ + 6 * f + 3);
+  }
+  CalcInverseDynamicsDerivatives(model_, z, zd, zdd, fixed_, &T_id_, &dTz_, &dTzd_);
+  dz = -llt_.solve(eom_.B.transpose() * dTz_);
+  dzd = -llt_.solve(eom_.B.transpose() * dTzd_);
 }
 
-Eigen::Vector3d FullBodyPlant::ReactionAboutCentre(In z, int foot, const Eigen::Vector3d& F,
-                                                   const Eigen::Vector3d& n_O) const {
+Eigen::Vector3d FullBodyPlant::ReactionMoment(In z, int foot, const Eigen::Vector3d& F,
+                                              const Eigen::Vector3d& n_O) const {
   CalcBodyPoses(model_, z, &obs_);
-  const int b = model_.feet[foot];
-  return n_O - (obs_.p_WB[b] + obs_.R_WB[b] * model_.bodies[b].p_BCm).cross(F);
+  return n_O - obs_.p_WB[model_.feet[foot]].cross(F);
 }
 
 void FullBodyPlant::Markers(In z, Eigen::Ref<Eigen::VectorXd> m, Eigen::Ref<Eigen::MatrixXd> J) const {
   CalcObservation(model_, z, &obs_);
-  m = obs_.m;
-  J = obs_.H;
+  const int nm = static_cast<int>(obs_.m.size());
+  m.head(nm) = obs_.m;
+  J.topRows(nm) = obs_.H;
+  J.bottomRows(priors_.size()).setZero();
+  for (size_t k = 0; k < priors_.size(); ++k) {
+    const PriorRow& r = priors_[k];
+    m[nm + k] = r.w * (z[r.a] - (r.b >= 0 ? z[r.b] : 0.0));
+    J(nm + k, r.a) = r.w;
+    if (r.b >= 0) J(nm + k, r.b) = -r.w;
+  }
 }
 
 }  // namespace myolive::biomech

@@ -1,17 +1,23 @@
 // The full body as an EKF-D plant (2025 paper §2.2.1): z̈ = M⁻¹ (Q₀ + Bᵀ T) with the paper's
 // explicit terms (dynamics.h, CalcEquationsOfMotion). Efforts T: the joint efforts (the n_z − 6
 // non-root components of the inverse dynamics' T, same layout), then per foot (model.feet) the
-// ground's force and its moment about the foot's centre of gravity, world axes (a moment about
-// a point fixed in the lab would make the light foot an inverted pendulum on it, growing at
-// ~√(F·lever/I) ≈ 200 s⁻¹, far faster than a camera frame). A plate's reading maps to them
-// through the foot's position: ReactionAboutCentre. Markers: the model's.
+// ground's force and its moment about the ankle's joint centre (the foot's origin), world axes.
+// Where the force acts matters for the filter, which holds the efforts between frames: at a
+// point fixed in the lab the light foot is an inverted pendulum on it (growing at ~200 s⁻¹,
+// far faster than a camera frame); at the foot's centre of gravity, 3 cm below the ankle, the
+// upward force still tips the foot over, at ~√(F·d/I) ≈ 70–230 s⁻¹ (measured: the foot's axial
+// angle grew tenfold per 10-ms step); through the ankle it exerts no moment about the joint
+// the foot turns on. A plate's reading maps to them through the foot's position:
+// ReactionMoment. Markers: the model's.
 //
-// Linearization: ∂z̈/∂T exactly (M⁻¹ times the efforts' generalized-force columns). The full
-// F_k (∂z̈/∂z, ∂z̈/∂ż) is not available for this plant yet: asking for it throws.
+// Linearization: ∂z̈/∂T exactly (M⁻¹ times the efforts' generalized-force columns); the full
+// F_k's ∂z̈/∂z and ∂z̈/∂ż = −M⁻¹ Bᵀ ∂T_ID/∂(z, ż) with the inverse dynamics' exact derivatives
+// (CalcInverseDynamicsDerivatives: automatic differentiation of the recursion).
 // Not thread-safe (workspaces inside).
 #pragma once
 
 #include <Eigen/Cholesky>
+#include <vector>
 
 #include "server/biomech/dynamics.h"
 #include "server/biomech/ekf_d.h"
@@ -20,33 +26,48 @@
 
 namespace myolive::biomech {
 
+// The EKF-K's plausibility priors (ekf_k.h) as pseudo-markers: rows w·(z_a − z_b) appended
+// to m(z), measured as 0, with w = σ_marker/σ so that the filter's marker variance σ_marker²
+// makes them N(0, σ²). σ² = 0 leaves a kind out.
+struct FullBodyPriors {
+  double sigma_marker = 0.02;    // m, the filter's
+  double sigma2 = 0;             // every rotation
+  double sigma2_relative = 0;    // joints without absolute orientation (toes, neck)
+  double sigma2_axial = 0;       // γ_child − γ_parent of spherical joints
+};
+
 class FullBodyPlant : public DynamicPlant {
  public:
-  explicit FullBodyPlant(const Model& model);  // holds a reference
+  explicit FullBodyPlant(const Model& model, const FullBodyPriors& priors = {});  // holds a reference
 
   int num_coordinates() const override { return nz_; }
   int num_efforts() const override { return nj_ + 6 * nf_; }
   int num_measured_efforts() const override { return 6 * nf_; }
-  int num_marker_coordinates() const override { return 3 * model_.num_markers(); }
-  bool has_full_linearization() const override { return false; }
+  int num_marker_coordinates() const override { return 3 * model_.num_markers() + num_prior_rows(); }
+  int num_prior_rows() const { return static_cast<int>(priors_.size()); }  // last in m(z)
   void Accelerations(In z, In zd, In T, Eigen::Ref<Eigen::VectorXd> zdd) const override;
   void Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::VectorXd> zdd,
                  Eigen::Ref<Eigen::MatrixXd> dz, Eigen::Ref<Eigen::MatrixXd> dzd,
                  Eigen::Ref<Eigen::MatrixXd> dT) const override;
   void Markers(In z, Eigen::Ref<Eigen::VectorXd> m, Eigen::Ref<Eigen::MatrixXd> J) const override;
 
-  // A foot's moment about its centre of gravity at z from the force F and the moment n_O about
-  // the lab's origin (world axes).
-  Eigen::Vector3d ReactionAboutCentre(In z, int foot, const Eigen::Vector3d& F, const Eigen::Vector3d& n_O) const;
-  // The feet's external wrenches (about their centres of gravity) for efforts T at the poses
-  // last computed; for checks against the inverse dynamics.
+  // A foot's ground moment about its ankle at z from the force F and the moment n_O about the
+  // lab's origin (world axes).
+  Eigen::Vector3d ReactionMoment(In z, int foot, const Eigen::Vector3d& F, const Eigen::Vector3d& n_O) const;
+  // The feet's external wrenches (moments about their centres of gravity, as the dynamics take
+  // them) for efforts T at the poses last computed; for checks against the inverse dynamics.
   const std::vector<BodyWrench>& external() const { return external_; }
   const KinematicsWorkspace& kinematics() const { return kin_; }
 
  private:
   void Evaluate(In z, In zd, In T) const;  // poses, velocities, external_, eom_, llt_
 
+  struct PriorRow {
+    int a, b;  // b = −1: w·z_a
+    double w;
+  };
   const Model& model_;
+  std::vector<PriorRow> priors_;
   int nz_, nj_, nf_;
   mutable KinematicsWorkspace kin_, obs_;
   mutable EquationsOfMotion eom_;
@@ -54,6 +75,9 @@ class FullBodyPlant : public DynamicPlant {
   mutable Eigen::LLT<Eigen::MatrixXd> llt_;
   mutable Eigen::VectorXd rhs_;
   mutable Eigen::MatrixXd cols_;  // generalized forces of the efforts, n_z × n_T
+  mutable std::vector<OriginWrench> fixed_;  // the full F: the feet's wrenches about the ankles
+  mutable Eigen::VectorXd T_id_;
+  mutable Eigen::MatrixXd dTz_, dTzd_;
 };
 
 }  // namespace myolive::biomech

@@ -4,6 +4,8 @@
 #include <cassert>
 #include <cmath>
 
+#include "server/biomech/euler_zyx.h"
+
 namespace myolive::biomech {
 
 namespace {
@@ -12,28 +14,12 @@ namespace {
 int FirstRotDof(const Body& b) { return b.first_dof + (b.joint == JointType::kFree ? 3 : 0); }
 int NumRotDofs(const Body& b) { return b.num_dofs - (b.joint == JointType::kFree ? 3 : 0); }
 
-// Rz(γ)Ry(β)Rx(α) and its coordinate axes in the parent frame (here: the world):
-// e_α = Rz Ry x (= first column of R), e_β = Rz y, e_γ = z.
-void Euler(const double* q, Eigen::Matrix3d* R, Eigen::Matrix3Xd* e, int col) {
-  const double ca = std::cos(q[0]), sa = std::sin(q[0]);
-  const double cb = std::cos(q[1]), sb = std::sin(q[1]);
-  const double cg = std::cos(q[2]), sg = std::sin(q[2]);
-  *R << cg * cb, cg * sb * sa - sg * ca, cg * sb * ca + sg * sa,  //
-      sg * cb, sg * sb * sa + cg * ca, sg * sb * ca - cg * sa,    //
-      -sb, cb * sa, cb * ca;
-  if (e) {
-    e->col(col) = R->col(0);
-    e->col(col + 1) << -sg, cg, 0;
-    e->col(col + 2) << 0, 0, 1;
-  }
-}
-
 }  // namespace
 
 Eigen::Matrix3d EulerZYX(double alpha, double beta, double gamma) {
   const double q[3] = {alpha, beta, gamma};
   Eigen::Matrix3d R;
-  Euler(q, &R, nullptr, 0);
+  EulerZYXWithAxes(q, &R, static_cast<Eigen::Matrix3Xd*>(nullptr), 0);
   return R;
 }
 
@@ -87,13 +73,13 @@ void CalcBodyPoses(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& 
       ws->e_W.col(B.first_dof) = Eigen::Vector3d::UnitX();
       ws->e_W.col(B.first_dof + 1) = Eigen::Vector3d::UnitY();
       ws->e_W.col(B.first_dof + 2) = Eigen::Vector3d::UnitZ();
-      Euler(q + 3, &R_WB, &ws->e_W, B.first_dof + 3);
+      EulerZYXWithAxes(q + 3, &R_WB, &ws->e_W, B.first_dof + 3);
       continue;
     }
     p_WB = root ? B.p_PJ : Eigen::Vector3d(ws->p_WB[B.parent] + R_WP * B.p_PJ);  // Eq. (5)
     switch (B.joint) {
       case JointType::kSpherical:
-        Euler(q, &R_WB, &ws->e_W, B.first_dof);  // Eq. (7), 2025 paper
+        EulerZYXWithAxes(q, &R_WB, &ws->e_W, B.first_dof);  // Eq. (7), 2025 paper
         break;
       case JointType::kUniversal: {
         ws->e_W.col(B.first_dof) = R_WP * B.axis[0];

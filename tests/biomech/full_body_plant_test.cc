@@ -1,6 +1,7 @@
 // The full body as an EKF-D plant: its forward dynamics (the paper's explicit M, Q₀, B and a
 // Cholesky solve) inverted by the recursive Newton–Euler inverse dynamics at random states, with
-// the feet's reactions as states; ∂z̈/∂T against differences (z̈ is affine in T).
+// the feet's reactions as states; ∂z̈/∂T against differences (z̈ is affine in T), and the full
+// F_k's ∂z̈/∂z, ∂z̈/∂ż against central differences.
 #include "server/biomech/full_body_plant.h"
 
 #include <gtest/gtest.h>
@@ -69,12 +70,40 @@ TEST(FullBodyPlant, EffortJacobianMatchesDifferences) {
       const VectorXd fd = (a - b) / 20;
       EXPECT_LT((dT.col(j) - fd).norm(), 1e-7 * (1 + fd.norm())) << "effort " << j;
     }
-    EXPECT_THROW(plant.Jacobians(s.z, s.zd, s.T, true, zdd, unused, unused, dT), std::invalid_argument);
-    EkfDOptions o;
-    o.linearization = EkfDLinearization::kFull;
-    o.sigma_t = VectorXd::Constant(nT, 50), o.sigma_plate = VectorXd::Constant(12, 40);
-    EXPECT_THROW(EkfD(plant, o), std::invalid_argument);  // refused at construction
   }
+}
+
+// The full F_k: ∂z̈/∂z and ∂z̈/∂ż (automatic differentiation of the inverse dynamics, mapped by
+// −M⁻¹Bᵀ) against central differences of the forward dynamics at 100 random states (z̈ is
+// quadratic in ż: those differences are exact at any step).
+TEST(FullBodyPlant, FullLinearizationMatchesCentralDifferences) {
+  const Model& m = testing::DefaultModel();
+  const FullBodyPlant plant(m);
+  std::mt19937 rng(7);
+  const int nz = m.num_dofs, nT = plant.num_efforts();
+  double worst_z = 0, worst_zd = 0;
+  for (int k = 0; k < 100; ++k) {
+    const State s = Draw(m, plant, rng);
+    VectorXd zdd(nz), a(nz), b(nz);
+    MatrixXd dz(nz, nz), dzd(nz, nz), dT(nz, nT), fz(nz, nz), fzd(nz, nz);
+    plant.Jacobians(s.z, s.zd, s.T, true, zdd, dz, dzd, dT);
+    for (int j = 0; j < nz; ++j) {
+      VectorXd zp = s.z, zm = s.z, vp = s.zd, vm = s.zd;
+      const double h = 1e-6;
+      zp[j] += h, zm[j] -= h, vp[j] += 1, vm[j] -= 1;
+      plant.Accelerations(zp, s.zd, s.T, a);
+      plant.Accelerations(zm, s.zd, s.T, b);
+      fz.col(j) = (a - b) / (2 * h);
+      plant.Accelerations(s.z, vp, s.T, a);
+      plant.Accelerations(s.z, vm, s.T, b);
+      fzd.col(j) = (a - b) / 2;
+    }
+    worst_z = std::max(worst_z, (dz - fz).norm() / fz.norm());
+    worst_zd = std::max(worst_zd, (dzd - fzd).norm() / fzd.norm());
+  }
+  std::printf("∂z̈/∂z vs central differences %.1e, ∂z̈/∂ż %.1e (relative, worst of 100)\n", worst_z, worst_zd);
+  EXPECT_LT(worst_z, 1e-6);
+  EXPECT_LT(worst_zd, 1e-9);
 }
 
 }  // namespace

@@ -32,9 +32,8 @@ TEST(FullBodyPlantOnTheVirtualLab, ForwardDynamicsGiveTheTruthsAccelerations) {
       for (int s = 0; s < 2; ++s) {
         const FootTruth& ft = take.feet[f][s];
         const int b = m.feet[s];
-        const Eigen::Vector3d G = kin.p_WB[b] + kin.R_WB[b] * m.bodies[b].p_BCm;
         T.segment<3>(nj + 6 * s) = ft.force;
-        T.segment<3>(nj + 6 * s + 3) = (ft.cop - G).cross(ft.force) + Eigen::Vector3d(0, 0, ft.free_moment);
+        T.segment<3>(nj + 6 * s + 3) = (ft.cop - kin.p_WB[b]).cross(ft.force) + Eigen::Vector3d(0, 0, ft.free_moment);
       }
       return T;
     };

@@ -1,0 +1,51 @@
+// The full-body EKF-D (server/biomech/full_body_plant.h) on a virtual-lab take against the
+// truth, and the EKF-K with inverse dynamics (the tracker, labeled markers, the subject's model)
+// on the same sensors: the joint efforts' errors, how long the EKF-D keeps track, its cost.
+//
+// The EKF-D's measured efforts are each foot's ground force and moment about the ankle
+// (ReactionMoment at the predicted pose): from the plate under the foot; zero
+// for a foot in the air; for a loaded foot on the floor unmeasured (NaN) unless `all_feet`
+// (an instrumented floor: the truth's reaction, which is what the 2025 paper's jump has — both
+// feet on plates throughout). It starts from the truth at `start` (z, ż, efforts; variances
+// 1e-6, 1e-4 and 1e-6 in SI units).
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "drivers/virtual_lab/virtual_lab.h"
+#include "server/biomech/ekf_d.h"
+#include "server/biomech/full_body_plant.h"
+
+namespace myolive::vlab {
+
+struct FullBodyStudyOptions {
+  biomech::EkfDOptions ekf;  // sigma_t / sigma_plate empty: Table 4 (1 kN, 50 N·m; 40 N)
+  biomech::FullBodyPriors priors;  // sigma_marker set from ekf
+  bool all_feet = false;
+  double start = 0;          // s
+  double lost_tolerance = 0.5;  // RMS over the coordinates off the truth (rad or m): lost track
+};
+
+struct FullBodyEstimate {
+  Eigen::MatrixXd T;       // frames × 46 joint efforts (NaN before start or after losing track)
+  double lost_at = -1;     // s, −1 if it kept track
+  std::string lost_coordinate;  // the one furthest off then
+  double cpu_seconds = 0;  // the filter alone
+  int frames = 0;          // filtered
+};
+
+// Table 4's EKF-D options for a model (46 joint efforts at σ_τ, per foot 3 forces at σ_f and 3
+// moments at σ_τ; plates σ_p) at the take's rate.
+biomech::EkfDOptions Table4EkfDOptions(const biomech::Model& model, double rate);
+
+FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o);
+// The tracker (EKF-K, Table 4: σ_a = 100, σ_s = 10 mm) with inverse dynamics and the plates.
+FullBodyEstimate RunFullBodyEkfK(const Take& take);
+
+// RMS over frames from `from` s (where both estimates have values) of the sagittal efforts of
+// hips, knees and ankles (the *_beta coordinates of thighs, shanks, feet), N·m per kg.
+double SagittalEffortRms(const Take& take, const FullBodyEstimate& e, double from);
+
+}  // namespace myolive::vlab
