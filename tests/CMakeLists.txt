@@ -47,7 +47,7 @@ add_executable(drivers_tests drivers/virtual_lab_test.cc drivers/force_plates_te
   drivers/pendulum_test.cc drivers/muscles_gait_test.cc drivers/c3d_trial_test.cc
   drivers/natnet_test.cc drivers/natnet_stream_test.cc drivers/plate_clock_test.cc
   drivers/amti_test.cc drivers/replay_source_test.cc drivers/ekf_d_test.cc
-  drivers/full_body_plant_vlab_test.cc)
+  drivers/full_body_plant_vlab_test.cc drivers/full_body_ekfd_test.cc)
 target_link_libraries(drivers_tests PRIVATE myolive_drivers myolive_models GTest::gtest_main
                       myolive_warnings)
 gtest_discover_tests(drivers_tests DISCOVERY_TIMEOUT 60)

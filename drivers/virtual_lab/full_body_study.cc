@@ -132,7 +132,8 @@ FullBodyEstimate RunFullBodyEkfK(const Take& take) {
   return e;
 }
 
-double SagittalEffortRms(const Take& take, const FullBodyEstimate& e, double from) {
+double SagittalEffortRms(const Take& take, const FullBodyEstimate& e, double from,
+                         const FullBodyEstimate* same_frames_as) {
   const biomech::Model& m = take.model;
   std::vector<int> dofs;
   for (const char* b : {"thigh_r", "thigh_l", "shank_r", "shank_l", "foot_r", "foot_l"})
@@ -141,6 +142,7 @@ double SagittalEffortRms(const Take& take, const FullBodyEstimate& e, double fro
   int n = 0;
   for (int f = 0; f < take.num_frames(); ++f) {
     if (take.time[f] < from || !e.T.row(f).allFinite()) continue;
+    if (same_frames_as && !same_frames_as->T.row(f).allFinite()) continue;
     for (int j : dofs) {
       const double d = e.T(f, j) - take.T(f, j + 6);
       sum += d * d, ++n;

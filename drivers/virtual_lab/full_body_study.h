@@ -22,7 +22,11 @@ namespace myolive::vlab {
 
 struct FullBodyStudyOptions {
   biomech::EkfDOptions ekf;  // sigma_t / sigma_plate empty: Table 4 (1 kN, 50 N·m; 40 N)
-  biomech::FullBodyPriors priors;  // sigma_marker set from ekf
+  // The EKF-K's plausibility priors, the axial one tighter (σ² 0.02 rad², was 0.15): a shank
+  // turned 0.5 rad about its axis (skin artefacts, a poorly seen coordinate) turns the ankle
+  // torque's axes against the ground moment the foot must balance, and under push-off loads
+  // the foot's roll diverges within three frames. σ_marker is set from ekf.
+  biomech::FullBodyPriors priors{0.02, 10, 0.25, 0.02};
   bool all_feet = false;
   double start = 0;          // s
   double lost_tolerance = 0.5;  // RMS over the coordinates off the truth (rad or m): lost track
@@ -44,8 +48,10 @@ FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o
 // The tracker (EKF-K, Table 4: σ_a = 100, σ_s = 10 mm) with inverse dynamics and the plates.
 FullBodyEstimate RunFullBodyEkfK(const Take& take);
 
-// RMS over frames from `from` s (where both estimates have values) of the sagittal efforts of
-// hips, knees and ankles (the *_beta coordinates of thighs, shanks, feet), N·m per kg.
-double SagittalEffortRms(const Take& take, const FullBodyEstimate& e, double from);
+// RMS over frames from `from` s where e has values (and `same_frames_as`, if given) of the
+// sagittal efforts of hips, knees and ankles (the *_beta coordinates of thighs, shanks, feet),
+// N·m per kg.
+double SagittalEffortRms(const Take& take, const FullBodyEstimate& e, double from,
+                         const FullBodyEstimate* same_frames_as = nullptr);
 
 }  // namespace myolive::vlab

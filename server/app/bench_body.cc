@@ -1,11 +1,14 @@
 // `myolive bench body [--motion jump|gait] [--duration S] [--seed S] [--exact] [--all-feet]
 // [--fk full|simplified] [--density per-step|eq22] [--integrator euler|heun|trapezoidal]
 // [--phi 1|2|exp] [--start S] [--effort-noise accelerations|per-effort] [--sigma-a A]
-// [--sigma-t-scale K] [--no-priors]`: the full-body EKF-D on a virtual-lab take against the
+// [--sigma-t-scale K] [--axial-prior S2] [--no-priors] [--runs N]`: the full-body EKF-D on a virtual-lab take against the
 // truth and against the EKF-K with inverse dynamics (drivers/virtual_lab/full_body_study.h).
 // Defaults: full F, Heun, 2nd-order Φ, the efforts' noise shaped by the accelerations (σ_a 100)
-// with Table 4's σ_t in the null space, the EKF-K's plausibility priors; `--effort-noise
+// with Table 4's σ_t in the null space, the EKF-K's plausibility priors (the axial one σ² 0.02,
+// `--axial-prior`); `--effort-noise
 // per-effort --fk simplified --no-priors` is the paper's Table 4 as written.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "drivers/virtual_lab/full_body_study.h"
@@ -16,7 +19,7 @@ namespace myolive::app {
 
 int RunBenchBody(const std::vector<std::string>& argv) {
   const Args a(argv, {"--motion", "--duration", "--seed", "--fk", "--density", "--integrator", "--phi", "--start",
-                              "--effort-noise", "--sigma-a", "--sigma-t-scale"},
+                              "--effort-noise", "--sigma-a", "--sigma-t-scale", "--axial-prior", "--runs"},
                {"--exact", "--all-feet", "--no-priors"});
   vlab::SynthOptions so;
   so.motion = a.get("--motion", "jump");
@@ -34,27 +37,55 @@ int RunBenchBody(const std::vector<std::string>& argv) {
   if (noise != "per-effort" && noise != "accelerations") throw UsageError("--effort-noise is per-effort or accelerations");
   o.ekf.effort_noise = noise == "accelerations" ? biomech::EkfDEffortNoise::kAccelerations : biomech::EkfDEffortNoise::kPerEffort;
   if (a.has("--sigma-a")) o.ekf.sigma_a = std::stod(a.get("--sigma-a"));
-  if (!a.has("--no-priors")) o.priors.sigma2 = 10, o.priors.sigma2_relative = 0.25, o.priors.sigma2_axial = 0.15;  // the EKF-K's
+  if (a.has("--no-priors")) o.priors = biomech::FullBodyPriors();
+  if (a.has("--axial-prior")) o.priors.sigma2_axial = std::stod(a.get("--axial-prior"));
   const std::string density = a.get("--density", "per-step");
   if (density != "per-step" && density != "eq22") throw UsageError("--density is per-step or eq22");
   o.ekf.density = density == "eq22" ? biomech::EkfDNoiseDensity::kVarianceTimesStep
                                     : biomech::EkfDNoiseDensity::kVariancePerStep;
-  const vlab::Take take = vlab::GenerateTake(models::BuildModel(models::DefaultModelSpec()), so);
-  if (a.has("--sigma-t-scale"))
-    o.ekf.sigma_t = std::stod(a.get("--sigma-t-scale")) * vlab::Table4EkfDOptions(take.model, so.rate).sigma_t;
-  const vlab::FullBodyEstimate d = vlab::RunFullBodyEkfD(take, o), k = vlab::RunFullBodyEkfK(take);
+  const int runs = a.has("--runs") ? std::stoi(a.get("--runs")) : 1;
+  if (runs < 1 || runs > 1000) throw UsageError("--runs must be in [1, 1000]");
+  const biomech::Model reference = models::BuildModel(models::DefaultModelSpec());
+  const double sigma_t_scale = a.has("--sigma-t-scale") ? std::stod(a.get("--sigma-t-scale")) : 1;
   const double from = o.start + 0.5;
-  std::printf("%s, %.0f s, %s sensors, %s: EKF-D (%s F, %s, Φ %s, σ_t %s, %s) %s; %.3f ms per frame (%.0f× real time)\n",
+  std::printf("%s, %.0f s, %s sensors, %s; EKF-D: %s F, %s, Φ %s, σ_t %s ×%g, efforts' noise %s (σ_a %g)\n",
               so.motion.c_str(), so.duration, so.noise ? "noisy" : "exact",
               o.all_feet ? "every foot's reaction measured" : "plates only",
               biomech::ToString(o.ekf.linearization).c_str(), biomech::ToString(o.ekf.integrator).c_str(),
-              biomech::ToString(o.ekf.transition).c_str(), density.c_str(),
-              noise == "accelerations" ? ("σ_a " + std::to_string(o.ekf.sigma_a)).c_str() : "per effort",
-              d.lost_at < 0 ? "kept track" : ("lost track at " + std::to_string(d.lost_at) + " s, " + d.lost_coordinate).c_str(),
-              1e3 * d.cpu_seconds / std::max(1, d.frames), d.frames / take.markers.rate / d.cpu_seconds);
-  std::printf("sagittal hip/knee/ankle efforts, RMS vs truth from %.1f s (N·m/kg): EKF-D %.3f, EKF-K + ID %.3f\n",
-              from, vlab::SagittalEffortRms(take, d, from), vlab::SagittalEffortRms(take, k, from));
-  return d.lost_at < 0 ? 0 : 1;
+              biomech::ToString(o.ekf.transition).c_str(), density.c_str(), sigma_t_scale, noise.c_str(),
+              o.ekf.sigma_a);
+  std::printf("sagittal hip/knee/ankle efforts, RMS vs truth from %.1f s (N·m/kg), over the frames the EKF-D tracked\n", from);
+  std::vector<double> rms_d, rms_k, ms;
+  int kept = 0;
+  for (int r = 0; r < runs; ++r) {
+    so.seed = (a.has("--seed") ? std::stoull(a.get("--seed")) : 1) + r;
+    const vlab::Take take = vlab::GenerateTake(reference, so);
+    o.ekf.sigma_t = sigma_t_scale * vlab::Table4EkfDOptions(take.model, so.rate).sigma_t;
+    const vlab::FullBodyEstimate d = vlab::RunFullBodyEkfD(take, o), k = vlab::RunFullBodyEkfK(take);
+    const double ed = vlab::SagittalEffortRms(take, d, from), ek = vlab::SagittalEffortRms(take, k, from, &d);
+    ms.push_back(1e3 * d.cpu_seconds / std::max(1, d.frames));
+    kept += d.lost_at < 0;
+    if (d.lost_at < 0) rms_d.push_back(ed), rms_k.push_back(ek);
+    std::printf("  seed %llu: EKF-D %.3f, EKF-K + ID %.3f; %.2f ms per frame; ", static_cast<unsigned long long>(so.seed),
+                ed, ek, ms.back());
+    if (d.lost_at < 0)
+      std::printf("kept track\n");
+    else
+      std::printf("lost track at %.2f s (%s)\n", d.lost_at, d.lost_coordinate.c_str());
+  }
+  auto mean_sd = [](const std::vector<double>& x) {
+    double m = 0, v = 0;
+    for (double e : x) m += e / x.size();
+    for (double e : x) v += (e - m) * (e - m) / std::max<size_t>(1, x.size() - 1);
+    return std::make_pair(m, std::sqrt(v));
+  };
+  std::sort(ms.begin(), ms.end());
+  const auto [dm, ds] = mean_sd(rms_d);
+  const auto [km, ks] = mean_sd(rms_k);
+  std::printf("kept track %d/%d; over those: EKF-D %.3f ± %.3f, EKF-K + ID %.3f ± %.3f N·m/kg; EKF-D %.2f ms per frame "
+              "(median; %.0f× real time)\n",
+              kept, runs, dm, ds, km, ks, ms[ms.size() / 2], 1e3 / so.rate / ms[ms.size() / 2]);
+  return kept == runs ? 0 : 1;
 }
 
 }  // namespace myolive::app

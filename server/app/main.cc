@@ -82,6 +82,11 @@ commands:
                  [--skin zero-phase|causal] [--speeds]
                                              the 2025 paper's Table 3 (EKF-D options on the
                                              double pendulum) or, --speeds, its Fig. 5
+  bench body [--motion jump|gait] [--duration S] [--seed S] [--runs N] [--exact] [--all-feet]
+             [--fk full|simplified] [--effort-noise accelerations|per-effort] [--sigma-a A]
+             [--no-priors] [--axial-prior S2] [--integrator I] [--phi P] [--density D]
+                                             the full-body EKF-D against the truth and the
+                                             EKF-K + inverse dynamics on virtual-lab takes
 )";
 
 }  // namespace
