@@ -74,6 +74,7 @@ int RunBenchBody(const std::vector<std::string>& argv) {
       std::printf("lost track at %.2f s (%s)\n", d.lost_at, d.lost_coordinate.c_str());
   }
   auto mean_sd = [](const std::vector<double>& x) {
+    if (x.empty()) return std::make_pair(double(NAN), double(NAN));
     double m = 0, v = 0;
     for (double e : x) m += e / x.size();
     for (double e : x) v += (e - m) * (e - m) / std::max<size_t>(1, x.size() - 1);
