@@ -288,8 +288,9 @@ std::vector<std::string> EffortNames(const Model& model) {
 
 namespace {
 
-// One tangent direction: value and derivative.
-using Dual = Eigen::AutoDiffScalar<Eigen::Matrix<double, 1, 1>>;
+// kLanes tangent directions at once: value and derivatives.
+constexpr int kLanes = 8;
+using Dual = Eigen::AutoDiffScalar<Eigen::Matrix<double, kLanes, 1>>;
 template <class S>
 using V3 = Eigen::Matrix<S, 3, 1>;
 template <class S>
@@ -304,15 +305,23 @@ M3<S> AxisRotation(const Eigen::Vector3d& a, const S& q) {  // Rodrigues, unit a
   return M3<S>::Identity() + sin(q) * K + (S(1) - cos(q)) * (K * K);
 }
 
+template <class S>
+struct RecursionOver {
+  explicit RecursionOver(const Model& model)
+      : R(model.num_bodies()), p(R.size()), w(R.size()), al(R.size()), a(R.size()), f(R.size()), n(R.size()),
+        e(3, model.num_dofs) {}
+  std::vector<M3<S>> R;
+  std::vector<V3<S>> p, w, al, a, f, n;
+  Eigen::Matrix<S, 3, Eigen::Dynamic> e;
+};
+
 // SolveInverseDynamics (with CalcBodyPoses, CalcBodyVelocities, CalcBodyAccelerations) over
 // scalars S, the external wrenches about the bodies' origins.
 template <class S>
 void InverseDynamicsOver(const Model& model, const S* z, const S* zd, const double* zdd,
-                         const std::vector<OriginWrench>& external, S* T) {
+                         const std::vector<OriginWrench>& external, RecursionOver<S>* ws, S* T) {
   const int nb = model.num_bodies();
-  std::vector<M3<S>> R(nb);
-  std::vector<V3<S>> p(nb), w(nb), al(nb), a(nb), f(nb), n(nb);
-  Eigen::Matrix<S, 3, Eigen::Dynamic> e(3, model.num_dofs);
+  auto& [R, p, w, al, a, f, n, e] = *ws;
   for (int b = 0; b < nb; ++b) {
     const Body& B = model.bodies[b];
     const S* q = z + B.first_dof;
@@ -423,9 +432,11 @@ void CalcInverseDynamicsDerivatives(const Model& model, const Eigen::Ref<const E
   assert(z.size() == nz && zdot.size() == nz && zddot.size() == nz);
   assert(external.empty() || static_cast<int>(external.size()) == model.num_bodies());
   std::vector<Dual> zs(nz), vs(nz), ts(nz);
+  RecursionOver<Dual> ws(model);
+  using Lanes = Eigen::Matrix<double, kLanes, 1>;
   for (int i = 0; i < nz; ++i) {
-    zs[i] = Dual(z[i], Eigen::Matrix<double, 1, 1>::Zero());
-    vs[i] = Dual(zdot[i], Eigen::Matrix<double, 1, 1>::Zero());
+    zs[i] = Dual(z[i], Lanes::Zero());
+    vs[i] = Dual(zdot[i], Lanes::Zero());
   }
   T->resize(nz);
   dT_dz->resize(nz, nz);
@@ -433,11 +444,12 @@ void CalcInverseDynamicsDerivatives(const Model& model, const Eigen::Ref<const E
   for (int pass = 0; pass < 2; ++pass) {
     std::vector<Dual>& x = pass == 0 ? zs : vs;
     Eigen::MatrixXd& out = pass == 0 ? *dT_dz : *dT_dzdot;
-    for (int j = 0; j < nz; ++j) {
-      x[j].derivatives()[0] = 1;
-      InverseDynamicsOver(model, zs.data(), vs.data(), zddot.data(), external, ts.data());
-      x[j].derivatives()[0] = 0;
-      for (int i = 0; i < nz; ++i) out(i, j) = ts[i].derivatives()[0];
+    for (int j0 = 0; j0 < nz; j0 += kLanes) {
+      const int lanes = std::min(kLanes, nz - j0);
+      for (int l = 0; l < lanes; ++l) x[j0 + l].derivatives()[l] = 1;
+      InverseDynamicsOver(model, zs.data(), vs.data(), zddot.data(), external, &ws, ts.data());
+      for (int l = 0; l < lanes; ++l) x[j0 + l].derivatives()[l] = 0;
+      for (int i = 0; i < nz; ++i) out.row(i).segment(j0, lanes) = ts[i].derivatives().head(lanes).transpose();
     }
   }
   for (int i = 0; i < nz; ++i) (*T)[i] = ts[i].value();

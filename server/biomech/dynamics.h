@@ -85,8 +85,8 @@ struct OriginWrench {
 
 // The inverse dynamics' efforts T(z, ż, z̈) (SolveInverseDynamics, with `external` per body,
 // empty: none) and their exact derivatives ∂T/∂z and ∂T/∂ż at fixed z̈ and external wrenches,
-// by forward-mode automatic differentiation of the same recursion (one tangent pass per
-// coordinate). T is quadratic in ż, so ∂T/∂ż could also be had from central differences
+// by forward-mode automatic differentiation of the same recursion (8 tangent directions per
+// pass). T is quadratic in ż, so ∂T/∂ż could also be had from central differences
 // exactly; ∂T/∂z could not. Allocates (a diagnostic and EKF-D linearization tool).
 void CalcInverseDynamicsDerivatives(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& z,
                                     const Eigen::Ref<const Eigen::VectorXd>& zdot,

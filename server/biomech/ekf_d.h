@@ -123,6 +123,7 @@ class EkfDT {
   void ShapeEffortNoise();  // ST_ from dT_ (kAccelerations)
   void Transition();  // Phi_ (or E_), Qk_ from F_
   void Integrate();   // x_ over one step
+  bool CorrectInInformationForm();  // the dynamic filter's update; false: G not positive definite
 
   const DynamicPlant& plant_;
   EkfDOptions opt_;
@@ -152,6 +153,10 @@ class EkfDT {
   Eigen::LLT<Eigen::Matrix<double, K, K>> llt_;
   VecN x_prior_;  // the small filter's sequential update
   MatN P_prior_;
+  // The dynamic filter's information-form update (CorrectInInformationForm).
+  Eigen::MatrixXd Go_, Poo_, Mo_, Ro_, Pco_, Vo_, Jw_;
+  Eigen::VectorXd bo_, wo_;
+  Eigen::LLT<Eigen::MatrixXd> gllt_, mllt_;
 };
 
 using EkfD = EkfDT<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic>;

@@ -76,6 +76,12 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
   EP_.setZero(2 * nz_, n_), EPE_.setZero(2 * nz_, 2 * nz_), FQ_.setZero(n_, nT_);
   PHt_.setZero(n_, k_), Kt_.setZero(k_, n_), S_k_.setZero(k_, k_), nu_.setZero(k_), R_.setZero(k_);
   llt_ = Eigen::LLT<Eigen::Matrix<double, K, K>>(k_);
+  if constexpr (K == Eigen::Dynamic) {
+    const int no = nz_ + nr_;
+    Go_.setZero(no, no), Poo_.setZero(no, no), Mo_.setZero(no, no), Ro_.setZero(no, no);
+    Pco_.setZero(n_, no), Vo_.setZero(n_, no), Jw_.setZero(nm_, nz_), bo_.setZero(no), wo_.setZero(k_);
+    gllt_ = Eigen::LLT<Eigen::MatrixXd>(no), mllt_ = Eigen::LLT<Eigen::MatrixXd>(no);
+  }
 }
 
 template <int NZ, int NT, int NR, int NM>
@@ -262,7 +268,8 @@ bool EkfDT<NZ, NT, NR, NM>::Correct(const Eigen::Ref<const Eigen::VectorXd>& y,
       x_ += ph * ((nu_[i] - hx) / sv);
       P_.noalias() -= (ph / sv) * ph.transpose();
     }
-  } else {
+  } else if (!CorrectInInformationForm()) {
+    // G singular (markers missing, no priors): the joint update over all k measurements.
     PHt_.template leftCols<NM>(nm_).noalias() = P_.template leftCols<NZ>(nz_) * J_.transpose();
     PHt_.template rightCols<NR>(nr_) = P_.template rightCols<NR>(nr_);
     S_k_.template topRows<NM>(nm_).noalias() = J_ * PHt_.template topRows<NZ>(nz_);
@@ -276,6 +283,44 @@ bool EkfDT<NZ, NT, NR, NM>::Correct(const Eigen::Ref<const Eigen::VectorXd>& y,
     P_.noalias() -= PHt_ * Kt_;
   }
   ekf_d_detail::Symmetrize(&P_);
+  return true;
+}
+
+template <int NZ, int NT, int NR, int NM>
+bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
+  // The measurements see only o = [z; the measured efforts] (n_o = n_z + n_r ≪ k): with the
+  // information G = H_oᵀ R⁻¹ H_o = L Lᵀ and b = H_oᵀ R⁻¹ ν (2023 paper's EKF-K form, Eq. 30's
+  // derivation): M = I + Lᵀ P_oo L = C Cᵀ, V = P_{·o} L C⁻ᵀ, then P ← P − V Vᵀ and
+  // Δx = V C⁻¹ L⁻¹ b — O(n² n_o) instead of O(n² k + k³) for the k × k innovation covariance.
+  const int no = nz_ + nr_, t0 = n_ - nr_;
+  wo_ = R_.cwiseInverse();
+  const auto& w = wo_;
+  Go_.setZero(no, no);
+  Jw_ = w.head(nm_).cwiseSqrt().asDiagonal() * J_;
+  Go_.topLeftCorner(nz_, nz_).template selfadjointView<Eigen::Lower>().rankUpdate(Jw_.transpose());
+  Go_.bottomRightCorner(nr_, nr_).diagonal() = w.tail(nr_);
+  bo_.head(nz_).noalias() = J_.transpose() * w.head(nm_).cwiseProduct(nu_.head(nm_));
+  bo_.tail(nr_) = w.tail(nr_).cwiseProduct(nu_.tail(nr_));
+  gllt_.compute(Go_);
+  if (gllt_.info() != Eigen::Success) return false;
+  const auto L = gllt_.matrixL();
+  // P_{·o}: the z columns and the measured efforts' columns.
+  Pco_.leftCols(nz_) = P_.leftCols(nz_);
+  Pco_.rightCols(nr_) = P_.rightCols(nr_);
+  Poo_.topRows(nz_) = Pco_.topRows(nz_);
+  Poo_.bottomRows(nr_) = Pco_.middleRows(t0, nr_);
+  Mo_.noalias() = Poo_ * L;           // P_oo L
+  Mo_ = L.transpose() * Mo_;          // Lᵀ P_oo L
+  Mo_.diagonal().array() += 1.0;
+  mllt_.compute(Mo_);
+  if (mllt_.info() != Eigen::Success) return false;
+  Ro_ = L;
+  mllt_.matrixU().template solveInPlace<Eigen::OnTheRight>(Ro_);  // L C⁻ᵀ (U = Cᵀ)
+  Vo_.noalias() = Pco_ * Ro_;
+  L.solveInPlace(bo_);             // L⁻¹ b
+  mllt_.matrixL().solveInPlace(bo_);  // C⁻¹ L⁻¹ b
+  x_.noalias() += Vo_ * bo_;
+  P_.noalias() -= Vo_ * Vo_.transpose();
   return true;
 }
 
