@@ -22,11 +22,12 @@ namespace myolive::vlab {
 
 struct FullBodyStudyOptions {
   biomech::EkfDOptions ekf;  // sigma_t / sigma_plate empty: Table 4 (1 kN, 50 N·m; 40 N)
-  // The EKF-K's plausibility priors, the axial one tighter (σ² 0.02 rad², was 0.15): a shank
-  // turned 0.5 rad about its axis (skin artefacts, a poorly seen coordinate) turns the ankle
-  // torque's axes against the ground moment the foot must balance, and under push-off loads
-  // the foot's roll diverges within three frames. σ_marker is set from ekf.
-  biomech::FullBodyPriors priors{0.02, 10, 0.25, 0.02};
+  // The EKF-K's plausibility priors, the axial one tighter (σ² 0.005 rad², was 0.15), and the
+  // feet's roll on the shanks (σ² 0.01): a shank turned 0.5 rad about its axis (skin artefacts,
+  // a poorly seen coordinate) turns the ankle torque's axes against the ground moment the foot
+  // must balance, and under push-off loads the foot's roll diverged within three frames; a
+  // foot's roll under load diverged the same way in gait. σ_marker is set from ekf.
+  biomech::FullBodyPriors priors{0.02, 10, 0.25, 0.005, 0.01};
   bool all_feet = false;
   double start = 0;          // s
   double lost_tolerance = 0.5;  // RMS over the coordinates off the truth (rad or m): lost track

@@ -1,12 +1,13 @@
-// `myolive bench body [--motion jump|gait] [--duration S] [--seed S] [--exact] [--all-feet]
-// [--fk full|simplified] [--density per-step|eq22] [--integrator euler|heun|trapezoidal]
-// [--phi 1|2|exp] [--start S] [--effort-noise accelerations|per-effort] [--sigma-a A]
-// [--sigma-t-scale K] [--axial-prior S2] [--no-priors] [--runs N]`: the full-body EKF-D on a virtual-lab take against the
-// truth and against the EKF-K with inverse dynamics (drivers/virtual_lab/full_body_study.h).
-// Defaults: full F, Heun, 2nd-order Φ, the efforts' noise shaped by the accelerations (σ_a 100)
-// with Table 4's σ_t in the null space, the EKF-K's plausibility priors (the axial one σ² 0.02,
-// `--axial-prior`); `--effort-noise
-// per-effort --fk simplified --no-priors` is the paper's Table 4 as written.
+// `myolive bench body [--motion jump|gait] [--duration S] [--seed S] [--runs N] [--exact]
+// [--all-feet] [--fk full|simplified] [--density per-step|eq22]
+// [--integrator euler|heun|trapezoidal] [--phi 1|2|exp] [--start S]
+// [--effort-noise accelerations|per-effort] [--sigma-a A] [--sigma-t-scale K]
+// [--axial-prior S2] [--foot-roll-prior S2] [--no-priors]`: the full-body EKF-D on virtual-lab
+// takes against the truth and against the EKF-K with inverse dynamics
+// (drivers/virtual_lab/full_body_study.h). Defaults: full F, Heun, 2nd-order Φ, the efforts'
+// noise shaped by the accelerations (σ_a 100) with Table 4's σ_t in the null space, the EKF-K's
+// plausibility priors with the axial one at σ² 0.005 and the feet's roll on the shanks at 0.01;
+// `--effort-noise per-effort --fk simplified --no-priors` is the paper's Table 4 as written.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -19,7 +20,7 @@ namespace myolive::app {
 
 int RunBenchBody(const std::vector<std::string>& argv) {
   const Args a(argv, {"--motion", "--duration", "--seed", "--fk", "--density", "--integrator", "--phi", "--start",
-                              "--effort-noise", "--sigma-a", "--sigma-t-scale", "--axial-prior", "--runs"},
+                              "--effort-noise", "--sigma-a", "--sigma-t-scale", "--axial-prior", "--foot-roll-prior", "--runs"},
                {"--exact", "--all-feet", "--no-priors"});
   vlab::SynthOptions so;
   so.motion = a.get("--motion", "jump");
@@ -39,6 +40,7 @@ int RunBenchBody(const std::vector<std::string>& argv) {
   if (a.has("--sigma-a")) o.ekf.sigma_a = std::stod(a.get("--sigma-a"));
   if (a.has("--no-priors")) o.priors = biomech::FullBodyPriors();
   if (a.has("--axial-prior")) o.priors.sigma2_axial = std::stod(a.get("--axial-prior"));
+  if (a.has("--foot-roll-prior")) o.priors.sigma2_foot_roll = std::stod(a.get("--foot-roll-prior"));
   const std::string density = a.get("--density", "per-step");
   if (density != "per-step" && density != "eq22") throw UsageError("--density is per-step or eq22");
   o.ekf.density = density == "eq22" ? biomech::EkfDNoiseDensity::kVarianceTimesStep

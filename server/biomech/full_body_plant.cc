@@ -34,6 +34,12 @@ FullBodyPlant::FullBodyPlant(const Model& model, const FullBodyPriors& p)
         priors_.push_back({b.first_dof + 2, P.first_dof + (P.joint == JointType::kFree ? 5 : 2), weight(p.sigma2_axial)});
     }
   }
+  if (p.sigma2_foot_roll > 0)
+    for (int f : model.feet) {
+      const Body& F = model.bodies[f];
+      if (F.joint == JointType::kSpherical && F.parent >= 0 && model.bodies[F.parent].joint == JointType::kSpherical)
+        priors_.push_back({F.first_dof, model.bodies[F.parent].first_dof, weight(p.sigma2_foot_roll)});
+    }
 }
 
 void FullBodyPlant::Evaluate(In z, In zd, In T) const {

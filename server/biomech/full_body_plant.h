@@ -34,6 +34,8 @@ struct FullBodyPriors {
   double sigma2 = 0;             // every rotation
   double sigma2_relative = 0;    // joints without absolute orientation (toes, neck)
   double sigma2_axial = 0;       // γ_child − γ_parent of spherical joints
+  double sigma2_foot_roll = 0;   // α_foot − α_shank: the foot's roll on the shank (ankle
+                                 // inversion–eversion), model.feet under spherical joints
 };
 
 class FullBodyPlant : public DynamicPlant {
