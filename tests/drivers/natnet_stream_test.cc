@@ -100,6 +100,9 @@ bool LoopbackMulticastWorks() {
   return false;
 }
 
+// Multicast datagrams may be lost (a client that joins the group as the stream starts misses
+// its first frames): the frames that arrive come in order with their times and no errors, most
+// of them arrive, and a watchdog stops the client so that a loss cannot hang the test.
 TEST(NatNetStream, MulticastFramesReachAClientThatJoinedTheGroup) {
   if (!LoopbackMulticastWorks()) GTEST_SKIP() << "this machine does not deliver multicast on the loopback interface";
   const vlab::Take take = Gait(0.3);
@@ -109,11 +112,23 @@ TEST(NatNetStream, MulticastFramesReachAClientThatJoinedTheGroup) {
   ClientOptions c = To(server);
   c.local = "127.0.0.1";  // the interface the group is joined on
   NatNetSource client(c);
+  std::atomic<bool> done{false};
+  std::thread watchdog([&] {
+    for (int i = 0; i < 100 && !done; ++i) std::this_thread::sleep_for(50ms);
+    client.Stop();
+  });
   pipeline::SourceFrame f;
-  for (int fr = 0; fr < take.num_frames(); ++fr) {
-    ASSERT_TRUE(client.Next(&f)) << fr;
-    EXPECT_DOUBLE_EQ(f.time, take.time[fr]);
+  const int n = take.num_frames();
+  int received = 0, next = 0;
+  while (next < n && client.Next(&f)) {
+    while (next < n && take.time[next] < f.time - 1e-9) ++next;  // frames lost before this one
+    ASSERT_LT(next, n) << "a frame after the take's end, t = " << f.time;
+    EXPECT_DOUBLE_EQ(f.time, take.time[next]);
+    ++next, ++received;
   }
+  done = true;
+  watchdog.join();
+  EXPECT_GE(received, 0.8 * n) << received << " of " << n << " frames";
   EXPECT_TRUE(client.server_info().multicast);
   EXPECT_EQ(client.status().errors, 0u) << client.status().last_error;
 }
