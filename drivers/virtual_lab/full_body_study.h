@@ -21,7 +21,13 @@
 namespace myolive::vlab {
 
 struct FullBodyStudyOptions {
-  biomech::EkfDOptions ekf;  // sigma_t / sigma_plate empty: Table 4 (1 kN, 50 N·m; 40 N)
+  FullBodyStudyOptions() {
+    ekf.linearization = biomech::EkfDLinearization::kFull;
+    ekf.effort_noise = biomech::EkfDEffortNoise::kAccelerations;
+    ekf.sigma_marker = 0.02;  // Table 4
+  }
+  // sigma_t / sigma_plate empty: Table 4 (1 kN, 50 N·m; 40 N); dt from the take.
+  biomech::EkfDOptions ekf;
   // The EKF-K's plausibility priors, the axial one tighter (σ² 0.005 rad², was 0.15), and the
   // feet's roll on the shanks (σ² 0.01): a shank turned 0.5 rad about its axis (skin artefacts,
   // a poorly seen coordinate) turns the ankle torque's axes against the ground moment the foot

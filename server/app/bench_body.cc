@@ -2,12 +2,13 @@
 // [--all-feet] [--fk full|simplified] [--density per-step|eq22]
 // [--integrator euler|heun|trapezoidal] [--phi 1|2|exp] [--start S]
 // [--effort-noise accelerations|per-effort] [--sigma-a A] [--sigma-t-scale K]
-// [--axial-prior S2] [--foot-roll-prior S2] [--no-priors]`: the full-body EKF-D on virtual-lab
-// takes against the truth and against the EKF-K with inverse dynamics
-// (drivers/virtual_lab/full_body_study.h). Defaults: full F, Heun, 2nd-order Φ, the efforts'
-// noise shaped by the accelerations (σ_a 100) with Table 4's σ_t in the null space, the EKF-K's
-// plausibility priors with the axial one at σ² 0.005 and the feet's roll on the shanks at 0.01;
-// `--effort-noise per-effort --fk simplified --no-priors` is the paper's Table 4 as written.
+// [--sigma-marker MM] [--axial-prior S2] [--foot-roll-prior S2] [--no-priors]`: the full-body
+// EKF-D on virtual-lab takes against the truth and against the EKF-K with inverse dynamics
+// (drivers/virtual_lab/full_body_study.h). Defaults: full F, Heun, 2nd-order Φ, Table 4's
+// σ_s = 20 mm, the efforts' noise shaped by the accelerations (σ_a 100) with Table 4's σ_t in
+// the null space, the EKF-K's plausibility priors with the axial one at σ² 0.005 and the feet's
+// roll on the shanks at 0.01; `--effort-noise per-effort --fk simplified --no-priors` is the
+// paper's Table 4 as written.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -20,7 +21,7 @@ namespace myolive::app {
 
 int RunBenchBody(const std::vector<std::string>& argv) {
   const Args a(argv, {"--motion", "--duration", "--seed", "--fk", "--density", "--integrator", "--phi", "--start",
-                              "--effort-noise", "--sigma-a", "--sigma-t-scale", "--axial-prior", "--foot-roll-prior", "--runs"},
+                              "--effort-noise", "--sigma-a", "--sigma-t-scale", "--axial-prior", "--foot-roll-prior", "--runs", "--sigma-marker"},
                {"--exact", "--all-feet", "--no-priors"});
   vlab::SynthOptions so;
   so.motion = a.get("--motion", "jump");
@@ -38,6 +39,7 @@ int RunBenchBody(const std::vector<std::string>& argv) {
   if (noise != "per-effort" && noise != "accelerations") throw UsageError("--effort-noise is per-effort or accelerations");
   o.ekf.effort_noise = noise == "accelerations" ? biomech::EkfDEffortNoise::kAccelerations : biomech::EkfDEffortNoise::kPerEffort;
   if (a.has("--sigma-a")) o.ekf.sigma_a = std::stod(a.get("--sigma-a"));
+  if (a.has("--sigma-marker")) o.ekf.sigma_marker = 1e-3 * std::stod(a.get("--sigma-marker"));
   if (a.has("--no-priors")) o.priors = biomech::FullBodyPriors();
   if (a.has("--axial-prior")) o.priors.sigma2_axial = std::stod(a.get("--axial-prior"));
   if (a.has("--foot-roll-prior")) o.priors.sigma2_foot_roll = std::stod(a.get("--foot-roll-prior"));
@@ -50,12 +52,13 @@ int RunBenchBody(const std::vector<std::string>& argv) {
   const biomech::Model reference = models::BuildModel(models::DefaultModelSpec());
   const double sigma_t_scale = a.has("--sigma-t-scale") ? std::stod(a.get("--sigma-t-scale")) : 1;
   const double from = o.start + 0.5;
-  std::printf("%s, %.0f s, %s sensors, %s; EKF-D: %s F, %s, Φ %s, σ_t %s ×%g, efforts' noise %s (σ_a %g)\n",
+  std::printf("%s, %.0f s, %s sensors, %s; EKF-D: %s F, %s, Φ %s, σ_s %g mm, σ_t %s ×%g, efforts' noise %s "
+              "(σ_a %g)\n",
               so.motion.c_str(), so.duration, so.noise ? "noisy" : "exact",
               o.all_feet ? "every foot's reaction measured" : "plates only",
               biomech::ToString(o.ekf.linearization).c_str(), biomech::ToString(o.ekf.integrator).c_str(),
-              biomech::ToString(o.ekf.transition).c_str(), density.c_str(), sigma_t_scale, noise.c_str(),
-              o.ekf.sigma_a);
+              biomech::ToString(o.ekf.transition).c_str(), 1e3 * o.ekf.sigma_marker, density.c_str(), sigma_t_scale,
+              noise.c_str(), o.ekf.sigma_a);
   std::printf("sagittal hip/knee/ankle efforts, RMS vs truth from %.1f s (N·m/kg), over the frames the EKF-D tracked\n", from);
   std::vector<double> rms_d, rms_k, ms;
   int kept = 0;

@@ -84,7 +84,8 @@ commands:
                                              double pendulum) or, --speeds, its Fig. 5
   bench body [--motion jump|gait] [--duration S] [--seed S] [--runs N] [--exact] [--all-feet]
              [--fk full|simplified] [--effort-noise accelerations|per-effort] [--sigma-a A]
-             [--no-priors] [--axial-prior S2] [--integrator I] [--phi P] [--density D]
+             [--sigma-marker MM] [--no-priors] [--axial-prior S2] [--foot-roll-prior S2]
+             [--integrator I] [--phi P] [--density D]
                                              the full-body EKF-D against the truth and the
                                              EKF-K + inverse dynamics on virtual-lab takes
 )";

@@ -153,8 +153,8 @@ void EkfDT<NZ, NT, NR, NM>::Transition() {
     Phi_.setIdentity();
     Phi_.template topRows<N2>(2 * nz_) += E_;
   }
-  // Eq. 19 with Q′ = G Q Gᵀ (S on the efforts' diagonal block): F Q′ is F's last n_T columns
-  // scaled by S.
+  // Eq. 19 with Q′ = G Q Gᵀ (S, or the shaped S_T, on the efforts' block): F Q′ is F's last n_T
+  // columns times it.
   Qk_.setZero();
   if (shaped) {
     FQ_.noalias() = ekf_d_detail::Prod(F_.template rightCols<NT>(nT_), ST_);
@@ -289,8 +289,8 @@ bool EkfDT<NZ, NT, NR, NM>::Correct(const Eigen::Ref<const Eigen::VectorXd>& y,
 template <int NZ, int NT, int NR, int NM>
 bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
   // The measurements see only o = [z; the measured efforts] (n_o = n_z + n_r ≪ k): with the
-  // information G = H_oᵀ R⁻¹ H_o = L Lᵀ and b = H_oᵀ R⁻¹ ν (2023 paper's EKF-K form, Eq. 30's
-  // derivation): M = I + Lᵀ P_oo L = C Cᵀ, V = P_{·o} L C⁻ᵀ, then P ← P − V Vᵀ and
+  // information G = H_oᵀ R⁻¹ H_o = L Lᵀ and b = H_oᵀ R⁻¹ ν (the form of the EKF-K's correction,
+  // ekf_k.cc): M = I + Lᵀ P_oo L = C Cᵀ, V = P_{·o} L C⁻ᵀ, then P ← P − V Vᵀ and
   // Δx = V C⁻¹ L⁻¹ b — O(n² n_o) instead of O(n² k + k³) for the k × k innovation covariance.
   const int no = nz_ + nr_, t0 = n_ - nr_;
   wo_ = R_.cwiseInverse();
@@ -309,8 +309,8 @@ bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
   Pco_.rightCols(nr_) = P_.rightCols(nr_);
   Poo_.topRows(nz_) = Pco_.topRows(nz_);
   Poo_.bottomRows(nr_) = Pco_.middleRows(t0, nr_);
-  Mo_.noalias() = Poo_ * L;           // P_oo L
-  Mo_ = L.transpose() * Mo_;          // Lᵀ P_oo L
+  Ro_.noalias() = Poo_ * L;           // P_oo L
+  Mo_.noalias() = L.transpose() * Ro_;  // Lᵀ P_oo L
   Mo_.diagonal().array() += 1.0;
   mllt_.compute(Mo_);
   if (mllt_.info() != Eigen::Success) return false;

@@ -4,8 +4,8 @@
 // jump with about half the EKF-K's error on the sagittal hip, knee and ankle efforts. Without the
 // prior on the feet's roll, the full F_k still keeps track but the simplified one loses it at
 // take-off, as the 2025 paper found (§4: "the vertical jump can not be successfully
-// reconstructed … unless the complete F_k matrix is considered"); over 10 seeds: full 10/10,
-// simplified 2/10 (with the roll prior: 10/10 and 9/10).
+// reconstructed … unless the complete F_k matrix is considered"); over 10 seeds of 7 s: full
+// 10/10, simplified 0/10 (with the roll prior: 10/10 and 7/10).
 #include <gtest/gtest.h>
 
 #include "drivers/virtual_lab/full_body_study.h"
