@@ -34,26 +34,15 @@ void FootWrench(const Take& take, int f, int s, bool plate, Vector3d* F, Vector3
 
 }  // namespace
 
-biomech::EkfDOptions Table4EkfDOptions(const biomech::Model& model, double rate) {
-  biomech::EkfDOptions o;
-  o.dt = 1 / rate;
-  const int nj = model.num_dofs - 6, nf = static_cast<int>(model.feet.size());
-  o.sigma_t = VectorXd::Constant(nj + 6 * nf, 50);
-  for (int s = 0; s < nf; ++s) o.sigma_t.segment<3>(nj + 6 * s).setConstant(1000);
-  o.sigma_marker = 0.02;
-  o.sigma_plate = VectorXd::Constant(6 * nf, 40);
-  return o;
-}
-
 FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o) {
   const biomech::Model& m = take.model;
   biomech::FullBodyPriors priors = o.priors;
   priors.sigma_marker = o.ekf.sigma_marker;
   const biomech::FullBodyPlant plant(m, priors);
   biomech::EkfDOptions eo = o.ekf;
-  const biomech::EkfDOptions table4 = Table4EkfDOptions(m, take.markers.rate);
-  if (eo.sigma_t.size() == 0) eo.sigma_t = table4.sigma_t;
-  if (eo.sigma_plate.size() == 0) eo.sigma_plate = table4.sigma_plate;
+  const biomech::EkfDOptions table4 = biomech::FullBodyEkfDOptions(m, take.markers.rate);
+  if (eo.sigma_t.size() != table4.sigma_t.size()) eo.sigma_t = table4.sigma_t;
+  if (eo.sigma_plate.size() != table4.sigma_plate.size()) eo.sigma_plate = table4.sigma_plate;
   eo.dt = 1 / take.markers.rate;
   biomech::EkfD ekf(plant, eo);
   const int nz = m.num_dofs, nj = nz - 6, nf = static_cast<int>(m.feet.size()), nT = plant.num_efforts();

@@ -21,19 +21,15 @@
 namespace myolive::vlab {
 
 struct FullBodyStudyOptions {
-  FullBodyStudyOptions() {
+  FullBodyStudyOptions() {  // biomech::FullBodyEkfDOptions' choices
     ekf.linearization = biomech::EkfDLinearization::kFull;
     ekf.effort_noise = biomech::EkfDEffortNoise::kAccelerations;
-    ekf.sigma_marker = 0.02;  // Table 4
+    ekf.sigma_marker = 0.02;
   }
-  // sigma_t / sigma_plate empty: Table 4 (1 kN, 50 N·m; 40 N); dt from the take.
+  // dt from the take; sigma_t / sigma_plate from biomech::FullBodyEkfDOptions (Table 4) unless
+  // sized for the model.
   biomech::EkfDOptions ekf;
-  // The EKF-K's plausibility priors, the axial one tighter (σ² 0.005 rad², was 0.15), and the
-  // feet's roll on the shanks (σ² 0.01): a shank turned 0.5 rad about its axis (skin artefacts,
-  // a poorly seen coordinate) turns the ankle torque's axes against the ground moment the foot
-  // must balance, and under push-off loads the foot's roll diverged within three frames; a
-  // foot's roll under load diverged the same way in gait. σ_marker is set from ekf.
-  biomech::FullBodyPriors priors{0.02, 10, 0.25, 0.005, 0.01};
+  biomech::FullBodyPriors priors = biomech::FullBodyPriors::Recommended();  // σ_marker from ekf
   bool all_feet = false;
   double start = 0;          // s
   double lost_tolerance = 0.5;  // RMS over the coordinates off the truth (rad or m): lost track
@@ -46,10 +42,6 @@ struct FullBodyEstimate {
   double cpu_seconds = 0;  // the filter alone
   int frames = 0;          // filtered
 };
-
-// Table 4's EKF-D options for a model (46 joint efforts at σ_τ, per foot 3 forces at σ_f and 3
-// moments at σ_τ; plates σ_p) at the take's rate.
-biomech::EkfDOptions Table4EkfDOptions(const biomech::Model& model, double rate);
 
 FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o);
 // The tracker (EKF-K, Table 4: σ_a = 100, σ_s = 10 mm) with inverse dynamics and the plates.

@@ -65,7 +65,7 @@ int RunBenchBody(const std::vector<std::string>& argv) {
   for (int r = 0; r < runs; ++r) {
     so.seed = (a.has("--seed") ? std::stoull(a.get("--seed")) : 1) + r;
     const vlab::Take take = vlab::GenerateTake(reference, so);
-    o.ekf.sigma_t = sigma_t_scale * vlab::Table4EkfDOptions(take.model, so.rate).sigma_t;
+    o.ekf.sigma_t = sigma_t_scale * biomech::FullBodyEkfDOptions(take.model, so.rate).sigma_t;
     const vlab::FullBodyEstimate d = vlab::RunFullBodyEkfD(take, o), k = vlab::RunFullBodyEkfK(take);
     const double ed = vlab::SagittalEffortRms(take, d, from), ek = vlab::SagittalEffortRms(take, k, from, &d);
     ms.push_back(1e3 * d.cpu_seconds / std::max(1, d.frames));

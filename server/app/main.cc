@@ -66,7 +66,7 @@ commands:
   id --kinematics FILE --forces FILE --out DIR [--subject FILE] [--forces-up y|z]
                                              inverse dynamics: torques.sto
   process --markers FILE.trc|.c3d [--forces FILE] [--static FILE] [--mass KG] [--protocol NAME|FILE]
-          [--filter ekf-k|reference] [--unlabeled] [--subject FILE] [--up y|z] --out DIR
+          [--filter ekf-k|reference|ekf-d] [--unlabeled] [--subject FILE] [--up y|z] --out DIR
                                              the causal pipeline over a recording:
                                              kinematics.mot, torques.sto, grf.sto, summary.json
   import-osim FILE.osim --out FILE.json [--model FILE]

@@ -117,4 +117,17 @@ void FullBodyPlant::Markers(In z, Eigen::Ref<Eigen::VectorXd> m, Eigen::Ref<Eige
   }
 }
 
+EkfDOptions FullBodyEkfDOptions(const Model& model, double rate) {
+  EkfDOptions o;
+  o.dt = 1 / rate;
+  const int nj = model.num_dofs - 6, nf = static_cast<int>(model.feet.size());
+  o.sigma_t = Eigen::VectorXd::Constant(nj + 6 * nf, 50);
+  for (int s = 0; s < nf; ++s) o.sigma_t.segment<3>(nj + 6 * s).setConstant(1000);
+  o.sigma_marker = 0.02;
+  o.sigma_plate = Eigen::VectorXd::Constant(6 * nf, 40);
+  o.linearization = EkfDLinearization::kFull;
+  o.effort_noise = EkfDEffortNoise::kAccelerations;
+  return o;
+}
+
 }  // namespace myolive::biomech

@@ -36,7 +36,16 @@ struct FullBodyPriors {
   double sigma2_axial = 0;       // γ_child − γ_parent of spherical joints
   double sigma2_foot_roll = 0;   // α_foot − α_shank: the foot's roll on the shank (ankle
                                  // inversion–eversion), model.feet under spherical joints
+  // What the full body needs with the paper's skin artefact (README, EKF-D): the EKF-K's
+  // priors, the axial one tighter (0.005 rad², was 0.15), the feet's roll at 0.01.
+  static FullBodyPriors Recommended() { return {0.02, 10, 0.25, 0.005, 0.01}; }
 };
+
+// Table 4's EKF-D noise for a full-body model at `rate` (σ_τ 50 N·m for the joint efforts and
+// the feet's moments, σ_f 1 kN for the feet's forces, σ_s 20 mm, σ_p 40) with the options the
+// full body needs to stay on track: the full F and the efforts' noise shaped by the
+// accelerations (σ_a 100, Table 4's σ_t in the null space).
+EkfDOptions FullBodyEkfDOptions(const Model& model, double rate);
 
 class FullBodyPlant : public DynamicPlant {
  public:

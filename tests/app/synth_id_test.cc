@@ -2,6 +2,7 @@
 // back the true joint torques (noise-free plates) or torques with a noise-level residual.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -136,6 +137,46 @@ TEST(Process, UnlabeledVirtualLabTakeEndToEnd) {
   // Bad input: a TRC that does not exist, names matching no protocol marker.
   EXPECT_NE(RunCli("process --markers /nonexistent.trc --out " + d), "");
   EXPECT_NE(RunCli("process --markers " + d + "/markers.trc --out " + d + "/x"), "");
+}
+
+// `process --filter ekf-d` on a virtual jump (labeled markers with the paper's noise, the
+// plates, the subject's model): the EKF-D's sagittal hip, knee and ankle torques are closer to
+// the truth than the EKF-K's with inverse dynamics on the same recording.
+TEST(Process, EkfDOnAVirtualJump) {
+  const fs::path dir = fs::temp_directory_path() / "myolive_process_ekfd";
+  fs::remove_all(dir);
+  const std::string d = dir.string();
+  ASSERT_EQ(RunCli("synth --motion jump --duration 4 --seed 3 --out " + d), "");
+  const files::TimeSeries truth = files::ReadStorageFile(d + "/truth.sto");
+  double rms[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    const std::string filter = k == 0 ? "ekf-k" : "ekf-d", out = d + "/" + filter;
+    ASSERT_EQ(RunCli("process --markers " + d + "/markers.trc --forces " + d + "/forces.mot --subject " + d +
+                     "/subject.json --filter " + filter + " --out " + out),
+              "");
+    const files::TimeSeries tq = files::ReadStorageFile(out + "/torques.sto");
+    double sum = 0;
+    int n = 0;
+    for (int f = 0; f < tq.num_rows(); ++f) {
+      if (tq.time[f] < 0.5) continue;
+      int row = 0;
+      while (row + 1 < truth.num_rows() && truth.time[row] < tq.time[f] - 1e-9) ++row;
+      for (const char* c : {"hip_r_y", "hip_l_y", "knee_r_y", "knee_l_y", "ankle_r_y", "ankle_l_y"}) {
+        const double e = tq.data(f, tq.Column(c)) - truth.data(row, truth.Column(c));
+        sum += e * e, ++n;
+      }
+    }
+    ASSERT_GT(n, 6 * 300) << filter;
+    rms[k] = std::sqrt(sum / n);
+    if (k == 1) {
+      const std::string summary = ReadAll(out + "/summary.json");
+      EXPECT_NE(summary.find("\"filter\": \"ekf-d\""), std::string::npos) << summary;
+      EXPECT_NE(summary.find("\"ekf_d_starts\": 1"), std::string::npos) << summary;
+    }
+  }
+  std::printf("virtual jump, sagittal torques RMS vs truth: EKF-K + ID %.1f N·m, EKF-D %.1f N·m\n", rms[0], rms[1]);
+  EXPECT_LT(rms[1], 0.7 * rms[0]);
+  EXPECT_NE(RunCli("process --markers " + d + "/markers.trc --filter ekf-d --out " + d + "/x"), "");  // no plates
 }
 
 TEST(Bench, JsonHasEveryStage) {
