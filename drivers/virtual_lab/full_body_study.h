@@ -21,14 +21,9 @@
 namespace myolive::vlab {
 
 struct FullBodyStudyOptions {
-  FullBodyStudyOptions() {  // biomech::FullBodyEkfDOptions' choices
-    ekf.linearization = biomech::EkfDLinearization::kFull;
-    ekf.effort_noise = biomech::EkfDEffortNoise::kAccelerations;
-    ekf.sigma_marker = 0.02;
-  }
   // dt from the take; sigma_t / sigma_plate from biomech::FullBodyEkfDOptions (Table 4) unless
   // sized for the model.
-  biomech::EkfDOptions ekf;
+  biomech::EkfDOptions ekf = biomech::FullBodyEkfDChoices();
   biomech::FullBodyPriors priors = biomech::FullBodyPriors::Recommended();  // σ_marker from ekf
   bool all_feet = false;
   double start = 0;          // s

@@ -78,19 +78,11 @@ int RunBenchBody(const std::vector<std::string>& argv) {
     else
       std::printf("lost track at %.2f s (%s)\n", d.lost_at, d.lost_coordinate.c_str());
   }
-  auto mean_sd = [](const std::vector<double>& x) {
-    if (x.empty()) return std::make_pair(double(NAN), double(NAN));
-    double m = 0, v = 0;
-    for (double e : x) m += e / x.size();
-    for (double e : x) v += (e - m) * (e - m) / std::max<size_t>(1, x.size() - 1);
-    return std::make_pair(m, std::sqrt(v));
-  };
   std::sort(ms.begin(), ms.end());
-  const auto [dm, ds] = mean_sd(rms_d);
-  const auto [km, ks] = mean_sd(rms_k);
+  const SampleStats d = MeanSd(rms_d), k = MeanSd(rms_k);
   std::printf("kept track %d/%d; over those: EKF-D %.3f ± %.3f, EKF-K + ID %.3f ± %.3f N·m/kg; EKF-D %.2f ms per frame "
               "(median; %.0f× real time)\n",
-              kept, runs, dm, ds, km, ks, ms[ms.size() / 2], 1e3 / so.rate / ms[ms.size() / 2]);
+              kept, runs, d.mean, d.sd, k.mean, k.sd, ms[ms.size() / 2], 1e3 / so.rate / ms[ms.size() / 2]);
   return kept == runs ? 0 : 1;
 }
 

@@ -52,22 +52,6 @@ std::vector<Row> Table3() {
   return rows;
 }
 
-struct Stats {
-  double mean = NAN, sd = NAN;
-  int n = 0;
-};
-
-Stats MeanSd(const std::vector<double>& x) {
-  Stats s;
-  double sum = 0, sq = 0;
-  for (double v : x)
-    if (std::isfinite(v)) sum += v, sq += v * v, ++s.n;
-  if (s.n == 0) return s;
-  s.mean = sum / s.n;
-  s.sd = s.n > 1 ? std::sqrt(std::max(0.0, (sq - s.n * s.mean * s.mean) / (s.n - 1))) : 0;
-  return s;
-}
-
 std::string Num(double v, int decimals) {
   if (!std::isfinite(v)) return "null";
   char b[32];
@@ -77,6 +61,17 @@ std::string Num(double v, int decimals) {
 
 
 }  // namespace
+
+SampleStats MeanSd(const std::vector<double>& x) {
+  SampleStats s;
+  double sum = 0, sq = 0;
+  for (double v : x)
+    if (std::isfinite(v)) sum += v, sq += v * v, ++s.n;
+  if (s.n == 0) return s;
+  s.mean = sum / s.n;
+  s.sd = s.n > 1 ? std::sqrt(std::max(0.0, (sq - s.n * s.mean * s.mean) / (s.n - 1))) : 0;
+  return s;
+}
 
 int RunBenchPendulum(const std::vector<std::string>& argv) {
   const Args a(argv, {"--runs", "--seed", "--density", "--skin"}, {"--json", "--speeds"});
@@ -120,7 +115,7 @@ int RunBenchPendulum(const std::vector<std::string>& argv) {
       const auto exact = vlab::MakePendulumSensors(p, rate, duration, false, noise, 0);
       const vlab::PendulumEstimate ef = vlab::RunPendulumEkfD(exact, base);
       const double delay = vlab::LostTrack(exact, ef) ? NAN : vlab::TorqueDelay(exact, ef);
-      const Stats K = MeanSd(ekfk), D = MeanSd(raw), Ds = MeanSd(shifted);
+      const SampleStats K = MeanSd(ekfk), D = MeanSd(raw), Ds = MeanSd(shifted);
       if (a.has("--json")) {
         json << (k == 0.5 ? "" : ",") << "{\"omega_over_pi\":" << k << ",\"ekf_k_mean\":" << Num(K.mean, 4)
              << ",\"ekf_k_sd\":" << Num(K.sd, 4) << ",\"ekf_d_mean\":" << Num(D.mean, 4)
@@ -157,7 +152,7 @@ int RunBenchPendulum(const std::vector<std::string>& argv) {
     const vlab::PendulumEstimate ef = vlab::RunPendulumEkfD(exact, o);
     const bool lost = vlab::LostTrack(exact, ef);
     const double nf = lost ? NAN : vlab::TorqueRmsPercent(exact, ef, 0), delay = lost ? NAN : vlab::TorqueDelay(exact, ef);
-    const Stats st = MeanSd(rms);
+    const SampleStats st = MeanSd(rms);
     const double rt = runs * duration / cpu;
     if (a.has("--json")) {
       json << (first ? "" : ",") << "{\"integrator\":\"" << biomech::ToString(row.integrator) << "\",\"phi\":\""

@@ -1,6 +1,7 @@
 // Small helpers shared by the subcommands: argument parsing with clear errors.
 #pragma once
 
+#include <cmath>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -33,6 +34,12 @@ int RunUser(const std::vector<std::string>& argv);
 int RunExport(const std::vector<std::string>& argv);
 int RunBench(const std::vector<std::string>& argv);
 int RunBenchPendulum(const std::vector<std::string>& argv);
+// Mean and sample standard deviation of the finite values (NaN: none).
+struct SampleStats {
+  double mean = NAN, sd = NAN;
+  int n = 0;
+};
+SampleStats MeanSd(const std::vector<double>& x);
 int RunBenchBody(const std::vector<std::string>& argv);
 int RunServe(const std::vector<std::string>& argv);
 int RunNatNetEmulate(const std::vector<std::string>& argv);

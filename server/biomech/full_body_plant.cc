@@ -18,7 +18,8 @@ FullBodyPlant::FullBodyPlant(const Model& model, const FullBodyPriors& p)
       llt_(model.num_dofs),
       rhs_(model.num_dofs),
       cols_(model.num_dofs, model.num_dofs - 6 + 6 * model.feet.size()),
-      fixed_(model.num_bodies()) {
+      fixed_(model.num_bodies()),
+      BtJ_(model.num_dofs, model.num_dofs) {
   if (model.bodies.empty() || model.bodies[0].joint != JointType::kFree)
     throw std::invalid_argument("EKF-D full body: the root must be a free joint");
   auto weight = [&](double s2) { return p.sigma_marker / std::sqrt(s2); };
@@ -93,8 +94,12 @@ void FullBodyPlant::Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::Ve
     fixed_[b].n_WO = T.segment<3>(nj_ + 6 * f + 3);
   }
   CalcInverseDynamicsDerivatives(model_, z, zd, zdd, fixed_, &T_id_, &dTz_, &dTzd_);
-  dz = -llt_.solve(eom_.B.transpose() * dTz_);
-  dzd = -llt_.solve(eom_.B.transpose() * dTzd_);
+  BtJ_.noalias() = eom_.B.transpose() * dTz_;
+  llt_.solveInPlace(BtJ_);
+  dz = -BtJ_;
+  BtJ_.noalias() = eom_.B.transpose() * dTzd_;
+  llt_.solveInPlace(BtJ_);
+  dzd = -BtJ_;
 }
 
 Eigen::Vector3d FullBodyPlant::ReactionMoment(In z, int foot, const Eigen::Vector3d& F,
@@ -117,16 +122,21 @@ void FullBodyPlant::Markers(In z, Eigen::Ref<Eigen::VectorXd> m, Eigen::Ref<Eige
   }
 }
 
-EkfDOptions FullBodyEkfDOptions(const Model& model, double rate) {
+EkfDOptions FullBodyEkfDChoices() {
   EkfDOptions o;
+  o.sigma_marker = 0.02;
+  o.linearization = EkfDLinearization::kFull;
+  o.effort_noise = EkfDEffortNoise::kAccelerations;
+  return o;
+}
+
+EkfDOptions FullBodyEkfDOptions(const Model& model, double rate) {
+  EkfDOptions o = FullBodyEkfDChoices();
   o.dt = 1 / rate;
   const int nj = model.num_dofs - 6, nf = static_cast<int>(model.feet.size());
   o.sigma_t = Eigen::VectorXd::Constant(nj + 6 * nf, 50);
   for (int s = 0; s < nf; ++s) o.sigma_t.segment<3>(nj + 6 * s).setConstant(1000);
-  o.sigma_marker = 0.02;
   o.sigma_plate = Eigen::VectorXd::Constant(6 * nf, 40);
-  o.linearization = EkfDLinearization::kFull;
-  o.effort_noise = EkfDEffortNoise::kAccelerations;
   return o;
 }
 

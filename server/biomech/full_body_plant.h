@@ -41,10 +41,11 @@ struct FullBodyPriors {
   static FullBodyPriors Recommended() { return {0.02, 10, 0.25, 0.005, 0.01}; }
 };
 
-// Table 4's EKF-D noise for a full-body model at `rate` (σ_τ 50 N·m for the joint efforts and
-// the feet's moments, σ_f 1 kN for the feet's forces, σ_s 20 mm, σ_p 40) with the options the
-// full body needs to stay on track: the full F and the efforts' noise shaped by the
-// accelerations (σ_a 100, Table 4's σ_t in the null space).
+// The options the full body needs to stay on track, with Table 4's σ_s = 20 mm: the full F and
+// the efforts' noise shaped by the accelerations (σ_a 100, Table 4's σ_t in the null space).
+EkfDOptions FullBodyEkfDChoices();
+// Those with Table 4's EKF-D noise for a full-body model at `rate` (σ_τ 50 N·m for the joint
+// efforts and the feet's moments, σ_f 1 kN for the feet's forces, σ_p 40).
 EkfDOptions FullBodyEkfDOptions(const Model& model, double rate);
 
 class FullBodyPlant : public DynamicPlant {
@@ -88,7 +89,7 @@ class FullBodyPlant : public DynamicPlant {
   mutable Eigen::MatrixXd cols_;  // generalized forces of the efforts, n_z × n_T
   mutable std::vector<OriginWrench> fixed_;  // the full F: the feet's wrenches about the ankles
   mutable Eigen::VectorXd T_id_;
-  mutable Eigen::MatrixXd dTz_, dTzd_;
+  mutable Eigen::MatrixXd dTz_, dTzd_, BtJ_;
 };
 
 }  // namespace myolive::biomech
