@@ -114,14 +114,17 @@ class EkfDT {
   const VecN& x() const { return x_; }
   const MatN& P() const { return P_; }
   const MatN& F() const { return F_; }  // of the last prediction
-  const MatN& Phi() const { return Phi_; }
+  // Φ of the last prediction: for the series (Eq. 17) formed here from F — the prediction
+  // itself propagates P through F's blocks (PropagateCovariance) without forming Φ.
+  MatN Phi() const;
   const MatN& Qk() const { return Qk_; }
   const EkfDOptions& options() const { return opt_; }
 
  private:
   void Linearize();   // F_ at x_ (and z̈ there)
   void ShapeEffortNoise();  // ST_ from dT_ (kAccelerations)
-  void Transition();  // Phi_ (or E_), Qk_ from F_
+  void Transition();  // Qk_ (and Phi_ for the exponential) from F_
+  void PropagateCovariance();  // P_ ← Φ P_ Φᵀ for the series Φ, from F's blocks
   void Integrate();   // x_ over one step
   bool CorrectInInformationForm();  // the dynamic filter's update; false: G not positive definite
 
@@ -133,7 +136,9 @@ class EkfDT {
   double Sa_ = 0;                       // kAccelerations: the accelerations' density
   Eigen::Matrix<double, NT, NT> ST_;    // kAccelerations: the efforts' density matrix
   Eigen::Matrix<double, NT, NZ> Dp_;    // D⁺
-  Eigen::Matrix<double, NT, NT> Np_;    // I − D⁺D
+  static constexpr int NN = (NZ == D || NT == D) ? D : NT - NZ;  // D's null space
+  Eigen::Matrix<double, NN, NN> Wn_;    // Q₂ᵀ diag(S) Q₂
+  Eigen::Matrix<double, NT, NN> Yn_;    // Q₂ Wn_
   Eigen::HouseholderQR<Eigen::Matrix<double, NT, NZ>> qr_;  // of Dᵀ
   Eigen::Matrix<double, NT, NT> Qfull_;
   MatN P_, F_, Phi_, Qk_;
@@ -143,9 +148,11 @@ class EkfDT {
   Eigen::Matrix<double, NZ, NT> dT_;
   Eigen::Matrix<double, NM, 1> m_;
   Eigen::Matrix<double, NM, NZ> J_;
-  Eigen::Matrix<double, N2, N> E_, EP_;
-  Eigen::Matrix<double, N2, N2> EPE_;
-  Eigen::Matrix<double, N, NT> FQ_;
+  Eigen::Matrix<double, NZ, N> G_;    // F_ż P
+  Eigen::Matrix<double, N2, N> X_;    // (Φ − I) P, its z and ż rows
+  Eigen::Matrix<double, N2, NZ> K_;   // X F_żᵀ
+  Eigen::Matrix<double, N2, N2> XE_;  // X (Φ − I)ᵀ
+  Eigen::Matrix<double, NZ, NT> U_;   // ∂z̈/∂T times the efforts' density
   Eigen::Matrix<double, N, K> PHt_;
   Eigen::Matrix<double, K, N> Kt_;
   Eigen::Matrix<double, K, K> S_k_;

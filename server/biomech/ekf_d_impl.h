@@ -58,7 +58,7 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
     if (nT_ < nz_) throw std::invalid_argument("EKF-D: acceleration-shaped effort noise needs n_T ≥ n_z");
     const double a2 = opt_.sigma_a * opt_.sigma_a;
     Sa_ = opt_.density == EkfDNoiseDensity::kVariancePerStep ? a2 / dt : a2 * dt;
-    ST_.setZero(nT_, nT_), Dp_.setZero(nT_, nz_), Np_.setZero(nT_, nT_);
+    ST_.setZero(nT_, nT_), Dp_.setZero(nT_, nz_), Wn_.setZero(nT_ - nz_, nT_ - nz_), Yn_.setZero(nT_, nT_ - nz_);
     qr_ = Eigen::HouseholderQR<Eigen::Matrix<double, NT, NZ>>(nT_, nz_);
     Qfull_.setZero(nT_, nT_);
   }
@@ -68,12 +68,12 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
   F_.block(0, nz_, nz_, nz_).setIdentity();
   Phi_.setIdentity(n_, n_);
   Qk_.setZero(n_, n_);
-  E_.setZero(2 * nz_, n_);
   dz_.setZero(nz_, nz_), dzd_.setZero(nz_, nz_), dT_.setZero(nz_, nT_);
   zdd0_.setZero(nz_), zdd1_.setZero(nz_), zp_.setZero(nz_), zdp_.setZero(nz_), z1_.setZero(nz_), zd1_.setZero(nz_);
   T_.setZero(nT_);
   m_.setZero(nm_), J_.setZero(nm_, nz_);
-  EP_.setZero(2 * nz_, n_), EPE_.setZero(2 * nz_, 2 * nz_), FQ_.setZero(n_, nT_);
+  G_.setZero(nz_, n_), X_.setZero(2 * nz_, n_), K_.setZero(2 * nz_, nz_), XE_.setZero(2 * nz_, 2 * nz_);
+  U_.setZero(nz_, nT_);
   PHt_.setZero(n_, k_), Kt_.setZero(k_, n_), S_k_.setZero(k_, k_), nu_.setZero(k_), R_.setZero(k_);
   llt_ = Eigen::LLT<Eigen::Matrix<double, K, K>>(k_);
   if constexpr (K == Eigen::Dynamic) {
@@ -110,14 +110,18 @@ template <int NZ, int NT, int NR, int NM>
 void EkfDT<NZ, NT, NR, NM>::ShapeEffortNoise() {
   // D's singular values span the segments' inertias (toes ~1e4, trunk ~1e-2 per N·m): D Dᵀ
   // would square that condition number. With Dᵀ = Q R = [Q₁ Q₂] [R₁; 0]: D⁺ = Q₁ R₁⁻ᵀ and
-  // N = Q₂ Q₂ᵀ, so S_T = S_a D⁺D⁺ᵀ + Q₂ Q₂ᵀ diag(S) Q₂ Q₂ᵀ.
+  // N = Q₂ Q₂ᵀ, so S_T = S_a D⁺D⁺ᵀ + Q₂ (Q₂ᵀ diag(S) Q₂) Q₂ᵀ.
+  const int nn = nT_ - nz_;
   qr_.compute(dT_.transpose());
   Qfull_ = qr_.householderQ();
-  Dp_ = Qfull_.leftCols(nz_);
-  qr_.matrixQR().topRows(nz_).template triangularView<Eigen::Upper>().transpose().template solveInPlace<Eigen::OnTheRight>(Dp_);
-  Np_.noalias() = ekf_d_detail::Prod(Qfull_.rightCols(nT_ - nz_), Qfull_.rightCols(nT_ - nz_).transpose());
+  Dp_ = Qfull_.template leftCols<NZ>(nz_);
+  qr_.matrixQR().template topRows<NZ>(nz_).template triangularView<Eigen::Upper>().transpose().template solveInPlace<Eigen::OnTheRight>(Dp_);
+  const auto Q2 = Qfull_.template rightCols<NN>(nn);
+  Yn_.noalias() = S_.asDiagonal() * Q2;
+  Wn_.noalias() = ekf_d_detail::Prod(Q2.transpose(), Yn_);
+  Yn_.noalias() = ekf_d_detail::Prod(Q2, Wn_);
   ST_.noalias() = Sa_ * ekf_d_detail::Prod(Dp_, Dp_.transpose());
-  ST_.noalias() += ekf_d_detail::Prod(Np_ * S_.asDiagonal(), Np_.transpose());
+  ST_.noalias() += ekf_d_detail::Prod(Yn_, Q2.transpose());
   ekf_d_detail::Symmetrize(&ST_);
 }
 
@@ -143,29 +147,81 @@ void EkfDT<NZ, NT, NR, NM>::Transition() {
     ekf_d_detail::Symmetrize(&Qk_);
     return;
   }
-  if (opt_.transition == EkfDTransition::kExponential) {
-    Phi_ = (F_ * dt).exp();
-  } else {
-    // Φ = I + E with E = FΔt (+ (FΔt)²/2): only the z and ż rows of E are non-zero.
-    E_ = F_.template topRows<N2>(2 * nz_) * dt;
-    if (opt_.transition == EkfDTransition::kSecondOrder)
-      E_.noalias() += (0.5 * dt * dt) * ekf_d_detail::Prod(F_.template topRows<N2>(2 * nz_), F_);
-    Phi_.setIdentity();
-    Phi_.template topRows<N2>(2 * nz_) += E_;
-  }
-  // Eq. 19 with Q′ = G Q Gᵀ (S, or the shaped S_T, on the efforts' block): F Q′ is F's last n_T
-  // columns times it.
-  Qk_.setZero();
+  if (opt_.transition == EkfDTransition::kExponential) Phi_ = (F_ * dt).exp();
+  // Eq. 19 with Q′ the efforts' density S_T (diag(S), or the shaped one) on T's block:
+  // F Q′ = [0; D S_T; 0] with D = ∂z̈/∂T, so Q_k = [[0 0 0], [0 V Δt³/3 U Δt²/2], [0 Uᵀ Δt²/2
+  // S_T Δt]] with U = D S_T and V = U Dᵀ. Shaped: D D⁺ = I and D N = 0 make U = S_a D⁺ᵀ and
+  // V = S_a I exactly (white acceleration noise of σ_a, by construction).
+  auto Qb = Qk_.template block<NZ, NZ>(nz_, nz_, nz_, nz_);
   if (shaped) {
-    FQ_.noalias() = ekf_d_detail::Prod(F_.template rightCols<NT>(nT_), ST_);
+    U_.noalias() = Sa_ * Dp_.transpose();
+    Qb.setIdentity();
+    Qb *= Sa_ * dt * dt * dt / 3;
     Qk_.template bottomRightCorner<NT, NT>(nT_, nT_) = ST_ * dt;
   } else {
-    FQ_.noalias() = F_.template rightCols<NT>(nT_) * S_.asDiagonal();  // a column scaling
-    Qk_.template bottomRightCorner<NT, NT>(nT_, nT_).diagonal() = S_ * dt;
+    U_.noalias() = dT_ * S_.asDiagonal();  // a column scaling
+    Qb.noalias() = (dt * dt * dt / 3) * ekf_d_detail::Prod(U_, dT_.transpose());
+    Qk_.template bottomRightCorner<NT, NT>(nT_, nT_) = (S_ * dt).asDiagonal();
   }
-  Qk_.template rightCols<NT>(nT_) += 0.5 * dt * dt * FQ_;
-  Qk_.template bottomRows<NT>(nT_) += 0.5 * dt * dt * FQ_.transpose();
-  Qk_.noalias() += (dt * dt * dt / 3) * ekf_d_detail::Prod(FQ_, F_.template rightCols<NT>(nT_).transpose());
+  Qk_.template block<NZ, NT>(nz_, n_ - nT_, nz_, nT_) = (0.5 * dt * dt) * U_;
+  Qk_.template block<NT, NZ>(n_ - nT_, nz_, nT_, nz_) = (0.5 * dt * dt) * U_.transpose();
+}
+
+template <int NZ, int NT, int NR, int NM>
+typename EkfDT<NZ, NT, NR, NM>::MatN EkfDT<NZ, NT, NR, NM>::Phi() const {
+  if (opt_.transition == EkfDTransition::kExponential) return Phi_;
+  const double dt = opt_.dt;
+  MatN Phi = MatN::Identity(n_, n_) + F_ * dt;
+  if (opt_.transition == EkfDTransition::kSecondOrder) Phi.noalias() += (0.5 * dt * dt) * F_ * F_;
+  return Phi;
+}
+
+template <int NZ, int NT, int NR, int NM>
+void EkfDT<NZ, NT, NR, NM>::PropagateCovariance() {
+  // Φ P Φᵀ = P + X + Xᵀ + X Eᵀ with E = Φ − I (non-zero in the z and ż rows only) and X = E P,
+  // from F's blocks: F's ż rows F_ż = [A B D] (A = ∂z̈/∂z, B = ∂z̈/∂ż, zero when simplified;
+  // D = ∂z̈/∂T), the others [0 I 0] and 0. With h = Δt²/2 (0 for the first order), F²'s ż rows
+  // are [0 A 0] + B F_ż, so E's z rows are Δt [0 I 0] + h F_ż and its ż rows
+  // Δt F_ż + h ([0 A 0] + B F_ż). With G = F_ż P and K = X F_żᵀ:
+  //   X_z = Δt P_ż· + h G,            X_ż = Δt G + h (A P_ż· + B G),
+  //   X E_zᵀ = Δt X_·ż + h K,          X E_żᵀ = Δt K + h (X_·ż Aᵀ + K Bᵀ).
+  const double dt = opt_.dt;
+  const bool full = opt_.linearization == EkfDLinearization::kFull;
+  const bool second = opt_.transition == EkfDTransition::kSecondOrder;
+  const double h = second ? 0.5 * dt * dt : 0.0;
+  const auto Fzd = F_.template middleRows<NZ>(nz_, nz_);
+  const auto A = Fzd.template leftCols<NZ>(nz_);
+  const auto B = Fzd.template middleCols<NZ>(nz_, nz_);
+  const auto Dm = Fzd.template rightCols<NT>(nT_);
+  const auto Pzd = P_.template middleRows<NZ>(nz_, nz_);
+  if (full)
+    G_.noalias() = ekf_d_detail::Prod(Fzd, P_);
+  else
+    G_.noalias() = ekf_d_detail::Prod(Dm, P_.template bottomRows<NT>(nT_));
+  auto Xz = X_.template topRows<NZ>(nz_);
+  auto Xzd = X_.template bottomRows<NZ>(nz_);
+  Xz = dt * Pzd + h * G_;
+  Xzd = dt * G_;
+  if (full && second) {
+    Xzd.noalias() += h * ekf_d_detail::Prod(A, Pzd);
+    Xzd.noalias() += h * ekf_d_detail::Prod(B, G_);
+  }
+  if (full)
+    K_.noalias() = ekf_d_detail::Prod(X_, Fzd.transpose());
+  else
+    K_.noalias() = ekf_d_detail::Prod(X_.template rightCols<NT>(nT_), Dm.transpose());
+  const auto Xb = X_.template middleCols<NZ>(nz_, nz_);
+  auto XEz = XE_.template leftCols<NZ>(nz_);
+  auto XEzd = XE_.template rightCols<NZ>(nz_);
+  XEz = dt * Xb + h * K_;
+  XEzd = dt * K_;
+  if (full && second) {
+    XEzd.noalias() += h * ekf_d_detail::Prod(Xb, A.transpose());
+    XEzd.noalias() += h * ekf_d_detail::Prod(K_, B.transpose());
+  }
+  P_.template topRows<N2>(2 * nz_) += X_;
+  P_.template leftCols<N2>(2 * nz_) += X_.transpose();
+  P_.template topLeftCorner<N2, N2>(2 * nz_, 2 * nz_) += XE_;
 }
 
 template <int NZ, int NT, int NR, int NM>
@@ -209,18 +265,16 @@ void EkfDT<NZ, NT, NR, NM>::Predict() {
   Linearize();
   Transition();
   Integrate();
-  if (opt_.process_noise == EkfDProcessNoise::kFirstOrder && opt_.transition != EkfDTransition::kExponential) {
-    // Φ P Φᵀ = P + E P + (E P)ᵀ + E P Eᵀ, E's rows only those of z and ż.
-    EP_.noalias() = ekf_d_detail::Prod(E_, P_);
-    EPE_.noalias() = ekf_d_detail::Prod(EP_, E_.transpose());
-    P_.template topRows<N2>(2 * nz_) += EP_;
-    P_.template leftCols<N2>(2 * nz_) += EP_.transpose();
-    P_.template topLeftCorner<N2, N2>(2 * nz_, 2 * nz_) += EPE_;
+  if (opt_.transition != EkfDTransition::kExponential) {
+    PropagateCovariance();
+    // Q_k by Eq. 19 is non-zero in the ż and T rows and columns only.
+    const int m = n_ - nz_;
+    P_.bottomRightCorner(m, m) += Qk_.bottomRightCorner(m, m);
   } else {
     MatN tmp = Phi_ * P_;
     P_.noalias() = tmp * Phi_.transpose();
+    P_ += Qk_;
   }
-  P_ += Qk_;
   ekf_d_detail::Symmetrize(&P_);
 }
 

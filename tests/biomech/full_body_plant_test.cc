@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <Eigen/QR>
 
 #include "tests/biomech/test_util.h"
 
@@ -104,6 +105,54 @@ TEST(FullBodyPlant, FullLinearizationMatchesCentralDifferences) {
   std::printf("∂z̈/∂z vs central differences %.1e, ∂z̈/∂ż %.1e (relative, worst of 100)\n", worst_z, worst_zd);
   EXPECT_LT(worst_z, 1e-6);
   EXPECT_LT(worst_zd, 1e-9);
+}
+
+
+// The filter propagates P through F's blocks (PropagateCovariance) and builds Q_k from them,
+// the shaped effort noise through D D⁺ = I: one prediction of the full body against the dense
+// Φ P Φᵀ + Q_k, Φ = I + FΔt (+ F²Δt²/2), Q_k by Eq. 19 with S_T = S_a D⁺D⁺ᵀ + N diag(S) N from
+// a complete orthogonal decomposition's pseudo-inverse, for each F, Φ and effort noise.
+TEST(FullBodyPlant, BlockPredictionMatchesTheDenseFormulas) {
+  const Model& m = testing::DefaultModel();
+  const FullBodyPlant plant(m, FullBodyPriors::Recommended());
+  std::mt19937 rng(11);
+  const int nz = m.num_dofs, nT = plant.num_efforts(), n = 2 * nz + nT;
+  const State s = Draw(m, plant, rng);
+  for (auto lin : {EkfDLinearization::kFull, EkfDLinearization::kSimplified})
+    for (auto tr : {EkfDTransition::kFirstOrder, EkfDTransition::kSecondOrder})
+      for (auto noise : {EkfDEffortNoise::kAccelerations, EkfDEffortNoise::kPerEffort}) {
+        EkfDOptions o = FullBodyEkfDOptions(m, 100);
+        o.linearization = lin, o.transition = tr, o.effort_noise = noise;
+        EkfD f(plant, o);
+        f.Initialize(s.z, s.zd, s.T, VectorXd::LinSpaced(n, 1e-4, 1e-2));
+        f.Predict();  // a dense P for the second prediction
+        const MatrixXd P0 = f.P();
+        f.Predict();
+        const MatrixXd F = f.F();
+        const double dt = o.dt;
+        MatrixXd Phi = MatrixXd::Identity(n, n) + F * dt;
+        if (tr == EkfDTransition::kSecondOrder) Phi += 0.5 * dt * dt * F * F;
+        const VectorXd S = o.sigma_t.array().square() / dt;
+        MatrixXd Qp = MatrixXd::Zero(n, n);
+        if (noise == EkfDEffortNoise::kAccelerations) {
+          const MatrixXd D = F.block(nz, 2 * nz, nz, nT);
+          const MatrixXd Dp = D.completeOrthogonalDecomposition().pseudoInverse();
+          const MatrixXd N = MatrixXd::Identity(nT, nT) - Dp * D;
+          Qp.bottomRightCorner(nT, nT) = o.sigma_a * o.sigma_a / dt * Dp * Dp.transpose() + N * S.asDiagonal() * N;
+        } else {
+          Qp.bottomRightCorner(nT, nT) = S.asDiagonal();
+        }
+        const MatrixXd FQ = F * Qp;
+        const MatrixXd Qk = Qp * dt + (FQ + FQ.transpose()) * (dt * dt / 2) + FQ * F.transpose() * (dt * dt * dt / 3);
+        const MatrixXd expected = Phi * P0 * Phi.transpose() + Qk;
+        const double e = (f.P() - expected).norm() / expected.norm();
+        const double eq = (f.Qk() - Qk).norm() / Qk.norm();
+        std::printf("%s F, Φ order %d, %s noise: P %.1e, Q_k %.1e (relative)\n", ToString(lin).c_str(),
+                    tr == EkfDTransition::kFirstOrder ? 1 : 2,
+                    noise == EkfDEffortNoise::kAccelerations ? "shaped" : "per-effort", e, eq);
+        EXPECT_LT(e, 1e-9);
+        EXPECT_LT(eq, 1e-9);
+      }
 }
 
 }  // namespace
