@@ -1,5 +1,6 @@
 #include "server/biomech/ekf_d.h"
 
+#include <Eigen/QR>
 #include <stdexcept>
 
 #include "server/biomech/ekf_d_impl.h"
@@ -38,6 +39,17 @@ EkfDLinearization ParseEkfDLinearization(const std::string& s) {
   return ParseChoice<EkfDLinearization>(s, "linearization", {{"full", EkfDLinearization::kFull},
                                                               {"simplified", EkfDLinearization::kSimplified}});
 }
+void DynamicPlant::EffortPseudoInverse(const Eigen::Ref<const Eigen::MatrixXd>& dT, Eigen::Ref<Eigen::MatrixXd> Dp,
+                                       Eigen::Ref<Eigen::MatrixXd> N) const {
+  // Dᵀ = Q R = [Q₁ Q₂] [R₁; 0]: D⁺ = Q₁ R₁⁻ᵀ, N = Q₂ Q₂ᵀ.
+  const int nz = static_cast<int>(dT.rows()), nT = static_cast<int>(dT.cols());
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(dT.transpose());
+  const Eigen::MatrixXd Q = qr.householderQ();
+  Dp = Q.leftCols(nz);
+  qr.matrixQR().topRows(nz).triangularView<Eigen::Upper>().transpose().solveInPlace<Eigen::OnTheRight>(Dp);
+  N.noalias() = Q.rightCols(nT - nz) * Q.rightCols(nT - nz).transpose();
+}
+
 std::string ToString(EkfDIntegrator v) {
   return v == EkfDIntegrator::kForwardEuler ? "euler" : v == EkfDIntegrator::kHeun ? "heun" : "trapezoidal";
 }

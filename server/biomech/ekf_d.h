@@ -16,7 +16,6 @@
 #pragma once
 
 #include <Eigen/Cholesky>
-#include <Eigen/QR>
 #include <Eigen/Core>
 #include <string>
 #include <vector>
@@ -40,6 +39,12 @@ class DynamicPlant {
                          Eigen::Ref<Eigen::MatrixXd> dT) const = 0;
   // m(z) and ∂m/∂z.
   virtual void Markers(In z, Eigen::Ref<Eigen::VectorXd> m, Eigen::Ref<Eigen::MatrixXd> J) const = 0;
+  // For the acceleration-shaped effort noise: D⁺ = Dᵀ(DDᵀ)⁻¹ (n_T × n_z) and N = I − D⁺D
+  // (n_T × n_T) for D = ∂z̈/∂T (full row rank), the dT of the last Jacobians call. This
+  // default: a Householder QR of Dᵀ (D Dᵀ would square D's condition number); a plant that
+  // knows D's factors may do better.
+  virtual void EffortPseudoInverse(const Eigen::Ref<const Eigen::MatrixXd>& dT, Eigen::Ref<Eigen::MatrixXd> Dp,
+                                   Eigen::Ref<Eigen::MatrixXd> N) const;
 };
 
 enum class EkfDIntegrator { kForwardEuler, kHeun, kTrapezoidal };
@@ -136,11 +141,7 @@ class EkfDT {
   double Sa_ = 0;                       // kAccelerations: the accelerations' density
   Eigen::Matrix<double, NT, NT> ST_;    // kAccelerations: the efforts' density matrix
   Eigen::Matrix<double, NT, NZ> Dp_;    // D⁺
-  static constexpr int NN = (NZ == D || NT == D) ? D : NT - NZ;  // D's null space
-  Eigen::Matrix<double, NN, NN> Wn_;    // Q₂ᵀ diag(S) Q₂
-  Eigen::Matrix<double, NT, NN> Yn_;    // Q₂ Wn_
-  Eigen::HouseholderQR<Eigen::Matrix<double, NT, NZ>> qr_;  // of Dᵀ
-  Eigen::Matrix<double, NT, NT> Qfull_;
+  Eigen::Matrix<double, NT, NT> Np_, NS_;  // I − D⁺D, N diag(S)
   MatN P_, F_, Phi_, Qk_;
   // Workspace.
   Eigen::Matrix<double, NZ, 1> zdd0_, zdd1_, zp_, zdp_, z1_, zd1_;

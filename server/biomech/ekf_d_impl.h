@@ -58,9 +58,7 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
     if (nT_ < nz_) throw std::invalid_argument("EKF-D: acceleration-shaped effort noise needs n_T ≥ n_z");
     const double a2 = opt_.sigma_a * opt_.sigma_a;
     Sa_ = opt_.density == EkfDNoiseDensity::kVariancePerStep ? a2 / dt : a2 * dt;
-    ST_.setZero(nT_, nT_), Dp_.setZero(nT_, nz_), Wn_.setZero(nT_ - nz_, nT_ - nz_), Yn_.setZero(nT_, nT_ - nz_);
-    qr_ = Eigen::HouseholderQR<Eigen::Matrix<double, NT, NZ>>(nT_, nz_);
-    Qfull_.setZero(nT_, nT_);
+    ST_.setZero(nT_, nT_), Dp_.setZero(nT_, nz_), Np_.setZero(nT_, nT_), NS_.setZero(nT_, nT_);
   }
   x_.setZero(n_);
   P_.setIdentity(n_, n_);
@@ -108,20 +106,10 @@ void EkfDT<NZ, NT, NR, NM>::Linearize() {
 
 template <int NZ, int NT, int NR, int NM>
 void EkfDT<NZ, NT, NR, NM>::ShapeEffortNoise() {
-  // D's singular values span the segments' inertias (toes ~1e4, trunk ~1e-2 per N·m): D Dᵀ
-  // would square that condition number. With Dᵀ = Q R = [Q₁ Q₂] [R₁; 0]: D⁺ = Q₁ R₁⁻ᵀ and
-  // N = Q₂ Q₂ᵀ, so S_T = S_a D⁺D⁺ᵀ + Q₂ (Q₂ᵀ diag(S) Q₂) Q₂ᵀ.
-  const int nn = nT_ - nz_;
-  qr_.compute(dT_.transpose());
-  Qfull_ = qr_.householderQ();
-  Dp_ = Qfull_.template leftCols<NZ>(nz_);
-  qr_.matrixQR().template topRows<NZ>(nz_).template triangularView<Eigen::Upper>().transpose().template solveInPlace<Eigen::OnTheRight>(Dp_);
-  const auto Q2 = Qfull_.template rightCols<NN>(nn);
-  Yn_.noalias() = S_.asDiagonal() * Q2;
-  Wn_.noalias() = ekf_d_detail::Prod(Q2.transpose(), Yn_);
-  Yn_.noalias() = ekf_d_detail::Prod(Q2, Wn_);
+  plant_.EffortPseudoInverse(dT_, Dp_, Np_);
   ST_.noalias() = Sa_ * ekf_d_detail::Prod(Dp_, Dp_.transpose());
-  ST_.noalias() += ekf_d_detail::Prod(Yn_, Q2.transpose());
+  NS_.noalias() = Np_ * S_.asDiagonal();
+  ST_.noalias() += ekf_d_detail::Prod(NS_, Np_.transpose());
   ekf_d_detail::Symmetrize(&ST_);
 }
 

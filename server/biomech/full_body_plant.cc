@@ -18,6 +18,9 @@ FullBodyPlant::FullBodyPlant(const Model& model, const FullBodyPriors& p)
       llt_(model.num_dofs),
       rhs_(model.num_dofs),
       cols_(model.num_dofs, model.num_dofs - 6 + 6 * model.feet.size()),
+      CCt_(model.num_dofs, model.num_dofs),
+      Cpt_(cols_.rows(), cols_.cols()),
+      cllt_(model.num_dofs),
       fixed_(model.num_bodies()),
       BtJ_(model.num_dofs, model.num_dofs) {
   if (model.bodies.empty() || model.bodies[0].joint != JointType::kFree)
@@ -100,6 +103,17 @@ void FullBodyPlant::Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::Ve
   BtJ_.noalias() = eom_.B.transpose() * dTzd_;
   llt_.solveInPlace(BtJ_);
   dzd = -BtJ_;
+}
+
+void FullBodyPlant::EffortPseudoInverse(const Eigen::Ref<const Eigen::MatrixXd>& /*dT*/,
+                                        Eigen::Ref<Eigen::MatrixXd> Dp, Eigen::Ref<Eigen::MatrixXd> N) const {
+  CCt_.noalias() = cols_ * cols_.transpose();
+  cllt_.compute(CCt_);
+  Cpt_ = cols_;
+  cllt_.solveInPlace(Cpt_);
+  Dp.noalias() = Cpt_.transpose() * eom_.M;
+  N.noalias() = -Cpt_.transpose() * cols_;
+  N.diagonal().array() += 1.0;
 }
 
 Eigen::Vector3d FullBodyPlant::ReactionMoment(In z, int foot, const Eigen::Vector3d& F,

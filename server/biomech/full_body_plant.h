@@ -62,6 +62,11 @@ class FullBodyPlant : public DynamicPlant {
                  Eigen::Ref<Eigen::MatrixXd> dz, Eigen::Ref<Eigen::MatrixXd> dzd,
                  Eigen::Ref<Eigen::MatrixXd> dT) const override;
   void Markers(In z, Eigen::Ref<Eigen::VectorXd> m, Eigen::Ref<Eigen::MatrixXd> J) const override;
+  // D = M⁻¹C (C: the efforts' generalized forces) ⇒ D⁺ = Cᵀ(CCᵀ)⁻¹M = C⁺M (M symmetric) and
+  // N = I − C⁺C: C (unit joint efforts, the feet's levers) is well conditioned where M⁻¹ (toes
+  // to trunk) is not, so CCᵀ's Cholesky replaces the QR. At the last Jacobians' state.
+  void EffortPseudoInverse(const Eigen::Ref<const Eigen::MatrixXd>& dT, Eigen::Ref<Eigen::MatrixXd> Dp,
+                           Eigen::Ref<Eigen::MatrixXd> N) const override;
 
   // A foot's ground moment about its ankle at z from the force F and the moment n_O about the
   // lab's origin (world axes).
@@ -87,6 +92,8 @@ class FullBodyPlant : public DynamicPlant {
   mutable Eigen::LLT<Eigen::MatrixXd> llt_;
   mutable Eigen::VectorXd rhs_;
   mutable Eigen::MatrixXd cols_;  // generalized forces of the efforts, n_z × n_T
+  mutable Eigen::MatrixXd CCt_, Cpt_;  // C Cᵀ, (C Cᵀ)⁻¹ C
+  mutable Eigen::LLT<Eigen::MatrixXd> cllt_;
   mutable std::vector<OriginWrench> fixed_;  // the full F: the feet's wrenches about the ankles
   mutable Eigen::VectorXd T_id_;
   mutable Eigen::MatrixXd dTz_, dTzd_, BtJ_;
