@@ -5,6 +5,16 @@
 
 namespace myolive::biomech {
 
+namespace {
+// A⁻¹ = L⁻ᵀL⁻¹ from A's Cholesky factor (one triangular solve): the products with it are then
+// matrix products, several times faster than Cholesky solves at these sizes (52: 6 µs against
+// 25 µs per 52 right-hand sides).
+void InvertFromCholesky(const Eigen::LLT<Eigen::MatrixXd>& llt, Eigen::MatrixXd* inverse, Eigen::MatrixXd* work) {
+  work->setIdentity();
+  llt.matrixL().solveInPlace(*work);
+  inverse->noalias() = work->transpose() * *work;
+}
+}  // namespace
 
 FullBodyPlant::FullBodyPlant(const Model& model, const FullBodyPriors& p)
     : model_(model),
@@ -21,6 +31,8 @@ FullBodyPlant::FullBodyPlant(const Model& model, const FullBodyPriors& p)
       CCt_(model.num_dofs, model.num_dofs),
       Cpt_(cols_.rows(), cols_.cols()),
       cllt_(model.num_dofs),
+      Minv_(model.num_dofs, model.num_dofs),
+      work_(model.num_dofs, model.num_dofs),
       fixed_(model.num_bodies()),
       BtJ_(model.num_dofs, model.num_dofs) {
   if (model.bodies.empty() || model.bodies[0].joint != JointType::kFree)
@@ -86,7 +98,8 @@ void FullBodyPlant::Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::Ve
     cols_.middleCols(nj_ + 6 * f + 3, 3) = eom_.R.middleRows(6 * b + 3, 3).transpose() * kin_.R_WB[b].transpose();
     cols_.middleCols(nj_ + 6 * f, 3) = eom_.R.middleRows(6 * b, 3).transpose() + moment * lever;
   }
-  dT = llt_.solve(cols_);
+  InvertFromCholesky(llt_, &Minv_, &work_);
+  dT.noalias() = Minv_ * cols_;
   if (!full) return;
   // ∂z̈/∂(z, ż) = −M⁻¹ Bᵀ ∂T_ID/∂(z, ż) at this z̈, the feet's wrenches held about their
   // ankles (the inverse dynamics' efforts are the state's joint efforts there, with no
@@ -97,20 +110,17 @@ void FullBodyPlant::Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::Ve
     fixed_[b].n_WO = T.segment<3>(nj_ + 6 * f + 3);
   }
   CalcInverseDynamicsDerivatives(model_, z, zd, zdd, fixed_, &T_id_, &dTz_, &dTzd_);
-  BtJ_.noalias() = eom_.B.transpose() * dTz_;
-  llt_.solveInPlace(BtJ_);
-  dz = -BtJ_;
-  BtJ_.noalias() = eom_.B.transpose() * dTzd_;
-  llt_.solveInPlace(BtJ_);
-  dzd = -BtJ_;
+  BtJ_.noalias() = -Minv_ * eom_.B.transpose();
+  dz.noalias() = BtJ_ * dTz_;
+  dzd.noalias() = BtJ_ * dTzd_;
 }
 
 void FullBodyPlant::EffortPseudoInverse(const Eigen::Ref<const Eigen::MatrixXd>& /*dT*/,
                                         Eigen::Ref<Eigen::MatrixXd> Dp, Eigen::Ref<Eigen::MatrixXd> N) const {
   CCt_.noalias() = cols_ * cols_.transpose();
   cllt_.compute(CCt_);
-  Cpt_ = cols_;
-  cllt_.solveInPlace(Cpt_);
+  InvertFromCholesky(cllt_, &CCt_, &work_);
+  Cpt_.noalias() = CCt_ * cols_;
   Dp.noalias() = Cpt_.transpose() * eom_.M;
   N.noalias() = -Cpt_.transpose() * cols_;
   N.diagonal().array() += 1.0;

@@ -92,11 +92,12 @@ class FullBodyPlant : public DynamicPlant {
   mutable Eigen::LLT<Eigen::MatrixXd> llt_;
   mutable Eigen::VectorXd rhs_;
   mutable Eigen::MatrixXd cols_;  // generalized forces of the efforts, n_z × n_T
-  mutable Eigen::MatrixXd CCt_, Cpt_;  // C Cᵀ, (C Cᵀ)⁻¹ C
+  mutable Eigen::MatrixXd CCt_, Cpt_;  // C Cᵀ (then its inverse), (C Cᵀ)⁻¹ C
   mutable Eigen::LLT<Eigen::MatrixXd> cllt_;
+  mutable Eigen::MatrixXd Minv_, work_;  // M⁻¹ (Jacobians), a workspace
   mutable std::vector<OriginWrench> fixed_;  // the full F: the feet's wrenches about the ankles
   mutable Eigen::VectorXd T_id_;
-  mutable Eigen::MatrixXd dTz_, dTzd_, BtJ_;
+  mutable Eigen::MatrixXd dTz_, dTzd_, BtJ_;  // BtJ_: −M⁻¹Bᵀ
 };
 
 }  // namespace myolive::biomech
