@@ -142,7 +142,14 @@ EquationsOfMotion::EquationsOfMotion(const Model& model)
       M(model.num_dofs, model.num_dofs),
       B(Eigen::MatrixXd::Zero(model.num_dofs, model.num_dofs)),
       Rdot_zdot(6 * model.num_bodies()),
-      Q0(model.num_dofs) {}
+      Q0(model.num_dofs),
+      acc(model),
+      Qbar(6 * model.num_bodies()),
+      rhs(6 * model.num_bodies()),
+      zero(Eigen::VectorXd::Zero(model.num_dofs)),
+      MR(6 * model.num_bodies(), model.num_dofs),
+      J(3, model.num_dofs),
+      Jp(3, model.num_dofs) {}
 
 namespace {
 
@@ -177,10 +184,12 @@ void PointJacobian(const Model& model, const KinematicsWorkspace& kin, int b,
 
 }  // namespace
 
-void CalcInputMatrix(const Model& model, const KinematicsWorkspace& kin, Eigen::MatrixXd* B) {
+namespace {
+// CalcInputMatrix with the angular Jacobians in Jc, Jp (3 × n_z).
+void InputMatrix(const Model& model, const KinematicsWorkspace& kin, Eigen::MatrixXd* B, Eigen::Matrix3Xd& Jc,
+                 Eigen::Matrix3Xd& Jp) {
   const int nz = model.num_dofs;
   B->setZero(nz, nz);
-  Eigen::MatrixXd Jc(3, nz), Jp(3, nz);
   for (int b = 0; b < model.num_bodies(); ++b) {
     const Body& Bd = model.bodies[b];
     const int row = Bd.first_dof;
@@ -190,11 +199,15 @@ void CalcInputMatrix(const Model& model, const KinematicsWorkspace& kin, Eigen::
     else
       Jp.setZero();
     const Eigen::Matrix3d R_WP = Bd.parent < 0 ? Eigen::Matrix3d::Identity() : kin.R_WB[Bd.parent];
-    const Eigen::MatrixXd Jrel = Jc - Jp;  // ω_rel, world
+    if (Bd.joint == JointType::kFree) {
+      B->block(row, Bd.first_dof, 3, 3).setIdentity();
+      B->middleRows(row + 3, 3) = Jc;
+      continue;
+    }
+    Jc -= Jp;  // ω_rel, world
+    const auto& Jrel = Jc;
     switch (Bd.joint) {
       case JointType::kFree:
-        B->block(row, Bd.first_dof, 3, 3).setIdentity();
-        B->middleRows(row + 3, 3) = Jc;
         break;
       case JointType::kSpherical:
         B->middleRows(row, 3) = R_WP.transpose() * Jrel;
@@ -211,17 +224,22 @@ void CalcInputMatrix(const Model& model, const KinematicsWorkspace& kin, Eigen::
     }
   }
 }
+}  // namespace
+
+void CalcInputMatrix(const Model& model, const KinematicsWorkspace& kin, Eigen::MatrixXd* B) {
+  Eigen::Matrix3Xd Jc(3, model.num_dofs), Jp(3, model.num_dofs);
+  InputMatrix(model, kin, B, Jc, Jp);
+}
 
 void CalcEquationsOfMotion(const Model& model, const KinematicsWorkspace& kin,
                            const Eigen::Ref<const Eigen::VectorXd>& zdot,
                            const std::vector<BodyWrench>& external, EquationsOfMotion* eom) {
   const int nb = model.num_bodies();
-  const int nz = model.num_dofs;
   // Ṙż: the accelerations with z̈ = 0.
-  DynamicsWorkspace acc(model);
-  CalcBodyAccelerations(model, kin, zdot, Eigen::VectorXd::Zero(nz), &acc);
-  Eigen::VectorXd Qbar(6 * nb);
-  Eigen::MatrixXd J(3, nz);
+  DynamicsWorkspace& acc = eom->acc;
+  CalcBodyAccelerations(model, kin, zdot, eom->zero, &acc);
+  Eigen::VectorXd& Qbar = eom->Qbar;
+  Eigen::Matrix3Xd& J = eom->J;
   for (int b = 0; b < nb; ++b) {
     const Body& B = model.bodies[b];
     const Eigen::Matrix3d& R_WB = kin.R_WB[b];
@@ -229,7 +247,7 @@ void CalcEquationsOfMotion(const Model& model, const KinematicsWorkspace& kin,
     PointJacobian(model, kin, b, kin.p_WB[b] + r_G, J);
     eom->R.middleRows(6 * b, 3) = J;
     AngularJacobian(model, kin, b, J);
-    eom->R.middleRows(6 * b + 3, 3) = R_WB.transpose() * J;
+    eom->R.middleRows(6 * b + 3, 3).noalias() = R_WB.transpose() * J;
     const Eigen::Vector3d& w = kin.w_WB[b];
     const Eigen::Vector3d& alpha = acc.alpha_WB[b];
     eom->Rdot_zdot.segment<3>(6 * b) = acc.a_WBo[b] + alpha.cross(r_G) + w.cross(w.cross(r_G));
@@ -240,19 +258,19 @@ void CalcEquationsOfMotion(const Model& model, const KinematicsWorkspace& kin,
         R_WB.transpose() * external[b].n_WG - w_B.cross(B.I_Bcm * w_B);
   }
   // M = Rᵀ M̄ R, Q0 = Rᵀ (Q̄ − M̄ Ṙż), M̄_i = diag(m I, Ī_G) (Eq. 8) applied block by block.
-  Eigen::MatrixXd MR(6 * nb, nz);
-  Eigen::VectorXd rhs(6 * nb);
+  Eigen::MatrixXd& MR = eom->MR;
+  Eigen::VectorXd& rhs = eom->rhs;
   for (int b = 0; b < nb; ++b) {
     const Body& B = model.bodies[b];
     MR.middleRows(6 * b, 3) = B.mass * eom->R.middleRows(6 * b, 3);
-    MR.middleRows(6 * b + 3, 3) = B.I_Bcm * eom->R.middleRows(6 * b + 3, 3);
+    MR.middleRows(6 * b + 3, 3).noalias() = B.I_Bcm * eom->R.middleRows(6 * b + 3, 3);
     rhs.segment<3>(6 * b) = Qbar.segment<3>(6 * b) - B.mass * eom->Rdot_zdot.segment<3>(6 * b);
     rhs.segment<3>(6 * b + 3) =
         Qbar.segment<3>(6 * b + 3) - B.I_Bcm * eom->Rdot_zdot.segment<3>(6 * b + 3);
   }
   eom->M.noalias() = eom->R.transpose() * MR;
   eom->Q0.noalias() = eom->R.transpose() * rhs;
-  CalcInputMatrix(model, kin, &eom->B);
+  InputMatrix(model, kin, &eom->B, eom->J, eom->Jp);
 }
 
 std::vector<std::string> EffortNames(const Model& model) {

@@ -60,6 +60,11 @@ struct EquationsOfMotion {
   explicit EquationsOfMotion(const Model& model);
   Eigen::MatrixXd R, M, B;
   Eigen::VectorXd Rdot_zdot, Q0;
+  // Workspace: CalcEquationsOfMotion does not allocate.
+  DynamicsWorkspace acc;
+  Eigen::VectorXd Qbar, rhs, zero;
+  Eigen::MatrixXd MR;
+  Eigen::Matrix3Xd J, Jp;
 };
 void CalcEquationsOfMotion(const Model& model, const KinematicsWorkspace& kin,
                            const Eigen::Ref<const Eigen::VectorXd>& zdot,
