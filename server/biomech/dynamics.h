@@ -60,11 +60,16 @@ struct EquationsOfMotion {
   explicit EquationsOfMotion(const Model& model);
   Eigen::MatrixXd R, M, B;
   Eigen::VectorXd Rdot_zdot, Q0;
-  // Workspace: CalcEquationsOfMotion does not allocate.
+  // Workspace: CalcEquationsOfMotion does not allocate. Per body, the coordinates its velocity
+  // depends on (its own and its ancestors', from the body to the root): R's structurally
+  // non-zero columns, over which M and Q0 are accumulated body by body.
   DynamicsWorkspace acc;
-  Eigen::VectorXd Qbar, rhs, zero;
-  Eigen::MatrixXd MR;
-  Eigen::Matrix3Xd J, Jp;
+  Eigen::VectorXd zero;
+  std::vector<std::vector<int>> dofs;
+  Eigen::MatrixXd Jang;  // the bodies' angular-velocity Jacobians (world), 3 rows each
+  Eigen::Matrix<double, 6, Eigen::Dynamic> Jc;  // one body's [ṙ_G; ω] Jacobian over its dofs
+  Eigen::Matrix3Xd Jb, IJb;                     // ω̄'s (body axes) and Ī_G times it
+  Eigen::MatrixXd Mc;                           // one body's share of M over its dofs
 };
 void CalcEquationsOfMotion(const Model& model, const KinematicsWorkspace& kin,
                            const Eigen::Ref<const Eigen::VectorXd>& zdot,

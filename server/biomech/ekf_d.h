@@ -162,7 +162,7 @@ class EkfDT {
   VecN x_prior_;  // the small filter's sequential update
   MatN P_prior_;
   // The dynamic filter's information-form update (CorrectInInformationForm).
-  Eigen::MatrixXd Go_, Poo_, Mo_, Ro_, Pco_, Vo_, Jw_;
+  Eigen::MatrixXd Gz_, Lo_, Poo_, Mo_, Ro_, Pco_, Vo_, Jw_;
   Eigen::VectorXd bo_, wo_;
   Eigen::LLT<Eigen::MatrixXd> gllt_, mllt_;
 };

@@ -22,6 +22,12 @@ auto Prod(const A& a, const B& b) {
     return a * b;
 }
 
+// The upper triangle from the lower (after a product that updated only the lower one).
+template <class M>
+void CopyLowerToUpper(M* A) {
+  for (int j = 1; j < A->cols(); ++j) A->col(j).head(j) = A->row(j).head(j).transpose();
+}
+
 template <class M>
 void Symmetrize(M* A) {
   for (int j = 0; j < A->cols(); ++j)
@@ -76,9 +82,9 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
   llt_ = Eigen::LLT<Eigen::Matrix<double, K, K>>(k_);
   if constexpr (K == Eigen::Dynamic) {
     const int no = nz_ + nr_;
-    Go_.setZero(no, no), Poo_.setZero(no, no), Mo_.setZero(no, no), Ro_.setZero(no, no);
+    Gz_.setZero(nz_, nz_), Lo_.setZero(no, no), Poo_.setZero(no, no), Mo_.setZero(no, no), Ro_.setZero(no, no);
     Pco_.setZero(n_, no), Vo_.setZero(n_, no), Jw_.setZero(nm_, nz_), bo_.setZero(no), wo_.setZero(k_);
-    gllt_ = Eigen::LLT<Eigen::MatrixXd>(no), mllt_ = Eigen::LLT<Eigen::MatrixXd>(no);
+    gllt_ = Eigen::LLT<Eigen::MatrixXd>(nz_), mllt_ = Eigen::LLT<Eigen::MatrixXd>(no);
   }
 }
 
@@ -323,6 +329,8 @@ bool EkfDT<NZ, NT, NR, NM>::Correct(const Eigen::Ref<const Eigen::VectorXd>& y,
     llt_.solveInPlace(Kt_);  // Kᵀ = S⁻¹ (P Hᵀ)ᵀ
     x_.noalias() += Kt_.transpose() * nu_;
     P_.noalias() -= PHt_ * Kt_;
+  } else {
+    return true;  // P_ symmetric by construction
   }
   ekf_d_detail::Symmetrize(&P_);
   return true;
@@ -334,35 +342,38 @@ bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
   // information G = H_oᵀ R⁻¹ H_o = L Lᵀ and b = H_oᵀ R⁻¹ ν (the form of the EKF-K's correction,
   // ekf_k.cc): M = I + Lᵀ P_oo L = C Cᵀ, V = P_{·o} L C⁻ᵀ, then P ← P − V Vᵀ and
   // Δx = V C⁻¹ L⁻¹ b — O(n² n_o) instead of O(n² k + k³) for the k × k innovation covariance.
+  // G is block diagonal (the plates see T_r alone, R diagonal): L = diag(L_z, W_r^½).
   const int no = nz_ + nr_, t0 = n_ - nr_;
   wo_ = R_.cwiseInverse();
   const auto& w = wo_;
-  Go_.setZero(no, no);
   Jw_ = w.head(nm_).cwiseSqrt().asDiagonal() * J_;
-  Go_.topLeftCorner(nz_, nz_).template selfadjointView<Eigen::Lower>().rankUpdate(Jw_.transpose());
-  Go_.bottomRightCorner(nr_, nr_).diagonal() = w.tail(nr_);
+  Gz_.setZero();
+  Gz_.template selfadjointView<Eigen::Lower>().rankUpdate(Jw_.transpose());
   bo_.head(nz_).noalias() = J_.transpose() * w.head(nm_).cwiseProduct(nu_.head(nm_));
   bo_.tail(nr_) = w.tail(nr_).cwiseProduct(nu_.tail(nr_));
-  gllt_.compute(Go_);
+  gllt_.compute(Gz_);
   if (gllt_.info() != Eigen::Success) return false;
-  const auto L = gllt_.matrixL();
+  Lo_.topLeftCorner(nz_, nz_) = gllt_.matrixL();
+  Lo_.bottomRightCorner(nr_, nr_).diagonal() = w.tail(nr_).cwiseSqrt();
   // P_{·o}: the z columns and the measured efforts' columns.
   Pco_.leftCols(nz_) = P_.leftCols(nz_);
   Pco_.rightCols(nr_) = P_.rightCols(nr_);
   Poo_.topRows(nz_) = Pco_.topRows(nz_);
   Poo_.bottomRows(nr_) = Pco_.middleRows(t0, nr_);
-  Ro_.noalias() = Poo_ * L;           // P_oo L
-  Mo_.noalias() = L.transpose() * Ro_;  // Lᵀ P_oo L
+  Ro_.noalias() = Poo_ * Lo_;            // P_oo L
+  Mo_.noalias() = Lo_.transpose() * Ro_;  // Lᵀ P_oo L
   Mo_.diagonal().array() += 1.0;
   mllt_.compute(Mo_);
   if (mllt_.info() != Eigen::Success) return false;
-  Ro_ = L;
+  Ro_ = Lo_;
   mllt_.matrixU().template solveInPlace<Eigen::OnTheRight>(Ro_);  // L C⁻ᵀ (U = Cᵀ)
   Vo_.noalias() = Pco_ * Ro_;
-  L.solveInPlace(bo_);             // L⁻¹ b
+  gllt_.matrixL().solveInPlace(bo_.head(nz_));  // L⁻¹ b
+  bo_.tail(nr_).array() /= w.tail(nr_).array().sqrt();
   mllt_.matrixL().solveInPlace(bo_);  // C⁻¹ L⁻¹ b
   x_.noalias() += Vo_ * bo_;
-  P_.noalias() -= Vo_ * Vo_.transpose();
+  P_.template selfadjointView<Eigen::Lower>().rankUpdate(Vo_, -1.0);
+  ekf_d_detail::CopyLowerToUpper(&P_);
   return true;
 }
 
