@@ -170,23 +170,6 @@ void AngularJacobian(const Model& model, const KinematicsWorkspace& kin, int b,
   }
 }
 
-// Jacobian of a point p_W fixed on body b (world): ṗ = J ż.
-void PointJacobian(const Model& model, const KinematicsWorkspace& kin, int b,
-                   const Eigen::Vector3d& p_W, Eigen::Ref<Eigen::MatrixXd> J) {
-  J.setZero();
-  Eigen::Vector3d lever = p_W;  // the point carried rigidly by the rotations met so far
-  for (int a = b; a >= 0; a = model.bodies[a].parent) {
-    const Body& A = model.bodies[a];
-    if (A.joint == JointType::kFree)
-      J.middleCols<3>(A.first_dof).setIdentity();
-    const int first = A.first_dof + (A.joint == JointType::kFree ? 3 : 0);
-    for (int j = first; j < A.first_dof + A.num_dofs; ++j)
-      J.col(j) = kin.e_W.col(j).cross(lever - kin.p_WB[a]);
-    // Above an absolute body its subtree only translates: the lever becomes its origin.
-    if (HasAbsoluteOrientation(A.joint)) lever = kin.p_WB[a];
-  }
-}
-
 }  // namespace
 
 namespace {

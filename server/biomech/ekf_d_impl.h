@@ -343,7 +343,7 @@ bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
   // ekf_k.cc): M = I + Lᵀ P_oo L = C Cᵀ, V = P_{·o} L C⁻ᵀ, then P ← P − V Vᵀ and
   // Δx = V C⁻¹ L⁻¹ b — O(n² n_o) instead of O(n² k + k³) for the k × k innovation covariance.
   // G is block diagonal (the plates see T_r alone, R diagonal): L = diag(L_z, W_r^½).
-  const int no = nz_ + nr_, t0 = n_ - nr_;
+  const int t0 = n_ - nr_;
   wo_ = R_.cwiseInverse();
   const auto& w = wo_;
   Jw_ = w.head(nm_).cwiseSqrt().asDiagonal() * J_;
