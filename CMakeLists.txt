@@ -23,6 +23,10 @@ if(MYOLIVE_NATIVE)
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# Eigen puts a product's blocking buffers on the stack up to this size, else on the heap: the
+# EKF-D's 162-state products need ~210 kB, and the real-time path must not allocate (the
+# pipeline thread's stack is 8 MB).
+add_compile_definitions(EIGEN_STACK_ALLOCATION_LIMIT=1048576)
 find_package(Protobuf 3.21 REQUIRED)
 
 # Warnings for our own targets (generated Protobuf code is compiled without them).

@@ -44,7 +44,8 @@ target_link_libraries(myolive_models PUBLIC myolive_biomech myolive_proto
 
 # pipeline: the real-time loop's estimation state machine (tracker) on top of biomech.
 find_package(Threads REQUIRED)
-add_library(myolive_pipeline STATIC pipeline/tracker.cc pipeline/runtime.cc pipeline/calibration.cc)
+add_library(myolive_pipeline STATIC pipeline/tracker.cc pipeline/ekf_d_stage.cc pipeline/runtime.cc
+            pipeline/calibration.cc)
 target_link_libraries(myolive_pipeline PUBLIC myolive_biomech myolive_proto Threads::Threads
                       PRIVATE myolive_warnings)
 

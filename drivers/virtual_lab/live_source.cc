@@ -4,10 +4,13 @@
 
 namespace myolive::vlab {
 
-LiveSource::LiveSource(const biomech::Model& reference, uint64_t seed) {
+DemoMotions DefaultDemoMotions() { return {{"gait", 28.0}, {"squat", 10.0}, {"jump", 10.0}}; }
+
+LiveSource::LiveSource(const biomech::Model& reference, uint64_t seed, const DemoMotions& motions) {
   double t0 = 0;
-  for (const auto& [motion, duration] : {std::pair<const char*, double>{"gait", 28.0},
-                                         {"squat", 10.0}, {"jump", 10.0}}) {
+  name_ = "virtual lab (";
+  for (const auto& [motion, duration] : motions) {
+    name_ += (name_.back() == '(' ? "" : ", ") + motion;
     SynthOptions o;
     o.motion = motion;
     o.duration = duration;
@@ -28,6 +31,7 @@ LiveSource::LiveSource(const biomech::Model& reference, uint64_t seed) {
     }
     t0 = frames_.back().time + 1.0 / rate_;
   }
+  name_ += ")";
 }
 
 bool LiveSource::Next(pipeline::SourceFrame* frame) {

@@ -20,8 +20,10 @@ Reprocessor::~Reprocessor() {
 }
 
 int64_t Reprocessor::Start(int64_t source, const ReprocessOptions& o, const std::string& user) {
-  if (o.filter != "ekf-k" && o.filter != "reference")
-    throw std::invalid_argument("filter takes ekf-k or reference (ekf-d comes with the EKF-D issue)");
+  if (o.filter != "ekf-k" && o.filter != "reference" && o.filter != "ekf-d")
+    throw std::invalid_argument("filter takes ekf-k, reference or ekf-d");
+  if (o.filter == "ekf-d" && reference_.force_plates.empty())
+    throw std::invalid_argument("the EKF-D needs force plates; this server's model has none");
   if (!(o.sigma_w2 >= 0 && o.sigma_w2 < 1e9) || !(o.subject_mass >= 0 && o.subject_mass < 500))
     throw std::invalid_argument("implausible sigma_w2 or subject_mass");
   if (busy_.exchange(true)) throw std::runtime_error("a reprocessing is running; wait for it");
@@ -59,6 +61,9 @@ void Reprocessor::Run(int64_t source, int64_t target, ReprocessOptions o) {
     opt.subject_mass = o.subject_mass > 0 ? o.subject_mass : settings.subject_mass();
     if (o.filter == "reference") {  // the paper's offline reference settings (process --filter reference)
       opt.ekf.order = 2, opt.ekf.sigma_m2 = 1e-6, opt.ekf.sigma_w2 = 1, opt.reboot_nis = INFINITY;
+    }
+    if (o.filter == "ekf-d") {
+      opt.filter = pipeline::TrackerFilter::kEkfD, opt.rate = t->camera_rate();
     }
     if (o.sigma_w2 > 0) opt.ekf.sigma_w2 = o.sigma_w2;
     pipeline::Tracker tracker(reference_, opt);

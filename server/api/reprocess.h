@@ -13,7 +13,7 @@
 namespace myolive::api {
 
 struct ReprocessOptions {
-  std::string filter = "ekf-k";  // "ekf-k", or "reference" (the paper's offline settings)
+  std::string filter = "ekf-k";  // "ekf-k", "reference" (the paper's offline settings) or "ekf-d"
   double sigma_w2 = 0;           // EKF plant noise; 0: the filter's default
   double subject_mass = 0;       // kg; 0: the original trial's
 };

@@ -582,7 +582,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
       if (id_text.empty() || *end != '\0' || id <= 0) return Problem(req, http::status::not_found, "no resource " + path);
       v1::ReprocessRequest rq;
       if (!req.body().empty() && !google::protobuf::util::JsonStringToMessage(req.body(), &rq).ok())
-        return Problem(req, http::status::bad_request, "expected {\"filter\": \"ekf-k\"|\"reference\", \"sigmaW2\": …, \"subjectMass\": …}");
+        return Problem(req, http::status::bad_request, "expected {\"filter\": \"ekf-k\"|\"reference\"|\"ekf-d\", \"sigmaW2\": …, \"subjectMass\": …}");
       ReprocessOptions ro;
       if (!rq.filter().empty()) ro.filter = rq.filter();
       ro.sigma_w2 = rq.sigma_w2(), ro.subject_mass = rq.subject_mass();
@@ -786,6 +786,7 @@ std::pair<int, std::string> Server::State::Command(const v1::Command& c, const s
           spec.subject_code = chosen_subject;
         }
         spec.camera_rate = runtime->camera_rate();
+        spec.filter = pipeline::ToString(runtime->filter());
         spec.settings = Json(runtime->settings());
         const int64_t id = rec->Start(spec);
         if (audit) storage::Audit(*audit, user.name, "recording_started", "trial " + std::to_string(id));

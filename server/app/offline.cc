@@ -71,7 +71,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
   v1::ProcessSummary& s = out.summary;
   const int nz = reference.num_dofs;
   std::vector<Eigen::VectorXd> z, zd, zdd, T, feet;
-  std::vector<double> label_us, ekf_us, id_us, muscles_us, muscle_it, pipe_us, init_us;
+  std::vector<double> label_us, ekf_us, id_us, muscles_us, muscle_it, pipe_us, init_us, ekf_d_us;
   std::vector<Eigen::VectorXd> act, react;
   uint32_t reserves_needed = 0, iteration_limit = 0;
   double lost = 0, res2 = 0;
@@ -96,6 +96,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
       ekf_us.push_back(r.times.ekf_us);
     }
     id_us.push_back(r.times.id_us);
+    if (r.dynamic) ekf_d_us.push_back(r.times.ekf_d_us);
     if (reference.num_muscles() > 0) {
       muscles_us.push_back(r.times.muscles_us);
       muscle_it.push_back(r.muscle_iterations);
@@ -110,8 +111,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
       jr.segment<6>(6 * j) << mus.reactions()[j].force_B, mus.reactions()[j].moment_B;
     react.push_back(jr);
     out.time.push_back(f.time);
-    const biomech::EkfK& ekf = tracker.filter();
-    z.push_back(ekf.z()), zd.push_back(ekf.zd()), zdd.push_back(ekf.zdd());
+    z.push_back(tracker.z()), zd.push_back(tracker.zd()), zdd.push_back(tracker.zdd());
     T.push_back(tracker.efforts());
     Eigen::VectorXd w(12);
     const auto& model = tracker.model();
@@ -121,7 +121,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
     feet.push_back(w);
     // Residuals of the labeled points against the estimated markers.
     biomech::KinematicsWorkspace kin(model);
-    biomech::CalcBodyPoses(model, ekf.z(), &kin);
+    biomech::CalcBodyPoses(model, tracker.z(), &kin);
     biomech::CalcMarkerPositions(model, &kin);
     const auto& mop = tracker.marker_of_point();
     for (int c = 0; c < f.points.cols() && c < pipeline::kMaxInputColumns; ++c)
@@ -145,7 +145,8 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
   s.set_lost_markers_mean(s.tracked_frames() ? lost / s.tracked_frames() : 0);
   s.set_marker_residual_rms(res_n ? std::sqrt(res2 / res_n) : 0);
   s.set_protocol(reference.protocol);
-  s.set_filter(options.ekf.order == 2 ? "reference" : "ekf-k");
+  s.set_filter(options.ekf.order == 2 ? "reference" : pipeline::ToString(options.filter));
+  s.set_ekf_d_starts(tracker.ekf_d_starts());
   for (int i = 0; i < tracker.model().k.size(); ++i) s.add_scale_factors(tracker.model().k[i]);
   s.set_scaling_rms(tracker.last_scaling().rms);
   auto& t = *s.mutable_timings();
@@ -156,6 +157,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
   t["muscle_iterations"] = Timing(muscle_it);
   t["pipeline"] = Timing(pipe_us);
   t["init"] = Timing(init_us);
+  if (options.filter == pipeline::TrackerFilter::kEkfD) t["ekf_d"] = Timing(ekf_d_us);
   return out;
 }
 

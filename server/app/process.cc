@@ -15,7 +15,6 @@
 #include "server/biomech/butterworth.h"
 #include "server/biomech/dynamics.h"
 #include "server/biomech/force_plates.h"
-#include "server/biomech/full_body_plant.h"
 #include "server/biomech/muscle_analysis.h"
 #include "server/models/model_loader.h"
 
@@ -124,95 +123,6 @@ void ApplyReference(const biomech::Model& model, const std::vector<InputFrame>& 
   }
 }
 
-// --filter ekf-d: the full-body EKF-D (FullBodyEkfDOptions, the recommended priors) over the
-// tracked frames of labeled markers, started from the EKF-K's state and the inverse dynamics'
-// efforts 0.2 s into each stretch of consecutive tracked frames (the EKF-K's results stand
-// before that, and the EKF-D restarts so after a failed correction). The plates are assigned to
-// the feet at the predicted pose by the paper's rule (as the tracker does); a foot without a
-// loaded plate has no reaction when its ankle is 5 cm above its lowest over the trial (in the
-// air), else its reaction is unmeasured. The muscles are solved again with the EKF-D's efforts.
-// Returns how many times the EKF-D was started.
-int ApplyEkfD(const biomech::Model& model, const std::vector<InputFrame>& frames, double rate,
-              OfflineOutput* out) {
-  const int n = static_cast<int>(out->time.size()), nz = model.num_dofs, nj = nz - 6;
-  const int nf = static_cast<int>(model.feet.size()), nm = model.num_markers();
-  const biomech::FullBodyPlant plant(model, biomech::FullBodyPriors::Recommended());
-  biomech::EkfD ekf(plant, biomech::FullBodyEkfDOptions(model, rate));
-  biomech::KinematicsWorkspace kin(model);
-  biomech::DynamicsWorkspace dyn(model);
-  biomech::MuscleAnalysis muscles(model);
-  biomech::PlateAssignment assignment;
-  std::vector<biomech::BodyWrench> plates_on(model.num_bodies());
-  std::vector<double> lowest(nf, INFINITY);  // each ankle's lowest height (the EKF-K's)
-  for (int i = 0; i < n; ++i) {
-    biomech::CalcBodyPoses(model, out->z.row(i).transpose(), &kin);
-    for (int s = 0; s < nf; ++s) lowest[s] = std::min(lowest[s], kin.p_WB[model.feet[s]].z());
-  }
-  const int nT = plant.num_efforts();
-  Eigen::VectorXd y = Eigen::VectorXd::Zero(plant.num_marker_coordinates()), r(6 * nf), T(nT), zdd(nz), p0(2 * nz + nT);
-  p0 << Eigen::VectorXd::Constant(nz, 1e-4), Eigen::VectorXd::Constant(nz, 1e-2), Eigen::VectorXd::Constant(nT, 1e-2);
-  // A foot's wrench about its centre of gravity ↔ about its ankle (the plant's), at the poses in kin.
-  auto lever = [&](int s) { return Eigen::Vector3d(biomech::CenterOfGravity(model, kin, model.feet[s]) - kin.p_WB[model.feet[s]]); };
-  bool running = false;
-  double stretch = n ? out->time[0] : 0;
-  int starts = 0;
-  size_t f = 0;
-  for (int i = 0; i < n; ++i) {
-    const double t = out->time[i];
-    if (i > 0 && t - out->time[i - 1] > 1.5 / rate) running = false, stretch = t;
-    while (f < frames.size() && frames[f].time < t - 1e-9) ++f;
-    if (f >= frames.size()) break;
-    const InputFrame& in = frames[f];
-    if (!running) {
-      if (t < stretch + 0.2) continue;
-      biomech::CalcBodyPoses(model, out->z.row(i).transpose(), &kin);
-      T.head(nj) = out->T.row(i).tail(nj).transpose();
-      for (int s = 0; s < nf; ++s) {
-        const Eigen::Vector3d F = out->feet.row(i).segment<3>(6 * s).transpose();
-        T.segment<3>(nj + 6 * s) = F;
-        T.segment<3>(nj + 6 * s + 3) = out->feet.row(i).segment<3>(6 * s + 3).transpose() + lever(s).cross(F);
-      }
-      ekf.Initialize(out->z.row(i).transpose(), out->zd.row(i).transpose(), T, p0);
-      running = true, ++starts;
-    } else {
-      ekf.Predict();
-      biomech::CalcBodyPoses(model, ekf.z(), &kin);
-      biomech::AssignPlatesToFeet(model, kin, in.plates.data(), static_cast<int>(in.plates.size()), 1.0,
-                                  &assignment, &plates_on);
-      for (int s = 0; s < nf; ++s) {
-        bool loaded = false;
-        for (int p = 0; p < assignment.num_plates; ++p) loaded |= assignment.foot[p] == s && assignment.reading[p].loaded;
-        const biomech::BodyWrench& w = plates_on[model.feet[s]];
-        if (loaded)
-          r.segment<6>(6 * s) << w.f_W, w.n_WG + lever(s).cross(w.f_W);
-        else if (kin.p_WB[model.feet[s]].z() > lowest[s] + 0.05)
-          r.segment<6>(6 * s).setZero();
-        else
-          r.segment<6>(6 * s).setConstant(NAN);
-      }
-      y.head(3 * nm) = Eigen::Map<const Eigen::VectorXd>(in.points.data(), 3 * nm);
-      if (!ekf.Correct(y, r) || !ekf.x().allFinite()) {
-        running = false, stretch = t;
-        continue;
-      }
-    }
-    plant.Accelerations(ekf.z(), ekf.zd(), ekf.T(), zdd);
-    out->z.row(i) = ekf.z().transpose(), out->zd.row(i) = ekf.zd().transpose(), out->zdd.row(i) = zdd.transpose();
-    out->T.row(i).head<6>().setZero();
-    out->T.row(i).tail(nj) = ekf.T().head(nj).transpose();
-    biomech::CalcBodyPoses(model, ekf.z(), &kin);
-    biomech::CalcBodyVelocities(model, ekf.zd(), &kin);
-    dyn.external = plant.external();  // the feet's wrenches about their centres of gravity
-    for (int s = 0; s < nf; ++s)
-      out->feet.row(i).segment<6>(6 * s) << dyn.external[model.feet[s]].f_W.transpose(),
-          dyn.external[model.feet[s]].n_WG.transpose();
-    biomech::SolveInverseDynamics(model, kin, ekf.zd(), zdd, &dyn);
-    muscles.Run(model, kin, dyn);
-    StoreMuscles(muscles, i, out);
-  }
-  return starts;
-}
-
 }  // namespace
 
 int RunProcess(const std::vector<std::string>& argv) {
@@ -226,7 +136,6 @@ int RunProcess(const std::vector<std::string>& argv) {
   if (filter != "ekf-k" && filter != "reference" && filter != "ekf-d")
     throw UsageError("--filter takes ekf-k, reference or ekf-d");
   const bool unlabeled = a.has("--unlabeled");
-  if (filter == "ekf-d" && unlabeled) throw UsageError("--filter ekf-d needs labeled markers (no --unlabeled)");
   const uint64_t seed = static_cast<uint64_t>(Number(a, "--seed", 1));
   const v1::ModelSpec spec =
       a.has("--model") ? models::LoadModelSpecFile(a.get("--model")) : models::DefaultModelSpec();
@@ -240,6 +149,11 @@ int RunProcess(const std::vector<std::string>& argv) {
 
   pipeline::TrackerOptions opt;
   opt.subject_mass = Number(a, "--mass", 0);
+  if (filter == "ekf-d") {
+    if (!a.has("--forces") && !c3d_plates) throw UsageError("--filter ekf-d needs force plates (--forces or a C3D's)");
+    opt.filter = pipeline::TrackerFilter::kEkfD;
+    opt.rate = markers.rate;
+  }
   if (filter == "reference") {
     opt.ekf.order = 2;
     opt.ekf.sigma_m2 = 1e-6;
@@ -295,16 +209,10 @@ int RunProcess(const std::vector<std::string>& argv) {
     biomech::ApplyScaleFactors(k, &model);
   }
   if (filter == "reference") ApplyReference(model, frames, &out);
-  if (filter == "ekf-d") {
-    if (!a.has("--forces") && !c3d_plates) throw UsageError("--filter ekf-d needs force plates (--forces or a C3D's)");
-    const auto t0 = std::chrono::steady_clock::now();
-    const int starts = ApplyEkfD(model, frames, markers.rate, &out);
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    out.summary.set_filter("ekf-d");
-    out.summary.set_ekf_d_starts(starts);
-    std::cerr << "process: EKF-D started " << starts << " time(s), " << 1e3 * s / std::max<size_t>(1, out.time.size())
-              << " ms per tracked frame\n";
-  }
+  if (filter == "ekf-d")
+    std::cerr << "process: EKF-D started " << out.summary.ekf_d_starts() << " time(s), "
+              << out.summary.timings().at("ekf_d").median_us() / 1e3 << " ms per frame (median)\n";
+
 
   const std::string dir = a.get("--out");
   std::filesystem::create_directories(dir);

@@ -1,7 +1,8 @@
-// `myolive serve --demo [--port N] [--bind ADDRESS] [--web-root DIR] [--db FILE]` and
+// `myolive serve --demo [--port N] [--bind ADDRESS] [--web-root DIR] [--db FILE] [--filter ekf-k|ekf-d]` and
 // `myolive serve --config FILE` (myolive.v1.ServerConfig JSON; deploy/myolive.example.json).
 #include <google/protobuf/util/json_util.h>
 
+#include <algorithm>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -67,7 +68,7 @@ std::vector<amti::PlateConfig> AmtiPlates(const v1::AmtiConfig& c) {
 }  // namespace
 
 int RunServe(const std::vector<std::string>& argv) {
-  const Args a(argv, {"--port", "--bind", "--config", "--db", "--web-root"}, {"--demo"});
+  const Args a(argv, {"--port", "--bind", "--config", "--db", "--web-root", "--filter"}, {"--demo"});
   if (!a.positional.empty()) throw UsageError("unexpected argument '" + a.positional[0] + "'");
   v1::ServerConfig cfg;
   if (a.has("--config")) cfg = LoadConfig(a.get("--config"));
@@ -76,6 +77,13 @@ int RunServe(const std::vector<std::string>& argv) {
   if (a.has("--bind")) cfg.set_bind(a.get("--bind"));
   if (a.has("--port")) cfg.set_port(static_cast<uint32_t>(std::stoul(a.get("--port"))));
   if (a.has("--web-root")) cfg.set_web_root(a.get("--web-root"));
+  if (a.has("--filter")) cfg.set_filter(a.get("--filter"));
+  pipeline::TrackerFilter filter;
+  try {
+    filter = pipeline::ParseTrackerFilter(cfg.filter().empty() ? "ekf-k" : cfg.filter());
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--filter / filter: ") + e.what());
+  }
   if (cfg.bind().empty() || cfg.bind() == "localhost") cfg.set_bind("127.0.0.1");
   if (cfg.port() == 0 && !a.has("--port")) cfg.set_port(8080);
   if (cfg.port() > 65535) throw UsageError("port " + std::to_string(cfg.port()) + " is out of range");
@@ -129,7 +137,11 @@ int RunServe(const std::vector<std::string>& argv) {
     source = replay::OpenReplay(cfg.replay().file(), ro, &reference, cfg.replay().forces());
   } else {
     std::cerr << "serve: generating the demo's virtual-lab takes…\n";
-    source = std::make_unique<vlab::LiveSource>(reference);
+    // The EKF-D needs every foot measured (on a plate or in the air): its demo starts with the
+    // squat and the jump on the plates; the gait crosses them once per pass.
+    vlab::DemoMotions motions = vlab::DefaultDemoMotions();
+    if (filter == pipeline::TrackerFilter::kEkfD) std::rotate(motions.begin(), motions.begin() + 1, motions.end());
+    source = std::make_unique<vlab::LiveSource>(reference, 1, motions);
   }
   std::unique_ptr<amti::SerialPlates> amti_plates;
   if (cfg.has_amti()) {
@@ -152,6 +164,9 @@ int RunServe(const std::vector<std::string>& argv) {
   std::cerr << "serve: camera source: " << source->name() << "\n";
   pipeline::TrackerOptions to;
   to.subject_mass = cfg.subject_mass() > 0 ? cfg.subject_mass() : 70;
+  to.filter = filter;
+  if (filter == pipeline::TrackerFilter::kEkfD && reference.force_plates.empty())
+    throw UsageError("--filter ekf-d needs force plates (the model's, amti in --config, or the demo's)");
   pipeline::Runtime runtime(reference, to, std::move(source), cfg.demo());
   if (recorder)
     runtime.SetRecord([r = recorder.get()](const v1::RawFrame& raw, std::shared_ptr<const std::string> bytes) {

@@ -466,20 +466,31 @@ template <class SP, class S>
 
 }  // namespace
 
-void CalcInverseDynamicsDerivatives(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& z,
-                                    const Eigen::Ref<const Eigen::VectorXd>& zdot,
-                                    const Eigen::Ref<const Eigen::VectorXd>& zddot,
-                                    const std::vector<OriginWrench>& external, Eigen::VectorXd* T,
-                                    Eigen::MatrixXd* dT_dz, Eigen::MatrixXd* dT_dzdot) {
+struct InverseDynamicsDerivatives::Impl {
+  explicit Impl(const Model& model)
+      : zs(model.num_dofs), vs(zs.size()), ts(zs.size()), poses(model), poses0(model), ws(model) {}
+  std::vector<Dual> zs, vs, ts;
+  PosesOver<Dual> poses;
+  PosesOver<double> poses0;
+  RecursionOver<Dual> ws;
+};
+
+InverseDynamicsDerivatives::InverseDynamicsDerivatives(const Model& model)
+    : model_(model), impl_(std::make_unique<Impl>(model)) {}
+InverseDynamicsDerivatives::~InverseDynamicsDerivatives() = default;
+
+void InverseDynamicsDerivatives::Calc(const Eigen::Ref<const Eigen::VectorXd>& z,
+                                      const Eigen::Ref<const Eigen::VectorXd>& zdot,
+                                      const Eigen::Ref<const Eigen::VectorXd>& zddot,
+                                      const std::vector<OriginWrench>& external, Eigen::VectorXd* T,
+                                      Eigen::MatrixXd* dT_dz, Eigen::MatrixXd* dT_dzdot) {
+  const Model& model = model_;
   const int nz = model.num_dofs;
   assert(z.size() == nz && zdot.size() == nz && zddot.size() == nz);
   assert(external.empty() || static_cast<int>(external.size()) == model.num_bodies());
   // ∂/∂z: everything over duals. ∂/∂ż: the poses do not depend on ż, so they are computed
   // once in doubles and only the velocities' recursion carries derivatives.
-  std::vector<Dual> zs(nz), vs(nz), ts(nz);
-  PosesOver<Dual> poses(model);
-  PosesOver<double> poses0(model);
-  RecursionOver<Dual> ws(model);
+  auto& [zs, vs, ts, poses, poses0, ws] = *impl_;
   using Lanes = Eigen::Matrix<double, kLanes, 1>;
   for (int i = 0; i < nz; ++i) {
     zs[i] = Dual(z[i], Lanes::Zero());
@@ -506,6 +517,14 @@ void CalcInverseDynamicsDerivatives(const Model& model, const Eigen::Ref<const E
     }
   }
   for (int i = 0; i < nz; ++i) (*T)[i] = ts[i].value();
+}
+
+void CalcInverseDynamicsDerivatives(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& z,
+                                    const Eigen::Ref<const Eigen::VectorXd>& zdot,
+                                    const Eigen::Ref<const Eigen::VectorXd>& zddot,
+                                    const std::vector<OriginWrench>& external, Eigen::VectorXd* T,
+                                    Eigen::MatrixXd* dT_dz, Eigen::MatrixXd* dT_dzdot) {
+  InverseDynamicsDerivatives(model).Calc(z, zdot, zddot, external, T, dT_dz, dT_dzdot);
 }
 
 }  // namespace myolive::biomech

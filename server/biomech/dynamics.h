@@ -15,6 +15,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <memory>
 #include <vector>
 
 #include "server/biomech/kinematics.h"
@@ -97,11 +98,27 @@ struct OriginWrench {
 // empty: none) and their exact derivatives ∂T/∂z and ∂T/∂ż at fixed z̈ and external wrenches,
 // by forward-mode automatic differentiation of the same recursion (8 tangent directions per
 // pass). T is quadratic in ż, so ∂T/∂ż could also be had from central differences
-// exactly; ∂T/∂z could not. Allocates (a diagnostic and EKF-D linearization tool).
+// exactly; ∂T/∂z could not. Allocates its workspace; InverseDynamicsDerivatives keeps one.
 void CalcInverseDynamicsDerivatives(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& z,
                                     const Eigen::Ref<const Eigen::VectorXd>& zdot,
                                     const Eigen::Ref<const Eigen::VectorXd>& zddot,
                                     const std::vector<OriginWrench>& external, Eigen::VectorXd* T,
                                     Eigen::MatrixXd* dT_dz, Eigen::MatrixXd* dT_dzdot);
+
+// CalcInverseDynamicsDerivatives with its workspace (the dual numbers): Calc allocates nothing
+// once the outputs have their sizes (the EKF-D's linearization, every frame). Not thread-safe.
+class InverseDynamicsDerivatives {
+ public:
+  explicit InverseDynamicsDerivatives(const Model& model);  // holds a reference
+  ~InverseDynamicsDerivatives();
+  void Calc(const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Ref<const Eigen::VectorXd>& zdot,
+            const Eigen::Ref<const Eigen::VectorXd>& zddot, const std::vector<OriginWrench>& external,
+            Eigen::VectorXd* T, Eigen::MatrixXd* dT_dz, Eigen::MatrixXd* dT_dzdot);
+
+ private:
+  struct Impl;
+  const Model& model_;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace myolive::biomech

@@ -163,7 +163,7 @@ class EkfDT {
   MatN P_prior_;
   // The dynamic filter's information-form update (CorrectInInformationForm).
   Eigen::MatrixXd Gz_, Lo_, Poo_, Mo_, Ro_, Pco_, Vo_, Jw_;
-  Eigen::VectorXd bo_, wo_;
+  Eigen::VectorXd bo_, wo_, wnu_;
   Eigen::LLT<Eigen::MatrixXd> gllt_, mllt_;
 };
 

@@ -83,7 +83,7 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
   if constexpr (K == Eigen::Dynamic) {
     const int no = nz_ + nr_;
     Gz_.setZero(nz_, nz_), Lo_.setZero(no, no), Poo_.setZero(no, no), Mo_.setZero(no, no), Ro_.setZero(no, no);
-    Pco_.setZero(n_, no), Vo_.setZero(n_, no), Jw_.setZero(nm_, nz_), bo_.setZero(no), wo_.setZero(k_);
+    Pco_.setZero(n_, no), Vo_.setZero(n_, no), Jw_.setZero(nm_, nz_), bo_.setZero(no), wo_.setZero(k_), wnu_.setZero(k_);
     gllt_ = Eigen::LLT<Eigen::MatrixXd>(nz_), mllt_ = Eigen::LLT<Eigen::MatrixXd>(no);
   }
 }
@@ -349,8 +349,9 @@ bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
   Jw_ = w.head(nm_).cwiseSqrt().asDiagonal() * J_;
   Gz_.setZero();
   Gz_.template selfadjointView<Eigen::Lower>().rankUpdate(Jw_.transpose());
-  bo_.head(nz_).noalias() = J_.transpose() * w.head(nm_).cwiseProduct(nu_.head(nm_));
-  bo_.tail(nr_) = w.tail(nr_).cwiseProduct(nu_.tail(nr_));
+  wnu_ = w.cwiseProduct(nu_);
+  bo_.head(nz_).noalias() = J_.transpose() * wnu_.head(nm_);
+  bo_.tail(nr_) = wnu_.tail(nr_);
   gllt_.compute(Gz_);
   if (gllt_.info() != Eigen::Success) return false;
   Lo_.topLeftCorner(nz_, nz_) = gllt_.matrixL();

@@ -34,6 +34,10 @@ FullBodyPlant::FullBodyPlant(const Model& model, const FullBodyPriors& p)
       Minv_(model.num_dofs, model.num_dofs),
       work_(model.num_dofs, model.num_dofs),
       fixed_(model.num_bodies()),
+      id_derivatives_(model),
+      T_id_(model.num_dofs),
+      dTz_(model.num_dofs, model.num_dofs),
+      dTzd_(model.num_dofs, model.num_dofs),
       BtJ_(model.num_dofs, model.num_dofs) {
   if (model.bodies.empty() || model.bodies[0].joint != JointType::kFree)
     throw std::invalid_argument("EKF-D full body: the root must be a free joint");
@@ -94,9 +98,11 @@ void FullBodyPlant::Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::Ve
     const Eigen::Vector3d AG = -kin_.R_WB[b] * model_.bodies[b].p_BCm;
     Eigen::Matrix3d lever;
     lever << 0, -AG.z(), AG.y(), AG.z(), 0, -AG.x(), -AG.y(), AG.x(), 0;
-    const auto moment = cols_.middleCols(nj_ + 6 * f + 3, 3);
-    cols_.middleCols(nj_ + 6 * f + 3, 3) = eom_.R.middleRows(6 * b + 3, 3).transpose() * kin_.R_WB[b].transpose();
-    cols_.middleCols(nj_ + 6 * f, 3) = eom_.R.middleRows(6 * b, 3).transpose() + moment * lever;
+    auto moment = cols_.middleCols(nj_ + 6 * f + 3, 3);
+    auto force = cols_.middleCols(nj_ + 6 * f, 3);
+    moment.noalias() = eom_.R.middleRows(6 * b + 3, 3).transpose() * kin_.R_WB[b].transpose();
+    force = eom_.R.middleRows(6 * b, 3).transpose();
+    force.noalias() += moment * lever;
   }
   InvertFromCholesky(llt_, &Minv_, &work_);
   dT.noalias() = Minv_ * cols_;
@@ -109,7 +115,7 @@ void FullBodyPlant::Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::Ve
     fixed_[b].f_W = T.segment<3>(nj_ + 6 * f);
     fixed_[b].n_WO = T.segment<3>(nj_ + 6 * f + 3);
   }
-  CalcInverseDynamicsDerivatives(model_, z, zd, zdd, fixed_, &T_id_, &dTz_, &dTzd_);
+  id_derivatives_.Calc(z, zd, zdd, fixed_, &T_id_, &dTz_, &dTzd_);
   BtJ_.noalias() = -Minv_ * eom_.B.transpose();
   dz.noalias() = BtJ_ * dTz_;
   dzd.noalias() = BtJ_ * dTzd_;

@@ -12,7 +12,7 @@
 //
 // Linearization: ∂z̈/∂T exactly (M⁻¹ times the efforts' generalized-force columns); the full
 // F_k's ∂z̈/∂z and ∂z̈/∂ż = −M⁻¹ Bᵀ ∂T_ID/∂(z, ż) with the inverse dynamics' exact derivatives
-// (CalcInverseDynamicsDerivatives: automatic differentiation of the recursion).
+// (InverseDynamicsDerivatives: automatic differentiation of the recursion).
 // Not thread-safe (workspaces inside).
 #pragma once
 
@@ -96,6 +96,7 @@ class FullBodyPlant : public DynamicPlant {
   mutable Eigen::LLT<Eigen::MatrixXd> cllt_;
   mutable Eigen::MatrixXd Minv_, work_;  // M⁻¹ (Jacobians), a workspace
   mutable std::vector<OriginWrench> fixed_;  // the full F: the feet's wrenches about the ankles
+  mutable InverseDynamicsDerivatives id_derivatives_;
   mutable Eigen::VectorXd T_id_;
   mutable Eigen::MatrixXd dTz_, dTzd_, BtJ_;  // BtJ_: −M⁻¹Bᵀ
 };

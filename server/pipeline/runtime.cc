@@ -100,10 +100,18 @@ v1::ModelDrawing MakeDrawing(const biomech::Model& m) {
   return d;
 }
 
+namespace {
+// The EKF-D's step is the camera's.
+TrackerOptions WithCameraRate(TrackerOptions o, const FrameSource& source) {
+  if (!(o.rate > 0)) o.rate = source.rate();
+  return o;
+}
+}  // namespace
+
 Runtime::Runtime(const biomech::Model& reference, const TrackerOptions& options,
                  std::unique_ptr<FrameSource> source, bool demo)
-    : reference_(reference), options_(options), source_(std::move(source)),
-      tracker_(std::make_unique<Tracker>(reference, options)),
+    : reference_(reference), options_(WithCameraRate(options, *source)), source_(std::move(source)),
+      tracker_(std::make_unique<Tracker>(reference, options_)),
       kin_(std::make_unique<biomech::KinematicsWorkspace>(reference)),
       mus_(std::make_unique<biomech::MuscleWorkspace>(reference)), demo_(demo) {
   hello_ = MakeHello(reference_);
@@ -162,8 +170,8 @@ void FillFrame(const Tracker& tracker, const TrackResult& r, double time, const 
     f->add_point_labels(c < kMaxInputColumns ? tracker.marker_of_point()[c] : -1);
   }
   if (r.tracked) {
-    FillGeometry(m, tracker.filter().z(), kin, mus_ws, f);
-    const auto z = tracker.filter().z();
+    FillGeometry(m, tracker.z(), kin, mus_ws, f);
+    const auto z = tracker.z();
     for (int j = 0; j < z.size(); ++j) f->add_coordinates(static_cast<float>(z[j]));
     const Eigen::VectorXd& T = tracker.efforts();
     for (int j = 0; j < T.size(); ++j) f->add_efforts(static_cast<float>(T[j]));
@@ -198,9 +206,11 @@ void FillFrame(const Tracker& tracker, const TrackResult& r, double time, const 
   q->set_unassigned_points(r.unassigned_points);
   q->set_innovation(static_cast<float>(r.nis));
   q->set_reboots(tracker.reboots());
+  q->set_ekf_d(r.dynamic);
   v1::StageTimes* t = f->mutable_timings();
   t->set_label_us(r.times.label_us), t->set_ekf_us(r.times.ekf_us), t->set_id_us(r.times.id_us);
   t->set_muscles_us(r.times.muscles_us), t->set_muscle_iterations(r.muscle_iterations);
+  t->set_ekf_d_us(r.times.ekf_d_us);
 }
 
 void Runtime::Fill(const SourceFrame& in, const TrackResult& r, v1::Frame* f) {
@@ -298,6 +308,7 @@ v1::Status Runtime::status() const {
   s.set_source_errors(src.errors);
   s.set_source_error(src.last_error);
   s.set_realtime(realtime_);
+  s.set_filter(ToString(options_.filter));
   std::lock_guard<std::mutex> lock(latest_mu_);
   s.set_subject(subject_);
   s.set_calibration_from_store(from_store_);

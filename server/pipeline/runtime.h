@@ -149,6 +149,7 @@ class Runtime {
   };
   Calibration last_calibration() const;
   double camera_rate() const { return source_->rate(); }
+  TrackerFilter filter() const { return options_.filter; }
   const biomech::Model& reference() const { return reference_; }
   // The current subject calibration (scale factors, mass) for a trial's settings.
   v1::TrialSettings settings() const;

@@ -4,6 +4,7 @@
 #include <Eigen/SVD>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 #include "server/biomech/body_parameters.h"
 
@@ -18,6 +19,26 @@ double Micros(Clock::time_point a, Clock::time_point b) {
 }
 }  // namespace
 
+TrackerFilter ParseTrackerFilter(const std::string& s) {
+  if (s == "ekf-k") return TrackerFilter::kEkfK;
+  if (s == "ekf-d") return TrackerFilter::kEkfD;
+  throw std::invalid_argument("unknown filter '" + s + "' (ekf-k|ekf-d)");
+}
+const char* ToString(TrackerFilter f) { return f == TrackerFilter::kEkfD ? "ekf-d" : "ekf-k"; }
+
+Eigen::Ref<const Eigen::VectorXd> Tracker::z() const {
+  if (dynamic_) return ekf_d_->z();
+  return ekf_->z();
+}
+Eigen::Ref<const Eigen::VectorXd> Tracker::zd() const {
+  if (dynamic_) return ekf_d_->zd();
+  return ekf_->zd();
+}
+Eigen::Ref<const Eigen::VectorXd> Tracker::zdd() const {
+  if (dynamic_) return ekf_d_->zdd();
+  return ekf_->zdd();
+}
+
 Tracker::Tracker(const Model& reference, const TrackerOptions& options, const Model* calibrated)
     : reference_(reference), opt_(options), model_(calibrated ? *calibrated : reference),
       scaled_(calibrated != nullptr), dyn_(reference), muscles_(reference, options.muscles), points_(3, biomech::kMaxPoints),
@@ -27,6 +48,7 @@ Tracker::Tracker(const Model& reference, const TrackerOptions& options, const Mo
   ekf_ = std::make_unique<biomech::EkfK>(model_, opt_.ekf);
   kin_ = std::make_unique<biomech::KinematicsWorkspace>(model_);
   labeler_ = std::make_unique<biomech::OnlineLabeler>(model_, opt_.online);
+  if (opt_.filter == TrackerFilter::kEkfD) ekf_d_ = std::make_unique<EkfDStage>(model_, opt_.rate, opt_.ekf_d_delay);
 }
 
 bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool labeled) {
@@ -108,6 +130,7 @@ const TrackResult& Tracker::Step(double t, const Eigen::Ref<const Eigen::Matrix3
                                  bool labeled, const std::vector<biomech::PlateSample>& plates) {
   TrackResult& r = result_;
   r = TrackResult();
+  dynamic_ = false;
   const int nm = model_.num_markers();
   // Finite points only, at most kMaxPoints (the rest are dropped and counted).
   int np = 0;
@@ -194,11 +217,26 @@ const TrackResult& Tracker::Step(double t, const Eigen::Ref<const Eigen::Matrix3
       ++reboots_;
     }
   }
+  if (ekf_d_ && !r.tracked) ekf_d_->Reset();
   if (r.tracked) {
     const auto t4 = Clock::now();
     InverseDynamics(plates);
+    if (ekf_d_) {
+      // The EKF-D from the EKF-K's frame (its labels, state and inverse dynamics); when it
+      // gives the estimate, the inverse dynamics at its state (z̈ from its dynamics, the feet's
+      // reactions its own) gives the efforts: its efforts to rounding, with the root's residual.
+      const auto td = Clock::now();
+      dynamic_ = r.dynamic = ekf_d_->Step(t, ekf_->z(), ekf_->zd(), dyn_.T, dyn_.external, y_, plates);
+      if (dynamic_) {
+        biomech::CalcBodyPoses(model_, ekf_d_->z(), kin_.get());
+        biomech::CalcBodyVelocities(model_, ekf_d_->zd(), kin_.get());
+        dyn_.external = ekf_d_->external();
+        biomech::SolveInverseDynamics(model_, *kin_, ekf_d_->zd(), ekf_d_->zdd(), &dyn_);
+      }
+      r.times.ekf_d_us = Micros(td, Clock::now());
+    }
     const auto t5 = Clock::now();
-    r.times.id_us = Micros(t4, t5);
+    r.times.id_us = Micros(t4, t5) - r.times.ekf_d_us;
     if (model_.num_muscles() > 0) {
       r.muscle_status = muscles_.Run(model_, *kin_, dyn_);
       r.muscle_iterations = muscles_.iterations();

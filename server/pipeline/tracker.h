@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "server/biomech/dynamics.h"
@@ -16,11 +17,22 @@
 #include "server/biomech/labeling.h"
 #include "server/biomech/muscle_analysis.h"
 #include "server/biomech/scaling.h"
+#include "server/pipeline/ekf_d_stage.h"
 
 namespace myolive::pipeline {
 
+// The estimate a tracked frame reports: the EKF-K's with the inverse dynamics, or the EKF-D's
+// (EkfDStage: the EKF-K still labels and reboots).
+enum class TrackerFilter { kEkfK, kEkfD };
+// "ekf-k" | "ekf-d"; throws std::invalid_argument naming the choices.
+TrackerFilter ParseTrackerFilter(const std::string& s);
+const char* ToString(TrackerFilter f);
+
 struct TrackerOptions {
   biomech::EkfKOptions ekf;
+  TrackerFilter filter = TrackerFilter::kEkfK;
+  double rate = 0;         // Hz, the camera's: the EKF-D's fixed step (required for it)
+  double ekf_d_delay = 0.2;  // s of EKF-K tracking before the EKF-D starts
   biomech::OnlineLabelingOptions online;
   biomech::InitialLabelingOptions initial;
   biomech::ScalingOptions scaling;
@@ -40,7 +52,7 @@ enum class TrackState { kWaiting, kTracking };
 constexpr int kMaxInputColumns = 4 * biomech::kMaxPoints;
 
 struct StageTimes {
-  double label_us = 0, ekf_us = 0, id_us = 0, muscles_us = 0, init_us = 0;
+  double label_us = 0, ekf_us = 0, id_us = 0, muscles_us = 0, init_us = 0, ekf_d_us = 0;
 };
 
 struct TrackResult {
@@ -48,6 +60,7 @@ struct TrackResult {
   bool tracked = false;     // this frame produced an estimate
   bool initialized = false; // labeling and scaling (or a reboot) succeeded on this frame
   bool rebooted = false;    // tracking was lost on this frame
+  bool dynamic = false;     // the estimate is the EKF-D's
   int markers_used = 0, lost = 0, unassigned_points = 0, dropped_points = 0;
   double nis = 0;
   // The muscle stage (tracked frames of models with muscles).
@@ -73,6 +86,11 @@ class Tracker {
   bool scaled() const { return scaled_; }
   const biomech::Model& model() const { return model_; }
   const biomech::EkfK& filter() const { return *ekf_; }
+  // The last tracked frame's estimate (the EKF-D's when that frame was dynamic).
+  Eigen::Ref<const Eigen::VectorXd> z() const;
+  Eigen::Ref<const Eigen::VectorXd> zd() const;
+  Eigen::Ref<const Eigen::VectorXd> zdd() const;
+  int ekf_d_starts() const { return ekf_d_ ? ekf_d_->starts() : 0; }
   const Eigen::VectorXd& efforts() const { return dyn_.T; }
   const biomech::PlateAssignment& plate_assignment() const { return assignment_; }
   const std::vector<biomech::BodyWrench>& foot_wrenches() const { return dyn_.external; }
@@ -91,6 +109,8 @@ class Tracker {
   biomech::Model model_;
   bool scaled_ = false;
   std::unique_ptr<biomech::EkfK> ekf_;
+  std::unique_ptr<EkfDStage> ekf_d_;  // with TrackerFilter::kEkfD, once scaled
+  bool dynamic_ = false;
   std::unique_ptr<biomech::KinematicsWorkspace> kin_;
   std::unique_ptr<biomech::OnlineLabeler> labeler_;
   biomech::DynamicsWorkspace dyn_;

@@ -34,13 +34,18 @@ struct DemoServer {
   pipeline::Runtime runtime;
   Server server;
   uint16_t port;
-  explicit DemoServer(storage::Database* db = nullptr, storage::Recorder* recorder = nullptr)
-      : runtime(testing::DefaultModel(), [] {
+  explicit DemoServer(storage::Database* db = nullptr, storage::Recorder* recorder = nullptr,
+                      pipeline::TrackerFilter filter = pipeline::TrackerFilter::kEkfK)
+      : runtime(testing::DefaultModel(), [filter] {
           pipeline::TrackerOptions o;
           o.subject_mass = 70;
+          o.filter = filter;
           return o;
         }(),
-                std::make_unique<vlab::LiveSource>(testing::DefaultModel()), true),
+                std::make_unique<vlab::LiveSource>(
+                    testing::DefaultModel(), 1,
+                    filter == pipeline::TrackerFilter::kEkfD ? vlab::DemoMotions{{"jump", 10}} : vlab::DefaultDemoMotions()),
+                true),
         server(&runtime, [db, recorder] {
           ServerOptions o;
           o.port = 0;
@@ -487,7 +492,7 @@ TEST(Server, ReprocessingATrialRerunsItsRawFramesIntoANewTrialWithProgress) {
   const std::string url = "/api/v1/trials/" + std::to_string(source.id()) + "/reprocess";
   Get(demo.port, url, http::verb::post, "{}", &status, as(rev));
   EXPECT_EQ(status, 403);
-  Get(demo.port, url, http::verb::post, "{\"filter\":\"ekf-d\"}", &status, as(op));
+  Get(demo.port, url, http::verb::post, "{\"filter\":\"ekf-x\"}", &status, as(op));
   EXPECT_EQ(status, 400);
   const std::string answer = Get(demo.port, url, http::verb::post, "{\"filter\":\"ekf-k\"}", &status, as(op));
   ASSERT_EQ(status, 200) << answer;
@@ -524,6 +529,51 @@ TEST(Server, ReprocessingATrialRerunsItsRawFramesIntoANewTrialWithProgress) {
   ASSERT_TRUE(fl.ParseFromString(frames));
   ASSERT_EQ(fl.frames_size(), 5);
   EXPECT_GT(fl.frames(4).points_size(), 0);
+  // Again with the EKF-D: it takes over 0.2 s into the tracking and gives the estimate after.
+  const std::string answer_d = Get(demo.port, url, http::verb::post, "{\"filter\":\"ekf-d\"}", &status, as(op));
+  ASSERT_EQ(status, 200) << answer_d;
+  const int64_t target_d = std::stoll(answer_d.substr(answer_d.find(':') + 2));
+  for (int i = 0; i < 400; ++i) {
+    t = storage::GetTrial(db, target_d);
+    if (t && t->state() != "processing") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(t);
+  EXPECT_EQ(t->state(), "done");
+  EXPECT_EQ(t->filter(), "ekf-d");
+  // The demo's first motion is the gait, which walks off the plates: the EKF-K's estimate stands
+  // there (the EKF-D needs every foot measured; see Server.TheEkfDFilterGivesTheLiveEstimate).
+  const auto dynamic = storage::ReadResultFrames(db, target_d, -1e300, 1e300);
+  ASSERT_EQ(dynamic.size(), live.size());
+  int tracked_d = 0;
+  for (const v1::Frame& f : dynamic) tracked_d += f.state() == v1::TRACKING;
+  EXPECT_GT(tracked_d, 0.8 * dynamic.size());
+}
+
+// serve --filter ekf-d on the demo's jump (both feet on the plates): the live frames carry the
+// EKF-D's estimate 0.2 s into the tracking, with its stage time; the status names the filter.
+TEST(Server, TheEkfDFilterGivesTheLiveEstimate) {
+  DemoServer demo(nullptr, nullptr, pipeline::TrackerFilter::kEkfD);
+  Client c(demo.port);
+  int frames = 0, tracked = 0, by_ekf_d = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(4)) {
+    const v1::ServerMessage m = c.Read();
+    if (!m.has_frame()) continue;
+    ++frames;
+    tracked += m.frame().state() == v1::TRACKING;
+    if (m.frame().quality().ekf_d()) {
+      ++by_ekf_d;
+      EXPECT_GT(m.frame().timings().ekf_d_us(), 0);
+      EXPECT_EQ(m.frame().efforts_size(), 52);
+    }
+  }
+  std::printf("live EKF-D: %d frames, %d tracked, %d estimated by the EKF-D\n", frames, tracked, by_ekf_d);
+  EXPECT_GT(by_ekf_d, 0.7 * tracked);
+  int status = 0;
+  const std::string st = Get(demo.port, "/api/v1/status", http::verb::get, "", &status);
+  EXPECT_EQ(status, 200);
+  EXPECT_NE(st.find("\"filter\":\"ekf-d\""), std::string::npos) << st;
 }
 
 TEST(Server, OperatorsRecordReviewersReviewAndExportAndInjectionIsData) {

@@ -196,3 +196,50 @@ TEST(Tracker, TrackingStepsDoNotAllocate) {
 
 }  // namespace
 }  // namespace myolive::pipeline
+
+namespace myolive::pipeline {
+namespace {
+
+// serve --filter ekf-d: the EKF-D stage after the EKF-K, on the demo's kind of data (unlabeled
+// points with ghosts and occlusions, noisy plates). It gives the estimate on the frames where
+// every foot is measured (on a plate or in the air) and allocates nothing there; on the jump
+// (both feet on the plates) nearly always.
+TEST(Tracker, EkfDStageEstimatesWhereTheFeetAreMeasuredWithoutAllocating) {
+  for (const char* motion : {"jump", "gait"}) {
+    const vlab::Take take = Synth(motion, 4, 0.02, 2);
+    TrackerOptions o;
+    o.filter = TrackerFilter::kEkfD;
+    o.rate = 100;
+    Tracker tracker(testing::DefaultModel(), o);
+    Eigen::Matrix3Xd pts(3, take.markers.num_markers());
+    size_t worst = 0;
+    int tracked = 0, dynamic = 0;
+    bool was_dynamic = false;
+    for (int f = 0; f < take.num_frames(); ++f) {
+      for (int c = 0; c < pts.cols(); ++c) pts.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
+      const std::vector<biomech::PlateSample> plates = vlab::PlateSamples(take.plates, f);
+      std::optional<testing::CountAllocations> count;
+      if (was_dynamic) count.emplace();
+      const auto& r = tracker.Step(take.time[f], pts, false, plates);
+      if (was_dynamic && r.dynamic) worst = std::max(worst, count->count());
+      count.reset();
+      tracked += r.tracked, dynamic += r.dynamic;
+      was_dynamic = r.dynamic;
+      if (r.dynamic) {
+        EXPECT_GT(r.times.ekf_d_us, 0);
+      }
+    }
+    std::printf("%s: tracked %d of %d frames, the EKF-D's estimate on %d (started %d times)\n", motion, tracked,
+                take.num_frames(), dynamic, tracker.ekf_d_starts());
+    EXPECT_EQ(worst, 0u) << motion;
+    if (std::string(motion) == "jump") {
+      EXPECT_GT(dynamic, 0.8 * tracked);
+    }
+  }
+  TrackerOptions bad;
+  bad.filter = TrackerFilter::kEkfD;  // no rate
+  EXPECT_THROW(Tracker(testing::DefaultModel(), bad), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace myolive::pipeline

@@ -1,0 +1,65 @@
+// The EKF-D as a stage of the causal pipeline (2025 paper), after the EKF-K: the EKF-K labels the
+// markers and reboots; the EKF-D (the full body with its efforts and the feet's reactions as
+// states, FullBodyEkfDOptions and FullBodyPriors::Recommended) gives the frame's kinematics and
+// efforts. It starts from the EKF-K's state and the inverse dynamics' efforts `delay` seconds
+// into each stretch of consecutive tracked frames (before that the EKF-K's results stand), and
+// whenever it stopped within a stretch it starts again at the next frame it can run. Its step is
+// fixed at 1/rate: a gap in the frames begins a stretch. Each frame the plates are assigned to
+// the feet at the predicted pose by the paper's rule; a foot on no loaded plate has no reaction
+// when its ankle is 5 cm above the lowest it has been (in the air: a measured zero). A foot on
+// the ground beside the plates has an unmeasured reaction, which the full F turns unstable
+// within a few frames (an inverted pendulum on an unknown force): the EKF-D stops for such
+// frames, as after a failed correction, and the EKF-K's estimate stands. One instance per
+// pipeline thread; Step allocates nothing.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "server/biomech/ekf_d.h"
+#include "server/biomech/force_plates.h"
+#include "server/biomech/full_body_plant.h"
+
+namespace myolive::pipeline {
+
+class EkfDStage {
+ public:
+  // `model` is held by reference (the tracker's, scaled in place; its structure must not change).
+  // Throws std::invalid_argument without a positive rate or feet.
+  EkfDStage(const biomech::Model& model, double rate, double delay = 0.2);
+
+  // The next tracked frame begins a stretch (a reboot, an untracked frame).
+  void Reset() { running_ = false, have_time_ = false; }
+  // One tracked frame: the EKF-K's state (z, ż), the inverse dynamics' efforts T (n_z, root
+  // first) and the feet's wrenches about their centres of gravity (`external`, per body) at it,
+  // the labeled markers y (3 per protocol marker, NaN: unseen) and the plate samples (one per
+  // model plate, or none). True when the EKF-D's estimate is this frame's.
+  bool Step(double t, const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Ref<const Eigen::VectorXd>& zd,
+            const Eigen::VectorXd& T, const std::vector<biomech::BodyWrench>& external,
+            const Eigen::Ref<const Eigen::VectorXd>& y, const std::vector<biomech::PlateSample>& plates);
+
+  // After a true Step: the estimate, z̈ from its dynamics, and the feet's wrenches about their
+  // centres of gravity (per body, zero elsewhere) as the inverse dynamics take them.
+  auto z() const { return ekf_.z(); }
+  auto zd() const { return ekf_.zd(); }
+  const Eigen::VectorXd& zdd() const { return zdd_; }
+  const std::vector<biomech::BodyWrench>& external() const { return plant_.external(); }
+  int starts() const { return starts_; }
+  static constexpr double kAirborne = 0.05;  // m above the foot's lowest: in the air
+
+ private:
+  const biomech::Model& model_;
+  biomech::FullBodyPlant plant_;
+  biomech::EkfD ekf_;
+  double dt_, delay_;
+  biomech::KinematicsWorkspace kin_;
+  biomech::PlateAssignment assignment_;
+  std::vector<biomech::BodyWrench> plates_on_;
+  std::vector<double> lowest_;  // per foot: its ankle's lowest height so far
+  Eigen::VectorXd y_, r_, T_, zdd_, p0_;
+  bool running_ = false, have_time_ = false;
+  double stretch_ = 0, t_prev_ = 0;
+  int starts_ = 0;
+};
+
+}  // namespace myolive::pipeline
