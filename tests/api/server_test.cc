@@ -494,15 +494,21 @@ TEST(Server, ReprocessingATrialRerunsItsRawFramesIntoANewTrialWithProgress) {
   EXPECT_EQ(status, 403);
   Get(demo.port, url, http::verb::post, "{\"filter\":\"ekf-x\"}", &status, as(op));
   EXPECT_EQ(status, 400);
-  const std::string answer = Get(demo.port, url, http::verb::post, "{\"filter\":\"ekf-k\"}", &status, as(op));
-  ASSERT_EQ(status, 200) << answer;
-  const int64_t target = std::stoll(answer.substr(answer.find(':') + 2));
-  std::optional<v1::TrialRecord> t;
-  for (int i = 0; i < 200; ++i) {
-    t = storage::GetTrial(db, target);
-    if (t && t->state() != "processing") break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  // Starts a reprocessing with `filter` and waits (up to 20 s) until it is no longer processing.
+  auto reprocess = [&](const std::string& filter, int64_t* target) {
+    const std::string answer = Get(demo.port, url, http::verb::post, "{\"filter\":\"" + filter + "\"}", &status, as(op));
+    EXPECT_EQ(status, 200) << answer;
+    *target = std::stoll(answer.substr(answer.find(':') + 2));
+    std::optional<v1::TrialRecord> t;
+    for (int i = 0; i < 400; ++i) {
+      t = storage::GetTrial(db, *target);
+      if (t && t->state() != "processing") break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return t;
+  };
+  int64_t target = 0;
+  std::optional<v1::TrialRecord> t = reprocess("ekf-k", &target);
   ASSERT_TRUE(t);
   EXPECT_EQ(t->state(), "done");
   EXPECT_EQ(t->source_trial(), source.id());
@@ -529,15 +535,9 @@ TEST(Server, ReprocessingATrialRerunsItsRawFramesIntoANewTrialWithProgress) {
   ASSERT_TRUE(fl.ParseFromString(frames));
   ASSERT_EQ(fl.frames_size(), 5);
   EXPECT_GT(fl.frames(4).points_size(), 0);
-  // Again with the EKF-D: it takes over 0.2 s into the tracking and gives the estimate after.
-  const std::string answer_d = Get(demo.port, url, http::verb::post, "{\"filter\":\"ekf-d\"}", &status, as(op));
-  ASSERT_EQ(status, 200) << answer_d;
-  const int64_t target_d = std::stoll(answer_d.substr(answer_d.find(':') + 2));
-  for (int i = 0; i < 400; ++i) {
-    t = storage::GetTrial(db, target_d);
-    if (t && t->state() != "processing") break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  // Again with the EKF-D stage.
+  int64_t target_d = 0;
+  t = reprocess("ekf-d", &target_d);
   ASSERT_TRUE(t);
   EXPECT_EQ(t->state(), "done");
   EXPECT_EQ(t->filter(), "ekf-d");
