@@ -52,6 +52,13 @@ describe("status at a glance", () => {
     expect(q({ innovation: 30 }).problems[0].level).toBe("error"); // errors first
   });
 
+  it("names the filter whose estimate the frame shows", () => {
+    const est = (quality: object) => assessLive(base({ frame: frame({ quality: { markersSeen: 30, ...quality } }) }))
+      .items.find((i) => i.key === "estimate")?.value;
+    expect(est({ ekfD: true })).toBe("EKF-D");
+    expect(est({})).toBe("EKF-K");
+  });
+
   it("does not judge tracking figures while not tracking", () => {
     const r = assessLive(base({ frame: frame({ state: PipelineState.LABELING, quality: { markersLost: 30, innovation: 99 } }) }));
     expect(level(r, "lost")).toBe("idle");

@@ -126,6 +126,9 @@ export function assessLive(x: LiveInput): { items: StatusItem[]; problems: Probl
       `Residual moment ${q.residualMoment.toFixed(0)} N·m`);
     add("reboots", "Reboots", String(q.reboots), x.sinceRebootMs < T.recentRebootMs ? "warn" : "ok",
       `Tracking rebooted ${(x.sinceRebootMs / 1000).toFixed(0)} s ago`);
+    // Which filter's estimate the frame shows (serve --filter ekf-d: the EKF-D where every foot
+    // is measured, the EKF-K elsewhere).
+    add("estimate", "Estimate", !tracking ? "—" : q.ekfD ? "EKF-D" : "EKF-K", tracking ? "ok" : "idle");
   }
   const tm = f.timings;
   if (tm && tm.pipelineUs > 0) {
