@@ -28,10 +28,24 @@ EkfDStage::EkfDStage(const Model& model, double rate, double delay)
       r_(plant_.num_measured_efforts()),
       T_(plant_.num_efforts()),
       zdd_(model.num_dofs),
-      p0_(2 * model.num_dofs + plant_.num_efforts()) {
+      p0_(2 * model.num_dofs + plant_.num_efforts()),
+      m_k_(3 * model.num_markers()) {
   const int nz = model.num_dofs;
   p0_ << Eigen::VectorXd::Constant(nz, 1e-4), Eigen::VectorXd::Constant(nz, 1e-2),
       Eigen::VectorXd::Constant(plant_.num_efforts(), 1e-2);
+}
+
+bool EkfDStage::NearTheEkfK(const Eigen::Ref<const Eigen::VectorXd>& z) {
+  // The markers' places, not the coordinates: the poorly observed ones (a shank's or a hand's
+  // axial rotation, the toes) differ between the filters by 0.4 rad without a lost track.
+  biomech::CalcBodyPoses(model_, z, &kin_);
+  biomech::CalcMarkerPositions(model_, &kin_);
+  m_k_ = kin_.m;
+  biomech::CalcBodyPoses(model_, ekf_.z(), &kin_);
+  biomech::CalcMarkerPositions(model_, &kin_);
+  double sum = 0;
+  for (int i = 0; i < model_.num_markers(); ++i) sum += (kin_.m.segment<3>(3 * i) - m_k_.segment<3>(3 * i)).norm();
+  return sum < kMaxDeparture * model_.num_markers();
 }
 
 bool EkfDStage::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Ref<const Eigen::VectorXd>& zd,
@@ -80,7 +94,7 @@ bool EkfDStage::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& z, const
     running_ = true, ++starts_;
   } else {
     y_.head(3 * nm) = y;
-    if (!ekf_.Correct(y_, r_) || !ekf_.x().allFinite()) {
+    if (!ekf_.Correct(y_, r_) || !ekf_.x().allFinite() || !NearTheEkfK(z)) {
       running_ = false;
       return false;
     }

@@ -9,8 +9,9 @@
 // when its ankle is 5 cm above the lowest it has been (in the air: a measured zero). A foot on
 // the ground beside the plates has an unmeasured reaction, which the full F turns unstable
 // within a few frames (an inverted pendulum on an unknown force): the EKF-D stops for such
-// frames, as after a failed correction, and the EKF-K's estimate stands. One instance per
-// pipeline thread; Step allocates nothing.
+// frames, as after a failed correction, and the EKF-K's estimate stands. So it does when its
+// markers lie 5 cm from the EKF-K's on average (a track lost without a failed correction).
+// One instance per pipeline thread; Step allocates nothing.
 #pragma once
 
 #include <Eigen/Core>
@@ -46,8 +47,11 @@ class EkfDStage {
   const std::vector<biomech::BodyWrench>& external() const { return plant_.external(); }
   int starts() const { return starts_; }
   static constexpr double kAirborne = 0.05;  // m above the foot's lowest: in the air
+  static constexpr double kMaxDeparture = 0.05;  // m, mean distance of its markers from the EKF-K's
 
  private:
+  bool NearTheEkfK(const Eigen::Ref<const Eigen::VectorXd>& z);  // after a correction
+
   const biomech::Model& model_;
   biomech::FullBodyPlant plant_;
   biomech::EkfD ekf_;
@@ -56,7 +60,7 @@ class EkfDStage {
   biomech::PlateAssignment assignment_;
   std::vector<biomech::BodyWrench> plates_on_;
   std::vector<double> lowest_;  // per foot: its ankle's lowest height so far
-  Eigen::VectorXd y_, r_, T_, zdd_, p0_;
+  Eigen::VectorXd y_, r_, T_, zdd_, p0_, m_k_;
   bool running_ = false, have_time_ = false;
   double stretch_ = 0, t_prev_ = 0;
   int starts_ = 0;

@@ -243,3 +243,46 @@ TEST(Tracker, EkfDStageEstimatesWhereTheFeetAreMeasuredWithoutAllocating) {
 
 }  // namespace
 }  // namespace myolive::pipeline
+
+namespace myolive::pipeline {
+namespace {
+
+// The stage alone on a virtual jump with the truth as the "EKF-K": it starts 0.2 s in, gives
+// the estimate, stops on a frame whose EKF-K pose lies 20 cm away (a lost track) and starts
+// again at the next; a gap in the frames begins a new stretch.
+TEST(EkfDStage, StartsStopsOnADepartureAndAfterAGap) {
+  vlab::SynthOptions so;
+  so.motion = "jump", so.duration = 1.5, so.seed = 3;
+  const vlab::Take take = vlab::GenerateTake(testing::DefaultModel(), so);
+  const biomech::Model& m = take.model;
+  EkfDStage stage(m, so.rate);
+  biomech::KinematicsWorkspace kin(m);
+  std::vector<biomech::BodyWrench> external(m.num_bodies());
+  auto step = [&](int f, double dx, double t) {
+    Eigen::VectorXd z = take.z.row(f).transpose();
+    z[0] += dx;
+    biomech::CalcBodyPoses(m, z, &kin);
+    for (int s = 0; s < 2; ++s) {
+      const vlab::FootTruth& ft = take.feet[f][s];
+      const int b = m.feet[s];
+      external[b].f_W = ft.force;
+      external[b].n_WG = (ft.cop - biomech::CenterOfGravity(m, kin, b)).cross(ft.force) + Eigen::Vector3d(0, 0, ft.free_moment);
+    }
+    return stage.Step(t, z, take.zd.row(f).transpose(), take.T.row(f).transpose(), external,
+                      take.markers.xyz.row(f).transpose(), vlab::PlateSamples(take.plates, f));
+  };
+  int f = 0;
+  for (; take.time[f] < 0.195; ++f) EXPECT_FALSE(step(f, 0, take.time[f])) << f;
+  for (; take.time[f] < 0.8; ++f) EXPECT_TRUE(step(f, 0, take.time[f])) << f;
+  EXPECT_EQ(stage.starts(), 1);
+  EXPECT_FALSE(step(f, 0.2, take.time[f]));  // the EKF-K's pose 20 cm away
+  ++f;
+  EXPECT_TRUE(step(f, 0, take.time[f]));  // started again from it
+  EXPECT_EQ(stage.starts(), 2);
+  f += 5;  // a gap: a new stretch, 0.2 s before it starts
+  EXPECT_FALSE(step(f, 0, take.time[f]));
+  EXPECT_EQ(stage.starts(), 2);
+}
+
+}  // namespace
+}  // namespace myolive::pipeline
