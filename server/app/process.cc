@@ -1,6 +1,5 @@
 // `myolive process --markers FILE [--forces FILE] [--static FILE] [--mass KG]
 //   [--protocol NAME|FILE] [--filter ekf-k|reference|ekf-d] [--unlabeled] [--subject FILE] --out DIR`
-#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
