@@ -105,8 +105,8 @@ class EkfDT {
   EkfDT(const DynamicPlant& plant, const EkfDOptions& options);  // throws on sizes
 
   // x = [z, ż, T], P = diag(p0) (size n).
-  void Initialize(const Eigen::VectorXd& z, const Eigen::VectorXd& zd, const Eigen::VectorXd& T,
-                  const Eigen::VectorXd& p0);
+  using Vec = Eigen::Ref<const Eigen::VectorXd>;
+  void Initialize(const Vec& z, const Vec& zd, const Vec& T, const Vec& p0);  // allocates nothing
   void Predict();
   // Markers y (num_marker_coordinates, NaN where unseen) and measured efforts r (n_r, NaN
   // where no plate measures).

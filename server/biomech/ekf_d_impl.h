@@ -89,8 +89,7 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
 }
 
 template <int NZ, int NT, int NR, int NM>
-void EkfDT<NZ, NT, NR, NM>::Initialize(const Eigen::VectorXd& z, const Eigen::VectorXd& zd,
-                                       const Eigen::VectorXd& T, const Eigen::VectorXd& p0) {
+void EkfDT<NZ, NT, NR, NM>::Initialize(const Vec& z, const Vec& zd, const Vec& T, const Vec& p0) {
   if (z.size() != nz_ || zd.size() != nz_ || T.size() != nT_ || p0.size() != n_)
     throw std::invalid_argument("EKF-D: initial state of the wrong size");
   x_ << z, zd, T;

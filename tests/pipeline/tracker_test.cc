@@ -202,7 +202,7 @@ namespace {
 
 // serve --filter ekf-d: the EKF-D stage after the EKF-K, on the demo's kind of data (unlabeled
 // points with ghosts and occlusions, noisy plates). It gives the estimate on the frames where
-// every foot is measured (on a plate or in the air) and allocates nothing there; on the jump
+// every foot is measured (on a plate or in the air), allocating nothing while tracking; on the jump
 // (both feet on the plates) nearly always.
 TEST(Tracker, EkfDStageEstimatesWhereTheFeetAreMeasuredWithoutAllocating) {
   for (const char* motion : {"jump", "gait"}) {
@@ -214,17 +214,18 @@ TEST(Tracker, EkfDStageEstimatesWhereTheFeetAreMeasuredWithoutAllocating) {
     Eigen::Matrix3Xd pts(3, take.markers.num_markers());
     size_t worst = 0;
     int tracked = 0, dynamic = 0;
-    bool was_dynamic = false;
+    bool was_tracked = false;
     for (int f = 0; f < take.num_frames(); ++f) {
       for (int c = 0; c < pts.cols(); ++c) pts.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
       const std::vector<biomech::PlateSample> plates = vlab::PlateSamples(take.plates, f);
       std::optional<testing::CountAllocations> count;
-      if (was_dynamic) count.emplace();
+      if (was_tracked) count.emplace();
       const auto& r = tracker.Step(take.time[f], pts, false, plates);
-      if (was_dynamic && r.dynamic) worst = std::max(worst, count->count());
+      // Every tracking frame: the EKF-D's start, its frames and its stops alike.
+      if (was_tracked && r.tracked && !r.initialized) worst = std::max(worst, count->count());
       count.reset();
       tracked += r.tracked, dynamic += r.dynamic;
-      was_dynamic = r.dynamic;
+      was_tracked = r.tracked;
       if (r.dynamic) {
         EXPECT_GT(r.times.ekf_d_us, 0);
       }
