@@ -35,12 +35,9 @@ EkfDStage::EkfDStage(const Model& model, double rate, double delay)
       Eigen::VectorXd::Constant(plant_.num_efforts(), 1e-2);
 }
 
-bool EkfDStage::NearTheEkfK(const Eigen::Ref<const Eigen::VectorXd>& z) {
+bool EkfDStage::NearTheEkfK() {
   // The markers' places, not the coordinates: the poorly observed ones (a shank's or a hand's
   // axial rotation, the toes) differ between the filters by 0.4 rad without a lost track.
-  biomech::CalcBodyPoses(model_, z, &kin_);
-  biomech::CalcMarkerPositions(model_, &kin_);
-  m_k_ = kin_.m;
   biomech::CalcBodyPoses(model_, ekf_.z(), &kin_);
   biomech::CalcMarkerPositions(model_, &kin_);
   double sum = 0;
@@ -59,6 +56,8 @@ bool EkfDStage::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& z, const
   for (int s = 0; s < nf; ++s) lowest_[s] = std::min(lowest_[s], kin_.p_WB[model_.feet[s]].z());
   if (!running_ && t < stretch_ + delay_) return false;
   if (running_) {
+    biomech::CalcMarkerPositions(model_, &kin_);  // the EKF-K's, for NearTheEkfK
+    m_k_ = kin_.m;
     ekf_.Predict();
     biomech::CalcBodyPoses(model_, ekf_.z(), &kin_);
   }
@@ -94,7 +93,7 @@ bool EkfDStage::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& z, const
     running_ = true, ++starts_;
   } else {
     y_.head(3 * nm) = y;
-    if (!ekf_.Correct(y_, r_) || !ekf_.x().allFinite() || !NearTheEkfK(z)) {
+    if (!ekf_.Correct(y_, r_) || !ekf_.x().allFinite() || !NearTheEkfK()) {
       running_ = false;
       return false;
     }

@@ -50,7 +50,7 @@ class EkfDStage {
   static constexpr double kMaxDeparture = 0.05;  // m, mean distance of its markers from the EKF-K's
 
  private:
-  bool NearTheEkfK(const Eigen::Ref<const Eigen::VectorXd>& z);  // after a correction
+  bool NearTheEkfK();  // after a correction, against m_k_ (the EKF-K's markers)
 
   const biomech::Model& model_;
   biomech::FullBodyPlant plant_;
