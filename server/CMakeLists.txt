@@ -11,6 +11,7 @@ add_library(myolive_biomech STATIC
   biomech/ekf_d.cc
   biomech/pendulum_plant.cc
   biomech/full_body_plant.cc
+  biomech/small_dense.cc
   biomech/assignment.cc
   biomech/labeling.cc
   biomech/scaling.cc

@@ -40,14 +40,14 @@ EkfDLinearization ParseEkfDLinearization(const std::string& s) {
                                                               {"simplified", EkfDLinearization::kSimplified}});
 }
 void DynamicPlant::EffortPseudoInverse(const Eigen::Ref<const Eigen::MatrixXd>& dT, Eigen::Ref<Eigen::MatrixXd> Dp,
-                                       Eigen::Ref<Eigen::MatrixXd> N) const {
-  // Dᵀ = Q R = [Q₁ Q₂] [R₁; 0]: D⁺ = Q₁ R₁⁻ᵀ, N = Q₂ Q₂ᵀ.
+                                       Eigen::Ref<Eigen::MatrixXd> Z) const {
+  // Dᵀ = Q R = [Q₁ Q₂] [R₁; 0]: D⁺ = Q₁ R₁⁻ᵀ, Z = Q₂.
   const int nz = static_cast<int>(dT.rows()), nT = static_cast<int>(dT.cols());
   const Eigen::HouseholderQR<Eigen::MatrixXd> qr(dT.transpose());
   const Eigen::MatrixXd Q = qr.householderQ();
   Dp = Q.leftCols(nz);
   qr.matrixQR().topRows(nz).triangularView<Eigen::Upper>().transpose().solveInPlace<Eigen::OnTheRight>(Dp);
-  N.noalias() = Q.rightCols(nT - nz) * Q.rightCols(nT - nz).transpose();
+  Z = Q.rightCols(nT - nz);
 }
 
 std::string ToString(EkfDIntegrator v) {

@@ -39,12 +39,12 @@ class DynamicPlant {
                          Eigen::Ref<Eigen::MatrixXd> dT) const = 0;
   // m(z) and ∂m/∂z.
   virtual void Markers(In z, Eigen::Ref<Eigen::VectorXd> m, Eigen::Ref<Eigen::MatrixXd> J) const = 0;
-  // For the acceleration-shaped effort noise: D⁺ = Dᵀ(DDᵀ)⁻¹ (n_T × n_z) and N = I − D⁺D
-  // (n_T × n_T) for D = ∂z̈/∂T (full row rank), the dT of the last Jacobians call. This
-  // default: a Householder QR of Dᵀ (D Dᵀ would square D's condition number); a plant that
-  // knows D's factors may do better.
+  // For the acceleration-shaped effort noise: D⁺ = Dᵀ(DDᵀ)⁻¹ (n_T × n_z) and Z (n_T × (n_T − n_z)),
+  // an orthonormal basis of D's null space (I − D⁺D = Z Zᵀ), for D = ∂z̈/∂T (full row rank), the
+  // dT of the last Jacobians call. This default: a Householder QR of Dᵀ (D Dᵀ would square D's
+  // condition number); a plant that knows D's factors may do better.
   virtual void EffortPseudoInverse(const Eigen::Ref<const Eigen::MatrixXd>& dT, Eigen::Ref<Eigen::MatrixXd> Dp,
-                                   Eigen::Ref<Eigen::MatrixXd> N) const;
+                                   Eigen::Ref<Eigen::MatrixXd> Z) const;
 };
 
 enum class EkfDIntegrator { kForwardEuler, kHeun, kTrapezoidal };
@@ -99,6 +99,7 @@ class EkfDT {
   static constexpr int N = (NZ == D || NT == D) ? D : 2 * NZ + NT;
   static constexpr int N2 = NZ == D ? D : 2 * NZ;
   static constexpr int K = (NM == D || NR == D) ? D : NM + NR;
+  static constexpr int NN = (NZ == D || NT == D) ? D : NT - NZ;  // D's null space
   using VecN = Eigen::Matrix<double, N, 1>;
   using MatN = Eigen::Matrix<double, N, N>;
 
@@ -141,7 +142,8 @@ class EkfDT {
   double Sa_ = 0;                       // kAccelerations: the accelerations' density
   Eigen::Matrix<double, NT, NT> ST_;    // kAccelerations: the efforts' density matrix
   Eigen::Matrix<double, NT, NZ> Dp_;    // D⁺
-  Eigen::Matrix<double, NT, NT> Np_, NS_;  // I − D⁺D, N diag(S)
+  Eigen::Matrix<double, NT, NN> Z_, ZW_;   // D's null space: I − D⁺D = Z Zᵀ; Z Zᵀ diag(S) Z
+  Eigen::Matrix<double, NN, NN> ZSZ_;      // Zᵀ diag(S) Z
   MatN P_, F_, Phi_, Qk_;
   // Workspace.
   Eigen::Matrix<double, NZ, 1> zdd0_, zdd1_, zp_, zdp_, z1_, zd1_;
@@ -162,9 +164,8 @@ class EkfDT {
   VecN x_prior_;  // the small filter's sequential update
   MatN P_prior_;
   // The dynamic filter's information-form update (CorrectInInformationForm).
-  Eigen::MatrixXd Gz_, Lo_, Poo_, Mo_, Ro_, Pco_, Vo_, Jw_;
+  Eigen::MatrixXd Gz_, Lo_, Poo_, Mo_, Ro_, Pco_, Vo_, Jw_;  // Gz_, Mo_: factored in place
   Eigen::VectorXd bo_, wo_, wnu_;
-  Eigen::LLT<Eigen::MatrixXd> gllt_, mllt_;
 };
 
 using EkfD = EkfDT<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic>;

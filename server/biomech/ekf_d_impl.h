@@ -8,6 +8,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "server/biomech/ekf_d.h"
+#include "server/biomech/small_dense.h"
 
 namespace myolive::biomech {
 
@@ -64,7 +65,8 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
     if (nT_ < nz_) throw std::invalid_argument("EKF-D: acceleration-shaped effort noise needs n_T ≥ n_z");
     const double a2 = opt_.sigma_a * opt_.sigma_a;
     Sa_ = opt_.density == EkfDNoiseDensity::kVariancePerStep ? a2 / dt : a2 * dt;
-    ST_.setZero(nT_, nT_), Dp_.setZero(nT_, nz_), Np_.setZero(nT_, nT_), NS_.setZero(nT_, nT_);
+    ST_.setZero(nT_, nT_), Dp_.setZero(nT_, nz_);
+    Z_.setZero(nT_, nT_ - nz_), ZW_.setZero(nT_, nT_ - nz_), ZSZ_.setZero(nT_ - nz_, nT_ - nz_);
   }
   x_.setZero(n_);
   P_.setIdentity(n_, n_);
@@ -84,7 +86,6 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
     const int no = nz_ + nr_;
     Gz_.setZero(nz_, nz_), Lo_.setZero(no, no), Poo_.setZero(no, no), Mo_.setZero(no, no), Ro_.setZero(no, no);
     Pco_.setZero(n_, no), Vo_.setZero(n_, no), Jw_.setZero(nm_, nz_), bo_.setZero(no), wo_.setZero(k_), wnu_.setZero(k_);
-    gllt_ = Eigen::LLT<Eigen::MatrixXd>(nz_), mllt_ = Eigen::LLT<Eigen::MatrixXd>(no);
   }
 }
 
@@ -111,11 +112,15 @@ void EkfDT<NZ, NT, NR, NM>::Linearize() {
 
 template <int NZ, int NT, int NR, int NM>
 void EkfDT<NZ, NT, NR, NM>::ShapeEffortNoise() {
-  plant_.EffortPseudoInverse(dT_, Dp_, Np_);
-  ST_.noalias() = Sa_ * ekf_d_detail::Prod(Dp_, Dp_.transpose());
-  NS_.noalias() = Np_ * S_.asDiagonal();
-  ST_.noalias() += ekf_d_detail::Prod(NS_, Np_.transpose());
-  ekf_d_detail::Symmetrize(&ST_);
+  // S_T = S_a D⁺D⁺ᵀ + N diag(S) N with N = Z Zᵀ: N diag(S) N = Z (Zᵀ diag(S) Z) Zᵀ, of rank
+  // n_T − n_z. The lower triangle, then copied.
+  plant_.EffortPseudoInverse(dT_, Dp_, Z_);
+  ZW_.noalias() = S_.asDiagonal() * Z_;
+  ZSZ_.noalias() = ekf_d_detail::Prod(Z_.transpose(), ZW_);
+  ZW_.noalias() = ekf_d_detail::Prod(Z_, ZSZ_);
+  ST_.template triangularView<Eigen::Lower>() = ekf_d_detail::Prod(ZW_, Z_.transpose());
+  ST_.template selfadjointView<Eigen::Lower>().rankUpdate(Dp_, Sa_);
+  ekf_d_detail::CopyLowerToUpper(&ST_);
 }
 
 template <int NZ, int NT, int NR, int NM>
@@ -351,26 +356,25 @@ bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
   wnu_ = w.cwiseProduct(nu_);
   bo_.head(nz_).noalias() = J_.transpose() * wnu_.head(nm_);
   bo_.tail(nr_) = wnu_.tail(nr_);
-  gllt_.compute(Gz_);
-  if (gllt_.info() != Eigen::Success) return false;
-  Lo_.topLeftCorner(nz_, nz_) = gllt_.matrixL();
+  if (!CholeskyInPlace(Gz_)) return false;
+  const auto Lz = Gz_.template triangularView<Eigen::Lower>();
+  Lo_.topLeftCorner(nz_, nz_) = Lz;
   Lo_.bottomRightCorner(nr_, nr_).diagonal() = w.tail(nr_).cwiseSqrt();
   // P_{·o}: the z columns and the measured efforts' columns.
   Pco_.leftCols(nz_) = P_.leftCols(nz_);
   Pco_.rightCols(nr_) = P_.rightCols(nr_);
   Poo_.topRows(nz_) = Pco_.topRows(nz_);
   Poo_.bottomRows(nr_) = Pco_.middleRows(t0, nr_);
-  Ro_.noalias() = Poo_ * Lo_;            // P_oo L
-  Mo_.noalias() = Lo_.transpose() * Ro_;  // Lᵀ P_oo L
+  Ro_.noalias() = Poo_ * Lo_.template triangularView<Eigen::Lower>();                          // P_oo L
+  Mo_.template triangularView<Eigen::Lower>() = Lo_.transpose() * Ro_;  // Lᵀ P_oo L (lower)
   Mo_.diagonal().array() += 1.0;
-  mllt_.compute(Mo_);
-  if (mllt_.info() != Eigen::Success) return false;
+  if (!CholeskyInPlace(Mo_)) return false;  // C
   Ro_ = Lo_;
-  mllt_.matrixU().template solveInPlace<Eigen::OnTheRight>(Ro_);  // L C⁻ᵀ (U = Cᵀ)
+  SolveLowerTransposedOnTheRight(Mo_, Ro_);  // L C⁻ᵀ
   Vo_.noalias() = Pco_ * Ro_;
-  gllt_.matrixL().solveInPlace(bo_.head(nz_));  // L⁻¹ b
+  Lz.solveInPlace(bo_.head(nz_));  // L⁻¹ b
   bo_.tail(nr_).array() /= w.tail(nr_).array().sqrt();
-  mllt_.matrixL().solveInPlace(bo_);  // C⁻¹ L⁻¹ b
+  Mo_.template triangularView<Eigen::Lower>().solveInPlace(bo_);  // C⁻¹ L⁻¹ b
   x_.noalias() += Vo_ * bo_;
   P_.template selfadjointView<Eigen::Lower>().rankUpdate(Vo_, -1.0);
   ekf_d_detail::CopyLowerToUpper(&P_);

@@ -1,18 +1,26 @@
 #include "server/biomech/full_body_plant.h"
 
+#include "server/biomech/small_dense.h"
+
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace myolive::biomech {
 
 namespace {
-// A⁻¹ = L⁻ᵀL⁻¹ from A's Cholesky factor (one triangular solve): the products with it are then
-// matrix products, several times faster than Cholesky solves at these sizes (52: 6 µs against
-// 25 µs per 52 right-hand sides).
-void InvertFromCholesky(const Eigen::LLT<Eigen::MatrixXd>& llt, Eigen::MatrixXd* inverse, Eigen::MatrixXd* work) {
-  work->setIdentity();
-  llt.matrixL().solveInPlace(*work);
+// A⁻¹ = L⁻ᵀL⁻¹ from A's Cholesky factor L: the products with it are then matrix products,
+// several times faster than triangular solves with as many right-hand sides at these sizes.
+void InvertFromCholesky(const Eigen::MatrixXd& L, Eigen::MatrixXd* inverse, Eigen::MatrixXd* work) {
+  InvertLower(L, *work);
   inverse->noalias() = work->transpose() * *work;
+}
+
+// A's Cholesky factor into L (NaN where A is not positive definite: every solve with it then
+// shows the failure).
+void Factor(const Eigen::MatrixXd& A, Eigen::MatrixXd* L) {
+  *L = A;
+  if (!CholeskyInPlace(*L)) L->setConstant(std::numeric_limits<double>::quiet_NaN());
 }
 }  // namespace
 
@@ -25,12 +33,14 @@ FullBodyPlant::FullBodyPlant(const Model& model, const FullBodyPriors& p)
       obs_(model),
       eom_(model),
       external_(model.num_bodies()),
-      llt_(model.num_dofs),
+      Lm_(model.num_dofs, model.num_dofs),
       rhs_(model.num_dofs),
       cols_(model.num_dofs, model.num_dofs - 6 + 6 * model.feet.size()),
       CCt_(model.num_dofs, model.num_dofs),
       Cpt_(cols_.rows(), cols_.cols()),
-      cllt_(model.num_dofs),
+      Y_(cols_.cols(), cols_.cols() - model.num_dofs),
+      Nss_(cols_.cols() - model.num_dofs, cols_.cols() - model.num_dofs),
+      Lc_(model.num_dofs, model.num_dofs),
       Minv_(model.num_dofs, model.num_dofs),
       work_(model.num_dofs, model.num_dofs),
       fixed_(model.num_bodies()),
@@ -74,21 +84,27 @@ void FullBodyPlant::Evaluate(In z, In zd, In T) const {
     external_[b].n_WG = T.segment<3>(nj_ + 6 * f + 3) - (kin_.R_WB[b] * model_.bodies[b].p_BCm).cross(F);
   }
   CalcEquationsOfMotion(model_, kin_, zd, external_, &eom_);
-  llt_.compute(eom_.M);
+  Factor(eom_.M, &Lm_);
   rhs_ = eom_.Q0;
   rhs_.noalias() += eom_.B.bottomRows(nj_).transpose() * T.head(nj_);
 }
 
+void FullBodyPlant::SolveM(Eigen::Ref<Eigen::VectorXd> zdd) const {
+  zdd = rhs_;
+  Lm_.triangularView<Eigen::Lower>().solveInPlace(zdd);
+  Lm_.triangularView<Eigen::Lower>().transpose().solveInPlace(zdd);
+}
+
 void FullBodyPlant::Accelerations(In z, In zd, In T, Eigen::Ref<Eigen::VectorXd> zdd) const {
   Evaluate(z, zd, T);
-  zdd = llt_.solve(rhs_);
+  SolveM(zdd);
 }
 
 void FullBodyPlant::Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::VectorXd> zdd,
                               Eigen::Ref<Eigen::MatrixXd> dz, Eigen::Ref<Eigen::MatrixXd> dzd,
                               Eigen::Ref<Eigen::MatrixXd> dT) const {
   Evaluate(z, zd, T);
-  zdd = llt_.solve(rhs_);
+  SolveM(zdd);
   // Generalized forces per unit effort: the joints' rows of B; a foot's force at G and its
   // moment about G (world axes) through the foot's rows of R ([ṙ_G; ω̄ in body axes]): the
   // moment about the ankle directly, the force also through its lever (A − G) ×.
@@ -104,7 +120,7 @@ void FullBodyPlant::Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::Ve
     force = eom_.R.middleRows(6 * b, 3).transpose();
     force.noalias() += moment * lever;
   }
-  InvertFromCholesky(llt_, &Minv_, &work_);
+  InvertFromCholesky(Lm_, &Minv_, &work_);
   dT.noalias() = Minv_ * cols_;
   if (!full) return;
   // ∂z̈/∂(z, ż) = −M⁻¹ Bᵀ ∂T_ID/∂(z, ż) at this z̈, the feet's wrenches held about their
@@ -122,14 +138,28 @@ void FullBodyPlant::Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::Ve
 }
 
 void FullBodyPlant::EffortPseudoInverse(const Eigen::Ref<const Eigen::MatrixXd>& /*dT*/,
-                                        Eigen::Ref<Eigen::MatrixXd> Dp, Eigen::Ref<Eigen::MatrixXd> N) const {
-  CCt_.noalias() = cols_ * cols_.transpose();
-  cllt_.compute(CCt_);
-  InvertFromCholesky(cllt_, &CCt_, &work_);
+                                        Eigen::Ref<Eigen::MatrixXd> Dp, Eigen::Ref<Eigen::MatrixXd> Z) const {
+  CCt_.setZero();
+  CCt_.selfadjointView<Eigen::Lower>().rankUpdate(cols_);
+  Factor(CCt_, &Lc_);
+  InvertFromCholesky(Lc_, &CCt_, &work_);
   Cpt_.noalias() = CCt_ * cols_;
   Dp.noalias() = Cpt_.transpose() * eom_.M;
-  N.noalias() = -Cpt_.transpose() * cols_;
-  N.diagonal().array() += 1.0;
+  // D's null space is C's, the range of N = I − C⁺C. A null vector's last foot's wrench follows
+  // from the other feet's (the root's balance) and its joint efforts from all of them (the joints'
+  // columns are independent): so the columns of N at the other feet's n_T − n_z reactions, Y,
+  // span it, and Z = Y L⁻ᵀ is orthonormal for YᵀY = E_sᵀ N E_s = N_ss = L Lᵀ (N a symmetric
+  // projector).
+  const int nn = num_efforts() - nz_, s0 = nj_;
+  Y_.noalias() = -Cpt_.transpose() * cols_.middleCols(s0, nn);
+  Y_.middleRows(s0, nn).diagonal().array() += 1.0;
+  Nss_ = Y_.middleRows(s0, nn);
+  if (!CholeskyInPlace(Nss_)) {  // not seen: the argument above fails only for a degenerate plant
+    DynamicPlant::EffortPseudoInverse(Minv_ * cols_, Dp, Z);
+    return;
+  }
+  Z = Y_;
+  SolveLowerTransposedOnTheRight(Nss_, Z);
 }
 
 Eigen::Vector3d FullBodyPlant::ReactionMoment(In z, int foot, const Eigen::Vector3d& F,

@@ -16,7 +16,7 @@
 // Not thread-safe (workspaces inside).
 #pragma once
 
-#include <Eigen/Cholesky>
+#include <Eigen/Core>
 #include <vector>
 
 #include "server/biomech/dynamics.h"
@@ -63,10 +63,11 @@ class FullBodyPlant : public DynamicPlant {
                  Eigen::Ref<Eigen::MatrixXd> dT) const override;
   void Markers(In z, Eigen::Ref<Eigen::VectorXd> m, Eigen::Ref<Eigen::MatrixXd> J) const override;
   // D = M⁻¹C (C: the efforts' generalized forces) ⇒ D⁺ = Cᵀ(CCᵀ)⁻¹M = C⁺M (M symmetric) and
-  // N = I − C⁺C: C (unit joint efforts, the feet's levers) is well conditioned where M⁻¹ (toes
-  // to trunk) is not, so CCᵀ's Cholesky replaces the QR. At the last Jacobians' state.
+  // D's null space is C's (I − C⁺C): C (unit joint efforts, the feet's levers) is well
+  // conditioned where M⁻¹ (toes to trunk) is not, so CCᵀ's Cholesky replaces the QR. At the
+  // last Jacobians' state.
   void EffortPseudoInverse(const Eigen::Ref<const Eigen::MatrixXd>& dT, Eigen::Ref<Eigen::MatrixXd> Dp,
-                           Eigen::Ref<Eigen::MatrixXd> N) const override;
+                           Eigen::Ref<Eigen::MatrixXd> Z) const override;
 
   // A foot's ground moment about its ankle at z from the force F and the moment n_O about the
   // lab's origin (world axes).
@@ -77,7 +78,8 @@ class FullBodyPlant : public DynamicPlant {
   const KinematicsWorkspace& kinematics() const { return kin_; }
 
  private:
-  void Evaluate(In z, In zd, In T) const;  // poses, velocities, external_, eom_, llt_
+  void Evaluate(In z, In zd, In T) const;  // poses, velocities, external_, eom_, Lm_, rhs_
+  void SolveM(Eigen::Ref<Eigen::VectorXd> zdd) const;  // z̈ = M⁻¹ rhs_ (after Evaluate)
 
   struct PriorRow {
     int a, b;  // b = −1: w·z_a
@@ -89,11 +91,12 @@ class FullBodyPlant : public DynamicPlant {
   mutable KinematicsWorkspace kin_, obs_;
   mutable EquationsOfMotion eom_;
   mutable std::vector<BodyWrench> external_;
-  mutable Eigen::LLT<Eigen::MatrixXd> llt_;
+  mutable Eigen::MatrixXd Lm_;  // M's Cholesky factor (lower)
   mutable Eigen::VectorXd rhs_;
   mutable Eigen::MatrixXd cols_;  // generalized forces of the efforts, n_z × n_T
   mutable Eigen::MatrixXd CCt_, Cpt_;  // C Cᵀ (then its inverse), (C Cᵀ)⁻¹ C
-  mutable Eigen::LLT<Eigen::MatrixXd> cllt_;
+  mutable Eigen::MatrixXd Y_, Nss_;  // D's null space: columns of I − C⁺C, their Gram matrix
+  mutable Eigen::MatrixXd Lc_;        // C Cᵀ's Cholesky factor
   mutable Eigen::MatrixXd Minv_, work_;  // M⁻¹ (Jacobians), a workspace
   mutable std::vector<OriginWrench> fixed_;  // the full F: the feet's wrenches about the ankles
   mutable InverseDynamicsDerivatives id_derivatives_;

@@ -108,22 +108,74 @@ TEST(FullBodyPlant, FullLinearizationMatchesCentralDifferences) {
 }
 
 
+// The full body with DynamicPlant's default EffortPseudoInverse (a QR of Dᵀ) instead of its own.
+class DefaultPseudoInversePlant : public DynamicPlant {
+ public:
+  explicit DefaultPseudoInversePlant(const FullBodyPlant& p) : p_(p) {}
+  int num_coordinates() const override { return p_.num_coordinates(); }
+  int num_efforts() const override { return p_.num_efforts(); }
+  int num_measured_efforts() const override { return p_.num_measured_efforts(); }
+  int num_marker_coordinates() const override { return p_.num_marker_coordinates(); }
+  void Accelerations(In z, In zd, In T, Eigen::Ref<VectorXd> zdd) const override { p_.Accelerations(z, zd, T, zdd); }
+  void Jacobians(In z, In zd, In T, bool full, Eigen::Ref<VectorXd> zdd, Eigen::Ref<MatrixXd> dz,
+                 Eigen::Ref<MatrixXd> dzd, Eigen::Ref<MatrixXd> dT) const override {
+    p_.Jacobians(z, zd, T, full, zdd, dz, dzd, dT);
+  }
+  void Markers(In z, Eigen::Ref<VectorXd> m, Eigen::Ref<MatrixXd> J) const override { p_.Markers(z, m, J); }
+
+ private:
+  const FullBodyPlant& p_;
+};
+
+// D⁺ and the null-space basis Z of D = ∂z̈/∂T, the plant's (from C Cᵀ) and the default (a QR
+// of Dᵀ), against the definitions: D D⁺ = I, D⁺D symmetric, D Z = 0, Zᵀ Z = I and
+// D⁺D + Z Zᵀ = I (together: Z spans the whole null space).
+TEST(FullBodyPlant, EffortPseudoInverseAndNullSpace) {
+  const Model& m = testing::DefaultModel();
+  const FullBodyPlant plant(m);
+  const DefaultPseudoInversePlant qr(plant);
+  std::mt19937 rng(5);
+  const int nz = m.num_dofs, nT = plant.num_efforts();
+  double worst = 0;
+  for (int k = 0; k < 5; ++k) {
+    const State s = Draw(m, plant, rng);
+    VectorXd zdd(nz);
+    MatrixXd dz(nz, nz), dzd(nz, nz), D(nz, nT);
+    plant.Jacobians(s.z, s.zd, s.T, false, zdd, dz, dzd, D);
+    for (const DynamicPlant* p : {static_cast<const DynamicPlant*>(&plant), static_cast<const DynamicPlant*>(&qr)}) {
+      MatrixXd Dp(nT, nz), Z(nT, nT - nz);
+      p->EffortPseudoInverse(D, Dp, Z);
+      const MatrixXd DpD = Dp * D;
+      const double e[] = {(D * Dp - MatrixXd::Identity(nz, nz)).norm(), (DpD - DpD.transpose()).norm(),
+                          (D * Z).norm() / D.norm(), (Z.transpose() * Z - MatrixXd::Identity(nT - nz, nT - nz)).norm(),
+                          (DpD + Z * Z.transpose() - MatrixXd::Identity(nT, nT)).norm()};
+      for (double x : e) worst = std::max(worst, x);
+    }
+  }
+  std::printf("D⁺ and null space: worst deviation from the definitions %.1e\n", worst);
+  EXPECT_LT(worst, 1e-8);  // D's condition number: M⁻¹ from toes to trunk
+}
+
 // The filter propagates P through F's blocks (PropagateCovariance) and builds Q_k from them,
 // the shaped effort noise through D D⁺ = I: one prediction of the full body against the dense
 // Φ P Φᵀ + Q_k, Φ = I + FΔt (+ F²Δt²/2), Q_k by Eq. 19 with S_T = S_a D⁺D⁺ᵀ + N diag(S) N from
-// a complete orthogonal decomposition's pseudo-inverse, for each F, Φ and effort noise.
+// a complete orthogonal decomposition's pseudo-inverse, for each F, Φ and effort noise (the
+// shaped one with the plant's D⁺ and the default's).
 TEST(FullBodyPlant, BlockPredictionMatchesTheDenseFormulas) {
   const Model& m = testing::DefaultModel();
-  const FullBodyPlant plant(m, FullBodyPriors::Recommended());
+  const FullBodyPlant full_body(m, FullBodyPriors::Recommended());
+  const DefaultPseudoInversePlant qr(full_body);
   std::mt19937 rng(11);
-  const int nz = m.num_dofs, nT = plant.num_efforts(), n = 2 * nz + nT;
-  const State s = Draw(m, plant, rng);
+  const int nz = m.num_dofs, nT = full_body.num_efforts(), n = 2 * nz + nT;
+  const State s = Draw(m, full_body, rng);
   for (auto lin : {EkfDLinearization::kFull, EkfDLinearization::kSimplified})
     for (auto tr : {EkfDTransition::kFirstOrder, EkfDTransition::kSecondOrder})
-      for (auto noise : {EkfDEffortNoise::kAccelerations, EkfDEffortNoise::kPerEffort}) {
+      for (auto noise : {EkfDEffortNoise::kAccelerations, EkfDEffortNoise::kPerEffort})
+        for (const DynamicPlant* plant : {static_cast<const DynamicPlant*>(&full_body), static_cast<const DynamicPlant*>(&qr)}) {
+        if (plant == &qr && noise == EkfDEffortNoise::kPerEffort) continue;
         EkfDOptions o = FullBodyEkfDOptions(m, 100);
         o.linearization = lin, o.transition = tr, o.effort_noise = noise;
-        EkfD f(plant, o);
+        EkfD f(*plant, o);
         f.Initialize(s.z, s.zd, s.T, VectorXd::LinSpaced(n, 1e-4, 1e-2));
         f.Predict();  // a dense P for the second prediction
         const MatrixXd P0 = f.P();
@@ -147,9 +199,10 @@ TEST(FullBodyPlant, BlockPredictionMatchesTheDenseFormulas) {
         const MatrixXd expected = Phi * P0 * Phi.transpose() + Qk;
         const double e = (f.P() - expected).norm() / expected.norm();
         const double eq = (f.Qk() - Qk).norm() / Qk.norm();
-        std::printf("%s F, Φ order %d, %s noise: P %.1e, Q_k %.1e (relative)\n", ToString(lin).c_str(),
+        std::printf("%s F, Φ order %d, %s noise%s: P %.1e, Q_k %.1e (relative)\n", ToString(lin).c_str(),
                     tr == EkfDTransition::kFirstOrder ? 1 : 2,
-                    noise == EkfDEffortNoise::kAccelerations ? "shaped" : "per-effort", e, eq);
+                    noise == EkfDEffortNoise::kAccelerations ? "shaped" : "per-effort",
+                    plant == &qr ? " (default D⁺)" : "", e, eq);
         EXPECT_LT(e, 1e-9);
         EXPECT_LT(eq, 1e-9);
       }
