@@ -153,8 +153,10 @@ class EkfDT {
   Eigen::Matrix<double, NM, NZ> J_;
   Eigen::Matrix<double, NZ, N> G_;    // F_ż P
   Eigen::Matrix<double, N2, N> X_;    // (Φ − I) P, its z and ż rows
+  Eigen::Matrix<double, NZ, NZ> H_;   // F_ż P F_żᵀ
   Eigen::Matrix<double, N2, NZ> K_;   // X F_żᵀ
-  Eigen::Matrix<double, N2, N2> XE_;  // X (Φ − I)ᵀ
+  Eigen::Matrix<double, N2, NZ> XE_;  // X (Φ − I)ᵀ: its z columns, …
+  Eigen::Matrix<double, NZ, NZ> XEd_; // … and its ż rows' ż columns
   Eigen::Matrix<double, NZ, NT> U_;   // ∂z̈/∂T times the efforts' density
   Eigen::Matrix<double, N, K> PHt_;
   Eigen::Matrix<double, K, N> Kt_;

@@ -78,7 +78,8 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
   zdd0_.setZero(nz_), zdd1_.setZero(nz_), zp_.setZero(nz_), zdp_.setZero(nz_), z1_.setZero(nz_), zd1_.setZero(nz_);
   T_.setZero(nT_);
   m_.setZero(nm_), J_.setZero(nm_, nz_);
-  G_.setZero(nz_, n_), X_.setZero(2 * nz_, n_), K_.setZero(2 * nz_, nz_), XE_.setZero(2 * nz_, 2 * nz_);
+  G_.setZero(nz_, n_), X_.setZero(2 * nz_, n_), H_.setZero(nz_, nz_), K_.setZero(2 * nz_, nz_);
+  XE_.setZero(2 * nz_, nz_), XEd_.setZero(nz_, nz_);
   U_.setZero(nz_, nT_);
   PHt_.setZero(n_, k_), Kt_.setZero(k_, n_), S_k_.setZero(k_, k_), nu_.setZero(k_), R_.setZero(k_);
   llt_ = Eigen::LLT<Eigen::Matrix<double, K, K>>(k_);
@@ -180,9 +181,13 @@ void EkfDT<NZ, NT, NR, NM>::PropagateCovariance() {
   // from F's blocks: F's ż rows F_ż = [A B D] (A = ∂z̈/∂z, B = ∂z̈/∂ż, zero when simplified;
   // D = ∂z̈/∂T), the others [0 I 0] and 0. With h = Δt²/2 (0 for the first order), F²'s ż rows
   // are [0 A 0] + B F_ż, so E's z rows are Δt [0 I 0] + h F_ż and its ż rows
-  // Δt F_ż + h ([0 A 0] + B F_ż). With G = F_ż P and K = X F_żᵀ:
+  // Δt F_ż + h ([0 A 0] + B F_ż). With G = F_ż P, H = F_ż Gᵀ (= F_ż P F_żᵀ) and
+  // K = X F_żᵀ = E Gᵀ (P symmetric):
   //   X_z = Δt P_ż· + h G,            X_ż = Δt G + h (A P_ż· + B G),
-  //   X E_zᵀ = Δt X_·ż + h K,          X E_żᵀ = Δt K + h (X_·ż Aᵀ + K Bᵀ).
+  //   K_z = Δt G_·żᵀ + h H,            K_ż = Δt H + h (A G_·żᵀ + B H),
+  //   X E_zᵀ = Δt X_·ż + h K,          X_ż E_żᵀ = Δt K_ż + h (X_żż Aᵀ + K_ż Bᵀ).
+  // Only P's lower triangle is updated exactly (X E_żᵀ's z rows lie above the diagonal); the
+  // caller copies it up.
   const double dt = opt_.dt;
   const bool full = opt_.linearization == EkfDLinearization::kFull;
   const bool second = opt_.transition == EkfDTransition::kSecondOrder;
@@ -205,21 +210,28 @@ void EkfDT<NZ, NT, NR, NM>::PropagateCovariance() {
     Xzd.noalias() += h * ekf_d_detail::Prod(B, G_);
   }
   if (full)
-    K_.noalias() = ekf_d_detail::Prod(X_, Fzd.transpose());
+    H_.noalias() = ekf_d_detail::Prod(G_, Fzd.transpose());
   else
-    K_.noalias() = ekf_d_detail::Prod(X_.template rightCols<NT>(nT_), Dm.transpose());
-  const auto Xb = X_.template middleCols<NZ>(nz_, nz_);
-  auto XEz = XE_.template leftCols<NZ>(nz_);
-  auto XEzd = XE_.template rightCols<NZ>(nz_);
-  XEz = dt * Xb + h * K_;
-  XEzd = dt * K_;
+    H_.noalias() = ekf_d_detail::Prod(G_.template rightCols<NT>(nT_), Dm.transpose());
+  const auto Gzd = G_.template middleCols<NZ>(nz_, nz_);
+  auto Kz = K_.template topRows<NZ>(nz_);
+  auto Kzd = K_.template bottomRows<NZ>(nz_);
+  Kz = dt * Gzd.transpose() + h * H_;
+  Kzd = dt * H_;
   if (full && second) {
-    XEzd.noalias() += h * ekf_d_detail::Prod(Xb, A.transpose());
-    XEzd.noalias() += h * ekf_d_detail::Prod(K_, B.transpose());
+    Kzd.noalias() += h * ekf_d_detail::Prod(A, Gzd.transpose());
+    Kzd.noalias() += h * ekf_d_detail::Prod(B, H_);
+  }
+  XE_ = dt * X_.template middleCols<NZ>(nz_, nz_) + h * K_;
+  XEd_ = dt * Kzd;
+  if (full && second) {
+    XEd_.noalias() += h * ekf_d_detail::Prod(Xzd.template middleCols<NZ>(nz_, nz_), A.transpose());
+    XEd_.noalias() += h * ekf_d_detail::Prod(Kzd, B.transpose());
   }
   P_.template topRows<N2>(2 * nz_) += X_;
   P_.template leftCols<N2>(2 * nz_) += X_.transpose();
-  P_.template topLeftCorner<N2, N2>(2 * nz_, 2 * nz_) += XE_;
+  P_.template topLeftCorner<N2, NZ>(2 * nz_, nz_) += XE_;
+  P_.template block<NZ, NZ>(nz_, nz_, nz_, nz_) += XEd_;
 }
 
 template <int NZ, int NT, int NR, int NM>
@@ -268,12 +280,13 @@ void EkfDT<NZ, NT, NR, NM>::Predict() {
     // Q_k by Eq. 19 is non-zero in the ż and T rows and columns only.
     const int m = n_ - nz_;
     P_.bottomRightCorner(m, m) += Qk_.bottomRightCorner(m, m);
+    ekf_d_detail::CopyLowerToUpper(&P_);
   } else {
     MatN tmp = Phi_ * P_;
     P_.noalias() = tmp * Phi_.transpose();
     P_ += Qk_;
+    ekf_d_detail::Symmetrize(&P_);
   }
-  ekf_d_detail::Symmetrize(&P_);
 }
 
 template <int NZ, int NT, int NR, int NM>
