@@ -166,7 +166,7 @@ class EkfDT {
   VecN x_prior_;  // the small filter's sequential update
   MatN P_prior_;
   // The dynamic filter's information-form update (CorrectInInformationForm).
-  Eigen::MatrixXd Gz_, Lo_, Poo_, Mo_, Ro_, Pco_, Vo_, Jw_;  // Gz_, Mo_: factored in place
+  Eigen::MatrixXd Gz_, Lo_, Poo_, Mo_, Ro_, Vo_, Jw_;  // Gz_, Mo_: factored in place
   Eigen::VectorXd bo_, wo_, wnu_;
 };
 

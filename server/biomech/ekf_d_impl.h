@@ -86,7 +86,7 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
   if constexpr (K == Eigen::Dynamic) {
     const int no = nz_ + nr_;
     Gz_.setZero(nz_, nz_), Lo_.setZero(no, no), Poo_.setZero(no, no), Mo_.setZero(no, no), Ro_.setZero(no, no);
-    Pco_.setZero(n_, no), Vo_.setZero(n_, no), Jw_.setZero(nm_, nz_), bo_.setZero(no), wo_.setZero(k_), wnu_.setZero(k_);
+    Vo_.setZero(n_, no), Jw_.setZero(nm_, nz_), bo_.setZero(no), wo_.setZero(k_), wnu_.setZero(k_);
   }
 }
 
@@ -374,17 +374,20 @@ bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
   Lo_.topLeftCorner(nz_, nz_) = Lz;
   Lo_.bottomRightCorner(nr_, nr_).diagonal() = w.tail(nr_).cwiseSqrt();
   // P_{·o}: the z columns and the measured efforts' columns.
-  Pco_.leftCols(nz_) = P_.leftCols(nz_);
-  Pco_.rightCols(nr_) = P_.rightCols(nr_);
-  Poo_.topRows(nz_) = Pco_.topRows(nz_);
-  Poo_.bottomRows(nr_) = Pco_.middleRows(t0, nr_);
+  const auto Pcz = P_.leftCols(nz_);
+  const auto Pcr = P_.rightCols(nr_);
+  Poo_.topLeftCorner(nz_, nz_) = Pcz.topRows(nz_);
+  Poo_.bottomLeftCorner(nr_, nz_) = Pcz.middleRows(t0, nr_);
+  Poo_.topRightCorner(nz_, nr_) = Pcr.topRows(nz_);
+  Poo_.bottomRightCorner(nr_, nr_) = Pcr.middleRows(t0, nr_);
   Ro_.noalias() = Poo_ * Lo_.template triangularView<Eigen::Lower>();                          // P_oo L
   Mo_.template triangularView<Eigen::Lower>() = Lo_.transpose() * Ro_;  // Lᵀ P_oo L (lower)
   Mo_.diagonal().array() += 1.0;
   if (!CholeskyInPlace(Mo_)) return false;  // C
   Ro_ = Lo_;
   SolveLowerTransposedOnTheRight(Mo_, Ro_);  // L C⁻ᵀ
-  Vo_.noalias() = Pco_ * Ro_;
+  Vo_.noalias() = Pcz * Ro_.topRows(nz_);
+  Vo_.noalias() += Pcr * Ro_.bottomRows(nr_);
   Lz.solveInPlace(bo_.head(nz_));  // L⁻¹ b
   bo_.tail(nr_).array() /= w.tail(nr_).array().sqrt();
   Mo_.template triangularView<Eigen::Lower>().solveInPlace(bo_);  // C⁻¹ L⁻¹ b

@@ -48,7 +48,7 @@ FullBodyPlant::FullBodyPlant(const Model& model, const FullBodyPriors& p)
       T_id_(model.num_dofs),
       dTz_(model.num_dofs, model.num_dofs),
       dTzd_(model.num_dofs, model.num_dofs),
-      BtJ_(model.num_dofs, model.num_dofs) {
+      MBt_(model.num_dofs, model.num_dofs) {
   if (model.bodies.empty() || model.bodies[0].joint != JointType::kFree)
     throw std::invalid_argument("EKF-D full body: the root must be a free joint");
   auto weight = [&](double s2) { return p.sigma_marker / std::sqrt(s2); };
@@ -121,7 +121,10 @@ void FullBodyPlant::Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::Ve
     force.noalias() += moment * lever;
   }
   InvertFromCholesky(Lm_, &Minv_, &work_);
-  dT.noalias() = Minv_ * cols_;
+  // The joints' columns of C are those of Bᵀ: M⁻¹C's from M⁻¹Bᵀ, which the full F needs too.
+  MBt_.noalias() = Minv_ * eom_.B.transpose();
+  dT.leftCols(nj_) = MBt_.rightCols(nj_);
+  dT.rightCols(6 * nf_).noalias() = Minv_ * cols_.rightCols(6 * nf_);
   if (!full) return;
   // ∂z̈/∂(z, ż) = −M⁻¹ Bᵀ ∂T_ID/∂(z, ż) at this z̈, the feet's wrenches held about their
   // ankles (the inverse dynamics' efforts are the state's joint efforts there, with no
@@ -132,9 +135,8 @@ void FullBodyPlant::Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::Ve
     fixed_[b].n_WO = T.segment<3>(nj_ + 6 * f + 3);
   }
   id_derivatives_.Calc(z, zd, zdd, fixed_, &T_id_, &dTz_, &dTzd_);
-  BtJ_.noalias() = -Minv_ * eom_.B.transpose();
-  dz.noalias() = BtJ_ * dTz_;
-  dzd.noalias() = BtJ_ * dTzd_;
+  dz.noalias() = -MBt_ * dTz_;
+  dzd.noalias() = -MBt_ * dTzd_;
 }
 
 void FullBodyPlant::EffortPseudoInverse(const Eigen::Ref<const Eigen::MatrixXd>& /*dT*/,

@@ -101,7 +101,7 @@ class FullBodyPlant : public DynamicPlant {
   mutable std::vector<OriginWrench> fixed_;  // the full F: the feet's wrenches about the ankles
   mutable InverseDynamicsDerivatives id_derivatives_;
   mutable Eigen::VectorXd T_id_;
-  mutable Eigen::MatrixXd dTz_, dTzd_, BtJ_;  // BtJ_: −M⁻¹Bᵀ
+  mutable Eigen::MatrixXd dTz_, dTzd_, MBt_;  // MBt_: M⁻¹Bᵀ
 };
 
 }  // namespace myolive::biomech
