@@ -14,10 +14,13 @@ inline double P99(const std::vector<double>& v) {
   return s[std::min(s.size() - 1, static_cast<size_t>(0.99 * s.size()))];
 }
 
-// 30 repetitions of ≥ 20 ms each; report median and p99 of the per-repetition means.
+inline double Min(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+
+// 30 repetitions of ≥ 20 ms each; report median and p99 of the per-repetition means, and their
+// minimum (the least disturbed by other load: for comparing two builds on a noisy machine).
 inline void Configure(benchmark::internal::Benchmark* b) {
   b->Repetitions(30)->MinTime(0.02)->ReportAggregatesOnly(true)->ComputeStatistics("p99", P99)
-      ->Unit(benchmark::kMicrosecond);
+      ->ComputeStatistics("min", Min)->Unit(benchmark::kMicrosecond);
 }
 
 }  // namespace myolive::bench
