@@ -1,4 +1,6 @@
-# biomech: the estimation library. Pure: no I/O, no threads, no Protobuf; depends on Eigen only.
+# biomech: the estimation library. Pure: no I/O, no Protobuf, no threads but the EKF-D's
+# fork–join helper; depends on Eigen only.
+find_package(Threads REQUIRED)
 add_library(myolive_biomech STATIC
   biomech/model.cc
   biomech/kinematics.cc
@@ -12,6 +14,7 @@ add_library(myolive_biomech STATIC
   biomech/pendulum_plant.cc
   biomech/full_body_plant.cc
   biomech/small_dense.cc
+  biomech/fork_join.cc
   biomech/assignment.cc
   biomech/labeling.cc
   biomech/scaling.cc
@@ -19,7 +22,7 @@ add_library(myolive_biomech STATIC
   biomech/static_optimization.cc
   biomech/muscle_analysis.cc)
 target_include_directories(myolive_biomech PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(myolive_biomech PUBLIC Eigen3::Eigen PRIVATE myolive_warnings)
+target_link_libraries(myolive_biomech PUBLIC Eigen3::Eigen Threads::Threads PRIVATE myolive_warnings)
 
 # models: model files (validated through the Protobuf schema) and the default model data.
 # A data file compiled in as `const char SYMBOL[]` (build/server/NAME.cc; deploy/fuzz.sh uses it).

@@ -27,6 +27,7 @@ add_executable(biomech_tests
   biomech/static_optimization_test.cc
   biomech/full_body_plant_test.cc
   biomech/small_dense_test.cc
+  biomech/fork_join_test.cc
   alloc_counter.cc)
 target_link_libraries(biomech_tests PRIVATE myolive_models simbody_tree GTest::gtest_main
                       myolive_warnings)

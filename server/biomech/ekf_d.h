@@ -17,8 +17,11 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <vector>
+
+#include "server/biomech/fork_join.h"
 
 namespace myolive::biomech {
 
@@ -76,6 +79,10 @@ struct EkfDOptions {
   Eigen::VectorXd sigma_plate;  // per measured effort, n_r
   int trapezoid_max_iterations = 50;
   double trapezoid_tolerance = 1e-12;  // on ż, absolute
+  // 2: the dynamic filter's series prediction on two threads — Φ P Φᵀ on the caller's, the
+  // process noise and the state's integration on a helper's (ForkJoin); the same operations,
+  // so the same results to the bit.
+  int threads = 1;
 };
 
 // Parses "euler|heun|trapezoidal", "1|2|exp", "1|vanloan", "full|simplified"; throws
@@ -133,6 +140,7 @@ class EkfDT {
   void PropagateCovariance();  // P_ ← Φ P_ Φᵀ for the series Φ, from F's blocks
   void Integrate();   // x_ over one step
   bool CorrectInInformationForm();  // the dynamic filter's update; false: G not positive definite
+  static void TransitionAndIntegrate(void* self);  // the helper's share of Predict
 
   const DynamicPlant& plant_;
   EkfDOptions opt_;
@@ -168,6 +176,7 @@ class EkfDT {
   // The dynamic filter's information-form update (CorrectInInformationForm).
   Eigen::MatrixXd Gz_, Lo_, Poo_, Mo_, Ro_, Vo_, Jw_;  // Gz_, Mo_: factored in place
   Eigen::VectorXd bo_, wo_, wnu_;
+  std::unique_ptr<ForkJoin> helper_;  // threads = 2
 };
 
 using EkfD = EkfDT<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic>;

@@ -57,6 +57,8 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
       (opt_.sigma_plate.array() <= 0).any())
     throw std::invalid_argument("EKF-D: dt and every σ must be positive");
   if (opt_.process_noise == EkfDProcessNoise::kVanLoan) opt_.transition = EkfDTransition::kExponential;
+  if (opt_.threads != 1 && opt_.threads != 2) throw std::invalid_argument("EKF-D: threads must be 1 or 2");
+  if (opt_.threads == 2 && N == Eigen::Dynamic) helper_ = std::make_unique<ForkJoin>();
   const double dt = opt_.dt;
   S_ = opt_.density == EkfDNoiseDensity::kVariancePerStep ? Eigen::VectorXd(opt_.sigma_t.array().square() / dt)
                                                            : Eigen::VectorXd(opt_.sigma_t.array().square() * dt);
@@ -271,17 +273,34 @@ void EkfDT<NZ, NT, NR, NM>::Integrate() {
 }
 
 template <int NZ, int NT, int NR, int NM>
+void EkfDT<NZ, NT, NR, NM>::TransitionAndIntegrate(void* self) {
+  auto* f = static_cast<EkfDT*>(self);
+  f->Transition();
+  f->Integrate();
+}
+
+template <int NZ, int NT, int NR, int NM>
 void EkfDT<NZ, NT, NR, NM>::Predict() {
+  if (helper_) helper_->Wake();  // spinning by the time Linearize is done
   Linearize();
-  Transition();
-  Integrate();
   if (opt_.transition != EkfDTransition::kExponential) {
-    PropagateCovariance();
+    // Disjoint data: Transition reads F_ and writes Qk_ (and the plant's workspace, as does
+    // Integrate, on the same thread); Integrate writes x_; PropagateCovariance reads F_ and
+    // writes P_.
+    if (helper_) {
+      helper_->Fork(&TransitionAndIntegrate, this);
+      PropagateCovariance();
+      helper_->Join();
+    } else {
+      TransitionAndIntegrate(this);
+      PropagateCovariance();
+    }
     // Q_k by Eq. 19 is non-zero in the ż and T rows and columns only.
     const int m = n_ - nz_;
     P_.bottomRightCorner(m, m) += Qk_.bottomRightCorner(m, m);
     ekf_d_detail::CopyLowerToUpper(&P_);
   } else {
+    TransitionAndIntegrate(this);
     MatN tmp = Phi_ * P_;
     P_.noalias() = tmp * Phi_.transpose();
     P_ += Qk_;

@@ -1,7 +1,7 @@
 // EKF-D on the 2025 paper's double pendulum: one predict + correct (Table 3's options), and a
 // whole 4 s take at 100 Hz (target ≥ 10,000× real time; the paper's Matlab: about 180×). The
-// full body: one predict + correct on a virtual-lab jump, full and simplified F (targets ≤ 0.5
-// and ≤ 0.2 ms per frame: 20× and 50× real time at 100 Hz).
+// full body: one predict + correct on a virtual-lab jump, full and simplified F, on one and two
+// threads (targets ≤ 0.5 and ≤ 0.2 ms per frame: 20× and 50× real time at 100 Hz).
 #include <benchmark/benchmark.h>
 
 #include "drivers/virtual_lab/pendulum_study.h"
@@ -67,6 +67,7 @@ void BM_FullBodyEkfDFrame(benchmark::State& state) {
   const biomech::FullBodyPlant plant(m, biomech::FullBodyPriors::Recommended());
   biomech::EkfDOptions o = biomech::FullBodyEkfDOptions(m, so.rate);
   if (state.range(0)) o.linearization = EkfDLinearization::kSimplified;
+  o.threads = static_cast<int>(state.range(1));
   biomech::EkfD f(plant, o);
   const int nz = m.num_dofs, nj = nz - 6, nT = plant.num_efforts(), n = take.num_frames();
   std::vector<Eigen::VectorXd> r(n, Eigen::VectorXd(12)), y(n, Eigen::VectorXd::Zero(plant.num_marker_coordinates()));
@@ -92,8 +93,8 @@ void BM_FullBodyEkfDFrame(benchmark::State& state) {
     ++k;
   }
 }
-// 0: full F, 1: simplified.
-BENCHMARK(BM_FullBodyEkfDFrame)->Arg(0)->Arg(1)->Apply(bench::Configure);
+// {0: full F, 1: simplified; threads}.
+BENCHMARK(BM_FullBodyEkfDFrame)->Args({0, 1})->Args({0, 2})->Args({1, 1})->Args({1, 2})->Apply(bench::Configure);
 
 }  // namespace
 }  // namespace myolive

@@ -262,6 +262,9 @@ TEST(EkfD, RejectsInconsistentOptions) {
   o = PaperOptions();
   o.dt = 0;
   EXPECT_THROW(EkfD(plant, o), std::invalid_argument);
+  o = PaperOptions();
+  o.threads = 3;
+  EXPECT_THROW(EkfD(plant, o), std::invalid_argument);
   EXPECT_THROW(ParseEkfDIntegrator("rk4"), std::invalid_argument);
 }
 

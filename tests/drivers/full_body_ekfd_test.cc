@@ -8,6 +8,8 @@
 // 10/10, simplified 0/10 (with the roll prior: 10/10 and 7/10).
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "drivers/virtual_lab/full_body_study.h"
 #include "server/models/model_loader.h"
 
@@ -36,6 +38,35 @@ TEST(FullBodyEkfD, FullLinearizationReconstructsTheJump) {
   EXPECT_LT(full_no_roll.lost_at, 0);
   EXPECT_GT(simplified_no_roll.lost_at, 2.0);  // at take-off, not before
   EXPECT_LT(simplified_no_roll.lost_at, 2.6);
+}
+
+// The prediction on two threads (the helper computing Q_k and integrating the state while the
+// caller propagates P) performs the same operations on disjoint data: the same efforts to the
+// bit, frame by frame through a jump, for the full and the simplified F.
+TEST(FullBodyEkfD, TwoThreadsGiveTheSameEstimateToTheBit) {
+  SynthOptions so;
+  so.motion = "jump", so.duration = 2.5, so.seed = 4;
+  const Take take = GenerateTake(models::BuildModel(models::DefaultModelSpec()), so);
+  for (auto lin : {biomech::EkfDLinearization::kFull, biomech::EkfDLinearization::kSimplified}) {
+    FullBodyStudyOptions o;
+    o.ekf.effort_noise = biomech::EkfDEffortNoise::kAccelerations;
+    o.ekf.linearization = lin;
+    const FullBodyEstimate one = RunFullBodyEkfD(take, o);
+    o.ekf.threads = 2;
+    const FullBodyEstimate two = RunFullBodyEkfD(take, o);
+    ASSERT_GT(one.frames, 200);
+    EXPECT_EQ(one.frames, two.frames);
+    EXPECT_EQ(one.lost_at, two.lost_at);
+    ASSERT_EQ(one.T.rows(), two.T.rows());
+    int differing = 0;
+    for (int i = 0; i < one.T.size(); ++i)
+      if (!(one.T.data()[i] == two.T.data()[i]) && !(std::isnan(one.T.data()[i]) && std::isnan(two.T.data()[i])))
+        ++differing;
+    std::printf("%s F: %d frames, %d of %d efforts differ between one and two threads (%.0f / %.0f µs per frame, wall)\n",
+                biomech::ToString(lin).c_str(), one.frames, differing, static_cast<int>(one.T.size()),
+                1e6 * one.cpu_seconds / one.frames, 1e6 * two.cpu_seconds / two.frames);
+    EXPECT_EQ(differing, 0);
+  }
 }
 
 }  // namespace
