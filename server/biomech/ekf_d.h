@@ -79,9 +79,9 @@ struct EkfDOptions {
   Eigen::VectorXd sigma_plate;  // per measured effort, n_r
   int trapezoid_max_iterations = 50;
   double trapezoid_tolerance = 1e-12;  // on ż, absolute
-  // 2: the dynamic filter's series prediction on two threads — Φ P Φᵀ on the caller's, the
-  // process noise and the state's integration on a helper's (ForkJoin); the same operations,
-  // so the same results to the bit.
+  // 2: the dynamic filter on two threads (ForkJoin) — in the series prediction Φ P Φᵀ on the
+  // caller's, the process noise and the state's integration on a helper's; the correction's
+  // gain and covariance update in halves; the same operations, so the same results to the bit.
   int threads = 1;
 };
 
@@ -141,6 +141,8 @@ class EkfDT {
   void Integrate();   // x_ over one step
   bool CorrectInInformationForm();  // the dynamic filter's update; false: G not positive definite
   static void TransitionAndIntegrate(void* self);  // the helper's share of Predict
+  void GainRows(int part);  // the information form's V = P_{·o} L C⁻ᵀ: rows [0, n/2) or the rest
+  void Downdate(int part);  // P ← P − V Vᵀ, lower triangle: columns [0, c) or the rest
 
   const DynamicPlant& plant_;
   EkfDOptions opt_;

@@ -405,15 +405,44 @@ bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
   if (!CholeskyInPlace(Mo_)) return false;  // C
   Ro_ = Lo_;
   SolveLowerTransposedOnTheRight(Mo_, Ro_);  // L C⁻ᵀ
-  Vo_.noalias() = Pcz * Ro_.topRows(nz_);
-  Vo_.noalias() += Pcr * Ro_.bottomRows(nr_);
-  Lz.solveInPlace(bo_.head(nz_));  // L⁻¹ b
-  bo_.tail(nr_).array() /= w.tail(nr_).array().sqrt();
-  Mo_.template triangularView<Eigen::Lower>().solveInPlace(bo_);  // C⁻¹ L⁻¹ b
+  // V and P − V Vᵀ in two parts each (with a helper, its part on its thread; the same blocks
+  // either way, so the same results to the bit).
+  const auto two = [&](void (*part1)(void*), auto part0) {
+    if (helper_) helper_->Fork(part1, this); else part1(this);
+    part0();
+    if (helper_) helper_->Join();
+  };
+  two([](void* f) { static_cast<EkfDT*>(f)->GainRows(1); }, [&] {
+    GainRows(0);
+    Lz.solveInPlace(bo_.head(nz_));  // L⁻¹ b
+    bo_.tail(nr_).array() /= w.tail(nr_).array().sqrt();
+    Mo_.template triangularView<Eigen::Lower>().solveInPlace(bo_);  // C⁻¹ L⁻¹ b
+  });
   x_.noalias() += Vo_ * bo_;
-  P_.template selfadjointView<Eigen::Lower>().rankUpdate(Vo_, -1.0);
+  two([](void* f) { static_cast<EkfDT*>(f)->Downdate(1); }, [&] { Downdate(0); });
   ekf_d_detail::CopyLowerToUpper(&P_);
   return true;
+}
+
+template <int NZ, int NT, int NR, int NM>
+void EkfDT<NZ, NT, NR, NM>::GainRows(int part) {
+  const int h = n_ / 2, b = part == 0 ? 0 : h, m = part == 0 ? h : n_ - h;
+  auto V = Vo_.middleRows(b, m);
+  V.noalias() = P_.leftCols(nz_).middleRows(b, m) * Ro_.topRows(nz_);
+  V.noalias() += P_.rightCols(nr_).middleRows(b, m) * Ro_.bottomRows(nr_);
+}
+
+template <int NZ, int NT, int NR, int NM>
+void EkfDT<NZ, NT, NR, NM>::Downdate(int part) {
+  // Columns [0, c) — a triangle and the rectangle below it — and [c, n), a triangle: about
+  // equal areas for c = (1 − 1/√2) n.
+  const int c = static_cast<int>(0.29 * n_), m = n_ - c;
+  if (part == 0) {
+    P_.topLeftCorner(c, c).template selfadjointView<Eigen::Lower>().rankUpdate(Vo_.topRows(c), -1.0);
+    P_.bottomLeftCorner(m, c).noalias() -= Vo_.bottomRows(m) * Vo_.topRows(c).transpose();
+  } else {
+    P_.bottomRightCorner(m, m).template selfadjointView<Eigen::Lower>().rankUpdate(Vo_.bottomRows(m), -1.0);
+  }
 }
 
 }  // namespace myolive::biomech
