@@ -152,6 +152,7 @@ int RunProcess(const std::vector<std::string>& argv) {
     if (!a.has("--forces") && !c3d_plates) throw UsageError("--filter ekf-d needs force plates (--forces or a C3D's)");
     opt.filter = pipeline::TrackerFilter::kEkfD;
     opt.rate = markers.rate;
+    opt.ekf_d_threads = 2;  // offline: both cores
   }
   if (filter == "reference") {
     opt.ekf.order = 2;

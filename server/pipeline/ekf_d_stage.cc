@@ -8,17 +8,19 @@ namespace myolive::pipeline {
 using biomech::Model;
 
 namespace {
-biomech::EkfDOptions Options(const Model& model, double rate) {
+biomech::EkfDOptions Options(const Model& model, double rate, int threads) {
   if (!(rate > 0)) throw std::invalid_argument("the EKF-D needs the camera rate (its step is fixed)");
   if (model.feet.empty()) throw std::invalid_argument("the EKF-D needs a model with feet");
-  return biomech::FullBodyEkfDOptions(model, rate);
+  biomech::EkfDOptions o = biomech::FullBodyEkfDOptions(model, rate);
+  o.threads = threads;
+  return o;
 }
 }  // namespace
 
-EkfDStage::EkfDStage(const Model& model, double rate, double delay)
+EkfDStage::EkfDStage(const Model& model, double rate, double delay, int threads)
     : model_(model),
       plant_(model, biomech::FullBodyPriors::Recommended()),
-      ekf_(plant_, Options(model, rate)),
+      ekf_(plant_, Options(model, rate, threads)),
       dt_(1 / rate),
       delay_(delay),
       kin_(model),

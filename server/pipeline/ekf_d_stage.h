@@ -26,8 +26,8 @@ namespace myolive::pipeline {
 class EkfDStage {
  public:
   // `model` is held by reference (the tracker's, scaled in place; its structure must not change).
-  // Throws std::invalid_argument without a positive rate or feet.
-  EkfDStage(const biomech::Model& model, double rate, double delay = 0.2);
+  // Throws std::invalid_argument without a positive rate or feet. `threads`: EkfDOptions.threads.
+  EkfDStage(const biomech::Model& model, double rate, double delay = 0.2, int threads = 1);
 
   // The next tracked frame begins a stretch (a reboot, an untracked frame).
   void Reset() { running_ = false, have_time_ = false; }

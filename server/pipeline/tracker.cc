@@ -48,7 +48,7 @@ Tracker::Tracker(const Model& reference, const TrackerOptions& options, const Mo
   ekf_ = std::make_unique<biomech::EkfK>(model_, opt_.ekf);
   kin_ = std::make_unique<biomech::KinematicsWorkspace>(model_);
   labeler_ = std::make_unique<biomech::OnlineLabeler>(model_, opt_.online);
-  if (opt_.filter == TrackerFilter::kEkfD) ekf_d_ = std::make_unique<EkfDStage>(model_, opt_.rate, opt_.ekf_d_delay);
+  if (opt_.filter == TrackerFilter::kEkfD) ekf_d_ = std::make_unique<EkfDStage>(model_, opt_.rate, opt_.ekf_d_delay, opt_.ekf_d_threads);
 }
 
 bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool labeled) {

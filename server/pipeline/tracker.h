@@ -33,6 +33,9 @@ struct TrackerOptions {
   TrackerFilter filter = TrackerFilter::kEkfK;
   double rate = 0;         // Hz, the camera's: the EKF-D's fixed step (required for it)
   double ekf_d_delay = 0.2;  // s of EKF-K tracking before the EKF-D starts
+  // The EKF-D on 1 or 2 threads (EkfDOptions.threads): 2 for offline processing; the live
+  // pipeline keeps 1 — its thread must not wait on a helper that the scheduler may preempt.
+  int ekf_d_threads = 1;
   biomech::OnlineLabelingOptions online;
   biomech::InitialLabelingOptions initial;
   biomech::ScalingOptions scaling;

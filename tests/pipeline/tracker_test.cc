@@ -205,11 +205,13 @@ namespace {
 // every foot is measured (on a plate or in the air), allocating nothing while tracking; on the jump
 // (both feet on the plates) nearly always.
 TEST(Tracker, EkfDStageEstimatesWhereTheFeetAreMeasuredWithoutAllocating) {
-  for (const char* motion : {"jump", "gait"}) {
+  // The jump also with the EKF-D on two threads (the fork–join helper allocates nothing either).
+  for (const auto& [motion, threads] : {std::pair{"jump", 1}, std::pair{"gait", 1}, std::pair{"jump", 2}}) {
     const vlab::Take take = Synth(motion, 4, 0.02, 2);
     TrackerOptions o;
     o.filter = TrackerFilter::kEkfD;
     o.rate = 100;
+    o.ekf_d_threads = threads;
     Tracker tracker(testing::DefaultModel(), o);
     Eigen::Matrix3Xd pts(3, take.markers.num_markers());
     size_t worst = 0;
@@ -230,8 +232,8 @@ TEST(Tracker, EkfDStageEstimatesWhereTheFeetAreMeasuredWithoutAllocating) {
         EXPECT_GT(r.times.ekf_d_us, 0);
       }
     }
-    std::printf("%s: tracked %d of %d frames, the EKF-D's estimate on %d (started %d times)\n", motion, tracked,
-                take.num_frames(), dynamic, tracker.ekf_d_starts());
+    std::printf("%s (%d thread%s): tracked %d of %d frames, the EKF-D's estimate on %d (started %d times)\n", motion,
+                threads, threads > 1 ? "s" : "", tracked, take.num_frames(), dynamic, tracker.ekf_d_starts());
     EXPECT_EQ(worst, 0u) << motion;
     if (std::string(motion) == "jump") {
       EXPECT_GT(dynamic, 0.8 * tracked);
