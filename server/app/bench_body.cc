@@ -2,7 +2,7 @@
 // [--all-feet] [--fk full|simplified] [--density per-step|eq22]
 // [--integrator euler|heun|trapezoidal] [--phi 1|2|exp] [--start S]
 // [--effort-noise accelerations|per-effort] [--sigma-a A] [--sigma-t-scale K]
-// [--sigma-marker MM] [--axial-prior S2] [--foot-roll-prior S2] [--no-priors]`: the full-body
+// [--sigma-marker MM] [--axial-prior S2] [--foot-roll-prior S2] [--no-priors] [--threads 1|2]`: the full-body
 // EKF-D on virtual-lab takes against the truth and against the EKF-K with inverse dynamics
 // (drivers/virtual_lab/full_body_study.h). Defaults: full F, Heun, 2nd-order Φ, Table 4's
 // σ_s = 20 mm, the efforts' noise shaped by the accelerations (σ_a 100) with Table 4's σ_t in
@@ -21,7 +21,7 @@ namespace myolive::app {
 
 int RunBenchBody(const std::vector<std::string>& argv) {
   const Args a(argv, {"--motion", "--duration", "--seed", "--fk", "--density", "--integrator", "--phi", "--start",
-                              "--effort-noise", "--sigma-a", "--sigma-t-scale", "--axial-prior", "--foot-roll-prior", "--runs", "--sigma-marker"},
+                              "--effort-noise", "--sigma-a", "--sigma-t-scale", "--axial-prior", "--foot-roll-prior", "--runs", "--sigma-marker", "--threads"},
                {"--exact", "--all-feet", "--no-priors"});
   vlab::SynthOptions so;
   so.motion = a.get("--motion", "jump");
@@ -38,6 +38,8 @@ int RunBenchBody(const std::vector<std::string>& argv) {
   const std::string noise = a.get("--effort-noise", "accelerations");
   if (noise != "per-effort" && noise != "accelerations") throw UsageError("--effort-noise is per-effort or accelerations");
   o.ekf.effort_noise = noise == "accelerations" ? biomech::EkfDEffortNoise::kAccelerations : biomech::EkfDEffortNoise::kPerEffort;
+  o.ekf.threads = a.has("--threads") ? std::stoi(a.get("--threads")) : 1;
+  if (o.ekf.threads != 1 && o.ekf.threads != 2) throw UsageError("--threads is 1 or 2");
   if (a.has("--sigma-a")) o.ekf.sigma_a = std::stod(a.get("--sigma-a"));
   if (a.has("--sigma-marker")) o.ekf.sigma_marker = 1e-3 * std::stod(a.get("--sigma-marker"));
   if (a.has("--no-priors")) o.priors = biomech::FullBodyPriors();
