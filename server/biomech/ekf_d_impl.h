@@ -399,7 +399,7 @@ bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
   Poo_.bottomLeftCorner(nr_, nz_) = Pcz.middleRows(t0, nr_);
   Poo_.topRightCorner(nz_, nr_) = Pcr.topRows(nz_);
   Poo_.bottomRightCorner(nr_, nr_) = Pcr.middleRows(t0, nr_);
-  Ro_.noalias() = Poo_ * Lo_.template triangularView<Eigen::Lower>();                          // P_oo L
+  Ro_.noalias() = Poo_ * Lo_.template triangularView<Eigen::Lower>();   // P_oo L
   Mo_.template triangularView<Eigen::Lower>() = Lo_.transpose() * Ro_;  // Lᵀ P_oo L (lower)
   Mo_.diagonal().array() += 1.0;
   if (!CholeskyInPlace(Mo_)) return false;  // C

@@ -2,25 +2,9 @@
 
 #include <cmath>
 
+#include "server/biomech/small_dense.h"
+
 namespace myolive::biomech {
-namespace {
-
-// G = L Lᵀ in place in the lower triangle (the strict upper one is not read or written), column
-// by column with one matrix–vector product each: 1.6× faster than Eigen's LLT at n ≈ 50
-// (measured, 3.5 vs 5.7 µs). False when G is not positive definite.
-bool CholeskyInPlace(Eigen::MatrixXd* G) {
-  Eigen::MatrixXd& A = *G;
-  const int n = static_cast<int>(A.rows());
-  for (int j = 0; j < n; ++j) {
-    if (j > 0) A.col(j).tail(n - j).noalias() -= A.block(j, 0, n - j, j) * A.row(j).head(j).transpose();
-    const double d = A(j, j);
-    if (!(d > 0)) return false;
-    A.col(j).tail(n - j) /= std::sqrt(d);
-  }
-  return true;
-}
-
-}  // namespace
 
 EkfK::EkfK(const Model& model, const EkfKOptions& options)
     : n_(model.num_dofs), nm_(model.num_markers()), order_(options.order == 2 ? 2 : 3),
@@ -119,14 +103,14 @@ CorrectStatus EkfK::Correct(const Model& model, const KinematicsWorkspace& kin,
     G_(std::max(c, p), std::min(c, p)) -= wa;  // lower triangle
     b_[c] -= wa * d, b_[p] += wa * d;
   }
-  if (!CholeskyInPlace(&G_)) return CorrectStatus::kNumericalFailure;  // G = L Lᵀ
+  if (!CholeskyInPlace(G_)) return CorrectStatus::kNumericalFailure;  // G = L Lᵀ
   // (P_zz + G⁻¹)⁻¹ = L (I + Lᵀ P_zz L)⁻¹ Lᵀ: no explicit G⁻¹. With M = I + Lᵀ P_zz L = C Cᵀ
   // and R = L C⁻ᵀ: P_{·z} (P_zz + G⁻¹)⁻¹ P_{z·} = V Vᵀ with V = P_{·z} R, one dense product.
   auto L = G_.triangularView<Eigen::Lower>();
   T_.noalias() = P_.topLeftCorner(n_, n_) * L;
   A_.noalias() = L.transpose() * T_;
   A_.diagonal().array() += 1.0;
-  if (!CholeskyInPlace(&A_)) return CorrectStatus::kNumericalFailure;  // M = C Cᵀ
+  if (!CholeskyInPlace(A_)) return CorrectStatus::kNumericalFailure;  // M = C Cᵀ
   auto C = A_.triangularView<Eigen::Lower>();
   R_ = L;
   C.transpose().solveInPlace<Eigen::OnTheRight>(R_);  // R = L C⁻ᵀ

@@ -1,10 +1,10 @@
 #include "server/biomech/full_body_plant.h"
 
-#include "server/biomech/small_dense.h"
-
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+
+#include "server/biomech/small_dense.h"
 
 namespace myolive::biomech {
 

@@ -1,7 +1,7 @@
 // Dense kernels at the filters' sizes (n ≈ 50–70), where Eigen 3.4's blocked LLT and triangular
 // solves lose to one matrix–vector product per column (measured at n = 52 / 64: Cholesky 3.3 /
 // 5.8 µs against 5.5 / 8.0, L⁻¹ 4.0 / 7.2 against 10 / 16, X L⁻ᵀ 4.7 / 6.2 against 6.8 / 10.5).
-// Allocate nothing; only the lower triangle of a factor is read.
+// Allocate nothing; only the lower triangle of a factor is read. Used by the EKF-K and the EKF-D.
 #pragma once
 
 #include <Eigen/Core>
