@@ -67,7 +67,8 @@ FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o
   VectorXd r(6 * nf), y = VectorXd::Zero(plant.num_marker_coordinates());  // the priors' rows: 0
   const auto t0 = std::chrono::steady_clock::now();
   for (int f = f0 + 1; f < take.num_frames(); ++f) {
-    ekf.Predict();
+    y.head(take.markers.xyz.cols()) = take.markers.xyz.row(f).transpose();
+    ekf.Predict(y);
     const VectorXd z = ekf.z();
     for (int s = 0; s < nf; ++s) {
       const FootTruth& ft = take.feet[f][s];
@@ -81,8 +82,7 @@ FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o
       r.segment<3>(6 * s) = F;
       r.segment<3>(6 * s + 3) = plant.ReactionMoment(z, s, F, n_O);
     }
-    y.head(take.markers.xyz.cols()) = take.markers.xyz.row(f).transpose();
-    const bool ok = ekf.Correct(y, r);
+    const bool ok = ekf.Correct(r);
     ++e.frames;
     // Lost: the coordinates' RMS error (rad or m) above the tolerance, or a runaway state.
     Eigen::Index worst = 0;

@@ -17,6 +17,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <atomic>
 #include <memory>
 #include <string>
 #include <vector>
@@ -45,7 +46,9 @@ class DynamicPlant {
   // For the acceleration-shaped effort noise: D⁺ = Dᵀ(DDᵀ)⁻¹ (n_T × n_z) and Z (n_T × (n_T − n_z)),
   // an orthonormal basis of D's null space (I − D⁺D = Z Zᵀ), for D = ∂z̈/∂T (full row rank), the
   // dT of the last Jacobians call. This default: a Householder QR of Dᵀ (D Dᵀ would square D's
-  // condition number); a plant that knows D's factors may do better.
+  // condition number); a plant that knows D's factors may do better. With EkfDOptions.threads = 2
+  // the filter calls it while another thread calls Accelerations: a plant must allow that (no
+  // other calls overlap).
   virtual void EffortPseudoInverse(const Eigen::Ref<const Eigen::MatrixXd>& dT, Eigen::Ref<Eigen::MatrixXd> Dp,
                                    Eigen::Ref<Eigen::MatrixXd> Z) const;
 };
@@ -79,9 +82,12 @@ struct EkfDOptions {
   Eigen::VectorXd sigma_plate;  // per measured effort, n_r
   int trapezoid_max_iterations = 50;
   double trapezoid_tolerance = 1e-12;  // on ż, absolute
-  // 2: the dynamic filter on two threads (ForkJoin) — in the series prediction Φ P Φᵀ on the
-  // caller's, the process noise and the state's integration on a helper's; the correction's
-  // gain and covariance update in halves; the same operations, so the same results to the bit.
+  // 2: the dynamic filter on two threads (ForkJoin). In the series prediction the caller
+  // propagates P (and, with the simplified F, first integrates the state) while a helper builds
+  // Q_k (and with the full F integrates) and then, after Predict(y), the markers' model and
+  // information for the correction; the correction's gain in halves; its covariance update
+  // P − V Vᵀ on the helper after Correct has returned, during the next Linearize (P() and every
+  // call wait for it). The same operations, so the same results to the bit.
   int threads = 1;
 };
 
@@ -115,17 +121,27 @@ class EkfDT {
   // x = [z, ż, T], P = diag(p0) (size n).
   using Vec = Eigen::Ref<const Eigen::VectorXd>;
   void Initialize(const Vec& z, const Vec& zd, const Vec& T, const Vec& p0);  // allocates nothing
+  ~EkfDT();
   void Predict();
   // Markers y (num_marker_coordinates, NaN where unseen) and measured efforts r (n_r, NaN
   // where no plate measures).
   // Returns false (state untouched) when the innovation covariance is not positive definite.
   bool Correct(const Eigen::Ref<const Eigen::VectorXd>& y, const Eigen::Ref<const Eigen::VectorXd>& r);
+  // The same in two steps, for a caller who has the markers before the prediction and the
+  // efforts only after it (the plates are assigned to the feet at the predicted pose): the
+  // markers' model and information are formed during the prediction (on the helper with two
+  // threads). Correct(r) must follow Predict(y) (std::logic_error otherwise).
+  void Predict(const Eigen::Ref<const Eigen::VectorXd>& y);
+  bool Correct(const Eigen::Ref<const Eigen::VectorXd>& r);
 
   auto z() const { return x_.head(nz_); }
   auto zd() const { return x_.segment(nz_, nz_); }
   auto T() const { return x_.tail(nT_); }
   const VecN& x() const { return x_; }
-  const MatN& P() const { return P_; }
+  const MatN& P() const {
+    Settle();
+    return P_;
+  }
   const MatN& F() const { return F_; }  // of the last prediction
   // Φ of the last prediction: for the series (Eq. 17) formed here from F — the prediction
   // itself propagates P through F's blocks (PropagateCovariance) without forming Φ.
@@ -139,10 +155,19 @@ class EkfDT {
   void Transition();  // Qk_ (and Phi_ for the exponential) from F_
   void PropagateCovariance();  // P_ ← Φ P_ Φᵀ for the series Φ, from F's blocks
   void Integrate();   // x_ over one step
+  void PredictWith(const Eigen::Ref<const Eigen::VectorXd>* y);
+  // The series prediction's two shares (threads = 2: the caller's and the helper's); the helper's
+  // ends with PrepareMarkers(*y_next_) if y_next_ is set.
+  void CallersShare();
+  static void HelpersShare(void* self);
+  // m(z) and ∂m/∂z at the predicted z, the markers' innovations and weights and (dynamic sizes)
+  // their information G_z's factor and b's z part.
+  void PrepareMarkers(const Eigen::Ref<const Eigen::VectorXd>& y);
+  bool Update(const Eigen::Ref<const Eigen::VectorXd>& r);  // the correction after PrepareMarkers
   bool CorrectInInformationForm();  // the dynamic filter's update; false: G not positive definite
-  static void TransitionAndIntegrate(void* self);  // the helper's share of Predict
   void GainRows(int part);  // the information form's V = P_{·o} L C⁻ᵀ: rows [0, n/2) or the rest
-  void Downdate(int part);  // P ← P − V Vᵀ, lower triangle: columns [0, c) or the rest
+  static void Downdate(void* self);  // P ← P − V Vᵀ (both triangles)
+  void Settle() const;  // waits for a downdate left on the helper
 
   const DynamicPlant& plant_;
   EkfDOptions opt_;
@@ -179,6 +204,11 @@ class EkfDT {
   Eigen::MatrixXd Gz_, Lo_, Poo_, Mo_, Ro_, Vo_, Jw_;  // Gz_, Mo_: factored in place
   Eigen::VectorXd bo_, wo_, wnu_;
   std::unique_ptr<ForkJoin> helper_;  // threads = 2
+  mutable bool downdating_ = false;   // the helper's task is the last correction's Downdate
+  std::atomic<bool> integrated_{false};  // the caller's share has integrated x_ (simplified F)
+  const Eigen::Ref<const Eigen::VectorXd>* y_next_ = nullptr;  // during Predict(y)
+  bool prepared_ = false;  // PrepareMarkers ran for this prediction
+  bool gz_ok_ = false;     // G_z positive definite
 };
 
 using EkfD = EkfDT<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic>;

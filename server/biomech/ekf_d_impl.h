@@ -93,9 +93,21 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
 }
 
 template <int NZ, int NT, int NR, int NM>
+EkfDT<NZ, NT, NR, NM>::~EkfDT() {
+  Settle();
+}
+
+template <int NZ, int NT, int NR, int NM>
+void EkfDT<NZ, NT, NR, NM>::Settle() const {
+  if (downdating_) helper_->Join(), downdating_ = false;
+}
+
+template <int NZ, int NT, int NR, int NM>
 void EkfDT<NZ, NT, NR, NM>::Initialize(const Vec& z, const Vec& zd, const Vec& T, const Vec& p0) {
   if (z.size() != nz_ || zd.size() != nz_ || T.size() != nT_ || p0.size() != n_)
     throw std::invalid_argument("EKF-D: initial state of the wrong size");
+  Settle();
+  prepared_ = false;
   x_ << z, zd, T;
   P_ = p0.asDiagonal();
 }
@@ -273,38 +285,96 @@ void EkfDT<NZ, NT, NR, NM>::Integrate() {
 }
 
 template <int NZ, int NT, int NR, int NM>
-void EkfDT<NZ, NT, NR, NM>::TransitionAndIntegrate(void* self) {
+void EkfDT<NZ, NT, NR, NM>::CallersShare() {
+  if (opt_.linearization == EkfDLinearization::kSimplified) {
+    Integrate();
+    integrated_.store(true, std::memory_order_release);
+  }
+  PropagateCovariance();
+}
+
+template <int NZ, int NT, int NR, int NM>
+void EkfDT<NZ, NT, NR, NM>::HelpersShare(void* self) {
+  // The simplified F's Φ P Φᵀ is cheap: the caller integrates before it, and the markers wait
+  // for the predicted z (seldom: Q_k takes longer than the integration).
   auto* f = static_cast<EkfDT*>(self);
   f->Transition();
-  f->Integrate();
+  if (f->opt_.linearization == EkfDLinearization::kFull)
+    f->Integrate();
+  else
+    while (!f->integrated_.load(std::memory_order_acquire)) ForkJoin::Pause();
+  if (f->y_next_) f->PrepareMarkers(*f->y_next_);
 }
 
 template <int NZ, int NT, int NR, int NM>
 void EkfDT<NZ, NT, NR, NM>::Predict() {
-  if (helper_) helper_->Wake();  // spinning by the time Linearize is done
-  Linearize();
+  PredictWith(nullptr);
+}
+
+template <int NZ, int NT, int NR, int NM>
+void EkfDT<NZ, NT, NR, NM>::Predict(const Eigen::Ref<const Eigen::VectorXd>& y) {
+  if (y.size() != nm_) throw std::invalid_argument("EKF-D: measurement of the wrong size");
+  PredictWith(&y);
+}
+
+template <int NZ, int NT, int NR, int NM>
+void EkfDT<NZ, NT, NR, NM>::PredictWith(const Eigen::Ref<const Eigen::VectorXd>* y) {
+  prepared_ = false;
+  if (helper_ && !downdating_) helper_->Wake();  // spinning by the time Linearize is done
+  Linearize();  // beside the last correction's downdate of P, if that is still on the helper
+  Settle();
   if (opt_.transition != EkfDTransition::kExponential) {
-    // Disjoint data: Transition reads F_ and writes Qk_ (and the plant's workspace, as does
-    // Integrate, on the same thread); Integrate writes x_; PropagateCovariance reads F_ and
+    // Disjoint data: Transition reads F_ and writes Qk_ (and the plant's workspace for D⁺, which
+    // Integrate's Accelerations leaves alone); Integrate writes x_; PrepareMarkers reads the
+    // integrated z and writes the correction's marker terms; PropagateCovariance reads F_ and
     // writes P_.
+    y_next_ = y;
+    integrated_.store(false, std::memory_order_relaxed);
     if (helper_) {
-      helper_->Fork(&TransitionAndIntegrate, this);
-      PropagateCovariance();
+      helper_->Fork(&HelpersShare, this);
+      CallersShare();
       helper_->Join();
     } else {
-      TransitionAndIntegrate(this);
-      PropagateCovariance();
+      CallersShare();
+      HelpersShare(this);
     }
+    y_next_ = nullptr;
     // Q_k by Eq. 19 is non-zero in the ż and T rows and columns only.
     const int m = n_ - nz_;
     P_.bottomRightCorner(m, m) += Qk_.bottomRightCorner(m, m);
     ekf_d_detail::CopyLowerToUpper(&P_);
   } else {
-    TransitionAndIntegrate(this);
+    Transition();
+    Integrate();
     MatN tmp = Phi_ * P_;
     P_.noalias() = tmp * Phi_.transpose();
     P_ += Qk_;
     ekf_d_detail::Symmetrize(&P_);
+    if (y) PrepareMarkers(*y);
+  }
+  prepared_ = y != nullptr;
+}
+
+template <int NZ, int NT, int NR, int NM>
+void EkfDT<NZ, NT, NR, NM>::PrepareMarkers(const Eigen::Ref<const Eigen::VectorXd>& y) {
+  plant_.Markers(x_.template head<NZ>(nz_), m_, J_);
+  const double rm = opt_.sigma_marker * opt_.sigma_marker;
+  for (int i = 0; i < nm_; ++i) {
+    const bool seen = std::isfinite(y[i]);
+    nu_[i] = seen ? y[i] - m_[i] : 0;
+    R_[i] = seen ? rm : 1e20;
+  }
+  if constexpr (K == Eigen::Dynamic) {
+    // The information form's marker terms (CorrectInInformationForm): G_z = Jᵀ W J = L_z L_zᵀ
+    // and b_z = Jᵀ W ν.
+    auto w = wo_.head(nm_);
+    w = R_.head(nm_).cwiseInverse();
+    Jw_ = w.cwiseSqrt().asDiagonal() * J_;
+    Gz_.setZero();
+    Gz_.template selfadjointView<Eigen::Lower>().rankUpdate(Jw_.transpose());
+    wnu_.head(nm_) = w.cwiseProduct(nu_.head(nm_));
+    bo_.head(nz_).noalias() = J_.transpose() * wnu_.head(nm_);
+    gz_ok_ = CholeskyInPlace(Gz_);
   }
 }
 
@@ -312,15 +382,24 @@ template <int NZ, int NT, int NR, int NM>
 bool EkfDT<NZ, NT, NR, NM>::Correct(const Eigen::Ref<const Eigen::VectorXd>& y,
                                     const Eigen::Ref<const Eigen::VectorXd>& r) {
   if (y.size() != nm_ || r.size() != nr_) throw std::invalid_argument("EKF-D: measurement of the wrong size");
-  plant_.Markers(x_.template head<NZ>(nz_), m_, J_);
+  Settle();
+  PrepareMarkers(y);
+  return Update(r);
+}
+
+template <int NZ, int NT, int NR, int NM>
+bool EkfDT<NZ, NT, NR, NM>::Correct(const Eigen::Ref<const Eigen::VectorXd>& r) {
+  if (!prepared_) throw std::logic_error("EKF-D: Correct(r) must follow Predict(y)");
+  if (r.size() != nr_) throw std::invalid_argument("EKF-D: measurement of the wrong size");
+  Settle();
+  return Update(r);
+}
+
+template <int NZ, int NT, int NR, int NM>
+bool EkfDT<NZ, NT, NR, NM>::Update(const Eigen::Ref<const Eigen::VectorXd>& r) {
+  prepared_ = false;
   // H = [[J 0 0], [0 0 I_r]] (the measured efforts are T's last n_r): P Hᵀ and S = H P Hᵀ + R
   // by columns and rows of P.
-  const double rm = opt_.sigma_marker * opt_.sigma_marker;
-  for (int i = 0; i < nm_; ++i) {
-    const bool seen = std::isfinite(y[i]);
-    nu_[i] = seen ? y[i] - m_[i] : 0;
-    R_[i] = seen ? rm : 1e20;
-  }
   for (int j = 0; j < nr_; ++j) {  // a reaction no plate measures (NaN): no weight
     const bool seen = std::isfinite(r[j]);
     nu_[nm_ + j] = seen ? r[j] - x_[n_ - nr_ + j] : 0;
@@ -352,7 +431,7 @@ bool EkfDT<NZ, NT, NR, NM>::Correct(const Eigen::Ref<const Eigen::VectorXd>& y,
       x_ += ph * ((nu_[i] - hx) / sv);
       P_.noalias() -= (ph / sv) * ph.transpose();
     }
-  } else if (!CorrectInInformationForm()) {
+  } else if (!gz_ok_ || !CorrectInInformationForm()) {
     // G singular (markers missing, no priors): the joint update over all k measurements.
     PHt_.template leftCols<NM>(nm_).noalias() = P_.template leftCols<NZ>(nz_) * J_.transpose();
     PHt_.template rightCols<NR>(nr_) = P_.template rightCols<NR>(nr_);
@@ -366,7 +445,7 @@ bool EkfDT<NZ, NT, NR, NM>::Correct(const Eigen::Ref<const Eigen::VectorXd>& y,
     x_.noalias() += Kt_.transpose() * nu_;
     P_.noalias() -= PHt_ * Kt_;
   } else {
-    return true;  // P_ symmetric by construction
+    return true;  // P_ symmetric by construction (or, with a helper, so it will be)
   }
   ekf_d_detail::Symmetrize(&P_);
   return true;
@@ -378,17 +457,12 @@ bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
   // information G = H_oᵀ R⁻¹ H_o = L Lᵀ and b = H_oᵀ R⁻¹ ν (the form of the EKF-K's correction,
   // ekf_k.cc): M = I + Lᵀ P_oo L = C Cᵀ, V = P_{·o} L C⁻ᵀ, then P ← P − V Vᵀ and
   // Δx = V C⁻¹ L⁻¹ b — O(n² n_o) instead of O(n² k + k³) for the k × k innovation covariance.
-  // G is block diagonal (the plates see T_r alone, R diagonal): L = diag(L_z, W_r^½).
+  // G is block diagonal (the plates see T_r alone, R diagonal): L = diag(L_z, W_r^½), L_z and
+  // b's z part from PrepareMarkers.
   const int t0 = n_ - nr_;
-  wo_ = R_.cwiseInverse();
+  wo_.tail(nr_) = R_.tail(nr_).cwiseInverse();
   const auto& w = wo_;
-  Jw_ = w.head(nm_).cwiseSqrt().asDiagonal() * J_;
-  Gz_.setZero();
-  Gz_.template selfadjointView<Eigen::Lower>().rankUpdate(Jw_.transpose());
-  wnu_ = w.cwiseProduct(nu_);
-  bo_.head(nz_).noalias() = J_.transpose() * wnu_.head(nm_);
-  bo_.tail(nr_) = wnu_.tail(nr_);
-  if (!CholeskyInPlace(Gz_)) return false;
+  bo_.tail(nr_) = w.tail(nr_).cwiseProduct(nu_.tail(nr_));
   const auto Lz = Gz_.template triangularView<Eigen::Lower>();
   Lo_.topLeftCorner(nz_, nz_) = Lz;
   Lo_.bottomRightCorner(nr_, nr_).diagonal() = w.tail(nr_).cwiseSqrt();
@@ -405,22 +479,21 @@ bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
   if (!CholeskyInPlace(Mo_)) return false;  // C
   Ro_ = Lo_;
   SolveLowerTransposedOnTheRight(Mo_, Ro_);  // L C⁻ᵀ
-  // V and P − V Vᵀ in two parts each (with a helper, its part on its thread; the same blocks
-  // either way, so the same results to the bit).
-  const auto two = [&](void (*part1)(void*), auto part0) {
-    if (helper_) helper_->Fork(part1, this); else part1(this);
-    part0();
-    if (helper_) helper_->Join();
-  };
-  two([](void* f) { static_cast<EkfDT*>(f)->GainRows(1); }, [&] {
-    GainRows(0);
-    Lz.solveInPlace(bo_.head(nz_));  // L⁻¹ b
-    bo_.tail(nr_).array() /= w.tail(nr_).array().sqrt();
-    Mo_.template triangularView<Eigen::Lower>().solveInPlace(bo_);  // C⁻¹ L⁻¹ b
-  });
+  // V in two parts (with a helper, its part on its thread; the same blocks either way, so the
+  // same results to the bit), then P − V Vᵀ: with a helper on it, left there for the caller to
+  // use the estimate meanwhile.
+  const auto gain_rows_1 = [](void* f) { static_cast<EkfDT*>(f)->GainRows(1); };
+  if (helper_) helper_->Fork(gain_rows_1, this); else gain_rows_1(this);
+  GainRows(0);
+  Lz.solveInPlace(bo_.head(nz_));  // L⁻¹ b
+  bo_.tail(nr_).array() /= w.tail(nr_).array().sqrt();
+  Mo_.template triangularView<Eigen::Lower>().solveInPlace(bo_);  // C⁻¹ L⁻¹ b
+  if (helper_) helper_->Join();
   x_.noalias() += Vo_ * bo_;
-  two([](void* f) { static_cast<EkfDT*>(f)->Downdate(1); }, [&] { Downdate(0); });
-  ekf_d_detail::CopyLowerToUpper(&P_);
+  if (helper_)
+    helper_->Fork(&Downdate, this), downdating_ = true;
+  else
+    Downdate(this);
   return true;
 }
 
@@ -433,16 +506,10 @@ void EkfDT<NZ, NT, NR, NM>::GainRows(int part) {
 }
 
 template <int NZ, int NT, int NR, int NM>
-void EkfDT<NZ, NT, NR, NM>::Downdate(int part) {
-  // Columns [0, c) — a triangle and the rectangle below it — and [c, n), a triangle: about
-  // equal areas for c = (1 − 1/√2) n.
-  const int c = static_cast<int>(0.29 * n_), m = n_ - c;
-  if (part == 0) {
-    P_.topLeftCorner(c, c).template selfadjointView<Eigen::Lower>().rankUpdate(Vo_.topRows(c), -1.0);
-    P_.bottomLeftCorner(m, c).noalias() -= Vo_.bottomRows(m) * Vo_.topRows(c).transpose();
-  } else {
-    P_.bottomRightCorner(m, m).template selfadjointView<Eigen::Lower>().rankUpdate(Vo_.bottomRows(m), -1.0);
-  }
+void EkfDT<NZ, NT, NR, NM>::Downdate(void* self) {
+  auto* f = static_cast<EkfDT*>(self);
+  f->P_.template selfadjointView<Eigen::Lower>().rankUpdate(f->Vo_, -1.0);
+  ekf_d_detail::CopyLowerToUpper(&f->P_);
 }
 
 }  // namespace myolive::biomech

@@ -5,11 +5,6 @@
 namespace myolive::biomech {
 
 namespace {
-inline void Pause() {
-#if defined(__x86_64__) || defined(__i386__)
-  __builtin_ia32_pause();
-#endif
-}
 // How long the helper spins for the next task before it sleeps: longer than a frame's work
 // between a Wake and its Fork, far below a live camera's frame interval.
 constexpr auto kSpin = std::chrono::microseconds(200);

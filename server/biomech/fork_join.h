@@ -26,6 +26,12 @@ class ForkJoin {
   void Fork(Task task, void* arg);
   // Returns true if the helper ran the task, false if the caller did.
   bool Join();
+  // The spin-wait hint (for a task that waits on its caller's progress).
+  static void Pause() {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
 
  private:
   enum State : int { kIdle, kWake, kPosted, kRunning, kDone, kStop };

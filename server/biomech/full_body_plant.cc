@@ -48,7 +48,8 @@ FullBodyPlant::FullBodyPlant(const Model& model, const FullBodyPriors& p)
       T_id_(model.num_dofs),
       dTz_(model.num_dofs, model.num_dofs),
       dTzd_(model.num_dofs, model.num_dofs),
-      MBt_(model.num_dofs, model.num_dofs) {
+      MBt_(model.num_dofs, model.num_dofs),
+      Mj_(model.num_dofs, model.num_dofs) {
   if (model.bodies.empty() || model.bodies[0].joint != JointType::kFree)
     throw std::invalid_argument("EKF-D full body: the root must be a free joint");
   auto weight = [&](double s2) { return p.sigma_marker / std::sqrt(s2); };
@@ -120,6 +121,7 @@ void FullBodyPlant::Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::Ve
     force = eom_.R.middleRows(6 * b, 3).transpose();
     force.noalias() += moment * lever;
   }
+  Mj_ = eom_.M;  // for EffortPseudoInverse, which may run beside Accelerations
   InvertFromCholesky(Lm_, &Minv_, &work_);
   // The joints' columns of C are those of Bᵀ: M⁻¹C's from M⁻¹Bᵀ, which the full F needs too.
   MBt_.noalias() = Minv_ * eom_.B.transpose();
@@ -146,7 +148,7 @@ void FullBodyPlant::EffortPseudoInverse(const Eigen::Ref<const Eigen::MatrixXd>&
   Factor(CCt_, &Lc_);
   InvertFromCholesky(Lc_, &CCt_, &work_);
   Cpt_.noalias() = CCt_ * cols_;
-  Dp.noalias() = Cpt_.transpose() * eom_.M;
+  Dp.noalias() = Cpt_.transpose() * Mj_;
   // D's null space is C's, the range of N = I − C⁺C. A null vector's last foot's wrench follows
   // from the other feet's (the root's balance) and its joint efforts from all of them (the joints'
   // columns are independent): so the columns of N at the other feet's n_T − n_z reactions, Y,

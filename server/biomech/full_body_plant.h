@@ -13,7 +13,8 @@
 // Linearization: ∂z̈/∂T exactly (M⁻¹ times the efforts' generalized-force columns); the full
 // F_k's ∂z̈/∂z and ∂z̈/∂ż = −M⁻¹ Bᵀ ∂T_ID/∂(z, ż) with the inverse dynamics' exact derivatives
 // (InverseDynamicsDerivatives: automatic differentiation of the recursion).
-// Not thread-safe (workspaces inside).
+// Not thread-safe (workspaces inside), except that EffortPseudoInverse may run beside
+// Accelerations or Markers (their workspaces are apart), as the EKF-D's two threads need.
 #pragma once
 
 #include <Eigen/Core>
@@ -102,6 +103,7 @@ class FullBodyPlant : public DynamicPlant {
   mutable InverseDynamicsDerivatives id_derivatives_;
   mutable Eigen::VectorXd T_id_;
   mutable Eigen::MatrixXd dTz_, dTzd_, MBt_;  // MBt_: M⁻¹Bᵀ
+  mutable Eigen::MatrixXd Mj_;  // M at the last Jacobians' state
 };
 
 }  // namespace myolive::biomech

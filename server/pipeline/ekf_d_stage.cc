@@ -60,7 +60,8 @@ bool EkfDStage::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& z, const
   if (running_) {
     biomech::CalcMarkerPositions(model_, &kin_);  // the EKF-K's, for NearTheEkfK
     m_k_ = kin_.m;
-    ekf_.Predict();
+    y_.head(3 * nm) = y;
+    ekf_.Predict(y_);  // the markers' part of the correction formed during the prediction
     biomech::CalcBodyPoses(model_, ekf_.z(), &kin_);
   }
   // A foot's wrench about its centre of gravity ↔ about its ankle (the plant's), at kin_'s poses.
@@ -94,8 +95,7 @@ bool EkfDStage::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& z, const
     ekf_.Initialize(z, zd, T_, p0_);
     running_ = true, ++starts_;
   } else {
-    y_.head(3 * nm) = y;
-    if (!ekf_.Correct(y_, r_) || !ekf_.x().allFinite() || !NearTheEkfK()) {
+    if (!ekf_.Correct(r_) || !ekf_.x().allFinite() || !NearTheEkfK()) {
       running_ = false;
       return false;
     }

@@ -88,8 +88,8 @@ void BM_FullBodyEkfDFrame(benchmark::State& state) {
   for (auto _ : state) {
     if (k % (n - 1) == 0) f.Initialize(take.z.row(0).transpose(), take.zd.row(0).transpose(), T0, p0);
     const int i = k % (n - 1) + 1;
-    f.Predict();
-    benchmark::DoNotOptimize(f.Correct(y[i], r[i]));
+    f.Predict(y[i]);
+    benchmark::DoNotOptimize(f.Correct(r[i]));
     ++k;
   }
 }

@@ -10,7 +10,10 @@
 
 #include <cmath>
 
+#include <stdexcept>
+
 #include "drivers/virtual_lab/full_body_study.h"
+#include "server/biomech/full_body_plant.h"
 #include "server/models/model_loader.h"
 
 namespace myolive::vlab {
@@ -66,6 +69,58 @@ TEST(FullBodyEkfD, TwoThreadsGiveTheSameEstimateToTheBit) {
                 biomech::ToString(lin).c_str(), one.frames, differing, static_cast<int>(one.T.size()),
                 1e6 * one.cpu_seconds / one.frames, 1e6 * two.cpu_seconds / two.frames);
     EXPECT_EQ(differing, 0);
+  }
+}
+
+// Predict(y) then Correct(r) — the markers' part of the correction formed during the prediction,
+// on the helper, the covariance's downdate left on it after Correct — against Predict() then
+// Correct(y, r) on one thread: the same state and covariance to the bit, frame by frame.
+TEST(FullBodyEkfD, MarkersGivenToThePredictionGiveTheSameCorrection) {
+  SynthOptions so;
+  so.motion = "jump", so.duration = 1, so.seed = 5;
+  const Take take = GenerateTake(models::BuildModel(models::DefaultModelSpec()), so);
+  const biomech::Model& m = take.model;
+  const biomech::FullBodyPlant plant(m, biomech::FullBodyPriors::Recommended());
+  for (auto lin : {biomech::EkfDLinearization::kFull, biomech::EkfDLinearization::kSimplified}) {
+    biomech::EkfDOptions o = biomech::FullBodyEkfDOptions(m, so.rate);
+    o.linearization = lin;
+    biomech::EkfD one(plant, o);
+    o.threads = 2;
+    biomech::EkfD two(plant, o);
+    const int nz = m.num_dofs, nj = nz - 6;
+    Eigen::VectorXd T0(plant.num_efforts()), r(12), y = Eigen::VectorXd::Zero(plant.num_marker_coordinates());
+    auto plates = [&](int k) {
+      const Eigen::VectorXd z = take.z.row(k).transpose();
+      for (int s = 0; s < 2; ++s) {
+        const FootTruth& ft = take.feet[k][s];
+        r.segment<3>(6 * s) = ft.force;
+        r.segment<3>(6 * s + 3) =
+            plant.ReactionMoment(z, s, ft.force, ft.cop.cross(ft.force) + Eigen::Vector3d(0, 0, ft.free_moment));
+      }
+    };
+    plates(0);
+    T0 << take.T.row(0).tail(nj).transpose(), r;
+    Eigen::VectorXd p0(2 * nz + plant.num_efforts());
+    p0 << Eigen::VectorXd::Constant(nz, 1e-6), Eigen::VectorXd::Constant(nz, 1e-4),
+        Eigen::VectorXd::Constant(plant.num_efforts(), 1e-6);
+    for (auto* f : {&one, &two}) f->Initialize(take.z.row(0).transpose(), take.zd.row(0).transpose(), T0, p0);
+    EXPECT_THROW(two.Correct(r), std::logic_error);  // no Predict(y) before
+    int x_differ = 0, P_differ = 0;
+    for (int k = 1; k < take.num_frames(); ++k) {
+      plates(k);
+      y.head(take.markers.xyz.cols()) = take.markers.xyz.row(k).transpose();
+      one.Predict();
+      ASSERT_TRUE(one.Correct(y, r));
+      two.Predict(y);
+      ASSERT_TRUE(two.Correct(r));
+      x_differ += (one.x().array() != two.x().array()).count();
+      P_differ += (one.P().array() != two.P().array()).count();
+    }
+    EXPECT_THROW(two.Correct(r), std::logic_error);  // once per prediction
+    std::printf("%s F, %d frames: %d state and %d covariance entries differ\n", biomech::ToString(lin).c_str(),
+                take.num_frames() - 1, x_differ, P_differ);
+    EXPECT_EQ(x_differ, 0);
+    EXPECT_EQ(P_differ, 0);
   }
 }
 
