@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <algorithm>
 #include <cassert>
 #include <unsupported/Eigen/AutoDiff>
 
@@ -153,7 +154,7 @@ EquationsOfMotion::EquationsOfMotion(const Model& model)
       for (int j = 0; j < model.bodies[a].num_dofs; ++j) dofs[b].push_back(model.bodies[a].first_dof + j);
     most = std::max(most, static_cast<int>(dofs[b].size()));
   }
-  Jc.resize(6, most), Jb.resize(3, most), IJb.resize(3, most), Mc.resize(most, most);
+  Jc.resize(6, most), Jb.resize(3, most), IJb.resize(3, most);
 }
 
 namespace {
@@ -255,9 +256,6 @@ void CalcEquationsOfMotion(const Model& model, const KinematicsWorkspace& kin,
     auto IJb = eom->IJb.leftCols(s);
     Jb.noalias() = R_WB.transpose() * Jw;
     IJb.noalias() = B.I_Bcm * Jb;
-    auto Mc = eom->Mc.topLeftCorner(s, s);
-    Mc.noalias() = B.mass * JG.transpose() * JG;
-    Mc.noalias() += Jb.transpose() * IJb;
     const Eigen::Vector3d& w = kin.w_WB[b];
     const Eigen::Vector3d& alpha = acc.alpha_WB[b];
     const Eigen::Vector3d Rdz_G = acc.a_WBo[b] + alpha.cross(r_G) + w.cross(w.cross(r_G));
@@ -274,9 +272,13 @@ void CalcEquationsOfMotion(const Model& model, const KinematicsWorkspace& kin,
       eom->R.block<3, 1>(6 * b + 3, j) = Jb.col(k);
       eom->Jang.block<3, 1>(3 * b, j) = Jw.col(k);
       eom->Q0[j] += JG.col(k).dot(q_G) + Jb.col(k).dot(q_w);
-      for (int r = 0; r < s; ++r) eom->M(S[r], j) += Mc(r, k);
+      // The body's share m J_GᵀJ_G + J̄ᵀ Ī_G J̄ into M's lower triangle, column by column (as
+      // products of the dynamic-sized blocks these tiny sizes cost several times more).
+      for (int r = k; r < s; ++r)
+        eom->M(std::max(S[r], j), std::min(S[r], j)) += B.mass * JG.col(r).dot(JG.col(k)) + Jb.col(r).dot(IJb.col(k));
     }
   }
+  for (int j = 1; j < eom->M.cols(); ++j) eom->M.col(j).head(j) = eom->M.row(j).head(j).transpose();
   InputMatrix(model, kin, eom->Jang, &eom->B);
 }
 

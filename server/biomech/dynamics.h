@@ -70,7 +70,6 @@ struct EquationsOfMotion {
   Eigen::MatrixXd Jang;  // the bodies' angular-velocity Jacobians (world), 3 rows each
   Eigen::Matrix<double, 6, Eigen::Dynamic> Jc;  // one body's [ṙ_G; ω] Jacobian over its dofs
   Eigen::Matrix3Xd Jb, IJb;                     // ω̄'s (body axes) and Ī_G times it
-  Eigen::MatrixXd Mc;                           // one body's share of M over its dofs
 };
 void CalcEquationsOfMotion(const Model& model, const KinematicsWorkspace& kin,
                            const Eigen::Ref<const Eigen::VectorXd>& zdot,

@@ -85,8 +85,7 @@ struct EkfDOptions {
   // 2: the dynamic filter on two threads (ForkJoin). In the series prediction the caller
   // propagates P (and, with the simplified F, first integrates the state) while a helper builds
   // Q_k (and with the full F integrates) and then, after Predict(y), the markers' model and
-  // information for the correction; the correction's gain in halves; its covariance update
-  // P − V Vᵀ on the helper after Correct has returned, during the next Linearize (P() and every
+  // information for the correction; the correction's covariance update P − V Vᵀ on the helper after Correct has returned, during the next Linearize (P() and every
   // call wait for it). The same operations, so the same results to the bit.
   int threads = 1;
 };
@@ -165,7 +164,6 @@ class EkfDT {
   void PrepareMarkers(const Eigen::Ref<const Eigen::VectorXd>& y);
   bool Update(const Eigen::Ref<const Eigen::VectorXd>& r);  // the correction after PrepareMarkers
   bool CorrectInInformationForm();  // the dynamic filter's update; false: G not positive definite
-  void GainRows(int part);  // the information form's V = P_{·o} L C⁻ᵀ: rows [0, n/2) or the rest
   static void Downdate(void* self);  // P ← P − V Vᵀ (both triangles)
   void Settle() const;  // waits for a downdate left on the helper
 

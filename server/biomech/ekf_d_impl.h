@@ -479,30 +479,20 @@ bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
   if (!CholeskyInPlace(Mo_)) return false;  // C
   Ro_ = Lo_;
   SolveLowerTransposedOnTheRight(Mo_, Ro_);  // L C⁻ᵀ
-  // V in two parts (with a helper, its part on its thread; the same blocks either way, so the
-  // same results to the bit), then P − V Vᵀ: with a helper on it, left there for the caller to
-  // use the estimate meanwhile.
-  const auto gain_rows_1 = [](void* f) { static_cast<EkfDT*>(f)->GainRows(1); };
-  if (helper_) helper_->Fork(gain_rows_1, this); else gain_rows_1(this);
-  GainRows(0);
+  // V, Δx, then P − V Vᵀ: with a helper on it, left there for the caller to use the estimate
+  // meanwhile. (V in halves on two threads took as long as on one: both halves pull P and L C⁻ᵀ
+  // from the caller's cache.)
+  Vo_.noalias() = P_.leftCols(nz_) * Ro_.topRows(nz_);
+  Vo_.noalias() += P_.rightCols(nr_) * Ro_.bottomRows(nr_);
   Lz.solveInPlace(bo_.head(nz_));  // L⁻¹ b
   bo_.tail(nr_).array() /= w.tail(nr_).array().sqrt();
   Mo_.template triangularView<Eigen::Lower>().solveInPlace(bo_);  // C⁻¹ L⁻¹ b
-  if (helper_) helper_->Join();
   x_.noalias() += Vo_ * bo_;
   if (helper_)
     helper_->Fork(&Downdate, this), downdating_ = true;
   else
     Downdate(this);
   return true;
-}
-
-template <int NZ, int NT, int NR, int NM>
-void EkfDT<NZ, NT, NR, NM>::GainRows(int part) {
-  const int h = n_ / 2, b = part == 0 ? 0 : h, m = part == 0 ? h : n_ - h;
-  auto V = Vo_.middleRows(b, m);
-  V.noalias() = P_.leftCols(nz_).middleRows(b, m) * Ro_.topRows(nz_);
-  V.noalias() += P_.rightCols(nr_).middleRows(b, m) * Ro_.bottomRows(nr_);
 }
 
 template <int NZ, int NT, int NR, int NM>

@@ -36,8 +36,8 @@ FullBodyPlant::FullBodyPlant(const Model& model, const FullBodyPriors& p)
       Lm_(model.num_dofs, model.num_dofs),
       rhs_(model.num_dofs),
       cols_(model.num_dofs, model.num_dofs - 6 + 6 * model.feet.size()),
-      CCt_(model.num_dofs, model.num_dofs),
-      Cpt_(cols_.rows(), cols_.cols()),
+      W_(cols_.rows(), cols_.cols()),
+      LM_(model.num_dofs, model.num_dofs),
       Y_(cols_.cols(), cols_.cols() - model.num_dofs),
       Nss_(cols_.cols() - model.num_dofs, cols_.cols() - model.num_dofs),
       Lc_(model.num_dofs, model.num_dofs),
@@ -143,19 +143,22 @@ void FullBodyPlant::Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::Ve
 
 void FullBodyPlant::EffortPseudoInverse(const Eigen::Ref<const Eigen::MatrixXd>& /*dT*/,
                                         Eigen::Ref<Eigen::MatrixXd> Dp, Eigen::Ref<Eigen::MatrixXd> Z) const {
-  CCt_.setZero();
-  CCt_.selfadjointView<Eigen::Lower>().rankUpdate(cols_);
-  Factor(CCt_, &Lc_);
-  InvertFromCholesky(Lc_, &CCt_, &work_);
-  Cpt_.noalias() = CCt_ * cols_;
-  Dp.noalias() = Cpt_.transpose() * Mj_;
+  // C Cᵀ = L Lᵀ and W = L⁻¹C (orthonormal rows): C⁺ = Cᵀ(C Cᵀ)⁻¹ = Wᵀ L⁻¹, so D⁺ = Wᵀ (L⁻¹M)
+  // and N = I − C⁺C = I − WᵀW.
+  Lc_.setZero();
+  Lc_.selfadjointView<Eigen::Lower>().rankUpdate(cols_);
+  if (!CholeskyInPlace(Lc_)) Lc_.setConstant(std::numeric_limits<double>::quiet_NaN());
+  InvertLower(Lc_, work_);
+  W_.noalias() = work_.triangularView<Eigen::Lower>() * cols_;
+  LM_.noalias() = work_.triangularView<Eigen::Lower>() * Mj_;
+  Dp.noalias() = W_.transpose() * LM_;
   // D's null space is C's, the range of N = I − C⁺C. A null vector's last foot's wrench follows
   // from the other feet's (the root's balance) and its joint efforts from all of them (the joints'
   // columns are independent): so the columns of N at the other feet's n_T − n_z reactions, Y,
   // span it, and Z = Y L⁻ᵀ is orthonormal for YᵀY = E_sᵀ N E_s = N_ss = L Lᵀ (N a symmetric
   // projector).
   const int nn = num_efforts() - nz_, s0 = nj_;
-  Y_.noalias() = -Cpt_.transpose() * cols_.middleCols(s0, nn);
+  Y_.noalias() = -W_.transpose() * W_.middleCols(s0, nn);
   Y_.middleRows(s0, nn).diagonal().array() += 1.0;
   Nss_ = Y_.middleRows(s0, nn);
   if (!CholeskyInPlace(Nss_)) {  // not seen: the argument above fails only for a degenerate plant

@@ -95,9 +95,9 @@ class FullBodyPlant : public DynamicPlant {
   mutable Eigen::MatrixXd Lm_;  // M's Cholesky factor (lower)
   mutable Eigen::VectorXd rhs_;
   mutable Eigen::MatrixXd cols_;  // generalized forces of the efforts, n_z × n_T
-  mutable Eigen::MatrixXd CCt_, Cpt_;  // C Cᵀ (then its inverse), (C Cᵀ)⁻¹ C
+  mutable Eigen::MatrixXd W_, LM_;  // L_c⁻¹C, L_c⁻¹M
   mutable Eigen::MatrixXd Y_, Nss_;  // D's null space: columns of I − C⁺C, their Gram matrix
-  mutable Eigen::MatrixXd Lc_;        // C Cᵀ's Cholesky factor
+  mutable Eigen::MatrixXd Lc_;        // C Cᵀ's Cholesky factor L_c (lower)
   mutable Eigen::MatrixXd Minv_, work_;  // M⁻¹ (Jacobians), a workspace
   mutable std::vector<OriginWrench> fixed_;  // the full F: the feet's wrenches about the ankles
   mutable InverseDynamicsDerivatives id_derivatives_;
