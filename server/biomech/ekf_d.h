@@ -82,11 +82,14 @@ struct EkfDOptions {
   Eigen::VectorXd sigma_plate;  // per measured effort, n_r
   int trapezoid_max_iterations = 50;
   double trapezoid_tolerance = 1e-12;  // on ż, absolute
-  // 2: the dynamic filter on two threads (ForkJoin). In the series prediction the caller
-  // propagates P (and, with the simplified F, first integrates the state) while a helper builds
-  // Q_k (and with the full F integrates) and then, after Predict(y), the markers' model and
-  // information for the correction; the correction's covariance update P − V Vᵀ on the helper after Correct has returned, during the next Linearize (P() and every
-  // call wait for it). The same operations, so the same results to the bit.
+  // 2: the dynamic filter on two threads (ForkJoin), for the series Φ. Once a correction has
+  // the estimate, a helper linearizes there and builds Q_k while the caller updates P; in the
+  // prediction the caller propagates P (with the simplified F, after integrating the state)
+  // while the helper (with the full F) integrates and, after Predict(y), forms the markers'
+  // model and information. The same operations, so the same results to the bit. Between a
+  // correction and the next prediction the helper works on F() and Qk() and the plant (the
+  // caller must not use the plant then) and spins, then sleeps: for back-to-back frames (process,
+  // reprocessing), not a live camera's.
   int threads = 1;
 };
 
@@ -137,11 +140,8 @@ class EkfDT {
   auto zd() const { return x_.segment(nz_, nz_); }
   auto T() const { return x_.tail(nT_); }
   const VecN& x() const { return x_; }
-  const MatN& P() const {
-    Settle();
-    return P_;
-  }
-  const MatN& F() const { return F_; }  // of the last prediction
+  const MatN& P() const { return P_; }
+  const MatN& F() const { return F_; }  // of the last prediction (two threads: until a correction)
   // Φ of the last prediction: for the series (Eq. 17) formed here from F — the prediction
   // itself propagates P through F's blocks (PropagateCovariance) without forming Φ.
   MatN Phi() const;
@@ -155,17 +155,19 @@ class EkfDT {
   void PropagateCovariance();  // P_ ← Φ P_ Φᵀ for the series Φ, from F's blocks
   void Integrate();   // x_ over one step
   void PredictWith(const Eigen::Ref<const Eigen::VectorXd>* y);
-  // The series prediction's two shares (threads = 2: the caller's and the helper's); the helper's
-  // ends with PrepareMarkers(*y_next_) if y_next_ is set.
-  void CallersShare();
-  static void HelpersShare(void* self);
+  // Threads = 2, the series Φ: the helper's task, launched by a correction (or the prediction):
+  // Linearize and Transition at the estimate, then, when the prediction opens the gate (y_next_
+  // set and, with the simplified F, x_ integrated), AfterTheGate; nothing more if cancelled.
+  static void Ahead(void* self);
+  void AfterTheGate();  // the full F's Integrate; PrepareMarkers(*y_next_) if y_next_ is set
+  void LaunchAhead();
+  void OpenTheGate(int gate);
+  void CancelAhead();  // before x_ changes other than by the prediction (Initialize, Correct(y, r))
   // m(z) and ∂m/∂z at the predicted z, the markers' innovations and weights and (dynamic sizes)
   // their information G_z's factor and b's z part.
   void PrepareMarkers(const Eigen::Ref<const Eigen::VectorXd>& y);
   bool Update(const Eigen::Ref<const Eigen::VectorXd>& r);  // the correction after PrepareMarkers
   bool CorrectInInformationForm();  // the dynamic filter's update; false: G not positive definite
-  static void Downdate(void* self);  // P ← P − V Vᵀ (both triangles)
-  void Settle() const;  // waits for a downdate left on the helper
 
   const DynamicPlant& plant_;
   EkfDOptions opt_;
@@ -200,10 +202,12 @@ class EkfDT {
   MatN P_prior_;
   // The dynamic filter's information-form update (CorrectInInformationForm).
   Eigen::MatrixXd Gz_, Lo_, Poo_, Mo_, Ro_, Vo_, Jw_;  // Gz_, Mo_: factored in place
-  Eigen::VectorXd bo_, wo_, wnu_;
+  Eigen::VectorXd bo_, do_, wo_, wnu_;
   std::unique_ptr<ForkJoin> helper_;  // threads = 2
-  mutable bool downdating_ = false;   // the helper's task is the last correction's Downdate
-  std::atomic<bool> integrated_{false};  // the caller's share has integrated x_ (simplified F)
+  static constexpr int kGateClosed = 0, kGateOpen = 1, kGateCancelled = 2;
+  bool ahead_ = false;                   // Ahead is on the helper
+  std::atomic<bool> linearized_{false};  // Ahead has linearized
+  std::atomic<int> gate_{kGateClosed};
   const Eigen::Ref<const Eigen::VectorXd>* y_next_ = nullptr;  // during Predict(y)
   bool prepared_ = false;  // PrepareMarkers ran for this prediction
   bool gz_ok_ = false;     // G_z positive definite

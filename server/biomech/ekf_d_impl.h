@@ -2,6 +2,7 @@
 // pendulum_plant.cc: the pendulum's fixed sizes).
 #pragma once
 
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -88,25 +89,20 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
   if constexpr (K == Eigen::Dynamic) {
     const int no = nz_ + nr_;
     Gz_.setZero(nz_, nz_), Lo_.setZero(no, no), Poo_.setZero(no, no), Mo_.setZero(no, no), Ro_.setZero(no, no);
-    Vo_.setZero(n_, no), Jw_.setZero(nm_, nz_), bo_.setZero(no), wo_.setZero(k_), wnu_.setZero(k_);
+    Vo_.setZero(n_, no), Jw_.setZero(nm_, nz_), bo_.setZero(no), do_.setZero(no), wo_.setZero(k_), wnu_.setZero(k_);
   }
 }
 
 template <int NZ, int NT, int NR, int NM>
 EkfDT<NZ, NT, NR, NM>::~EkfDT() {
-  Settle();
-}
-
-template <int NZ, int NT, int NR, int NM>
-void EkfDT<NZ, NT, NR, NM>::Settle() const {
-  if (downdating_) helper_->Join(), downdating_ = false;
+  CancelAhead();
 }
 
 template <int NZ, int NT, int NR, int NM>
 void EkfDT<NZ, NT, NR, NM>::Initialize(const Vec& z, const Vec& zd, const Vec& T, const Vec& p0) {
   if (z.size() != nz_ || zd.size() != nz_ || T.size() != nT_ || p0.size() != n_)
     throw std::invalid_argument("EKF-D: initial state of the wrong size");
-  Settle();
+  CancelAhead();
   prepared_ = false;
   x_ << z, zd, T;
   P_ = p0.asDiagonal();
@@ -285,25 +281,46 @@ void EkfDT<NZ, NT, NR, NM>::Integrate() {
 }
 
 template <int NZ, int NT, int NR, int NM>
-void EkfDT<NZ, NT, NR, NM>::CallersShare() {
-  if (opt_.linearization == EkfDLinearization::kSimplified) {
-    Integrate();
-    integrated_.store(true, std::memory_order_release);
-  }
-  PropagateCovariance();
+void EkfDT<NZ, NT, NR, NM>::AfterTheGate() {
+  if (opt_.linearization == EkfDLinearization::kFull) Integrate();
+  if (y_next_) PrepareMarkers(*y_next_);
 }
 
 template <int NZ, int NT, int NR, int NM>
-void EkfDT<NZ, NT, NR, NM>::HelpersShare(void* self) {
-  // The simplified F's Φ P Φᵀ is cheap: the caller integrates before it, and the markers wait
-  // for the predicted z (seldom: Q_k takes longer than the integration).
+void EkfDT<NZ, NT, NR, NM>::Ahead(void* self) {
   auto* f = static_cast<EkfDT*>(self);
+  f->Linearize();
+  f->linearized_.store(true, std::memory_order_release);
   f->Transition();
-  if (f->opt_.linearization == EkfDLinearization::kFull)
-    f->Integrate();
-  else
-    while (!f->integrated_.load(std::memory_order_acquire)) ForkJoin::Pause();
-  if (f->y_next_) f->PrepareMarkers(*f->y_next_);
+  // Wait for the prediction (spinning for a frame's work, then asleep), or a cancellation.
+  const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(200);
+  int g;
+  while ((g = f->gate_.load(std::memory_order_acquire)) == kGateClosed && std::chrono::steady_clock::now() < until)
+    ForkJoin::Pause();
+  while ((g = f->gate_.load(std::memory_order_acquire)) == kGateClosed) f->gate_.wait(kGateClosed, std::memory_order_acquire);
+  if (g == kGateOpen) f->AfterTheGate();
+}
+
+template <int NZ, int NT, int NR, int NM>
+void EkfDT<NZ, NT, NR, NM>::LaunchAhead() {
+  linearized_.store(false, std::memory_order_relaxed);
+  gate_.store(kGateClosed, std::memory_order_relaxed);
+  helper_->Fork(&Ahead, this);  // publishes both
+  ahead_ = true;
+}
+
+template <int NZ, int NT, int NR, int NM>
+void EkfDT<NZ, NT, NR, NM>::OpenTheGate(int g) {
+  gate_.store(g, std::memory_order_release);
+  gate_.notify_one();
+}
+
+template <int NZ, int NT, int NR, int NM>
+void EkfDT<NZ, NT, NR, NM>::CancelAhead() {
+  if (!ahead_) return;
+  OpenTheGate(kGateCancelled);
+  helper_->Join();
+  ahead_ = false;
 }
 
 template <int NZ, int NT, int NR, int NM>
@@ -320,23 +337,31 @@ void EkfDT<NZ, NT, NR, NM>::Predict(const Eigen::Ref<const Eigen::VectorXd>& y) 
 template <int NZ, int NT, int NR, int NM>
 void EkfDT<NZ, NT, NR, NM>::PredictWith(const Eigen::Ref<const Eigen::VectorXd>* y) {
   prepared_ = false;
-  if (helper_ && !downdating_) helper_->Wake();  // spinning by the time Linearize is done
-  Linearize();  // beside the last correction's downdate of P, if that is still on the helper
-  Settle();
   if (opt_.transition != EkfDTransition::kExponential) {
-    // Disjoint data: Transition reads F_ and writes Qk_ (and the plant's workspace for D⁺, which
-    // Integrate's Accelerations leaves alone); Integrate writes x_; PrepareMarkers reads the
-    // integrated z and writes the correction's marker terms; PropagateCovariance reads F_ and
-    // writes P_.
+    // Disjoint data: Linearize reads x_ and writes F_ (and the plant's workspace); Transition
+    // reads F_ and writes Qk_ (and the plant's workspace for D⁺, which Integrate's Accelerations
+    // leaves alone); Integrate writes x_; PrepareMarkers reads the integrated z and writes the
+    // correction's marker terms; PropagateCovariance reads F_ and writes P_. With the simplified
+    // F the caller integrates (Φ P Φᵀ is cheap), with the full F the helper.
+    const bool simplified = opt_.linearization == EkfDLinearization::kSimplified;
     y_next_ = y;
-    integrated_.store(false, std::memory_order_relaxed);
     if (helper_) {
-      helper_->Fork(&HelpersShare, this);
-      CallersShare();
+      const auto linearized = [&] {
+        while (!linearized_.load(std::memory_order_acquire)) ForkJoin::Pause();
+      };
+      if (!ahead_) LaunchAhead();  // else started by the last correction
+      if (simplified) linearized(), Integrate();
+      OpenTheGate(kGateOpen);
+      linearized();
+      PropagateCovariance();
       helper_->Join();
+      ahead_ = false;
     } else {
-      CallersShare();
-      HelpersShare(this);
+      Linearize();
+      Transition();
+      if (simplified) Integrate();
+      PropagateCovariance();
+      AfterTheGate();
     }
     y_next_ = nullptr;
     // Q_k by Eq. 19 is non-zero in the ż and T rows and columns only.
@@ -344,6 +369,7 @@ void EkfDT<NZ, NT, NR, NM>::PredictWith(const Eigen::Ref<const Eigen::VectorXd>*
     P_.bottomRightCorner(m, m) += Qk_.bottomRightCorner(m, m);
     ekf_d_detail::CopyLowerToUpper(&P_);
   } else {
+    Linearize();
     Transition();
     Integrate();
     MatN tmp = Phi_ * P_;
@@ -382,7 +408,7 @@ template <int NZ, int NT, int NR, int NM>
 bool EkfDT<NZ, NT, NR, NM>::Correct(const Eigen::Ref<const Eigen::VectorXd>& y,
                                     const Eigen::Ref<const Eigen::VectorXd>& r) {
   if (y.size() != nm_ || r.size() != nr_) throw std::invalid_argument("EKF-D: measurement of the wrong size");
-  Settle();
+  CancelAhead();  // a second correction without a prediction: x_ changes
   PrepareMarkers(y);
   return Update(r);
 }
@@ -391,7 +417,6 @@ template <int NZ, int NT, int NR, int NM>
 bool EkfDT<NZ, NT, NR, NM>::Correct(const Eigen::Ref<const Eigen::VectorXd>& r) {
   if (!prepared_) throw std::logic_error("EKF-D: Correct(r) must follow Predict(y)");
   if (r.size() != nr_) throw std::invalid_argument("EKF-D: measurement of the wrong size");
-  Settle();
   return Update(r);
 }
 
@@ -479,27 +504,21 @@ bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
   if (!CholeskyInPlace(Mo_)) return false;  // C
   Ro_ = Lo_;
   SolveLowerTransposedOnTheRight(Mo_, Ro_);  // L C⁻ᵀ
-  // V, Δx, then P − V Vᵀ: with a helper on it, left there for the caller to use the estimate
-  // meanwhile. (V in halves on two threads took as long as on one: both halves pull P and L C⁻ᵀ
-  // from the caller's cache.)
-  Vo_.noalias() = P_.leftCols(nz_) * Ro_.topRows(nz_);
-  Vo_.noalias() += P_.rightCols(nr_) * Ro_.bottomRows(nr_);
+  // Δx = V C⁻¹L⁻¹b = P_{·o} (L C⁻ᵀ C⁻¹L⁻¹b) first: with the estimate final, a helper starts the
+  // next prediction's linearization and Q_k while the caller forms V and P − V Vᵀ. (V in halves
+  // on two threads took as long as on one: both halves pull P and L C⁻ᵀ from the caller's cache.)
   Lz.solveInPlace(bo_.head(nz_));  // L⁻¹ b
   bo_.tail(nr_).array() /= w.tail(nr_).array().sqrt();
   Mo_.template triangularView<Eigen::Lower>().solveInPlace(bo_);  // C⁻¹ L⁻¹ b
-  x_.noalias() += Vo_ * bo_;
-  if (helper_)
-    helper_->Fork(&Downdate, this), downdating_ = true;
-  else
-    Downdate(this);
+  do_.noalias() = Ro_ * bo_;
+  x_.noalias() += P_.leftCols(nz_) * do_.head(nz_);
+  x_.noalias() += P_.rightCols(nr_) * do_.tail(nr_);
+  if (helper_ && opt_.transition != EkfDTransition::kExponential) LaunchAhead();
+  Vo_.noalias() = P_.leftCols(nz_) * Ro_.topRows(nz_);
+  Vo_.noalias() += P_.rightCols(nr_) * Ro_.bottomRows(nr_);
+  P_.template selfadjointView<Eigen::Lower>().rankUpdate(Vo_, -1.0);
+  ekf_d_detail::CopyLowerToUpper(&P_);
   return true;
-}
-
-template <int NZ, int NT, int NR, int NM>
-void EkfDT<NZ, NT, NR, NM>::Downdate(void* self) {
-  auto* f = static_cast<EkfDT*>(self);
-  f->P_.template selfadjointView<Eigen::Lower>().rankUpdate(f->Vo_, -1.0);
-  ekf_d_detail::CopyLowerToUpper(&f->P_);
 }
 
 }  // namespace myolive::biomech

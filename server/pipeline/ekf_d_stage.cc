@@ -21,6 +21,7 @@ EkfDStage::EkfDStage(const Model& model, double rate, double delay, int threads)
     : model_(model),
       plant_(model, biomech::FullBodyPriors::Recommended()),
       ekf_(plant_, Options(model, rate, threads)),
+      dynamics_(model),
       dt_(1 / rate),
       delay_(delay),
       kin_(model),
@@ -100,7 +101,7 @@ bool EkfDStage::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& z, const
       return false;
     }
   }
-  plant_.Accelerations(ekf_.z(), ekf_.zd(), ekf_.T(), zdd_);
+  dynamics_.Accelerations(ekf_.z(), ekf_.zd(), ekf_.T(), zdd_);
   return true;
 }
 

@@ -44,7 +44,7 @@ class EkfDStage {
   auto z() const { return ekf_.z(); }
   auto zd() const { return ekf_.zd(); }
   const Eigen::VectorXd& zdd() const { return zdd_; }
-  const std::vector<biomech::BodyWrench>& external() const { return plant_.external(); }
+  const std::vector<biomech::BodyWrench>& external() const { return dynamics_.external(); }
   int starts() const { return starts_; }
   static constexpr double kAirborne = 0.05;  // m above the foot's lowest: in the air
   static constexpr double kMaxDeparture = 0.05;  // m, mean distance of its markers from the EKF-K's
@@ -55,6 +55,8 @@ class EkfDStage {
   const biomech::Model& model_;
   biomech::FullBodyPlant plant_;
   biomech::EkfD ekf_;
+  biomech::FullBodyPlant dynamics_;  // z̈ and the feet's wrenches at the estimate (plant_ is the
+                                     // filter's, busy on its helper after a correction)
   double dt_, delay_;
   biomech::KinematicsWorkspace kin_;
   biomech::PlateAssignment assignment_;

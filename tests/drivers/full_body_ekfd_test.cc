@@ -73,20 +73,22 @@ TEST(FullBodyEkfD, TwoThreadsGiveTheSameEstimateToTheBit) {
 }
 
 // Predict(y) then Correct(r) — the markers' part of the correction formed during the prediction,
-// on the helper, the covariance's downdate left on it after Correct — against Predict() then
-// Correct(y, r) on one thread: the same state and covariance to the bit, frame by frame.
+// on the helper, which after Correct linearizes ahead — against Predict() then Correct(y, r) on
+// one thread: the same state and covariance to the bit, frame by frame.
 TEST(FullBodyEkfD, MarkersGivenToThePredictionGiveTheSameCorrection) {
   SynthOptions so;
   so.motion = "jump", so.duration = 1, so.seed = 5;
   const Take take = GenerateTake(models::BuildModel(models::DefaultModelSpec()), so);
   const biomech::Model& m = take.model;
-  const biomech::FullBodyPlant plant(m, biomech::FullBodyPriors::Recommended());
+  // A plant each: the two-thread filter's is busy on its helper after a correction.
+  const biomech::FullBodyPriors priors = biomech::FullBodyPriors::Recommended();
+  const biomech::FullBodyPlant plant(m, priors), plant2(m, priors);
   for (auto lin : {biomech::EkfDLinearization::kFull, biomech::EkfDLinearization::kSimplified}) {
     biomech::EkfDOptions o = biomech::FullBodyEkfDOptions(m, so.rate);
     o.linearization = lin;
     biomech::EkfD one(plant, o);
     o.threads = 2;
-    biomech::EkfD two(plant, o);
+    biomech::EkfD two(plant2, o);
     const int nz = m.num_dofs, nj = nz - 6;
     Eigen::VectorXd T0(plant.num_efforts()), r(12), y = Eigen::VectorXd::Zero(plant.num_marker_coordinates());
     auto plates = [&](int k) {
@@ -117,6 +119,16 @@ TEST(FullBodyEkfD, MarkersGivenToThePredictionGiveTheSameCorrection) {
       P_differ += (one.P().array() != two.P().array()).count();
     }
     EXPECT_THROW(two.Correct(r), std::logic_error);  // once per prediction
+    // A second correction without a prediction (the helper's linearization ahead cancelled, as
+    // by Initialize), then a restart.
+    ASSERT_TRUE(one.Correct(y, r));
+    ASSERT_TRUE(two.Correct(y, r));
+    x_differ += (one.x().array() != two.x().array()).count();
+    for (auto* f : {&one, &two}) f->Initialize(take.z.row(0).transpose(), take.zd.row(0).transpose(), T0, p0);
+    one.Predict();
+    two.Predict();
+    x_differ += (one.x().array() != two.x().array()).count();
+    P_differ += (one.P().array() != two.P().array()).count();
     std::printf("%s F, %d frames: %d state and %d covariance entries differ\n", biomech::ToString(lin).c_str(),
                 take.num_frames() - 1, x_differ, P_differ);
     EXPECT_EQ(x_differ, 0);
