@@ -238,9 +238,12 @@ void EkfDT<NZ, NT, NR, NM>::PropagateCovariance() {
     XEd_.noalias() += h * ekf_d_detail::Prod(Xzd.template middleCols<NZ>(nz_, nz_), A.transpose());
     XEd_.noalias() += h * ekf_d_detail::Prod(Kzd, B.transpose());
   }
-  P_.template topRows<N2>(2 * nz_) += X_;
-  P_.template leftCols<N2>(2 * nz_) += X_.transpose();
-  P_.template topLeftCorner<N2, NZ>(2 * nz_, nz_) += XE_;
+  // P + X + Xᵀ on the lower triangle: the z and ż rows' corner from both, the rows below from Xᵀ.
+  const int n2 = 2 * nz_;
+  for (int j = 0; j < n2; ++j)
+    P_.col(j).segment(j, n2 - j) += X_.col(j).segment(j, n2 - j) + X_.row(j).segment(j, n2 - j).transpose();
+  P_.template bottomLeftCorner<NT, N2>(nT_, n2) += X_.template rightCols<NT>(nT_).transpose();
+  P_.template topLeftCorner<N2, NZ>(n2, nz_) += XE_;
   P_.template block<NZ, NZ>(nz_, nz_, nz_, nz_) += XEd_;
 }
 
