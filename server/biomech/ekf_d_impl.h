@@ -473,7 +473,7 @@ bool EkfDT<NZ, NT, NR, NM>::Update(const Eigen::Ref<const Eigen::VectorXd>& r) {
     x_.noalias() += Kt_.transpose() * nu_;
     P_.noalias() -= PHt_ * Kt_;
   } else {
-    return true;  // P_ symmetric by construction (or, with a helper, so it will be)
+    return true;  // P_ symmetric by construction
   }
   ekf_d_detail::Symmetrize(&P_);
   return true;
@@ -487,6 +487,7 @@ bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
   // Δx = V C⁻¹ L⁻¹ b — O(n² n_o) instead of O(n² k + k³) for the k × k innovation covariance.
   // G is block diagonal (the plates see T_r alone, R diagonal): L = diag(L_z, W_r^½), L_z and
   // b's z part from PrepareMarkers.
+  if (helper_) helper_->Wake();  // if asleep, spinning by the time the estimate is final
   const int t0 = n_ - nr_;
   wo_.tail(nr_) = R_.tail(nr_).cwiseInverse();
   const auto& w = wo_;
