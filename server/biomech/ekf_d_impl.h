@@ -369,7 +369,7 @@ void EkfDT<NZ, NT, NR, NM>::PredictWith(const Eigen::Ref<const Eigen::VectorXd>*
     y_next_ = nullptr;
     // Q_k by Eq. 19 is non-zero in the ż and T rows and columns only.
     const int m = n_ - nz_;
-    P_.bottomRightCorner(m, m) += Qk_.bottomRightCorner(m, m);
+    P_.bottomRightCorner(m, m).template triangularView<Eigen::Lower>() += Qk_.bottomRightCorner(m, m);
     ekf_d_detail::CopyLowerToUpper(&P_);
   } else {
     Linearize();

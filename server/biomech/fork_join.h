@@ -1,4 +1,4 @@
-// One helper thread for fork–join parallelism inside a frame (the EKF-D's prediction). Fork
+// One helper thread for fork–join parallelism inside a frame (the EKF-D). Fork
 // hands the helper a task and returns; Join waits for it, or runs the task itself if the helper
 // has not started it yet, so a sleeping or preempted-before-start helper never makes the caller
 // slower than doing both parts in turn. No allocation and no lock after construction: the helper
