@@ -2,7 +2,6 @@
 // pendulum_plant.cc: the pendulum's fixed sizes).
 #pragma once
 
-#include <chrono>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -295,13 +294,8 @@ void EkfDT<NZ, NT, NR, NM>::Ahead(void* self) {
   f->Linearize();
   f->linearized_.store(true, std::memory_order_release);
   f->Transition();
-  // Wait for the prediction (spinning for a frame's work, then asleep), or a cancellation.
-  const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(200);
-  int g;
-  while ((g = f->gate_.load(std::memory_order_acquire)) == kGateClosed && std::chrono::steady_clock::now() < until)
-    ForkJoin::Pause();
-  while ((g = f->gate_.load(std::memory_order_acquire)) == kGateClosed) f->gate_.wait(kGateClosed, std::memory_order_acquire);
-  if (g == kGateOpen) f->AfterTheGate();
+  // Wait for the prediction, or a cancellation.
+  if (ForkJoin::AwaitChange(f->gate_, kGateClosed) == kGateOpen) f->AfterTheGate();
 }
 
 template <int NZ, int NT, int NR, int NM>

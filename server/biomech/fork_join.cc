@@ -41,6 +41,14 @@ bool ForkJoin::Join() {
   return true;
 }
 
+int ForkJoin::AwaitChange(const std::atomic<int>& a, int old) {
+  const auto until = std::chrono::steady_clock::now() + kSpin;
+  int v;
+  while ((v = a.load(std::memory_order_acquire)) == old && std::chrono::steady_clock::now() < until) Pause();
+  while ((v = a.load(std::memory_order_acquire)) == old) a.wait(old, std::memory_order_acquire);
+  return v;
+}
+
 void ForkJoin::Run() {
   for (;;) {
     int s = state_.load(std::memory_order_acquire);

@@ -32,6 +32,9 @@ class ForkJoin {
     __builtin_ia32_pause();
 #endif
   }
+  // Waits until `a` differs from `old` as the helper waits for a task: spinning for a while, then
+  // asleep (std::atomic::wait; the writer notifies). Returns the new value.
+  static int AwaitChange(const std::atomic<int>& a, int old);
 
  private:
   enum State : int { kIdle, kWake, kPosted, kRunning, kDone, kStop };

@@ -16,11 +16,10 @@ void InvertFromCholesky(const Eigen::MatrixXd& L, Eigen::MatrixXd* inverse, Eige
   inverse->noalias() = work->transpose() * *work;
 }
 
-// A's Cholesky factor into L (NaN where A is not positive definite: every solve with it then
+// A's Cholesky factor in place (NaN where A is not positive definite: every solve with it then
 // shows the failure).
-void Factor(const Eigen::MatrixXd& A, Eigen::MatrixXd* L) {
-  *L = A;
-  if (!CholeskyInPlace(*L)) L->setConstant(std::numeric_limits<double>::quiet_NaN());
+void Factor(Eigen::MatrixXd* A) {
+  if (!CholeskyInPlace(*A)) A->setConstant(std::numeric_limits<double>::quiet_NaN());
 }
 }  // namespace
 
@@ -85,7 +84,8 @@ void FullBodyPlant::Evaluate(In z, In zd, In T) const {
     external_[b].n_WG = T.segment<3>(nj_ + 6 * f + 3) - (kin_.R_WB[b] * model_.bodies[b].p_BCm).cross(F);
   }
   CalcEquationsOfMotion(model_, kin_, zd, external_, &eom_);
-  Factor(eom_.M, &Lm_);
+  Lm_ = eom_.M;
+  Factor(&Lm_);
   rhs_ = eom_.Q0;
   rhs_.noalias() += eom_.B.bottomRows(nj_).transpose() * T.head(nj_);
 }
@@ -147,7 +147,7 @@ void FullBodyPlant::EffortPseudoInverse(const Eigen::Ref<const Eigen::MatrixXd>&
   // and N = I − C⁺C = I − WᵀW.
   Lc_.setZero();
   Lc_.selfadjointView<Eigen::Lower>().rankUpdate(cols_);
-  if (!CholeskyInPlace(Lc_)) Lc_.setConstant(std::numeric_limits<double>::quiet_NaN());
+  Factor(&Lc_);
   InvertLower(Lc_, work_);
   W_.noalias() = work_.triangularView<Eigen::Lower>() * cols_;
   LM_.noalias() = work_.triangularView<Eigen::Lower>() * Mj_;
