@@ -17,5 +17,6 @@ add_library(myolive_drivers STATIC
 target_include_directories(myolive_drivers PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)
+find_package(pugixml REQUIRED)
 target_link_libraries(myolive_drivers PUBLIC myolive_biomech myolive_files myolive_pipeline Boost::boost Threads::Threads
-                      PRIVATE myolive_warnings)
+                      PRIVATE pugixml::pugixml myolive_warnings)

@@ -20,7 +20,8 @@ add_library(myolive_biomech STATIC
   biomech/scaling.cc
   biomech/muscles.cc
   biomech/static_optimization.cc
-  biomech/muscle_analysis.cc)
+  biomech/muscle_analysis.cc
+  biomech/clinical.cc)
 target_include_directories(myolive_biomech PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(myolive_biomech PUBLIC Eigen3::Eigen Threads::Threads PRIVATE myolive_warnings)
 
@@ -61,7 +62,7 @@ target_link_libraries(myolive_api PUBLIC myolive_pipeline myolive_store Boost::b
                       PRIVATE OpenSSL::SSL OpenSSL::Crypto myolive_warnings)
 
 add_executable(myolive app/main.cc app/model_info.cc app/synth.cc app/id.cc app/subject_file.cc
-               app/offline.cc app/process.cc app/bench.cc app/bench_pendulum.cc app/bench_body.cc app/serve.cc app/import_osim.cc
+               app/offline.cc app/process.cc app/compare.cc app/bench.cc app/bench_pendulum.cc app/bench_body.cc app/serve.cc app/import_osim.cc
                app/user.cc app/export.cc app/natnet_emulate.cc)
 target_link_libraries(myolive PRIVATE myolive_models myolive_drivers myolive_pipeline myolive_api
                       myolive_warnings)

@@ -95,6 +95,14 @@ C3dTrial ToTrial(const files::C3dFile& f) {
       t.markers.xyz.block<1, 3>(fr, 3 * k) = files::FromFileAxes(v * s, t.file_up).transpose();
     }
   }
+  for (const files::C3dParameter& p : f.parameters)
+    if (p.group == "PROCESSING" && p.numbers.size() == 1 && std::isfinite(p.numbers[0]))
+      t.processing[p.name] = p.numbers[0];
+  for (const auto& [name, v] : t.processing) {
+    std::string n;
+    for (char c : name) n.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(c))));
+    if (n == "bodymass" && v > 10 && v < 400) t.body_mass = v;
+  }
   for (int p = 0; p < static_cast<int>(f.plates.size()); ++p) t.plates.push_back(PlateGeometry(f, p));
   t.samples.assign(n, std::vector<biomech::PlateSample>(f.plates.size()));
   if (f.analog_per_frame > 0)

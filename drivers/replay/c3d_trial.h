@@ -12,6 +12,7 @@
 // transducer origin (types 1, 2, 4) or the surface centre (type 3, whose formulas include az0).
 #pragma once
 
+#include <map>
 #include <vector>
 
 #include "server/biomech/force_plates.h"
@@ -28,6 +29,10 @@ struct C3dTrial {
   std::vector<std::vector<biomech::PlateSample>> samples;
   double analog_rate = 0;
   files::UpAxis file_up = files::UpAxis::kZ;
+  // The subject measurements a Vicon file carries (PROCESSING group, numeric parameters by
+  // name: Bodymass, Height, LLegLength, RKneeWidth, …); body_mass from Bodymass (0: absent).
+  std::map<std::string, double> processing;
+  double body_mass = 0;
 };
 
 // The file's vertical axis from POINT:Y_SCREEN ("+Y": y up; anything else: z up).

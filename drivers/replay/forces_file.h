@@ -6,6 +6,7 @@
 // in the file's axes (OpenSim: y up), converted to the lab's z-up PlateSample here.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "server/biomech/force_plates.h"
@@ -29,5 +30,25 @@ struct PlateForces {
 };
 PlateForces PlateForcesFromStorage(const biomech::Model& model, const files::TimeSeries& mot,
                                    files::UpAxis up = files::UpAxis::kY);
+
+// Ground reactions per foot as OpenSim users have them: for each load a force (<id>vx vy vz, N),
+// its point (<id with p for v>px py pz, m) and a torque about it (<id with torque for force,
+// without the v>x y z, N·m), in ground axes — e.g. ground_force_vx / ground_force_px /
+// ground_torque_x, 1_ground_force_vx, ground_force_r_vx / ground_torque_r_x, r_ground_force_vx.
+// The foot of each load: from OpenSim's ExternalLoads XML when given (`external_loads`: each
+// ExternalForce's applied_to_body, …_r / …_l or right / left in its name, and its identifiers),
+// else from the names (_r_ or r_ → right, _l_ or l_ → left); a load of unknown foot is
+// assigned like a plate. The loads become `plates` (ForcePlate::foot set where known, origin
+// at the lab's origin, a 2 m square on the floor) with their samples. Throws files::FormatError
+// naming what is missing or unsupported.
+struct GroundLoads {
+  std::vector<biomech::ForcePlate> plates;
+  PlateForces forces;
+};
+GroundLoads GroundLoadsFromStorage(const biomech::Model& model, const files::TimeSeries& mot,
+                                   files::UpAxis up = files::UpAxis::kY,
+                                   const std::string& external_loads = "");
+// Whether `mot` has the model's plate columns (PlateForcesFromStorage applies).
+bool HasPlateColumns(const biomech::Model& model, const files::TimeSeries& mot);
 
 }  // namespace myolive::replay

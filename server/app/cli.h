@@ -29,6 +29,7 @@ int RunModelInfo(const std::vector<std::string>& argv);
 int RunSynth(const std::vector<std::string>& argv);
 int RunInverseDynamics(const std::vector<std::string>& argv);
 int RunProcess(const std::vector<std::string>& argv);
+int RunCompare(const std::vector<std::string>& argv);
 int RunImportOsim(const std::vector<std::string>& argv);
 int RunUser(const std::vector<std::string>& argv);
 int RunExport(const std::vector<std::string>& argv);

@@ -65,10 +65,16 @@ commands:
                                              (labels.csv)
   id --kinematics FILE --forces FILE --out DIR [--subject FILE] [--forces-up y|z]
                                              inverse dynamics: torques.sto
-  process --markers FILE.trc|.c3d [--forces FILE] [--static FILE] [--mass KG] [--protocol NAME|FILE]
-          [--filter ekf-k|reference|ekf-d] [--unlabeled] [--subject FILE] [--up y|z] --out DIR
+  process --markers FILE.trc|.c3d [--forces FILE [--external-loads FILE.xml]] [--static FILE]
+          [--mass KG] [--protocol NAME|FILE] [--filter ekf-k|reference|ekf-d] [--unlabeled]
+          [--subject FILE] [--up y|z] --out DIR
                                              the causal pipeline over a recording:
-                                             kinematics.mot, torques.sto, grf.sto, summary.json
+                                             kinematics.mot, torques.sto, grf.sto, clinical.sto,
+                                             summary.json
+  compare --ours DIR|clinical.sto --reference FILE.c3d|FILE.sto [--json] [--stance]
+          [--mass KG] [--variables A,B]
+                                             agreement (r, RMS, offset) of our clinical variables
+                                             with a Plug-in Gait C3D's or an OpenSim result's
   import-osim FILE.osim --out FILE.json [--model FILE]
                                              muscle paths of an OpenSim model (Gait2392) mapped
                                              onto our skeleton (myolive.v1.MuscleSet)
@@ -106,6 +112,7 @@ int main(int argc, char** argv) {
     if (cmd == "synth") return app::RunSynth({args.begin() + 1, args.end()});
     if (cmd == "id") return app::RunInverseDynamics({args.begin() + 1, args.end()});
     if (cmd == "process") return app::RunProcess({args.begin() + 1, args.end()});
+    if (cmd == "compare") return app::RunCompare({args.begin() + 1, args.end()});
     if (cmd == "user") return app::RunUser({args.begin() + 1, args.end()});
     if (cmd == "export") return app::RunExport({args.begin() + 1, args.end()});
     if (cmd == "import-osim") return app::RunImportOsim({args.begin() + 1, args.end()});

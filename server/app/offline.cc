@@ -6,6 +6,7 @@
 #include "storage/opensim_files.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -63,6 +64,24 @@ void WriteMuscleFiles(const biomech::Model& model, const OfflineOutput& out, con
   files::WriteStorageFile(dir + "/reactions.sto", r);
 }
 
+void WriteClinicalFile(const OfflineOutput& out, const std::string& dir) {
+  if (out.clinical.size() == 0) return;
+  files::TimeSeries c;
+  c.name = "clinical";
+  c.time = out.time;
+  c.labels = biomech::ClinicalNames();
+  c.data = out.clinical;
+  c.metadata = {{"units", "deg (angles), N*m/kg (moments), W/kg (powers)"},
+                {"convention", "Plug-in Gait: angles of the distal segment to the proximal (YXZ Cardan; "
+                               "ankle YZX), pelvis and foot progression to the progression frame; flexion, "
+                               "adduction, internal rotation, dorsiflexion, anterior tilt, obliquity up +"},
+                {"moment_frame", "internal moments on the distal segment, in its anatomical axes (X "
+                                 "sagittal: hip and knee extensor, ankle plantarflexor +; Y abductor +; "
+                                 "Z internal rotator +)"},
+                {"power", "moment . relative angular velocity, generation +"}};
+  files::WriteStorageFile(dir + "/clinical.sto", c);
+}
+
 OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::TrackerOptions& options,
                          const std::vector<InputFrame>& frames, bool labeled,
                          const biomech::Model* calibrated) {
@@ -72,7 +91,10 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
   const int nz = reference.num_dofs;
   std::vector<Eigen::VectorXd> z, zd, zdd, T, feet;
   std::vector<double> label_us, ekf_us, id_us, muscles_us, muscle_it, pipe_us, init_us, ekf_d_us;
-  std::vector<Eigen::VectorXd> act, react;
+  std::vector<Eigen::VectorXd> act, react, clinical;
+  std::array<double, 4> axial_sum{};
+  std::vector<double> body_res2(reference.num_bodies(), 0);
+  std::vector<long> body_res_n(reference.num_bodies(), 0);
   uint32_t reserves_needed = 0, iteration_limit = 0;
   double lost = 0, res2 = 0;
   long res_n = 0;
@@ -110,6 +132,14 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
     for (size_t j = 0; j < mus.reactions().size(); ++j)
       jr.segment<6>(6 * j) << mus.reactions()[j].force_B, mus.reactions()[j].moment_B;
     react.push_back(jr);
+    if (tracker.clinical_model()) {
+      clinical.push_back(tracker.clinical());
+      for (int i = 0; i < 4; ++i) axial_sum[i] += r.axial[i];
+      if (r.implausible) {
+        s.set_implausible_frames(s.implausible_frames() + 1);
+        (*s.mutable_implausible_reasons())[std::string(r.implausible_side ? "left " : "right ") + r.implausible]++;
+      }
+    }
     out.time.push_back(f.time);
     z.push_back(tracker.z()), zd.push_back(tracker.zd()), zdd.push_back(tracker.zdd());
     T.push_back(tracker.efforts());
@@ -126,8 +156,11 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
     const auto& mop = tracker.marker_of_point();
     for (int c = 0; c < f.points.cols() && c < pipeline::kMaxInputColumns; ++c)
       if (mop[c] >= 0 && f.points.col(c).allFinite()) {
-        res2 += (f.points.col(c) - kin.m.segment<3>(3 * mop[c])).squaredNorm();
+        const double e2 = (f.points.col(c) - kin.m.segment<3>(3 * mop[c])).squaredNorm();
+        res2 += e2;
         ++res_n;
+        body_res2[model.markers[mop[c]].body] += e2;
+        ++body_res_n[model.markers[mop[c]].body];
       }
   }
   auto stack = [](const std::vector<Eigen::VectorXd>& v, int cols) {
@@ -139,6 +172,28 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
   out.feet = stack(feet, 12);
   out.activations = stack(act, reference.num_muscles());
   out.reactions = stack(react, 6 * static_cast<int>(biomech::ReactionBodies(reference).size()));
+  if (!clinical.empty()) out.clinical = stack(clinical, biomech::kClinicalCount);
+  for (int b = 0; b < reference.num_bodies(); ++b)
+    if (body_res_n[b]) (*s.mutable_segment_residual_rms())[reference.bodies[b].name] = std::sqrt(body_res2[b] / body_res_n[b]);
+  // Plausibility: the take's verdict, never silence.
+  std::string verdict;
+  if (s.tracked_frames() == 0) verdict = "no frame tracked";
+  if (!clinical.empty()) {
+    const char* seg[4] = {"right thigh", "right shank", "left thigh", "left shank"};
+    for (int i = 0; i < 4; ++i) {
+      const double mean = axial_sum[i] / clinical.size();
+      s.add_mean_axial_rotation_deg(mean);
+      if (std::abs(mean) > 20)
+        verdict += std::string(verdict.empty() ? "" : "; ") + seg[i] + " axially rotated " +
+                   std::to_string(static_cast<int>(std::lround(mean))) + " deg from the pelvis on average";
+    }
+    if (s.implausible_frames() > 0.05 * s.tracked_frames())
+      verdict += std::string(verdict.empty() ? "" : "; ") + std::to_string(s.implausible_frames()) +
+                 " frames with joint angles beyond physiological ranges";
+  }
+  s.set_plausibility(verdict.empty() ? "plausible" : verdict);
+  out.failure = tracker.last_failure();
+  if (out.failure.empty()) out.failure = frames.empty() ? "the take has no frames" : "no frame had 4 or more points";
   s.set_muscle_frames_reserves_needed(reserves_needed);
   s.set_muscle_frames_failed(iteration_limit);
   s.set_reboots(tracker.reboots());

@@ -26,7 +26,9 @@ struct OfflineOutput {
   Eigen::MatrixXd feet;  // per tracked frame, per foot: force (3), moment about its CoG (3)
   Eigen::MatrixXd activations;  // per tracked frame: F/F⁰ per muscle
   Eigen::MatrixXd reactions;    // per tracked frame: force (3), moment (3) per reaction joint
+  Eigen::MatrixXd clinical;     // per tracked frame: biomech::ClinicalNames (empty: no segments)
   v1::ProcessSummary summary;
+  std::string failure;  // the last failed initialization's reason (tracker.last_failure())
 };
 
 // Runs the tracker over every frame; `labeled` as in Tracker::Step. `calibrated` skips scaling.
@@ -41,6 +43,10 @@ void StoreMuscles(const biomech::MuscleAnalysis& muscles, int i, OfflineOutput* 
 
 // muscles.sto (activations) and reactions.sto (joint reactions, N and body weights) in dir.
 void WriteMuscleFiles(const biomech::Model& model, const OfflineOutput& out, const std::string& dir);
+
+// clinical.sto in dir (when the run has clinical variables): Plug-in Gait's names, units in
+// the header, moments in the distal segment's anatomical axes.
+void WriteClinicalFile(const OfflineOutput& out, const std::string& dir);
 
 std::string ToJson(const google::protobuf::Message& m, bool pretty);
 

@@ -11,6 +11,8 @@
 #include "server/app/cli.h"
 #include "server/app/offline.h"
 #include "server/app/subject_file.h"
+#include "server/biomech/body_parameters.h"
+#include "server/pipeline/calibration.h"
 #include "server/biomech/butterworth.h"
 #include "server/biomech/dynamics.h"
 #include "server/biomech/force_plates.h"
@@ -20,6 +22,11 @@
 namespace myolive::app {
 
 namespace {
+
+// The calibration's pose priors (rad, per joint angle): a static trial's known pose, and the
+// looser one of a walking take's first frames (axial rotation and ab/adduction only).
+constexpr double kStaticJointPrior = 0.1;
+constexpr double kWalkJointPrior = 0.2;
 
 // Frames from a TRC: labeled (columns matched to the protocol by name) or unlabeled (every
 // column a point, order shuffled per frame so that nothing depends on it).
@@ -127,7 +134,7 @@ void ApplyReference(const biomech::Model& model, const std::vector<InputFrame>& 
 int RunProcess(const std::vector<std::string>& argv) {
   const Args a(argv,
                {"--markers", "--forces", "--static", "--mass", "--protocol", "--filter", "--out",
-                "--subject", "--model", "--seed", "--up", "--forces-up"},
+                "--subject", "--model", "--seed", "--up", "--forces-up", "--external-loads"},
                {"--unlabeled"});
   if (!a.positional.empty()) throw UsageError("unexpected argument '" + a.positional[0] + "'");
   if (!a.has("--markers") || !a.has("--out")) throw UsageError("process needs --markers and --out");
@@ -145,9 +152,35 @@ int RunProcess(const std::vector<std::string>& argv) {
   const files::MarkerTable markers = ReadMarkers(a.get("--markers"), a, reference, &c3d);
   const bool c3d_plates = IsC3d(a.get("--markers")) && !a.has("--forces") && !c3d.plates.empty();
   if (c3d_plates) reference.force_plates = c3d.plates;
+  if (a.has("--external-loads") && !a.has("--forces")) throw UsageError("--external-loads needs --forces");
+  // Forces: the model's plates by name, or OpenSim's per-foot loads (applied to their feet).
+  std::optional<replay::PlateForces> forces;
+  if (a.has("--forces")) {
+    const files::TimeSeries mot = files::ReadStorageFile(a.get("--forces"));
+    if (!a.has("--external-loads") && replay::HasPlateColumns(reference, mot)) {
+      forces = replay::PlateForcesFromStorage(reference, mot, Up(a, "--forces-up"));
+    } else {
+      replay::GroundLoads loads =
+          replay::GroundLoadsFromStorage(reference, mot, Up(a, "--forces-up"), a.get("--external-loads"));
+      std::cerr << "process: " << a.get("--forces") << ": " << loads.plates.size() << " ground loads (";
+      for (size_t i = 0; i < loads.plates.size(); ++i)
+        std::cerr << (i ? ", " : "") << loads.plates[i].name << " on "
+                  << (loads.plates[i].foot >= 0 ? reference.bodies[reference.feet[loads.plates[i].foot]].name
+                                                : std::string("the nearest foot"));
+      std::cerr << ")\n";
+      reference.force_plates = std::move(loads.plates);
+      forces = std::move(loads.forces);
+    }
+  }
 
   pipeline::TrackerOptions opt;
   opt.subject_mass = Number(a, "--mass", 0);
+  std::string mass_source = a.has("--mass") ? "--mass" : "";
+  if (!a.has("--mass") && c3d.body_mass > 0 && !a.has("--subject")) {
+    opt.subject_mass = c3d.body_mass;
+    mass_source = "C3D PROCESSING:Bodymass";
+    std::cerr << "process: body mass " << c3d.body_mass << " kg from " << a.get("--markers") << "\n";
+  }
   if (filter == "ekf-d") {
     if (!a.has("--forces") && !c3d_plates) throw UsageError("--filter ekf-d needs force plates (--forces or a C3D's)");
     opt.filter = pipeline::TrackerFilter::kEkfD;
@@ -162,11 +195,12 @@ int RunProcess(const std::vector<std::string>& argv) {
   }
   // Calibration: a stored subject, or a static trial.
   std::optional<biomech::Model> calibrated;
+  std::vector<v1::SegmentCalibration> calibration;
   if (a.has("--subject")) {
     const v1::Subject subject = LoadSubjectFile(a.get("--subject"));
     calibrated = reference;
     ApplySubject(subject, &*calibrated);
-    if (!a.has("--mass")) opt.subject_mass = subject.mass();
+    if (!a.has("--mass")) opt.subject_mass = subject.mass(), mass_source = "subject";
   }
   if (a.has("--static")) {
     const files::MarkerTable st = ReadMarkers(a.get("--static"), a, reference);
@@ -175,7 +209,11 @@ int RunProcess(const std::vector<std::string>& argv) {
     bool static_labeled = false;
     for (const auto& n : st.names) static_labeled |= reference.FindMarker(n).value >= 0;
     const auto frames = FramesFromTrc(st, reference, !static_labeled, seed, a.get("--static"));
-    pipeline::Tracker tracker(reference, opt, calibrated ? &*calibrated : nullptr);
+    // The static pose is known (standing, knees straight, feet forward): a strong prior on
+    // every joint's rotation while scaling; wand markers are placed once the pose is settled.
+    pipeline::TrackerOptions static_opt = opt;
+    static_opt.scaling.joint_prior_sigma.setConstant(kStaticJointPrior);
+    pipeline::Tracker tracker(reference, static_opt, calibrated ? &*calibrated : nullptr);
     bool ok = false;
     for (const InputFrame& f : frames)
       if (tracker.Step(f.time, f.points, static_labeled, {}).initialized) {
@@ -191,16 +229,25 @@ int RunProcess(const std::vector<std::string>& argv) {
     calibrated = tracker.model();
     std::cerr << "process: static trial scaled (rms " << tracker.last_scaling().rms * 1e3
               << " mm)\n";
+    calibration = pipeline::DescribeCalibration(reference, tracker.last_scaling(), tracker.last_fit(), true);
+    pipeline::RequireCalibrated(calibration, reference);
+    for (const v1::SegmentCalibration& c : calibration)
+      std::cerr << "process:   " << c.body() << ": " << c.markers() << " markers, residual "
+                << c.residual_rms() * 1e3 << " mm, pose from " << c.determined_by() << "\n";
+  } else if (!calibrated && !unlabeled) {
+    // A labeled take calibrates on its first frames, mid-walk perhaps: the axial rotations and
+    // ab/adductions keep near neutral where markers leave them free.
+    opt.scaling.joint_prior_sigma << kWalkJointPrior, 0, kWalkJointPrior;
   }
   std::vector<InputFrame> frames = FramesFromTrc(markers, reference, unlabeled, seed, a.get("--markers"));
   if (c3d_plates)
     for (size_t f = 0; f < frames.size(); ++f) frames[f].plates = c3d.samples[f];
-  if (a.has("--forces")) {
-    const replay::PlateForces forces = replay::PlateForcesFromStorage(
-        reference, files::ReadStorageFile(a.get("--forces")), Up(a, "--forces-up"));
-    for (InputFrame& f : frames) forces.At(f.time, &f.plates);
-  }
+  if (forces)
+    for (InputFrame& f : frames) forces->At(f.time, &f.plates);
   OfflineOutput out = RunOffline(reference, opt, frames, !unlabeled, calibrated ? &*calibrated : nullptr);
+  for (const auto& c : calibration) *out.summary.add_calibration() = c;
+  out.summary.set_body_mass(opt.subject_mass > 0 ? opt.subject_mass : biomech::TotalMass(reference));
+  out.summary.set_body_mass_source(mass_source.empty() ? "model (no --mass, subject or C3D body mass)" : mass_source);
   // The scaled model the run ended with, for the outputs' names and the reference's dynamics.
   biomech::Model model = calibrated ? *calibrated : reference;
   if (!calibrated && out.summary.scale_factors_size() == model.num_scale_factors) {
@@ -216,6 +263,10 @@ int RunProcess(const std::vector<std::string>& argv) {
 
   const std::string dir = a.get("--out");
   std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/summary.json") << ToJson(out.summary, true) << "\n";
+  if (out.summary.tracked_frames() == 0)
+    throw std::runtime_error(a.get("--markers") + ": no frame could be tracked: " + out.failure +
+                             " (summary in " + dir + "/summary.json)");
   files::WriteStorageFile(dir + "/kinematics.mot",
                           replay::KinematicsToStorage(model, out.time, out.z, out.zd, out.zdd));
   if (a.has("--forces") || c3d_plates) {
@@ -237,9 +288,11 @@ int RunProcess(const std::vector<std::string>& argv) {
     files::WriteStorageFile(dir + "/grf.sto", g);
     WriteMuscleFiles(model, out, dir);
   }
-  std::ofstream(dir + "/summary.json") << ToJson(out.summary, true) << "\n";
+  WriteClinicalFile(out, dir);
   std::cerr << "process: " << out.summary.tracked_frames() << " of " << out.summary.frames()
             << " frames tracked, " << out.summary.reboots() << " reboots; " << dir << "\n";
+  if (out.summary.plausibility() != "plausible")
+    std::cerr << "process: WARNING: implausible results: " << out.summary.plausibility() << "\n";
   return 0;
 }
 

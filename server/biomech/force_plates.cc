@@ -78,12 +78,18 @@ void AssignPlatesToFeet(const Model& model, const KinematicsWorkspace& kin,
     }
     return best;
   };
+  int assigned = 0;  // plates assigned by the paper's steps so far
+  int first = -1;    // the foot of the first of them
   for (int k = 0; k < n; ++k) {
     const int plate = order[k];
-    if (k == 1 && nf == 2)
-      a->foot[plate] = 1 - a->foot[order[0]];  // the remaining foot
-    else
-      a->foot[plate] = nearest(a->reading[plate].cop_W);
+    const int fixed = model.force_plates[plate].foot;
+    if (fixed >= 0 && fixed < nf) {
+      a->foot[plate] = fixed;
+    } else {
+      a->foot[plate] = assigned == 1 && nf == 2 ? 1 - first  // the remaining foot
+                                                : nearest(a->reading[plate].cop_W);
+      if (assigned++ == 0) first = a->foot[plate];
+    }
     const int body = model.feet[a->foot[plate]];
     const Eigen::Vector3d G = CenterOfGravity(model, kin, body);
     BodyWrench& w = (*external)[body];

@@ -63,7 +63,8 @@ struct PlateAssignment {
 
 // The paper's six steps, for any number of plates: the most loaded plate goes to the foot whose
 // centre of gravity is nearest its centre of pressure, the second most loaded to the other foot,
-// any further plate to the foot nearest its centre of pressure. Then each plate's wrench is
+// any further plate to the foot nearest its centre of pressure; a per-foot load (ForcePlate::foot)
+// goes to its foot and takes no part in those steps. Then each plate's wrench is
 // moved to its foot's centre of gravity and added to external[foot]. Requires kin to hold the
 // poses; samples.size() == model.force_plates.size() ≤ kMaxPlates. external is cleared for the
 // feet first. Does not allocate.

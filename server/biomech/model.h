@@ -83,6 +83,9 @@ struct ForcePlate {
   std::string name;
   std::array<Eigen::Vector3d, 4> corners;  // lab frame, C3D order
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();  // moments are measured about it, lab frame
+  // A load measured per foot (OpenSim's per-foot ground reactions, ExternalLoads): applied to
+  // model.feet[foot] as it is, never assigned by the centre of pressure. -1: a plate.
+  int foot = -1;
 };
 
 // A cubic spline y(x) through knots, with OpenSim's SimmSpline end conditions (the spline's

@@ -38,6 +38,19 @@ ScalingResult SolveScaling(const Model& reference, const Eigen::Ref<const Eigen:
       for (int i = 0; i < 3; ++i) rot[b.first_dof + i] = false;
   const double wk = 1.0 / (o.k_prior_sigma * o.k_prior_sigma);
   const double wz = 1.0 / (o.z_prior_sigma * o.z_prior_sigma);
+  // Spherical joints whose parent's orientation is absolute too: near the reference pose the
+  // relative rotation's angles are the differences of the absolute ones.
+  struct JointPrior { int child, parent; double w; };  // dofs, child > parent
+  std::vector<JointPrior> joint_priors;
+  for (const Body& b : model.bodies)
+    if (b.joint == JointType::kSpherical && b.parent >= 0 &&
+        HasAbsoluteOrientation(model.bodies[b.parent].joint)) {
+      const Body& p = model.bodies[b.parent];
+      const int pd = p.first_dof + (p.joint == JointType::kFree ? 3 : 0);
+      for (int i = 0; i < 3; ++i)
+        if (o.joint_prior_sigma[i] > 0)
+          joint_priors.push_back({b.first_dof + i, pd + i, 1 / (o.joint_prior_sigma[i] * o.joint_prior_sigma[i])});
+    }
   // Cost and normal equations at (z, k); the priors are scaled to metres² by 1e-4 so that they
   // stay weak against centimetre residuals.
   Eigen::MatrixXd J(3 * vis.size(), n);
@@ -69,6 +82,13 @@ ScalingResult SolveScaling(const Model& reference, const Eigen::Ref<const Eigen:
         cost += prior * wz * z[j] * z[j];
         if (JtJ) (*JtJ)(j, j) += prior * wz, (*Jtr)[j] -= prior * wz * z[j];
       }
+    for (const auto& [c, p, w] : joint_priors) {
+      const double d = z[c] - z[p];
+      cost += prior * w * d * d;
+      if (!JtJ) continue;
+      (*JtJ)(c, c) += prior * w, (*JtJ)(p, p) += prior * w, (*JtJ)(c, p) -= prior * w;
+      (*Jtr)[c] -= prior * w * d, (*Jtr)[p] += prior * w * d;
+    }
     for (int f = 0; f < nk; ++f) {
       const double d = k[f] - k0[f];
       cost += prior * wk * d * d;
@@ -102,7 +122,7 @@ ScalingResult SolveScaling(const Model& reference, const Eigen::Ref<const Eigen:
   for (int i : vis) {
     const double e2 = (y.segment<3>(3 * i) - kin.m.segment<3>(3 * i)).squaredNorm();
     ss += e2;
-    r.worst_marker = std::max(r.worst_marker, std::sqrt(e2));
+    if (std::sqrt(e2) > r.worst_marker) r.worst_marker = std::sqrt(e2), r.worst_marker_index = i;
   }
   r.rms = std::sqrt(ss / vis.size());
   if (!converged) r.status = ScalingStatus::kIterationLimit;

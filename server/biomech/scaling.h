@@ -22,6 +22,12 @@ struct ScalingOptions {
   double k_min = 0.5, k_max = 2.0;  // plausible factors
   double k_prior_sigma = 0.3;      // weak prior k_i ~ N(k0_i, σ²), in units of the factor
   double z_prior_sigma = 3.0;      // weak prior on rotational coordinates, rad
+  // A static trial's known pose (standing, knees straight, feet forward): every spherical joint's
+  // rotation relative to its parent ~ N(0, σ²), σ per angle (α about x, β about y: flexion, γ
+  // about z: axial), rad (0: off). Strong where markers leave a rotation undetermined (a
+  // segment's axial rotation with wand markers left out of the fit). A walking calibration uses
+  // α and γ only.
+  Eigen::Vector3d joint_prior_sigma = Eigen::Vector3d::Zero();
   int max_iterations = 40;
 };
 
@@ -34,6 +40,7 @@ struct ScalingResult {
   Eigen::VectorXd z, k;
   double rms = 0;         // m, over the visible markers
   double worst_marker = 0;  // m
+  int worst_marker_index = -1;
   int iterations = 0;
   bool ok() const { return status == ScalingStatus::kConverged; }
 };

@@ -1,9 +1,12 @@
 #include "server/pipeline/calibration.h"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
 #include "server/biomech/body_parameters.h"
+#include "server/biomech/kinematics.h"
 
 namespace myolive::pipeline {
 
@@ -43,6 +46,69 @@ v1::Subject SubjectFromModel(const biomech::Model& model, const std::string& cod
   for (const auto& m : model.markers)
     for (int c = 0; c < 3; ++c) s.add_marker_offsets(m.p_BM[c]);
   return s;
+}
+
+std::vector<v1::SegmentCalibration> DescribeCalibration(const biomech::Model& reference,
+                                                        const biomech::ScalingResult& scaling,
+                                                        const Eigen::VectorXd& fit, bool prior) {
+  biomech::Model scaled = reference;
+  biomech::ApplyScaleFactors(scaling.k, &scaled);
+  biomech::KinematicsWorkspace kin(scaled);
+  biomech::CalcBodyPoses(scaled, scaling.z, &kin);
+  biomech::CalcMarkerPositions(scaled, &kin);
+  std::vector<v1::SegmentCalibration> out;
+  for (int b = 0; b < scaled.num_bodies(); ++b) {
+    std::vector<Eigen::Vector3d> points;  // fitted markers and the joint centre, body frame
+    std::vector<int> own;
+    double ss = 0;
+    for (int i = 0; i < scaled.num_markers(); ++i) {
+      if (scaled.markers[i].body != b) continue;
+      own.push_back(i);
+      const auto y = fit.segment<3>(3 * i);
+      if (!y.allFinite()) continue;
+      ss += (y - kin.m.segment<3>(3 * i)).squaredNorm();
+      points.push_back(scaled.markers[i].p_BM);
+    }
+    if (own.empty()) continue;
+    v1::SegmentCalibration& c = out.emplace_back();
+    c.set_body(scaled.bodies[b].name);
+    const int n = static_cast<int>(points.size());
+    c.set_markers(n);
+    c.set_residual_rms(n ? std::sqrt(ss / n) : 0);
+    if (scaled.bodies[b].parent >= 0) points.push_back(Eigen::Vector3d::Zero());  // the joint centre
+    // Non-collinear: some point 1 cm or more off the line through the two farthest apart.
+    bool spread = false;
+    if (points.size() >= 3) {
+      size_t i0 = 0, i1 = 1;
+      for (size_t i = 0; i < points.size(); ++i)
+        for (size_t j = i + 1; j < points.size(); ++j)
+          if ((points[i] - points[j]).norm() > (points[i0] - points[i1]).norm()) i0 = i, i1 = j;
+      const Eigen::Vector3d u = (points[i1] - points[i0]).normalized();
+      for (const auto& p : points) {
+        const Eigen::Vector3d d = p - points[i0];
+        spread |= (d - d.dot(u) * u).norm() > 0.01;
+      }
+    }
+    const bool has_fixed = std::any_of(own.begin(), own.end(), [&](int i) { return !scaled.markers[i].placement_free; });
+    if (n == 0 && has_fixed) c.set_determined_by("missing");
+    else if (spread) c.set_determined_by("markers");
+    else if (prior) c.set_determined_by("pose prior");
+    else c.set_determined_by("undetermined");
+  }
+  return out;
+}
+
+void RequireCalibrated(const std::vector<v1::SegmentCalibration>& segments, const biomech::Model& reference) {
+  for (const auto& c : segments) {
+    if (c.determined_by() != "missing" && c.determined_by() != "undetermined") continue;
+    std::string names;
+    const biomech::BodyIndex b = reference.FindBody(c.body());
+    for (const auto& m : reference.markers)
+      if (m.body == b.value) names += (names.empty() ? "" : ", ") + m.name;
+    throw std::runtime_error("calibration: segment " + c.body() + " cannot be calibrated: " +
+                             (c.determined_by() == "missing" ? "none of its markers (" + names + ") is seen"
+                                                             : "its markers (" + names + ") leave its pose undetermined"));
+  }
 }
 
 }  // namespace myolive::pipeline

@@ -3,7 +3,11 @@
 #pragma once
 
 #include "myolive/v1/subject.pb.h"
+#include "myolive/v1/summary.pb.h"
 #include "server/biomech/model.h"
+#include "server/biomech/scaling.h"
+
+#include <vector>
 
 namespace myolive::pipeline {
 
@@ -12,5 +16,16 @@ namespace myolive::pipeline {
 void ApplySubject(const v1::Subject& subject, biomech::Model* model);
 // The calibration of a scaled model, for storing.
 v1::Subject SubjectFromModel(const biomech::Model& model, const std::string& code, double mass);
+
+// Per segment with protocol markers: the markers the calibration fitted (`fit`: 3·n_m, NaN not
+// fitted), their residual at the fit's pose in the scaled model before the markers' adjustment,
+// and what determined the segment's pose: "markers" (three non-collinear points with its joint
+// centre), "pose prior" (the static's known pose: `prior` true), "undetermined", or "missing"
+// (none of its markers seen: `missing` names them).
+std::vector<v1::SegmentCalibration> DescribeCalibration(const biomech::Model& reference,
+                                                        const biomech::ScalingResult& scaling,
+                                                        const Eigen::VectorXd& fit, bool prior);
+// Throws std::runtime_error naming the segment and its markers when one could not be calibrated.
+void RequireCalibrated(const std::vector<v1::SegmentCalibration>& segments, const biomech::Model& reference);
 
 }  // namespace myolive::pipeline

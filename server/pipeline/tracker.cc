@@ -49,6 +49,44 @@ Tracker::Tracker(const Model& reference, const TrackerOptions& options, const Mo
   kin_ = std::make_unique<biomech::KinematicsWorkspace>(model_);
   labeler_ = std::make_unique<biomech::OnlineLabeler>(model_, opt_.online);
   if (opt_.filter == TrackerFilter::kEkfD) ekf_d_ = std::make_unique<EkfDStage>(model_, opt_.rate, opt_.ekf_d_delay, opt_.ekf_d_threads);
+  if (scaled_) MakeClinical();
+}
+
+void Tracker::MakeClinical() {
+  clinical_model_.reset();
+  try {
+    clinical_model_ = biomech::MakeClinicalModel(model_);
+  } catch (const std::invalid_argument&) {
+    return;  // a model without the clinical segments: no clinical variables
+  }
+}
+
+void Tracker::CheckPlausibility(TrackResult* r) const {
+  // Physiological ranges (generous: pathological gait included). A frame beyond them is tracked
+  // but implausible, and says which variable.
+  struct Range { int index; double lo, hi; const char* what; };
+  static const Range kRanges[] = {
+      {biomech::kHipAngles, -40, 130, "hip flexion"},       {biomech::kHipAngles + 1, -50, 50, "hip adduction"},
+      {biomech::kHipAngles + 2, -60, 60, "hip rotation"},   {biomech::kKneeAngles, -25, 160, "knee flexion"},
+      {biomech::kKneeAngles + 1, -35, 35, "knee adduction"}, {biomech::kKneeAngles + 2, -60, 60, "knee rotation"},
+      {biomech::kAnkleAngles, -60, 50, "ankle dorsiflexion"}, {biomech::kAnkleAngles + 2, -60, 60, "ankle rotation"}};
+  r->implausible = nullptr;
+  for (int s = 0; s < 2 && !r->implausible; ++s)
+    for (const Range& g : kRanges) {
+      const double v = clinical_[s * biomech::kClinicalPerSide + g.index];
+      if (std::isfinite(v) && (v < g.lo || v > g.hi)) {
+        r->implausible = g.what;
+        r->implausible_side = s;
+        r->implausible_value = v;
+        break;
+      }
+    }
+  for (int i = 0; i < 4 && !r->implausible; ++i)
+    if (std::abs(r->axial[i]) > 45) {
+      r->implausible = i % 2 ? "shank axial rotation to the pelvis" : "thigh axial rotation to the pelvis";
+      r->implausible_side = i / 2;
+      r->implausible_value = r->axial[i];
+    }
 }
 
 bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool labeled) {
@@ -63,7 +101,10 @@ bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool lab
     std::vector<int> vis;
     for (int i = 0; i < std::min(nm, np); ++i)
       if (pts.col(i).allFinite()) vis.push_back(i), y_.segment<3>(3 * i) = pts.col(i);
-    if (vis.size() < 4) return false;
+    if (vis.size() < 4) {
+      failure_ = "fewer than 4 of the protocol's markers visible (" + std::to_string(vis.size()) + ")";
+      return false;
+    }
     Eigen::Matrix3Xd a(3, vis.size()), b(3, vis.size());
     for (size_t c = 0; c < vis.size(); ++c) a.col(c) = T.col(vis[c]), b.col(c) = pts.col(vis[c]);
     Eigen::Matrix3d R;
@@ -71,7 +112,10 @@ bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool lab
     yaw = std::atan2(R(1, 0), R(0, 0));
   } else {
     const biomech::InitialLabeling lab = biomech::LabelFromReferencePose(templ, pts, opt_.initial);
-    if (!lab.ok) return false;
+    if (!lab.ok) {
+      failure_ = "initial labeling found no match to the reference pose (the subject must stand near it)";
+      return false;
+    }
     for (int i = 0; i < nm; ++i)
       if (lab.point_of_marker[i] >= 0) {
         y_.segment<3>(3 * i) = pts.col(lab.point_of_marker[i]);
@@ -91,13 +135,18 @@ bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool lab
   }
   biomech::ScalingOptions so = opt_.scaling;
   so.solve_scale = !scaled_;
-  if (labeled && !scaled_) {
+  if (labeled) {
     // Labels given: a large residual means this lab placed markers differently from the
-    // protocol's nominal positions (the adjustment below fixes that), not a swap.
-    so.max_rms = std::max(so.max_rms, opt_.labeled_max_rms);
-    so.max_marker = std::max(so.max_marker, opt_.labeled_max_marker);
-    so.max_iterations = std::max(so.max_iterations, 150);  // far from the reference pose
+    // protocol's nominal positions (the adjustment below fixes that), not a swap; a calibrated
+    // subject's markers fit well, but the frame may be anywhere in a stride, far from the
+    // reference pose the fit starts from.
+    if (!scaled_) {
+      so.max_rms = std::max(so.max_rms, opt_.labeled_max_rms);
+      so.max_marker = std::max(so.max_marker, opt_.labeled_max_marker);
+    }
+    so.max_iterations = std::max(so.max_iterations, 150);
   }
+  if (scaled_) so.joint_prior_sigma.setZero();  // the calibration's pose prior, not a track's
   const Eigen::VectorXd k0 = scaled_ ? model_.k : Eigen::VectorXd::Constant(templ.num_scale_factors, s);
   // Labeled calibration: wand markers do not pull the scale factors (AdjustMarkers places them).
   y_fit_ = y_;
@@ -105,13 +154,23 @@ bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool lab
     for (int i = 0; i < nm; ++i)
       if (templ.markers[i].placement_free) y_fit_.segment<3>(3 * i).setConstant(NAN);
   scaling_ = biomech::SolveScaling(templ, y_fit_, z0, k0, so);
-  if (!scaling_.ok()) return false;
+  if (!scaling_.ok()) {
+    const int w = scaling_.worst_marker_index;
+    failure_ = std::string(scaled_ ? "pose fit" : "scaling") + " failed: " + biomech::ToString(scaling_.status) +
+               ", rms " + std::to_string(static_cast<int>(std::lround(scaling_.rms * 1e3))) + " mm (limit " +
+               std::to_string(static_cast<int>(std::lround(so.max_rms * 1e3))) + "), worst marker " +
+               (w >= 0 ? templ.markers[w].name : std::string("?")) + " " +
+               std::to_string(static_cast<int>(std::lround(scaling_.worst_marker * 1e3))) + " mm (limit " +
+               std::to_string(static_cast<int>(std::lround(so.max_marker * 1e3))) + ")";
+    return false;
+  }
   if (!scaled_) {
     model_ = reference_;
     biomech::ApplyScaleFactors(scaling_.k, &model_);
     biomech::ScaleBodySegmentParameters(opt_.subject_mass, &model_);
     biomech::AdjustMarkers(scaling_.z, y_, &model_);
     scaled_ = true;
+    MakeClinical();
   }
   ekf_->Initialize(scaling_.z);
   P_post_ = ekf_->P().topLeftCorner(model_.num_dofs, model_.num_dofs);
@@ -241,6 +300,11 @@ const TrackResult& Tracker::Step(double t, const Eigen::Ref<const Eigen::Matrix3
       r.muscle_status = muscles_.Run(model_, *kin_, dyn_);
       r.muscle_iterations = muscles_.iterations();
       r.times.muscles_us = Micros(t5, Clock::now());
+    }
+    if (clinical_model_) {
+      biomech::CalcClinical(model_, *clinical_model_, *kin_, &dyn_, opt_.subject_mass, clinical_);
+      r.axial = biomech::AxialRotationsToPelvis(*clinical_model_, *kin_);
+      CheckPlausibility(&r);
     }
   }
   // Labels back to the caller's point indices.

@@ -5,11 +5,14 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <array>
+#include <cmath>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "server/biomech/clinical.h"
 #include "server/biomech/dynamics.h"
 #include "server/biomech/ekf_k.h"
 #include "server/biomech/force_plates.h"
@@ -69,6 +72,13 @@ struct TrackResult {
   // The muscle stage (tracked frames of models with muscles).
   biomech::StaticOptimizationStatus muscle_status = biomech::StaticOptimizationStatus::kConverged;
   int muscle_iterations = 0;
+  // Anatomical plausibility (tracked frames with clinical variables): the first variable beyond
+  // its physiological range (nullptr: none), its side (0 right) and value (deg), and the axial
+  // rotations of the thighs and shanks to the pelvis (AxialRotationsToPelvis).
+  const char* implausible = nullptr;
+  int implausible_side = 0;
+  double implausible_value = 0;
+  std::array<double, 4> axial{};
   StageTimes times;
 };
 
@@ -101,9 +111,22 @@ class Tracker {
   // Marker of each input point in the last frame (−1: unlabeled / ghost).
   const std::vector<int>& marker_of_point() const { return marker_of_point_; }
   const biomech::ScalingResult& last_scaling() const { return scaling_; }
+  // The markers the last labeling and scaling fitted (3·n_m, NaN: not fitted; wand markers of
+  // a labeled calibration are left out), and why the last failed initialization failed ("" if
+  // none failed).
+  const Eigen::VectorXd& last_fit() const { return y_fit_; }
+  const std::string& last_failure() const { return failure_; }
   int reboots() const { return reboots_; }
+  // Clinical variables of the last tracked frame (biomech::ClinicalNames; NaN before one), and
+  // the anatomical frames they use (null for a model without the clinical segments).
+  const Eigen::VectorXd& clinical() const { return clinical_; }
+  const biomech::ClinicalModel* clinical_model() const {
+    return clinical_model_ ? &*clinical_model_ : nullptr;
+  }
 
  private:
+  void MakeClinical();
+  void CheckPlausibility(TrackResult* r) const;
   bool Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool labeled);
   void InverseDynamics(const std::vector<biomech::PlateSample>& plates);
 
@@ -120,12 +143,15 @@ class Tracker {
   biomech::MuscleAnalysis muscles_;
   biomech::PlateAssignment assignment_;
   biomech::ScalingResult scaling_;
+  std::optional<biomech::ClinicalModel> clinical_model_;
+  Eigen::VectorXd clinical_ = Eigen::VectorXd::Constant(biomech::kClinicalCount, NAN);
   Eigen::Matrix3Xd points_;
   Eigen::MatrixXd P_post_, dP_;  // position block of the last posterior; what prediction added
   Eigen::VectorXd y_, y_fit_;
   std::vector<int> marker_of_point_, index_of_point_;
   TrackResult result_;
   TrackState state_ = TrackState::kWaiting;
+  std::string failure_;
   double t_prev_ = 0;
   int bad_frames_ = 0, reboots_ = 0;
 };
