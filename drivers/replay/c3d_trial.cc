@@ -1,7 +1,9 @@
 #include "drivers/replay/c3d_trial.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <string>
 
 namespace myolive::replay {
 namespace {
@@ -33,7 +35,33 @@ Eigen::Vector3d OriginVector(const files::C3dForcePlate& p) {
   return o;
 }
 
+std::string Upper(const std::string& s) {
+  std::string u;
+  for (char c : s) u.push_back(static_cast<char>(std::toupper(static_cast<unsigned char>(c))));
+  return u;
+}
+
 }  // namespace
+
+biomech::SubjectMeasurements PlugInGaitMeasurements(const C3dTrial& trial) {
+  biomech::SubjectMeasurements m;
+  auto mm = [&](const std::string& name) {
+    for (const auto& [k, v] : trial.processing)
+      if (Upper(k) == name && v > 0 && v < 3000) return v * 1e-3;
+    return 0.0;
+  };
+  const char* side[2] = {"R", "L"};
+  for (int s = 0; s < 2; ++s) {
+    const std::string S = side[s];
+    m.leg_length[s] = mm(S + "LEGLENGTH");
+    m.knee_width[s] = mm(S + "KNEEWIDTH");
+    m.ankle_width[s] = mm(S + "ANKLEWIDTH");
+    m.asis_trochanter[s] = mm(S + "ASISTROCANTERDISTANCE");
+  }
+  m.inter_asis = mm("INTERASISDISTANCE");
+  if (const double d = mm("MARKERDIAMETER"); d > 0) m.marker_radius = d / 2;
+  return m;
+}
 
 files::UpAxis C3dUpAxis(const files::C3dFile& f) {
   const files::C3dParameter* y = f.Find("POINT", "Y_SCREEN");
@@ -98,11 +126,8 @@ C3dTrial ToTrial(const files::C3dFile& f) {
   for (const files::C3dParameter& p : f.parameters)
     if (p.group == "PROCESSING" && p.numbers.size() == 1 && std::isfinite(p.numbers[0]))
       t.processing[p.name] = p.numbers[0];
-  for (const auto& [name, v] : t.processing) {
-    std::string n;
-    for (char c : name) n.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(c))));
-    if (n == "bodymass" && v > 10 && v < 400) t.body_mass = v;
-  }
+  for (const auto& [name, v] : t.processing)
+    if (Upper(name) == "BODYMASS" && v > 10 && v < 400) t.body_mass = v;
   for (int p = 0; p < static_cast<int>(f.plates.size()); ++p) t.plates.push_back(PlateGeometry(f, p));
   t.samples.assign(n, std::vector<biomech::PlateSample>(f.plates.size()));
   if (f.analog_per_frame > 0)

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "server/biomech/force_plates.h"
+#include "server/biomech/joint_centres.h"
 #include "storage/c3d.h"
 #include "storage/opensim_files.h"
 
@@ -34,6 +35,11 @@ struct C3dTrial {
   std::map<std::string, double> processing;
   double body_mass = 0;
 };
+
+// The subject measurements of a Plug-in Gait PROCESSING group (LegLength, KneeWidth,
+// AnkleWidth, AsisTrocanterDistance per side, InterAsisDistance, MarkerDiameter; millimetres in
+// the file, metres here; absent: 0).
+biomech::SubjectMeasurements PlugInGaitMeasurements(const C3dTrial& trial);
 
 // The file's vertical axis from POINT:Y_SCREEN ("+Y": y up; anything else: z up).
 files::UpAxis C3dUpAxis(const files::C3dFile& f);

@@ -1,5 +1,5 @@
 // `myolive compare --ours DIR|clinical.sto --reference FILE.c3d|FILE.sto [--json] [--stance]
-//   [--mass KG] [--variables A,B,…]`: agreement of our clinical variables with another tool's —
+//   [--mass KG] [--variables A,B,…] [--csv FILE]`: agreement of our clinical variables with another tool's —
 // a Plug-in Gait C3D's model outputs (angles, moments, powers) or an OpenSim result (IK angles,
 // inverse-dynamics moments) — per variable over the frames both have: r, RMS, offset.
 #include <google/protobuf/util/json_util.h>
@@ -32,6 +32,7 @@ struct Agreement {
   std::string name, unit;
   int n = 0;
   double r = NAN, rms = NAN, offset = NAN, rms_centered = NAN, peak_ours = NAN, peak_reference = NAN;
+  double lag = NAN, r_at_lag = NAN;  // s: the delay of ours that maximises r (±0.1 s), and that r
 };
 
 std::string Upper(std::string s) {
@@ -149,7 +150,7 @@ Agreement Compare(const std::string& name, const std::string& unit, const std::v
 }  // namespace
 
 int RunCompare(const std::vector<std::string>& argv) {
-  const Args a(argv, {"--ours", "--reference", "--mass", "--variables"}, {"--json", "--stance"});
+  const Args a(argv, {"--ours", "--reference", "--mass", "--variables", "--csv"}, {"--json", "--stance"});
   if (!a.positional.empty()) throw UsageError("unexpected argument '" + a.positional[0] + "'");
   if (!a.has("--ours") || !a.has("--reference")) throw UsageError("compare needs --ours and --reference");
   namespace fs = std::filesystem;
@@ -199,6 +200,9 @@ int RunCompare(const std::vector<std::string>& argv) {
   }
   const std::vector<std::string> names = biomech::ClinicalNames(), units = biomech::ClinicalUnits();
   std::vector<Agreement> rows;
+  // --csv: the frames side by side (time, then ours and the reference's per variable compared).
+  std::vector<std::string> csv_names;
+  std::vector<std::vector<double>> csv_columns;
   for (size_t v = 0; v < names.size(); ++v) {
     const auto it = ref.find(names[v]);
     const int c = ours.Column(names[v]);
@@ -206,15 +210,51 @@ int RunCompare(const std::vector<std::string>& argv) {
     if (!wanted.empty() && std::find(wanted.begin(), wanted.end(), names[v]) == wanted.end()) continue;
     if (units[v] == "W/kg" && names[v].back() != 'Z') continue;
     const bool kinetic = units[v] != "deg";
+    // Ours against the reference delayed by `lag` (ours lagging: the reference at t − lag).
+    auto pairs = [&](double lag, std::vector<double>* x, std::vector<double>* y) {
+      x->clear(), y->clear();
+      for (int r = 0; r < ours.num_rows(); ++r) {
+        if (use_stance && kinetic && !stance[names[v][0] == 'R' ? 0 : 1][r]) continue;
+        x->push_back(ours.data(r, c));
+        y->push_back(At(it->second, ours.time[r] - lag));
+      }
+    };
     std::vector<double> x, y;
-    for (int r = 0; r < ours.num_rows(); ++r) {
-      if (use_stance && kinetic && !stance[names[v][0] == 'R' ? 0 : 1][r]) continue;
-      x.push_back(ours.data(r, c));
-      y.push_back(At(it->second, ours.time[r]));
+    pairs(0, &x, &y);
+    Agreement row = Compare(names[v], units[v], x, y);
+    if (a.has("--csv")) {
+      csv_names.push_back(names[v]), csv_names.push_back(names[v] + "_reference");
+      std::vector<double> xo, yo;
+      for (int r = 0; r < ours.num_rows(); ++r) {
+        const bool in = !(use_stance && kinetic && !stance[names[v][0] == 'R' ? 0 : 1][r]);
+        xo.push_back(in ? ours.data(r, c) : NAN), yo.push_back(in ? At(it->second, ours.time[r]) : NAN);
+      }
+      csv_columns.push_back(xo), csv_columns.push_back(yo);
     }
-    rows.push_back(Compare(names[v], units[v], x, y));
+    const double dt = ours.num_rows() > 1 ? (ours.time.back() - ours.time.front()) / (ours.num_rows() - 1) : 0;
+    for (int k = -10; dt > 0 && k <= 10; ++k) {
+      pairs(k * dt, &x, &y);
+      const Agreement shifted = Compare(names[v], units[v], x, y);
+      if (std::isfinite(shifted.r) && !(shifted.r <= row.r_at_lag)) row.r_at_lag = shifted.r, row.lag = k * dt;
+    }
+    rows.push_back(row);
   }
   if (rows.empty()) throw std::runtime_error("compare: no variable in common between " + clinical_path + " and " + ref_path);
+  if (a.has("--csv")) {
+    std::ofstream csv(a.get("--csv"));
+    if (!csv) throw std::runtime_error(a.get("--csv") + ": cannot write");
+    csv << "time";
+    for (const auto& n : csv_names) csv << "," << n;
+    csv << "\n" << std::setprecision(9);
+    for (int r = 0; r < ours.num_rows(); ++r) {
+      csv << ours.time[r];
+      for (const auto& col : csv_columns) {
+        csv << ",";
+        if (std::isfinite(col[r])) csv << col[r];
+      }
+      csv << "\n";
+    }
+  }
   if (a.has("--json")) {
     std::cout << "[";
     for (size_t i = 0; i < rows.size(); ++i) {
@@ -223,24 +263,28 @@ int RunCompare(const std::vector<std::string>& argv) {
       std::cout << (i ? ",\n " : "\n ") << "{\"variable\":\"" << r.name << "\",\"unit\":\"" << r.unit
                 << "\",\"frames\":" << r.n << ",\"r\":" << num(r.r) << ",\"rms\":" << num(r.rms)
                 << ",\"offset\":" << num(r.offset) << ",\"rms_centered\":" << num(r.rms_centered)
-                << ",\"peak_ours\":" << num(r.peak_ours) << ",\"peak_reference\":" << num(r.peak_reference) << "}";
+                << ",\"peak_ours\":" << num(r.peak_ours) << ",\"peak_reference\":" << num(r.peak_reference)
+                << ",\"lag_s\":" << num(r.lag) << ",\"r_at_lag\":" << num(r.r_at_lag) << "}";
     }
     std::cout << "\n]\n";
     return 0;
   }
   std::cout << "ours: " << clinical_path << "\nreference: " << ref_path
             << (use_stance ? "\nmoments and powers over our stance frames (foot loaded > 20 N)" : "") << "\n"
-            << "offset = mean(ours - reference); rms_c: RMS with the offset removed; peaks: maxima\n";
+            << "offset = mean(ours - reference); rms_c: RMS with the offset removed; peaks: maxima;\n"
+            << "lag: the delay of ours (within 0.1 s) that maximises r, and r there\n";
   std::cout << std::left << std::setw(22) << "variable" << std::setw(8) << "unit" << std::right
             << std::setw(7) << "frames" << std::setw(8) << "r" << std::setw(9) << "rms" << std::setw(9)
-            << "offset" << std::setw(9) << "rms_c" << std::setw(10) << "peak" << std::setw(10) << "peak_ref" << "\n";
+            << "offset" << std::setw(9) << "rms_c" << std::setw(10) << "peak" << std::setw(10) << "peak_ref"
+            << std::setw(8) << "lag_ms" << std::setw(8) << "r_lag" << "\n";
   std::cout << std::fixed;
   for (const Agreement& r : rows) {
     const int digits = r.unit == "deg" ? 1 : 3;
     std::cout << std::left << std::setw(22) << r.name << std::setw(8) << r.unit << std::right << std::setw(7)
               << r.n << std::setprecision(3) << std::setw(8) << r.r << std::setprecision(digits) << std::setw(9)
               << r.rms << std::setw(9) << r.offset << std::setw(9) << r.rms_centered << std::setw(10)
-              << r.peak_ours << std::setw(10) << r.peak_reference << "\n";
+              << r.peak_ours << std::setw(10) << r.peak_reference << std::setprecision(0) << std::setw(8)
+              << r.lag * 1e3 << std::setprecision(3) << std::setw(8) << r.r_at_lag << "\n";
   }
   return 0;
 }

@@ -66,13 +66,13 @@ commands:
   id --kinematics FILE --forces FILE --out DIR [--subject FILE] [--forces-up y|z]
                                              inverse dynamics: torques.sto
   process --markers FILE.trc|.c3d [--forces FILE [--external-loads FILE.xml]] [--static FILE]
-          [--mass KG] [--protocol NAME|FILE] [--filter ekf-k|reference|ekf-d] [--unlabeled]
+          [--mass KG|plates] [--protocol NAME|FILE] [--filter ekf-k|reference|ekf-d] [--unlabeled]
           [--subject FILE] [--up y|z] --out DIR
                                              the causal pipeline over a recording:
                                              kinematics.mot, torques.sto, grf.sto, clinical.sto,
                                              summary.json
   compare --ours DIR|clinical.sto --reference FILE.c3d|FILE.sto [--json] [--stance]
-          [--mass KG] [--variables A,B]
+          [--mass KG] [--variables A,B] [--csv FILE]
                                              agreement (r, RMS, offset) of our clinical variables
                                              with a Plug-in Gait C3D's or an OpenSim result's
   import-osim FILE.osim --out FILE.json [--model FILE]

@@ -64,7 +64,10 @@ void WriteMuscleFiles(const biomech::Model& model, const OfflineOutput& out, con
   files::WriteStorageFile(dir + "/reactions.sto", r);
 }
 
-void WriteClinicalFile(const OfflineOutput& out, const std::string& dir) {
+void WriteClinicalFile(const OfflineOutput& out, const std::string& dir, biomech::MomentFrame frame) {
+  const char* axes = frame == biomech::MomentFrame::kDistal     ? "in the distal segment's anatomical axes"
+                     : frame == biomech::MomentFrame::kProximal ? "in the proximal segment's anatomical axes"
+                                                                : "in the progression frame's axes";
   if (out.clinical.size() == 0) return;
   files::TimeSeries c;
   c.name = "clinical";
@@ -75,9 +78,9 @@ void WriteClinicalFile(const OfflineOutput& out, const std::string& dir) {
                 {"convention", "Plug-in Gait: angles of the distal segment to the proximal (YXZ Cardan; "
                                "ankle YZX), pelvis and foot progression to the progression frame; flexion, "
                                "adduction, internal rotation, dorsiflexion, anterior tilt, obliquity up +"},
-                {"moment_frame", "internal moments on the distal segment, in its anatomical axes (X "
-                                 "sagittal: hip and knee extensor, ankle plantarflexor +; Y abductor +; "
-                                 "Z internal rotator +)"},
+                {"moment_frame", std::string("internal moments on the distal segment about the joint centre, ") +
+                                     axes + " (X sagittal: hip and knee extensor, ankle plantarflexor +; Y "
+                                     "abductor +; Z external rotator +)"},
                 {"power", "moment . relative angular velocity, generation +"}};
   files::WriteStorageFile(dir + "/clinical.sto", c);
 }

@@ -46,7 +46,8 @@ void WriteMuscleFiles(const biomech::Model& model, const OfflineOutput& out, con
 
 // clinical.sto in dir (when the run has clinical variables): Plug-in Gait's names, units in
 // the header, moments in the distal segment's anatomical axes.
-void WriteClinicalFile(const OfflineOutput& out, const std::string& dir);
+void WriteClinicalFile(const OfflineOutput& out, const std::string& dir,
+                       biomech::MomentFrame frame = biomech::MomentFrame::kDistal);
 
 std::string ToJson(const google::protobuf::Message& m, bool pretty);
 

@@ -66,6 +66,22 @@ std::vector<InputFrame> FramesFromTrc(const files::MarkerTable& t, const biomech
 
 bool IsC3d(const std::string& path) { return files::LowerExtension(path) == ".c3d"; }
 
+// A labeled recording's protocol is the protocol's markers it has: the others (a lab's variant:
+// SACR instead of RPSI and LPSI, no heel markers) are left out of the model, not lost forever.
+void DropMarkersWithoutColumn(const files::MarkerTable& t, const std::string& source, biomech::Model* model) {
+  std::string dropped;
+  for (int i = model->num_markers() - 1; i >= 0; --i)
+    if (std::find(t.names.begin(), t.names.end(), model->markers[i].name) == t.names.end()) {
+      dropped = model->markers[i].name + (dropped.empty() ? "" : ", ") + dropped;
+      model->markers.erase(model->markers.begin() + i);
+    }
+  if (model->num_markers() == 0)
+    throw UsageError(source + ": no column is named like a marker of protocol '" + model->protocol +
+                     "'; pass --unlabeled or another --protocol");
+  if (!dropped.empty())
+    std::cerr << "process: " << source << ": protocol markers without a column, left out: " << dropped << "\n";
+}
+
 files::UpAxis Up(const Args& a, const std::string& k);
 
 // A TRC, or a C3D with its force plates (in trial->plates / samples when given).
@@ -93,6 +109,40 @@ files::UpAxis Up(const Args& a, const std::string& k) {
   const std::string v = a.get(k, "y");
   if (v != "y" && v != "z") throw UsageError(k + " takes y or z");
   return v == "y" ? files::UpAxis::kY : files::UpAxis::kZ;
+}
+
+// Body mass from the plates, where one foot stands on them and the other swings (its lowest
+// marker 3 cm above its lowest over the take, no load on it): m = Σ F_z / Σ (g + z̈), z̈ the
+// pelvis's vertical acceleration standing in for the centre of mass's. 0 when fewer than 10 such
+// frames.
+double MassFromPlates(const biomech::Model& model, const OfflineOutput& out, int* frames) {
+  *frames = 0;
+  const int pz = model.FindDof("pelvis_tz").value;
+  if (model.feet.size() != 2 || pz < 0 || out.z.rows() == 0) return 0;
+  biomech::KinematicsWorkspace kin(model);
+  const int n = static_cast<int>(out.z.rows());
+  Eigen::MatrixXd low(n, 2);  // lowest marker of each foot (and its toes) per frame
+  for (int i = 0; i < n; ++i) {
+    biomech::CalcBodyPoses(model, out.z.row(i).transpose(), &kin);
+    biomech::CalcMarkerPositions(model, &kin);
+    for (int s = 0; s < 2; ++s) {
+      low(i, s) = INFINITY;
+      for (int m = 0; m < model.num_markers(); ++m) {
+        const int b = model.markers[m].body;
+        if (b == model.feet[s] || model.bodies[b].parent == model.feet[s]) low(i, s) = std::min(low(i, s), kin.m[3 * m + 2]);
+      }
+    }
+  }
+  double force = 0, accel = 0;
+  for (int i = 0; i < n; ++i)
+    for (int s = 0; s < 2; ++s) {
+      const double fz = out.feet(i, 6 * s + 2), other = out.feet(i, 6 * (1 - s) + 2);
+      if (fz > 50 && std::abs(other) < 5 && low(i, 1 - s) > low.col(1 - s).minCoeff() + 0.03) {
+        force += fz, accel += -model.gravity.z() + out.zdd(i, pz);
+        ++*frames;
+      }
+    }
+  return *frames >= 10 && accel > 0 ? force / accel : 0;
 }
 
 // The paper's offline reference (§3.2): second-order EKF positions, forward–backward
@@ -134,7 +184,7 @@ void ApplyReference(const biomech::Model& model, const std::vector<InputFrame>& 
 int RunProcess(const std::vector<std::string>& argv) {
   const Args a(argv,
                {"--markers", "--forces", "--static", "--mass", "--protocol", "--filter", "--out",
-                "--subject", "--model", "--seed", "--up", "--forces-up", "--external-loads"},
+                "--subject", "--model", "--seed", "--up", "--forces-up", "--external-loads", "--moment-frame"},
                {"--unlabeled"});
   if (!a.positional.empty()) throw UsageError("unexpected argument '" + a.positional[0] + "'");
   if (!a.has("--markers") || !a.has("--out")) throw UsageError("process needs --markers and --out");
@@ -150,6 +200,7 @@ int RunProcess(const std::vector<std::string>& argv) {
   // --forces file is given.
   replay::C3dTrial c3d;
   const files::MarkerTable markers = ReadMarkers(a.get("--markers"), a, reference, &c3d);
+  if (!unlabeled && !a.has("--subject")) DropMarkersWithoutColumn(markers, a.get("--markers"), &reference);
   const bool c3d_plates = IsC3d(a.get("--markers")) && !a.has("--forces") && !c3d.plates.empty();
   if (c3d_plates) reference.force_plates = c3d.plates;
   if (a.has("--external-loads") && !a.has("--forces")) throw UsageError("--external-loads needs --forces");
@@ -174,8 +225,16 @@ int RunProcess(const std::vector<std::string>& argv) {
   }
 
   pipeline::TrackerOptions opt;
-  opt.subject_mass = Number(a, "--mass", 0);
-  std::string mass_source = a.has("--mass") ? "--mass" : "";
+  opt.anatomical_joint_centres = true;
+  const std::string moment_frame = a.get("--moment-frame", "distal");
+  if (moment_frame == "proximal") opt.moment_frame = biomech::MomentFrame::kProximal;
+  else if (moment_frame == "global") opt.moment_frame = biomech::MomentFrame::kGlobal;
+  else if (moment_frame != "distal") throw UsageError("--moment-frame takes distal, proximal or global");
+  opt.measurements = replay::PlugInGaitMeasurements(c3d);  // the static's, when it has them
+  // --mass KG, or --mass plates: estimated from the plates even where the file has a mass.
+  const bool mass_from_plates = a.get("--mass") == "plates";
+  opt.subject_mass = mass_from_plates ? 0 : Number(a, "--mass", 0);
+  std::string mass_source = a.has("--mass") && !mass_from_plates ? "--mass" : "";
   if (!a.has("--mass") && c3d.body_mass > 0 && !a.has("--subject")) {
     opt.subject_mass = c3d.body_mass;
     mass_source = "C3D PROCESSING:Bodymass";
@@ -201,9 +260,12 @@ int RunProcess(const std::vector<std::string>& argv) {
     calibrated = reference;
     ApplySubject(subject, &*calibrated);
     if (!a.has("--mass")) opt.subject_mass = subject.mass(), mass_source = "subject";
+    if (mass_from_plates) throw UsageError("--mass plates and --subject: the subject's mass is stored");
   }
   if (a.has("--static")) {
-    const files::MarkerTable st = ReadMarkers(a.get("--static"), a, reference);
+    replay::C3dTrial static_c3d;
+    const files::MarkerTable st = ReadMarkers(a.get("--static"), a, reference, &static_c3d);
+    if (!static_c3d.processing.empty()) opt.measurements = replay::PlugInGaitMeasurements(static_c3d);
     // A static trial is used labeled when its columns carry the protocol's names (it is
     // recorded for calibration, usually labeled, and its pose need not be the reference one).
     bool static_labeled = false;
@@ -228,7 +290,7 @@ int RunProcess(const std::vector<std::string>& argv) {
           std::to_string(tracker.last_scaling().worst_marker * 1e3) + " mm)");
     calibrated = tracker.model();
     std::cerr << "process: static trial scaled (rms " << tracker.last_scaling().rms * 1e3
-              << " mm)\n";
+              << " mm; anatomical joint centres " << tracker.last_scaling().joint_centre_rms * 1e3 << " mm)\n";
     calibration = pipeline::DescribeCalibration(reference, tracker.last_scaling(), tracker.last_fit(), true);
     pipeline::RequireCalibrated(calibration, reference);
     for (const v1::SegmentCalibration& c : calibration)
@@ -245,6 +307,28 @@ int RunProcess(const std::vector<std::string>& argv) {
   if (forces)
     for (InputFrame& f : frames) forces->At(f.time, &f.plates);
   OfflineOutput out = RunOffline(reference, opt, frames, !unlabeled, calibrated ? &*calibrated : nullptr);
+  if (mass_source.empty() && (forces || c3d_plates) && out.summary.tracked_frames() > 0) {
+    // No mass given or stored: estimated from the plates, then the take run again with it.
+    biomech::Model scaled = calibrated ? *calibrated : reference;
+    if (!calibrated) {
+      Eigen::VectorXd k(scaled.num_scale_factors);
+      for (int i = 0; i < k.size(); ++i) k[i] = out.summary.scale_factors(i);
+      biomech::ApplyScaleFactors(k, &scaled);
+    }
+    int n = 0;
+    const double m = MassFromPlates(scaled, out, &n);
+    if (m > 20 && m < 300) {
+      std::cerr << "process: body mass " << m << " kg estimated from the plates (" << n
+                << " frames of single support on a plate); --mass sets it\n";
+      opt.subject_mass = m;
+      mass_source = "force plates (" + std::to_string(n) + " frames of single support on a plate)";
+      if (calibrated) biomech::ScaleBodySegmentParameters(m, &*calibrated);
+      out = RunOffline(reference, opt, frames, !unlabeled, calibrated ? &*calibrated : nullptr);
+    } else {
+      std::cerr << "process: no body mass given, and the plates do not tell it (" << n
+                << " frames of single support on a plate): the model's is used; --mass sets it\n";
+    }
+  }
   for (const auto& c : calibration) *out.summary.add_calibration() = c;
   out.summary.set_body_mass(opt.subject_mass > 0 ? opt.subject_mass : biomech::TotalMass(reference));
   out.summary.set_body_mass_source(mass_source.empty() ? "model (no --mass, subject or C3D body mass)" : mass_source);
@@ -288,7 +372,7 @@ int RunProcess(const std::vector<std::string>& argv) {
     files::WriteStorageFile(dir + "/grf.sto", g);
     WriteMuscleFiles(model, out, dir);
   }
-  WriteClinicalFile(out, dir);
+  WriteClinicalFile(out, dir, opt.moment_frame);
   std::cerr << "process: " << out.summary.tracked_frames() << " of " << out.summary.frames()
             << " frames tracked, " << out.summary.reboots() << " reboots; " << dir << "\n";
   if (out.summary.plausibility() != "plausible")

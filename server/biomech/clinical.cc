@@ -75,8 +75,9 @@ ClinicalModel MakeClinicalModel(const Model& m) {
   // Pelvis.
   const auto rasi = MarkerIn(m, c.pelvis, {"RASI", "R.ASIS"}), lasi = MarkerIn(m, c.pelvis, {"LASI", "L.ASIS"});
   const auto rpsi = MarkerIn(m, c.pelvis, {"RPSI", "R.PSIS"}), lpsi = MarkerIn(m, c.pelvis, {"LPSI", "L.PSIS"});
-  if (rasi && lasi && rpsi && lpsi)
-    Set(&c, c.pelvis, Frame((*rasi + *lasi - *rpsi - *lpsi) / 2, 0, *lasi - *rasi));
+  const auto sacr = MarkerIn(m, c.pelvis, {"SACR", "S2"});
+  if (rasi && lasi && ((rpsi && lpsi) || sacr))
+    Set(&c, c.pelvis, Frame((*rasi + *lasi) / 2 - (rpsi && lpsi ? (*rpsi + *lpsi) / 2 : *sacr), 0, *lasi - *rasi));
   for (int s = 0; s < 2; ++s) {
     const ClinicalSide& side = c.side[s];
     const bool r = s == 0;
@@ -88,10 +89,11 @@ ClinicalModel MakeClinicalModel(const Model& m) {
     const Eigen::Vector3d ajc = m.bodies[side.foot].p_PJ;
     if (const auto ank = MarkerIn(m, side.shank, {r ? "RANK" : "LANK", r ? "RLMAL" : "LLMAL", r ? "R.Ankle" : "L.Ankle"}))
       Set(&c, side.shank, Frame(-ajc, 2, lateral[s] * (*ank - ajc)));
-    // Foot: X heel → toe, Z the body's vertical.
+    // Foot: X heel → toe (without a heel marker: ankle centre → toe, the foot's origin), Z the
+    // body's vertical.
     const auto hee = MarkerIn(m, side.foot, {r ? "RHEE" : "LHEE", r ? "R.Heel" : "L.Heel"});
     const auto toe = MarkerIn(m, side.foot, {r ? "RTOE" : "LTOE", r ? "R.Toe" : "L.Toe"});
-    if (hee && toe) Set(&c, side.foot, Frame(*toe - *hee, 0, Eigen::Vector3d::UnitY()));
+    if (toe) Set(&c, side.foot, Frame(*toe - (hee ? *hee : Eigen::Vector3d::Zero()), 0, Eigen::Vector3d::UnitY()));
   }
   return c;
 }
@@ -167,19 +169,19 @@ void CalcClinical(const Model& model, const ClinicalModel& c, const KinematicsWo
       const Eigen::Vector3d M = axes.transpose() * n_W / mass;
       o[at] = sagittal[j] * M.y();
       o[at + 1] = -m * M.x();
-      o[at + 2] = m * M.z();
+      o[at + 2] = -m * M.z();
       o[kHipPower + j] = n_W.dot(kin.w_WB[dist[j]] - kin.w_WB[prox[j]]) / mass;
     }
   }
 }
 
 std::array<double, 4> AxialRotationsToPelvis(const ClinicalModel& c, const KinematicsWorkspace& kin) {
-  const Eigen::Matrix3d pelvis = AnatomicalFrame(c, kin, c.pelvis);
+  const Eigen::Matrix3d& pelvis = kin.R_WB[c.pelvis];
   std::array<double, 4> r{};
   for (int s = 0; s < 2; ++s) {
     const double m = s == 0 ? 1 : -1;
-    r[2 * s] = m * CardanYXZ(pelvis.transpose() * AnatomicalFrame(c, kin, c.side[s].thigh))[2] * kDeg;
-    r[2 * s + 1] = m * CardanYXZ(pelvis.transpose() * AnatomicalFrame(c, kin, c.side[s].shank))[2] * kDeg;
+    r[2 * s] = m * CardanYXZ(pelvis.transpose() * kin.R_WB[c.side[s].thigh])[2] * kDeg;
+    r[2 * s + 1] = m * CardanYXZ(pelvis.transpose() * kin.R_WB[c.side[s].shank])[2] * kDeg;
   }
   return r;
 }

@@ -5,14 +5,14 @@
 // Anatomical frames: each clinical segment (pelvis, thigh, shank, foot) has a frame A fixed in
 // its body B, R_BA, defined from the calibrated model as Plug-in Gait defines its segments, with
 // X anterior, Y left (both sides), Z proximal:
-//   pelvis  Y along RASI→LASI, X from the PSIS' midpoint towards the ASIS' midpoint (⊥ Y)
+//   pelvis  Y along RASI→LASI, X from the PSIS' midpoint (or SACR) towards the ASIS' midpoint (⊥ Y)
 //   thigh   Z from the knee centre to the hip centre, Y along the knee marker → knee centre
 //           (right; the reverse on the left), made ⊥ Z
 //   shank   Z from the ankle centre to the knee centre, Y along the ankle marker → ankle centre
 //           (right; reverse on the left) ⊥ Z: the "torsioned" tibia; the knee uses the same frame
 //           turned back by the tibial torsion about Z ("untorsioned", torsion 0 by default)
 //   foot    X along heel → toe marker (the static's foot axis, Plug-in Gait's "foot flat"
-//           definition), Z the body's z made ⊥ X
+//           definition; without a heel marker ankle centre → toe), Z the body's z made ⊥ X
 // A segment whose markers the protocol lacks keeps its body axes (R_BA = I; `defined` false).
 //
 // Angles (degrees), R_rel = R_WA(proximal)ᵀ R_WA(distal):
@@ -26,7 +26,8 @@
 // joint centre, in the distal segment's anatomical axes by default (MomentFrame), components
 //   X sagittal: hip and ankle +M_y (extensor, plantarflexor +), knee −M_y (extensor +)
 //   Y frontal: −M_x right, +M_x left (abductor +: positive knee Y = external adduction moment)
-//   Z transverse: +M_z right, −M_z left (internal rotator +)
+//   Z transverse: −M_z right, +M_z left (external rotator +: the sign of Plug-in Gait's own
+//   outputs in the shared PiG_Motion3_FF.c3d, r = −0.98 … −0.99 with the opposite one)
 // Powers (W/kg, in _Z): M · (ω_distal − ω_proximal), positive = generation.
 // The progression frame: the lab's horizontal axis (±x or ±y) nearest the pelvis's anterior
 // direction, z up (Plug-in Gait snaps the walking direction to a lab axis likewise).
@@ -94,9 +95,10 @@ inline Eigen::Matrix3d AnatomicalFrame(const ClinicalModel& c, const KinematicsW
 void CalcClinical(const Model& model, const ClinicalModel& c, const KinematicsWorkspace& kin,
                   const DynamicsWorkspace* dyn, double mass, Eigen::Ref<Eigen::VectorXd> out);
 
-// Axial rotation (degrees, internal + on both sides) of each thigh and shank's anatomical frame
-// relative to the pelvis's: the Z of YXZ Cardan of pelvis → segment. [right thigh, right shank,
-// left thigh, left shank]. For plausibility checks.
+// Axial rotation (degrees, internal + on both sides) of each thigh and shank relative to the
+// pelvis: the Z of YXZ Cardan of pelvis → segment, in the bodies' own frames — which the
+// calibration aligns in its pose (the anatomical shank frame would carry the tibial torsion).
+// [right thigh, right shank, left thigh, left shank]. For plausibility checks.
 std::array<double, 4> AxialRotationsToPelvis(const ClinicalModel& c, const KinematicsWorkspace& kin);
 
 }  // namespace myolive::biomech

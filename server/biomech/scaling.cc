@@ -1,6 +1,7 @@
 #include "server/biomech/scaling.h"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 
 namespace myolive::biomech {
@@ -16,10 +17,28 @@ const char* ToString(ScalingStatus s) {
   return "?";
 }
 
-ScalingResult SolveScaling(const Model& reference, const Eigen::Ref<const Eigen::VectorXd>& y,
+ScalingResult SolveScaling(const Model& model_in, const Eigen::Ref<const Eigen::VectorXd>& y_in,
                            const Eigen::Ref<const Eigen::VectorXd>& z0,
                            const Eigen::Ref<const Eigen::VectorXd>& k0,
                            const ScalingOptions& o) {
+  // Joint-centre targets enter as markers at the bodies' origins, after the real ones.
+  const int n_real = model_in.num_markers();
+  Model augmented;
+  Eigen::VectorXd y_aug;
+  if (!o.joint_centres.empty()) {
+    augmented = model_in;
+    y_aug.resize(3 * (n_real + o.joint_centres.size()));
+    y_aug.head(3 * n_real) = y_in;
+    for (size_t t = 0; t < o.joint_centres.size(); ++t) {
+      Marker centre;
+      centre.name = augmented.bodies[o.joint_centres[t].body].name + " joint centre";
+      centre.body = o.joint_centres[t].body;
+      augmented.markers.push_back(centre);
+      y_aug.segment<3>(3 * (n_real + t)) = o.joint_centres[t].p_W;
+    }
+  }
+  const Model& reference = o.joint_centres.empty() ? model_in : augmented;
+  const Eigen::Ref<const Eigen::VectorXd> y = o.joint_centres.empty() ? y_in : Eigen::Ref<const Eigen::VectorXd>(y_aug);
   const int nz = reference.num_dofs, nk = o.solve_scale ? reference.num_scale_factors : 0;
   const int nm = reference.num_markers(), n = nz + nk;
   ScalingResult r;
@@ -42,8 +61,11 @@ ScalingResult SolveScaling(const Model& reference, const Eigen::Ref<const Eigen:
   // relative rotation's angles are the differences of the absolute ones.
   struct JointPrior { int child, parent; double w; };  // dofs, child > parent
   std::vector<JointPrior> joint_priors;
+  std::vector<bool> leg(model.num_bodies(), false);  // the feet and their ancestors below the root
+  for (int f : model.feet)
+    for (int b = f; b >= 0 && model.bodies[b].parent >= 0; b = model.bodies[b].parent) leg[b] = true;
   for (const Body& b : model.bodies)
-    if (b.joint == JointType::kSpherical && b.parent >= 0 &&
+    if (leg[&b - model.bodies.data()] && b.joint == JointType::kSpherical && b.parent >= 0 &&
         HasAbsoluteOrientation(model.bodies[b.parent].joint)) {
       const Body& p = model.bodies[b.parent];
       const int pd = p.first_dof + (p.joint == JointType::kFree ? 3 : 0);
@@ -64,11 +86,12 @@ ScalingResult SolveScaling(const Model& reference, const Eigen::Ref<const Eigen:
     // Stack the visible markers' rows: JᵀJ as one symmetric rank update (lower triangle).
     for (size_t v = 0; v < vis.size(); ++v) {
       const int i = vis[v];
-      const Eigen::Vector3d e = y.segment<3>(3 * i) - kin.m.segment<3>(3 * i);
+      const double w = i < n_real ? 1.0 : o.joint_centre_weight;  // rows scaled by √weight
+      const Eigen::Vector3d e = w * (y.segment<3>(3 * i) - kin.m.segment<3>(3 * i));
       cost += e.squaredNorm();
       if (!JtJ) continue;
-      J.block(3 * v, 0, 3, nz) = kin.H.middleRows(3 * i, 3);
-      if (nk) J.block(3 * v, nz, 3, nk) = dm_dk.middleRows(3 * i, 3);
+      J.block(3 * v, 0, 3, nz) = w * kin.H.middleRows(3 * i, 3);
+      if (nk) J.block(3 * v, nz, 3, nk) = w * dm_dk.middleRows(3 * i, 3);
       res.segment<3>(3 * v) = e;
     }
     if (JtJ) {
@@ -118,13 +141,20 @@ ScalingResult SolveScaling(const Model& reference, const Eigen::Ref<const Eigen:
   }
   if (o.solve_scale) ApplyScaleFactors(r.k, &model);
   CalcObservation(model, r.z, &kin);
-  double ss = 0;
+  double ss = 0, ss_centres = 0;
+  int n_vis = 0;
   for (int i : vis) {
     const double e2 = (y.segment<3>(3 * i) - kin.m.segment<3>(3 * i)).squaredNorm();
+    if (i >= n_real) {
+      ss_centres += e2;
+      continue;
+    }
     ss += e2;
+    ++n_vis;
     if (std::sqrt(e2) > r.worst_marker) r.worst_marker = std::sqrt(e2), r.worst_marker_index = i;
   }
-  r.rms = std::sqrt(ss / vis.size());
+  r.rms = std::sqrt(ss / std::max(1, n_vis));
+  if (!o.joint_centres.empty()) r.joint_centre_rms = std::sqrt(ss_centres / o.joint_centres.size());
   if (!converged) r.status = ScalingStatus::kIterationLimit;
   else if (r.rms > o.max_rms || r.worst_marker > o.max_marker)
     r.status = ScalingStatus::kResidualTooLarge;

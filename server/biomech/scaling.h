@@ -9,7 +9,9 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <vector>
 
+#include "server/biomech/joint_centres.h"
 #include "server/biomech/kinematics.h"
 #include "server/biomech/model.h"
 
@@ -22,12 +24,19 @@ struct ScalingOptions {
   double k_min = 0.5, k_max = 2.0;  // plausible factors
   double k_prior_sigma = 0.3;      // weak prior k_i ~ N(k0_i, σ²), in units of the factor
   double z_prior_sigma = 3.0;      // weak prior on rotational coordinates, rad
-  // A static trial's known pose (standing, knees straight, feet forward): every spherical joint's
-  // rotation relative to its parent ~ N(0, σ²), σ per angle (α about x, β about y: flexion, γ
+  // A static trial's known pose (standing, knees straight, feet forward): the rotation of every
+  // spherical joint of the legs (between the root and model.feet) relative to its parent
+  // ~ N(0, σ²), σ per angle (α about x, β about y: flexion, γ
   // about z: axial), rad (0: off). Strong where markers leave a rotation undetermined (a
   // segment's axial rotation with wand markers left out of the fit). A walking calibration uses
   // α and γ only.
   Eigen::Vector3d joint_prior_sigma = Eigen::Vector3d::Zero();
+  // Anatomical joint centres (PlugInGaitJointCentres) the bodies' origins should meet, fitted
+  // like markers; their residual is reported apart (ScalingResult::joint_centre_rms).
+  std::vector<JointCentreTarget> joint_centres;
+  // Their rows' scale against a marker's (5: σ 2 mm against 10): the model's joint centres meet
+  // them; the markers' adjustment takes up the rest.
+  double joint_centre_weight = 5;
   int max_iterations = 40;
 };
 
@@ -41,6 +50,7 @@ struct ScalingResult {
   double rms = 0;         // m, over the visible markers
   double worst_marker = 0;  // m
   int worst_marker_index = -1;
+  double joint_centre_rms = 0;  // m, over ScalingOptions::joint_centres
   int iterations = 0;
   bool ok() const { return status == ScalingStatus::kConverged; }
 };

@@ -56,6 +56,7 @@ void Tracker::MakeClinical() {
   clinical_model_.reset();
   try {
     clinical_model_ = biomech::MakeClinicalModel(model_);
+    clinical_model_->moment_frame = opt_.moment_frame;
   } catch (const std::invalid_argument&) {
     return;  // a model without the clinical segments: no clinical variables
   }
@@ -153,6 +154,8 @@ bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool lab
   if (labeled && !scaled_)
     for (int i = 0; i < nm; ++i)
       if (templ.markers[i].placement_free) y_fit_.segment<3>(3 * i).setConstant(NAN);
+  if (labeled && !scaled_ && opt_.anatomical_joint_centres)
+    so.joint_centres = biomech::PlugInGaitJointCentres(templ, y_, opt_.measurements);
   scaling_ = biomech::SolveScaling(templ, y_fit_, z0, k0, so);
   if (!scaling_.ok()) {
     const int w = scaling_.worst_marker_index;

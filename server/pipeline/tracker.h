@@ -16,6 +16,7 @@
 #include "server/biomech/dynamics.h"
 #include "server/biomech/ekf_k.h"
 #include "server/biomech/force_plates.h"
+#include "server/biomech/joint_centres.h"
 #include "server/biomech/kinematics.h"
 #include "server/biomech/labeling.h"
 #include "server/biomech/muscle_analysis.h"
@@ -48,6 +49,11 @@ struct TrackerOptions {
   double reboot_nis = 50;             // …or the normalized innovation exceeds this…
   int reboot_frames = 5;              // …for this many frames in a row
   double max_gap = 0.5;               // s between frames before the filter is restarted
+  // A labeled calibration meets Plug-in Gait's anatomical joint centres (biomech/joint_centres.h)
+  // computed from its markers and these measurements.
+  bool anatomical_joint_centres = false;
+  biomech::MomentFrame moment_frame = biomech::MomentFrame::kDistal;  // of the clinical moments
+  biomech::SubjectMeasurements measurements;
   double labeled_max_rms = 0.05;      // m: scaling thresholds when the labels are given
   double labeled_max_marker = 0.12;
 };
