@@ -24,8 +24,15 @@ EkfK::EkfK(const Model& model, const EkfKOptions& options)
         prior_w_[b.first_dof + i] = 1.0 / options.prior_sigma2_relative;
     if (b.joint == JointType::kSpherical && b.parent >= 0) {
       const Body& P = model.bodies[b.parent];
-      if (HasAbsoluteOrientation(P.joint))
-        axial_.emplace_back(b.first_dof + 2, P.first_dof + (P.joint == JointType::kFree ? 5 : 2));
+      if (!HasAbsoluteOrientation(P.joint)) continue;
+      const int pd = P.first_dof + (P.joint == JointType::kFree ? 3 : 0);
+      relative_.push_back({b.first_dof + 2, pd + 2, 1.0 / options.prior_sigma2_axial});
+      const long body = &b - model.bodies.data();
+      int own = 0;
+      for (const Marker& m : model.markers) own += m.body == body;
+      if (own < 2)
+        for (int i = 0; i < 2; ++i)
+          relative_.push_back({b.first_dof + i, pd + i, 1.0 / options.prior_sigma2_undetermined});
     }
   }
   for (int i = 0; i < nm_; ++i) {
@@ -96,8 +103,7 @@ CorrectStatus EkfK::Correct(const Model& model, const KinematicsWorkspace& kin,
     G_(j, j) += prior_w_[j];
     b_[j] -= z[j] * prior_w_[j];
   }
-  const double wa = 1.0 / opt_.prior_sigma2_axial;
-  for (const auto& [c, p] : axial_) {  // pseudo-measurement γ_c − γ_p ~ N(0, σ²)
+  for (const auto& [c, p, wa] : relative_) {  // pseudo-measurement z_c − z_p ~ N(0, 1/w)
     const double d = z[c] - z[p];
     G_(c, c) += wa, G_(p, p) += wa;
     G_(std::max(c, p), std::min(c, p)) -= wa;  // lower triangle

@@ -38,6 +38,10 @@ struct EkfKOptions {
   // a swap of such a pair. (A twist about the child's own long axis was tried: no fewer swaps,
   // larger errors.)
   double prior_sigma2_axial = 0.15;
+  // The same on α and β of a spherical joint whose body carries fewer than two markers (a foot
+  // with a toe marker only, a hand, an unmarked trunk): its rotation about the line from its
+  // joint centre to its one marker is not observed and would drift.
+  double prior_sigma2_undetermined = 0.15;
   double p0_position = 1e-4, p0_velocity = 1.0, p0_acceleration = 100.0;  // initial variances
 };
 
@@ -76,7 +80,9 @@ class EkfK {
   Eigen::VectorXd x_, q_;  // q_: per-dof σ_w²
   Eigen::MatrixXd P_;
   std::vector<double> prior_w_;   // 1/σ² of the prior on each coordinate (0: none)
-  std::vector<std::pair<int, int>> axial_;  // (γ of child, γ of parent) pairs
+  // Pseudo-measurements z_child − z_parent ~ N(0, 1/w): (child dof, parent dof, w).
+  struct RelativePrior { int child, parent; double w; };
+  std::vector<RelativePrior> relative_;
   std::vector<double> marker_w_;  // 1/σ² per marker
   // Workspace.
   Eigen::MatrixXd Hv_, G_, A_, T_, R_, V_;

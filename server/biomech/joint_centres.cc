@@ -64,8 +64,7 @@ std::vector<JointCentreTarget> PlugInGaitJointCentres(const Model& model, const 
     const std::string S = side[s];
     const auto kne = Seen(model, y, S + "KNE"), thi = Seen(model, y, S + "THI");
     const auto ank = Seen(model, y, S + "ANK"), tib = Seen(model, y, S + "TIB");
-    double L = m.leg_length[s];
-    if (!(L > 0) && ank) L = ((s == 0 ? *rasi : *lasi) - *ank).norm();  // ASIS to the malleolus
+    const double L = m.leg_length[s];
     if (!(L > 0)) continue;
     const Eigen::Vector3d hjc = origin + R * DavisHipCentre(L, D, m.asis_trochanter[s], m.marker_radius, s == 0);
     out.push_back({thigh, hjc});

@@ -47,8 +47,9 @@ std::optional<Eigen::Vector3d> ChordJointCentre(const Eigen::Vector3d& H, const 
 
 // Targets for the hips, knees and ankles of the default model's bodies (thigh_r, shank_r,
 // foot_r, …) from the labeled markers y (3·n_m, NaN missing) of a Plug-in Gait protocol
-// (RASI, LASI, RPSI, LPSI or SACR, RTHI, RKNE, RTIB, RANK, …): a hip needs the pelvis markers (leg
-// length measured or, failing that, ASIS to the ankle marker), a knee its hip, the knee marker,
+// (RASI, LASI, RPSI, LPSI or SACR, RTHI, RKNE, RTIB, RANK, …): a hip needs the pelvis markers and
+// the measured leg length (a regression is no better than the model's own joint without the
+// measurement it was built on), a knee its hip, the knee marker,
 // the thigh wand and the knee width, an ankle its knee, the ankle marker, the tibia wand and the
 // ankle width. What cannot be computed is left out.
 std::vector<JointCentreTarget> PlugInGaitJointCentres(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& y,
