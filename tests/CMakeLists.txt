@@ -19,6 +19,7 @@ target_link_libraries(simbody_tree PUBLIC myolive_biomech PRIVATE ${Simbody_LIBR
 # One test executable per component; the source files mirror the source tree.
 add_executable(biomech_tests
   biomech/kinematics_test.cc
+  biomech/clinical_test.cc
   biomech/model_test.cc
   biomech/dynamics_test.cc
   biomech/ekf_k_test.cc
@@ -65,9 +66,9 @@ target_link_libraries(api_tests PRIVATE myolive_api myolive_drivers myolive_mode
                       GTest::gtest_main myolive_warnings)
 gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(app_tests app/synth_id_test.cc app/process_c3d_test.cc)
+add_executable(app_tests app/synth_id_test.cc app/process_c3d_test.cc app/calibration_test.cc)
 target_compile_definitions(app_tests PRIVATE MYOLIVE_BIN="$<TARGET_FILE:myolive>")
-target_link_libraries(app_tests PRIVATE myolive_files GTest::gtest_main myolive_warnings)
+target_link_libraries(app_tests PRIVATE myolive_drivers myolive_models GTest::gtest_main myolive_warnings)
 add_dependencies(app_tests myolive)
 gtest_discover_tests(app_tests DISCOVERY_TIMEOUT 60)
 

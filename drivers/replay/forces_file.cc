@@ -38,6 +38,34 @@ files::TimeSeries PlateForcesToStorage(const biomech::Model& model, const std::v
   return t;
 }
 
+files::TimeSeries FootLoadsToStorage(const std::vector<double>& time,
+                                     const std::vector<std::array<biomech::PlateSample, 2>>& feet,
+                                     files::UpAxis up, double threshold) {
+  files::TimeSeries t;
+  t.name = "ground_reactions_per_foot";
+  t.time = time;
+  for (const char* side : {"r", "l"}) {
+    for (const char* c : {"vx", "vy", "vz", "px", "py", "pz"}) t.labels.push_back(std::string("ground_force_") + side + "_" + c);
+    for (const char* c : {"x", "y", "z"}) t.labels.push_back(std::string("ground_torque_") + side + "_" + c);
+  }
+  t.data.setZero(time.size(), 18);
+  for (size_t r = 0; r < time.size(); ++r)
+    for (int s = 0; s < 2; ++s) {
+      const biomech::PlateSample& w = feet[r][s];
+      Vector3d cop = Vector3d::Zero(), torque = w.n_WO;
+      if (w.f_W.z() > threshold) {
+        const biomech::CenterOfPressure c =
+            biomech::CalcCenterOfPressure(w.f_W, w.n_WO, Vector3d::Zero(), Eigen::Matrix3d::Identity(), 0);
+        cop = c.point, torque = Vector3d(0, 0, c.free_moment);
+      }
+      t.data.row(r).segment<3>(9 * s) = files::ToFileAxes(w.f_W, up).transpose();
+      t.data.row(r).segment<3>(9 * s + 3) = files::ToFileAxes(cop, up).transpose();
+      t.data.row(r).segment<3>(9 * s + 6) = files::ToFileAxes(torque, up).transpose();
+    }
+  t.metadata = {{"units", "N, m, N*m"}};
+  return t;
+}
+
 PlateForces PlateForcesFromStorage(const biomech::Model& model, const files::TimeSeries& mot,
                                    files::UpAxis up) {
   const int np = static_cast<int>(model.force_plates.size());

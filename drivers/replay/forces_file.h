@@ -6,6 +6,7 @@
 // in the file's axes (OpenSim: y up), converted to the lab's z-up PlateSample here.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,14 @@ namespace myolive::replay {
 files::TimeSeries PlateForcesToStorage(const biomech::Model& model, const std::vector<double>& time,
                                        const std::vector<std::vector<biomech::PlateSample>>& samples,
                                        files::UpAxis up = files::UpAxis::kY, double threshold = 1.0);
+
+// Ground reactions per foot in OpenSim's naming (ground_force_r_vx …, ground_force_r_px …,
+// ground_torque_r_x …; l for the second foot): per row and foot the force on it and its moment
+// about the lab's origin (PlateSample), written as force, centre of pressure on the floor (z = 0;
+// the origin where unloaded) and the free moment there.
+files::TimeSeries FootLoadsToStorage(const std::vector<double>& time,
+                                     const std::vector<std::array<biomech::PlateSample, 2>>& feet,
+                                     files::UpAxis up = files::UpAxis::kY, double threshold = 1.0);
 
 // The model's plates, found by name in the columns; throws files::FormatError naming a missing
 // column.

@@ -146,6 +146,15 @@ Take GenerateTake(const biomech::Model& reference, const SynthOptions& o) {
     k[i] = take.height / kReferenceHeight * (1 + 0.03 * std::clamp(normal(rng), -2.5, 2.5));
   biomech::ApplyScaleFactors(k, &model);
   biomech::ScaleBodySegmentParameters(o.mass, &model);
+  Check(o.wand_offset >= 0 && o.wand_offset <= 0.2, "wand offset must be in [0, 0.2] m");
+  if (o.wand_offset > 0) {  // its own stream: the rest of the take is as without it
+    std::mt19937_64 wand_rng(o.seed ^ 0x9e3779b97f4a7c15ull);
+    for (biomech::Marker& mk : model.markers) {
+      if (!mk.placement_free) continue;
+      Vector3d d(normal(wand_rng), normal(wand_rng), normal(wand_rng));
+      mk.p_BM += d.normalized() * o.wand_offset * uniform(wand_rng);
+    }
+  }
 
   const auto motion = MakeMotion(ParseMotion(o.motion), model);
   const int n = static_cast<int>(std::floor(o.duration * o.rate)) + 1;

@@ -33,6 +33,9 @@ struct SynthOptions {
   double occlusion_burst_at = -1; // start of the burst, s (default: the middle of the take)
   int ghosts = 0;                 // spurious points per frame
   bool unlabeled = false;         // shuffled unlabeled points (and labels.csv)
+  // Wand and cluster markers (placement_free) placed off their nominal positions, as in a real
+  // lab: each moved by a random vector of length up to this (m), drawn per take from the seed.
+  double wand_offset = 0;
 };
 
 // Reference standing height of the default model (sole to vertex), m.

@@ -1,4 +1,5 @@
 // `myolive synth --motion squat|gait|jump|pendulum --duration S --seed N [options] --out DIR`
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -7,6 +8,7 @@
 
 #include "drivers/replay/forces_file.h"
 #include "drivers/replay/kinematics_file.h"
+#include "drivers/virtual_lab/motions.h"
 #include "drivers/virtual_lab/pendulum.h"
 #include "drivers/virtual_lab/virtual_lab.h"
 #include "myolive/v1/subject.pb.h"
@@ -96,13 +98,27 @@ int WritePendulum(const vlab::SynthOptions& o, const std::string& dir) {
   return 0;
 }
 
+// Drops the first n frames of a take (a take that starts mid-motion).
+void SkipFrames(int n, vlab::Take* t) {
+  n = std::min(n, t->num_frames() - 1);
+  if (n <= 0) return;
+  const int rest = t->num_frames() - n;
+  t->time.erase(t->time.begin(), t->time.begin() + n);
+  for (Eigen::MatrixXd* m : {&t->z, &t->zd, &t->zdd, &t->T, &t->plates_true, &t->plates})
+    *m = m->bottomRows(rest).eval();
+  t->feet.erase(t->feet.begin(), t->feet.begin() + n);
+  t->markers.time.erase(t->markers.time.begin(), t->markers.time.begin() + n);
+  t->markers.xyz = t->markers.xyz.bottomRows(rest).eval();
+  if (!t->labels.empty()) t->labels.erase(t->labels.begin(), t->labels.begin() + n);
+}
+
 }  // namespace
 
 int RunSynth(const std::vector<std::string>& argv) {
   const Args a(argv,
                {"--motion", "--duration", "--seed", "--out", "--mass", "--height", "--protocol",
                 "--model", "--rate", "--occlusion", "--occlusion-burst", "--occlusion-burst-at",
-                "--ghosts", "--camera-noise", "--skin-noise", "--plate-noise"},
+                "--ghosts", "--camera-noise", "--skin-noise", "--plate-noise", "--wand-offset", "--start"},
                {"--unlabeled", "--no-noise"});
   if (!a.positional.empty()) throw UsageError("unexpected argument '" + a.positional[0] + "'");
   if (!a.has("--motion") || !a.has("--out")) throw UsageError("synth needs --motion and --out");
@@ -120,6 +136,9 @@ int RunSynth(const std::vector<std::string>& argv) {
   o.camera_noise = ParseDouble(a, "--camera-noise", o.camera_noise * 1e3) * 1e-3;
   o.skin_noise = ParseDouble(a, "--skin-noise", o.skin_noise * 1e3) * 1e-3;
   o.plate_noise = ParseDouble(a, "--plate-noise", o.plate_noise);
+  o.wand_offset = ParseDouble(a, "--wand-offset", 0) * 1e-3;
+  const double start = ParseDouble(a, "--start", 0);
+  if (!(start >= 0 && start < o.duration)) throw UsageError("--start must be in [0, duration)");
   o.unlabeled = a.has("--unlabeled");
   o.noise = !a.has("--no-noise");
   if (o.motion == "pendulum") return WritePendulum(o, a.get("--out"));
@@ -136,12 +155,35 @@ int RunSynth(const std::vector<std::string>& argv) {
   const biomech::Model& model = take.model;
   const std::string dir = a.get("--out");
   std::filesystem::create_directories(dir);
+  // The static trial: the reference pose the take holds first, the same subject and marker
+  // placement, labeled, with the cameras' noise but no skin artefact (soft tissue at rest is
+  // where the markers were placed; the artefact is the movement's).
+  if (!o.unlabeled && o.duration >= vlab::kHoldEnd) {
+    vlab::SynthOptions so = o;
+    so.duration = vlab::kHoldEnd;
+    so.skin_noise = 0, so.occlusion = 0, so.occlusion_burst = 0, so.ghosts = 0;
+    files::WriteTrcFile(dir + "/static.trc", vlab::GenerateTake(reference, so).markers);
+  }
+  if (start > 0) SkipFrames(static_cast<int>(std::lround(start * o.rate)), &take);
 
   files::WriteTrcFile(dir + "/markers.trc", take.markers);
   std::vector<std::vector<biomech::PlateSample>> plates;
   for (int f = 0; f < take.num_frames(); ++f) plates.push_back(vlab::PlateSamples(take.plates, f));
   files::WriteStorageFile(dir + "/forces.mot",
                           replay::PlateForcesToStorage(model, take.time, plates));
+  // The same plates summed per foot as the truth places the feet, in OpenSim's per-foot naming.
+  {
+    std::vector<std::array<biomech::PlateSample, 2>> feet(take.num_frames());
+    for (int f = 0; f < take.num_frames(); ++f)
+      for (int p = 0; p < static_cast<int>(plates[f].size()); ++p)
+        for (int s = 0; s < 2; ++s)
+          if (take.feet[f][s].plate == p) {
+            feet[f][s].f_W += plates[f][p].f_W;
+            feet[f][s].n_WO += plates[f][p].n_WO + model.force_plates[p].origin.cross(plates[f][p].f_W);
+            break;  // a plate under both feet goes to the first
+          }
+    files::WriteStorageFile(dir + "/forces_per_foot.mot", replay::FootLoadsToStorage(take.time, feet));
+  }
   // The same markers and plates as a C3D (lab z-up, mm), for C3D tools and `process` alike.
   std::vector<storage::ExportNames::Plate> geometry;
   for (const biomech::ForcePlate& p : model.force_plates) {
