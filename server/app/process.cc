@@ -147,8 +147,8 @@ double MassFromPlates(const biomech::Model& model, const OfflineOutput& out, int
 
 // The paper's offline reference (§3.2): second-order EKF positions, forward–backward
 // second-order Butterworth at 20 Hz, then central differences. Recomputes z, ż, z̈ and T.
-void ApplyReference(const biomech::Model& model, const std::vector<InputFrame>& frames,
-                    OfflineOutput* out) {
+void ApplyReference(const biomech::Model& model, const std::vector<InputFrame>& frames, double mass,
+                    biomech::MomentFrame moment_frame, OfflineOutput* out) {
   const int n = static_cast<int>(out->time.size());
   if (n < 5) return;
   const double dt = (out->time.back() - out->time.front()) / (n - 1);
@@ -165,6 +165,13 @@ void ApplyReference(const biomech::Model& model, const std::vector<InputFrame>& 
   biomech::DynamicsWorkspace dyn(model);
   biomech::MuscleAnalysis muscles(model);
   biomech::PlateAssignment a;
+  // The clinical variables again, from the recomputed kinematics and efforts.
+  std::optional<biomech::ClinicalModel> clinical;
+  if (out->clinical.rows() == n) {
+    clinical = biomech::MakeClinicalModel(model);
+    clinical->moment_frame = moment_frame;
+  }
+  Eigen::VectorXd row(biomech::kClinicalCount);
   size_t f = 0;
   for (int i = 0; i < n; ++i) {
     while (f < frames.size() && frames[f].time < out->time[i]) ++f;
@@ -176,6 +183,10 @@ void ApplyReference(const biomech::Model& model, const std::vector<InputFrame>& 
     out->T.row(i) = dyn.T;
     muscles.Run(model, kin, dyn);
     StoreMuscles(muscles, i, out);
+    if (clinical) {
+      biomech::CalcClinical(model, *clinical, kin, &dyn, mass, row);
+      out->clinical.row(i) = row.transpose();
+    }
   }
 }
 
@@ -339,7 +350,7 @@ int RunProcess(const std::vector<std::string>& argv) {
     for (int i = 0; i < k.size(); ++i) k[i] = out.summary.scale_factors(i);
     biomech::ApplyScaleFactors(k, &model);
   }
-  if (filter == "reference") ApplyReference(model, frames, &out);
+  if (filter == "reference") ApplyReference(model, frames, opt.subject_mass, opt.moment_frame, &out);
   if (filter == "ekf-d")
     std::cerr << "process: EKF-D started " << out.summary.ekf_d_starts() << " time(s), "
               << out.summary.timings().at("ekf_d").median_us() / 1e3 << " ms per frame (median)\n";

@@ -3,6 +3,9 @@
 #include "server/biomech/body_parameters.h"
 #include "server/pipeline/calibration.h"
 
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <pthread.h>
 #include <sched.h>
 
@@ -201,6 +204,36 @@ void FillFrame(const Tracker& tracker, const TrackResult& r, double time, const 
     q->set_residual_moment(static_cast<float>(T.segment<3>(3).norm()));
   }
   v1::Quality* q = f->mutable_quality();
+  if (r.tracked) {
+    // Residuals of the labeled points, per segment (FillGeometry left the estimated markers in
+    // kin->m). At most kResidualBodies bodies are told apart: no allocation.
+    constexpr int kResidualBodies = 64;
+    std::array<double, kResidualBodies> ss{};
+    std::array<int, kResidualBodies> count{};
+    double total = 0;
+    int n = 0;
+    for (int c = 0; c < points.cols() && c < kMaxInputColumns; ++c) {
+      const int mk = tracker.marker_of_point()[c];
+      if (mk < 0 || !points.col(c).allFinite()) continue;
+      const double e2 = (points.col(c) - kin->m.segment<3>(3 * mk)).squaredNorm();
+      total += e2, ++n;
+      const int b = m.markers[mk].body;
+      if (b < kResidualBodies) ss[b] += e2, ++count[b];
+    }
+    int worst = -1;
+    double worst_rms = 0;
+    for (int b = 0; b < std::min(m.num_bodies(), kResidualBodies); ++b)
+      if (count[b] && std::sqrt(ss[b] / count[b]) > worst_rms) worst = b, worst_rms = std::sqrt(ss[b] / count[b]);
+    q->set_marker_residual(n ? static_cast<float>(std::sqrt(total / n)) : 0.f);
+    q->set_worst_segment(worst);
+    q->set_worst_segment_residual(static_cast<float>(worst_rms));
+    if (r.implausible) {
+      q->set_implausible(std::string(r.implausible_side ? "left " : "right ") + r.implausible);
+      q->set_implausible_value(static_cast<float>(r.implausible_value));
+    }
+    if (tracker.clinical_model())
+      for (double a : r.axial) q->add_axial_rotation_deg(static_cast<float>(a));
+  }
   q->set_markers_seen(r.markers_used);
   q->set_markers_lost(r.lost);
   q->set_unassigned_points(r.unassigned_points);

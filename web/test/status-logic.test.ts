@@ -52,6 +52,23 @@ describe("status at a glance", () => {
     expect(q({ innovation: 30 }).problems[0].level).toBe("error"); // errors first
   });
 
+  it("says when a tracked pose is implausible or the markers fit poorly", () => {
+    const q = (quality: object) =>
+      assessLive(base({ bodyLabels: ["pelvis", "thigh_r"], frame: frame({ quality: { markersSeen: 30, ...quality } }) }));
+    const text = (r: ReturnType<typeof assessLive>) => r.problems.map((p) => p.text).join(" | ");
+    expect(level(q({ markerResidual: 0.008, axialRotationDeg: [2, -3, 1, 0] }), "plausibility")).toBe("ok");
+    expect(level(q({ markerResidual: 0.008 }), "markerFit")).toBe("ok");
+    const turned = q({ axialRotationDeg: [2, -76, 1, 0] });
+    expect(level(turned, "plausibility")).toBe("warn");
+    expect(text(turned)).toMatch(/right shank turned -76° about its axis/);
+    const knee = q({ implausible: "right knee rotation", implausibleValue: 72, axialRotationDeg: [0, 0, 0, 0] });
+    expect(text(knee)).toMatch(/right knee rotation 72° is beyond its physiological range/);
+    const fit = q({ markerResidual: 0.05, worstSegment: 1, worstSegmentResidual: 0.07 });
+    expect(level(fit, "markerFit")).toBe("error");
+    expect(text(fit)).toMatch(/worst thigh_r 70 mm/);
+    expect(level(q({ markerResidual: 0.03 }), "markerFit")).toBe("warn");
+  });
+
   it("names the filter whose estimate the frame shows", () => {
     const est = (quality: object) => assessLive(base({ frame: frame({ quality: { markersSeen: 30, ...quality } }) }))
       .items.find((i) => i.key === "estimate")?.value;

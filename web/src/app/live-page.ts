@@ -137,6 +137,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
       bodyMass: model?.bodyMass ?? 0,
       sinceRebootMs: now - rebootAt,
       connectedForMs: now - connectedAt,
+      bodyLabels: model?.bodies.map((b) => b.name),
     });
     tiles.update(a.items);
     const sub = describeSubject(subject, now);

@@ -38,6 +38,11 @@ export const THRESHOLDS = {
   recentRebootMs: 10000,
   /** Body mass assumed for the residual thresholds when the model gives none. */
   defaultMassKg: 70,
+  /** Labeled points against the estimated markers, RMS in m: warn, error. */
+  markerResidualWarn: 0.02,
+  markerResidualError: 0.04,
+  /** A thigh's or shank's axial rotation to the pelvis beyond this (deg) is implausible. */
+  axialRotationWarn: 30,
 } as const;
 
 export const STATE_TEXT: Record<PipelineState, string> = {
@@ -59,6 +64,8 @@ export interface LiveInput {
   sinceRebootMs: number;
   /** Time since the WebSocket opened (the received rate is only judged after 2 s). */
   connectedForMs?: number;
+  /** Body labels in the model's order (Quality.worst_segment indexes them). */
+  bodyLabels?: string[];
 }
 
 const worst = (a: Level, b: Level): Level => {
@@ -126,6 +133,24 @@ export function assessLive(x: LiveInput): { items: StatusItem[]; problems: Probl
       `Residual moment ${q.residualMoment.toFixed(0)} N·m`);
     add("reboots", "Reboots", String(q.reboots), x.sinceRebootMs < T.recentRebootMs ? "warn" : "ok",
       `Tracking rebooted ${(x.sinceRebootMs / 1000).toFixed(0)} s ago`);
+    // How well the markers fit, and whether the pose is anatomically plausible: a take that is
+    // "tracked" but implausible must say so.
+    if (tracking) {
+      const seg = q.worstSegment >= 0 ? x.bodyLabels?.[q.worstSegment] ?? `body ${q.worstSegment}` : "";
+      const res = q.markerResidual;
+      add("markerFit", "Marker fit", `${(1000 * res).toFixed(0)} mm`,
+        res > T.markerResidualError ? "error" : res > T.markerResidualWarn ? "warn" : "ok",
+        `Markers fit poorly: ${(1000 * res).toFixed(0)} mm RMS` +
+          (seg ? `, worst ${seg} ${(1000 * q.worstSegmentResidual).toFixed(0)} mm` : ""));
+      const axial = q.axialRotationDeg;
+      const names = ["right thigh", "right shank", "left thigh", "left shank"];
+      const turned = axial.findIndex((a) => Math.abs(a) > T.axialRotationWarn);
+      const text = q.implausible
+        ? `${q.implausible} ${q.implausibleValue.toFixed(0)}° is beyond its physiological range`
+        : turned >= 0 ? `${names[turned]} turned ${axial[turned].toFixed(0)}° about its axis from the pelvis` : "";
+      add("plausibility", "Anatomy", text ? "implausible" : axial.length ? "plausible" : "—",
+        text ? "warn" : axial.length ? "ok" : "idle", `Implausible pose: ${text} — check the markers and the calibration`);
+    }
     // Which filter's estimate the frame shows (serve --filter ekf-d: the EKF-D where every foot
     // is measured, the EKF-K elsewhere).
     add("estimate", "Estimate", !tracking ? "—" : q.ekfD ? "EKF-D" : "EKF-K", tracking ? "ok" : "idle");
