@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (AddressSanitizer + UBSan) and runs each on seeds made
-# here or taken from ../shared/data: the text formats for FUZZ_SECONDS (default 20), the binary
+# here or taken from ../shared/data: the text formats (TRC, MOT/STO, OpenSim per-foot loads with
+# ExternalLoads XML, model JSON) for FUZZ_SECONDS (default 20), the binary
 # C3D and NatNet readers for at least 60 s (FUZZ_BINARY_SECONDS). A crash fails the script.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -20,11 +21,16 @@ clang++ "${flags[@]}" -Wno-deprecated-declarations tests/fuzz/fuzz_model.cc \
   server/biomech/dynamics.cc build/proto/myolive/v1/model.pb.cc -lprotobuf -o "$out/fuzz_model"
 clang++ "${flags[@]}" tests/fuzz/fuzz_c3d.cc storage/c3d.cc storage/opensim_files.cc -o "$out/fuzz_c3d"
 clang++ "${flags[@]}" tests/fuzz/fuzz_natnet.cc drivers/natnet/natnet.cc -o "$out/fuzz_natnet"
+clang++ "${flags[@]}" tests/fuzz/fuzz_ground_loads.cc drivers/replay/forces_file.cc storage/opensim_files.cc \
+  server/biomech/force_plates.cc server/biomech/model.cc server/biomech/kinematics.cc server/biomech/dynamics.cc \
+  -lpugixml -o "$out/fuzz_ground_loads"
 # Seeds: small valid files written by the project itself.
-mkdir -p "$out/seeds_trc" "$out/seeds_sto" "$out/seeds_model"
+mkdir -p "$out/seeds_trc" "$out/seeds_sto" "$out/seeds_model" "$out/seeds_loads"
 build/bin/myolive synth --motion squat --duration 0.05 --seed 1 --out "$out/seed_take" 2>/dev/null
 cp "$out/seed_take/markers.trc" "$out/seeds_trc/"
 cp "$out/seed_take/forces.mot" "$out/seed_take/truth.sto" "$out/seeds_sto/"
+cp "$out/seed_take/forces_per_foot.mot" "$out/seeds_loads/"
+{ cat "$out/seed_take/forces_per_foot.mot"; printf '\0<OpenSimDocument><ExternalLoads><objects><ExternalForce name="R"><applied_to_body>calcn_r</applied_to_body><force_identifier>ground_force_r_v</force_identifier><point_identifier>ground_force_r_p</point_identifier><torque_identifier>ground_torque_r_</torque_identifier></ExternalForce></objects></ExternalLoads></OpenSimDocument>'; } > "$out/seeds_loads/with_xml.mot"
 printf '{"scaleFactorCount":1,"bodies":[{"name":"a","joint":{"type":"FREE"},"mass":1,"com":[0,0,0],"inertia":[1,1,1],"scale":[{"factors":[1]},{"factors":[1]},{"factors":[1]}]}]}' > "$out/seeds_model/min.json"
 cp server/models/fullbody18.json "$out/seeds_model/"
 # Binary formats: real files (c3d.org's sample 10, the NatNet captures) where present.
@@ -43,6 +49,7 @@ run() {  # name seeds seconds max_len
 }
 run trc trc "$seconds" 65536
 run storage sto "$seconds" 65536
+run ground_loads loads "$seconds" 65536
 run model model "$seconds" 65536
 run c3d c3d "$binary_seconds" 131072
 run natnet natnet "$binary_seconds" 65536

@@ -157,10 +157,7 @@ LoadColumns ColumnsOf(const files::TimeSeries& mot, const std::string& force_id,
 }
 
 std::vector<LoadColumns> LoadsFromXml(const biomech::Model& model, const files::TimeSeries& mot,
-                                      const std::string& path) {
-  pugi::xml_document doc;
-  const pugi::xml_parse_result ok = doc.load_file(path.c_str());
-  if (!ok) throw files::FormatError(path + ": not an XML file (" + ok.description() + ")");
+                                      const pugi::xml_document& doc, const std::string& path) {
   std::vector<LoadColumns> loads;
   for (const pugi::xpath_node& n : doc.select_nodes("//ExternalLoads/objects/ExternalForce")) {
     const pugi::xml_node f = n.node();
@@ -205,12 +202,32 @@ std::vector<LoadColumns> LoadsFromNames(const biomech::Model& model, const files
   return loads;
 }
 
+GroundLoads Loads(const biomech::Model& model, const files::TimeSeries& mot, files::UpAxis up,
+                  const std::vector<LoadColumns>& loads);
+
 }  // namespace
 
 GroundLoads GroundLoadsFromStorage(const biomech::Model& model, const files::TimeSeries& mot,
                                    files::UpAxis up, const std::string& external_loads) {
-  const std::vector<LoadColumns> loads =
-      external_loads.empty() ? LoadsFromNames(model, mot) : LoadsFromXml(model, mot, external_loads);
+  if (external_loads.empty()) return Loads(model, mot, up, LoadsFromNames(model, mot));
+  pugi::xml_document doc;
+  const pugi::xml_parse_result ok = doc.load_file(external_loads.c_str());
+  if (!ok) throw files::FormatError(external_loads + ": not an XML file (" + ok.description() + ")");
+  return Loads(model, mot, up, LoadsFromXml(model, mot, doc, external_loads));
+}
+
+GroundLoads GroundLoadsFromXmlText(const biomech::Model& model, const files::TimeSeries& mot, files::UpAxis up,
+                                   const std::string& xml, const std::string& source) {
+  pugi::xml_document doc;
+  const pugi::xml_parse_result ok = doc.load_buffer(xml.data(), xml.size());
+  if (!ok) throw files::FormatError(source + ": not XML (" + ok.description() + ")");
+  return Loads(model, mot, up, LoadsFromXml(model, mot, doc, source));
+}
+
+namespace {
+
+GroundLoads Loads(const biomech::Model& model, const files::TimeSeries& mot, files::UpAxis up,
+                  const std::vector<LoadColumns>& loads) {
   if (loads.size() > static_cast<size_t>(biomech::kMaxPlates))
     throw files::FormatError("forces file: " + std::to_string(loads.size()) + " loads, at most " +
                              std::to_string(biomech::kMaxPlates));
@@ -240,6 +257,8 @@ GroundLoads GroundLoadsFromStorage(const biomech::Model& model, const files::Tim
     }
   return g;
 }
+
+}  // namespace
 
 void PlateForces::At(double t, std::vector<biomech::PlateSample>* out) const {
   if (time.empty()) return;

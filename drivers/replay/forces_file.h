@@ -57,6 +57,9 @@ struct GroundLoads {
 GroundLoads GroundLoadsFromStorage(const biomech::Model& model, const files::TimeSeries& mot,
                                    files::UpAxis up = files::UpAxis::kY,
                                    const std::string& external_loads = "");
+// The same with the ExternalLoads document given as text (`source` names it in errors).
+GroundLoads GroundLoadsFromXmlText(const biomech::Model& model, const files::TimeSeries& mot, files::UpAxis up,
+                                   const std::string& xml, const std::string& source);
 // Whether `mot` has the model's plate columns (PlateForcesFromStorage applies).
 bool HasPlateColumns(const biomech::Model& model, const files::TimeSeries& mot);
 

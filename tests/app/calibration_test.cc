@@ -10,6 +10,7 @@
 #include <fstream>
 #include <random>
 #include <sstream>
+#include <unistd.h>
 #include <cstring>
 #include <map>
 
@@ -36,9 +37,13 @@ std::string ReadAll(const std::string& path) {
 
 // Runs the CLI; returns its exit status, its output in *out.
 int RunCli(const std::string& args, std::string* out = nullptr) {
-  const std::string log = (fs::temp_directory_path() / "myolive_cli.log").string();
+  // One log per call: ctest runs the tests of this file in parallel processes.
+  static int calls = 0;
+  const std::string log = (fs::temp_directory_path() / ("myolive_cli_" + std::to_string(getpid()) + "_" +
+                                                        std::to_string(calls++) + ".log")).string();
   const int rc = std::system((std::string(MYOLIVE_BIN) + " " + args + " > " + log + " 2>&1").c_str());
   if (out) *out = ReadAll(log);
+  fs::remove(log);
   return WEXITSTATUS(rc);
 }
 
