@@ -67,7 +67,8 @@ void WriteMuscleFiles(const biomech::Model& model, const OfflineOutput& out, con
 void WriteClinicalFile(const OfflineOutput& out, const std::string& dir, biomech::MomentFrame frame) {
   const char* axes = frame == biomech::MomentFrame::kDistal     ? "in the distal segment's anatomical axes"
                      : frame == biomech::MomentFrame::kProximal ? "in the proximal segment's anatomical axes"
-                                                                : "in the progression frame's axes";
+                     : frame == biomech::MomentFrame::kGlobal   ? "in the progression frame's axes"
+                                                                : "projected on the joint coordinate system's axes";
   if (out.clinical.size() == 0) return;
   files::TimeSeries c;
   c.name = "clinical";

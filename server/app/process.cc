@@ -240,7 +240,8 @@ int RunProcess(const std::vector<std::string>& argv) {
   const std::string moment_frame = a.get("--moment-frame", "distal");
   if (moment_frame == "proximal") opt.moment_frame = biomech::MomentFrame::kProximal;
   else if (moment_frame == "global") opt.moment_frame = biomech::MomentFrame::kGlobal;
-  else if (moment_frame != "distal") throw UsageError("--moment-frame takes distal, proximal or global");
+  else if (moment_frame == "jcs") opt.moment_frame = biomech::MomentFrame::kJcs;
+  else if (moment_frame != "distal") throw UsageError("--moment-frame takes distal, proximal, global or jcs");
   opt.measurements = replay::PlugInGaitMeasurements(c3d);  // the static's, when it has them
   // --mass KG, or --mass plates: estimated from the plates even where the file has a mass.
   const bool mass_from_plates = a.get("--mass") == "plates";

@@ -163,9 +163,17 @@ void CalcClinical(const Model& model, const ClinicalModel& c, const KinematicsWo
         continue;
       }
       const Eigen::Vector3d& n_W = dyn->n_WJ[dist[j]];
-      const Eigen::Matrix3d& axes = c.moment_frame == MomentFrame::kDistal     ? *dist_frame[j]
-                                    : c.moment_frame == MomentFrame::kProximal ? *prox_frame[j]
-                                                                               : progression;
+      Eigen::Matrix3d axes;
+      switch (c.moment_frame) {
+        case MomentFrame::kDistal: axes = *dist_frame[j]; break;
+        case MomentFrame::kProximal: axes = *prox_frame[j]; break;
+        case MomentFrame::kGlobal: axes = progression; break;
+        case MomentFrame::kJcs: {  // columns e2 (floating), e1, e3: projections, not components
+          const Eigen::Vector3d e1 = prox_frame[j]->col(1), e3 = dist_frame[j]->col(2);
+          axes << e1.cross(e3).normalized(), e1, e3;
+          break;
+        }
+      }
       const Eigen::Vector3d M = axes.transpose() * n_W / mass;
       o[at] = sagittal[j] * M.y();
       o[at + 1] = -m * M.x();

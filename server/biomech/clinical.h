@@ -44,7 +44,11 @@
 
 namespace myolive::biomech {
 
-enum class MomentFrame { kDistal, kProximal, kGlobal };
+// The axes the moments are expressed in: the distal segment's (Plug-in Gait's default), the
+// proximal's, the progression frame's, or projected on the joint coordinate system's axes
+// (Grood & Suntay: e1 the proximal Y, e3 the distal Z, the floating e2 ∥ e1 × e3, anterior like
+// X; M · eᵢ, so that the power is Σ rateᵢ (M · eᵢ), Desroches et al. 2010).
+enum class MomentFrame { kDistal, kProximal, kGlobal, kJcs };
 
 struct ClinicalSide {
   int thigh = -1, shank = -1, foot = -1;  // bodies

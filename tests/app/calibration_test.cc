@@ -169,6 +169,27 @@ TEST(Process, UntrackableTakeExitsNamingWhy) {
   EXPECT_NE(log.find("limit"), std::string::npos) << log;
 }
 
+// A static trial in which a segment's landmark is never seen refuses to calibrate, naming the
+// segment and its markers.
+TEST(Process, StaticThatCannotCalibrateASegmentSaysWhich) {
+  const std::string d = (fs::temp_directory_path() / "myolive_uncalibrated").string();
+  fs::remove_all(d);
+  ASSERT_EQ(RunCli("synth --motion squat --duration 1 --seed 4 --protocol plug_in_gait_lower_body --out " + d), 0);
+  files::MarkerTable st = files::ReadTrcFile(d + "/static.trc");
+  const int c = static_cast<int>(std::find(st.names.begin(), st.names.end(), "RANK") - st.names.begin());
+  ASSERT_LT(c, st.num_markers());
+  st.xyz.middleCols<3>(3 * c).setConstant(NAN);
+  files::WriteTrcFile(d + "/static_no_rank.trc", st);
+  std::string log;
+  EXPECT_EQ(RunCli("process --markers " + d + "/markers.trc --static " + d +
+                       "/static_no_rank.trc --protocol plug_in_gait_lower_body --out " + d + "/out",
+                   &log),
+            1)
+      << log;
+  EXPECT_NE(log.find("segment shank_r cannot be calibrated"), std::string::npos) << log;
+  EXPECT_NE(log.find("RANK"), std::string::npos) << log;
+}
+
 // OpenSim's per-foot ground reactions (with and without an ExternalLoads file naming the feet)
 // give the torques of the same loads in plate form.
 TEST(Process, OpenSimPerFootLoadsGiveThePlatesTorques) {

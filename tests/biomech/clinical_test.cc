@@ -180,6 +180,39 @@ TEST(Power, MomentTimesRelativeAngularVelocity) {
   EXPECT_NEAR(c[kKneePower], power, 1e-9 * std::max(1.0, std::abs(power)));
 }
 
+// Projected on the joint coordinate system, a joint's moments give its power with the Cardan
+// angles' rates (Desroches et al. 2010): ω_rel = ȧ e1 + ḃ e2 + ċ e3, so with Plug-in Gait's signs
+// P = −Σ (d angle_i / dt) · moment_i for the hip and the knee, on both sides. The rates by central
+// differences of the angles, the power from the bodies' angular velocities.
+TEST(Power, JointCoordinateSystemProjectionsGiveThePowerWithTheAngleRates) {
+  const Model model = models::BuildModel(models::DefaultModelSpec(), "plug_in_gait_lower_body");
+  ClinicalModel clinical = MakeClinicalModel(model);
+  clinical.moment_frame = MomentFrame::kJcs;
+  KinematicsWorkspace kin(model);
+  DynamicsWorkspace dyn(model);
+  Eigen::VectorXd z = Eigen::VectorXd::Zero(model.num_dofs), zd = z, zdd = z;
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  for (int j = 0; j < model.num_dofs; ++j) z[j] = u(rng), zd[j] = 4 * u(rng), zdd[j] = 20 * u(rng);
+  CalcBodyPoses(model, z, &kin);
+  CalcBodyVelocities(model, zd, &kin);
+  SolveInverseDynamics(model, kin, zd, zdd, &dyn);
+  Eigen::VectorXd c(kClinicalCount), plus(kClinicalCount), minus(kClinicalCount);
+  CalcClinical(model, clinical, kin, &dyn, 60, c);
+  const double h = 1e-6;
+  CalcBodyPoses(model, z + h * zd, &kin);
+  CalcClinical(model, clinical, kin, nullptr, 60, plus);
+  CalcBodyPoses(model, z - h * zd, &kin);
+  CalcClinical(model, clinical, kin, nullptr, 60, minus);
+  const Eigen::VectorXd rate = (plus - minus) / (2 * h) * kDeg;  // rad/s
+  for (int side = 0; side < 2; ++side)
+    for (int joint = 0; joint < 2; ++joint) {  // hip, knee
+      const int o = side * kClinicalPerSide, angle = o + kHipAngles + 3 * joint, moment = o + kHipMoment + 3 * joint;
+      const double p = -(rate.segment<3>(angle).dot(c.segment<3>(moment)));
+      EXPECT_NEAR(c[o + kHipPower + joint], p, 1e-6 * std::max(1.0, std::abs(p))) << side << " " << joint;
+    }
+}
+
 TEST(JointCentres, ChordFunctionMeetsItsConditions) {
   const Eigen::Vector3d H(0.05, -0.08, 0.9), K(0.02, -0.14, 0.48), T(0.06, -0.16, 0.7);
   const auto J = ChordJointCentre(H, K, T, 0.058);
