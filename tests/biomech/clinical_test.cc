@@ -158,20 +158,32 @@ TEST_F(ClinicalPose, AnkleMomentOfAStandingFootByHand) {
   EXPECT_NEAR(c[kAnklePower], 0, 1e-12);             // at rest
 }
 
+// A random state (seeded) and its inverse dynamics, for the power checks.
+struct RandomMotion {
+  explicit RandomMotion(uint64_t seed)
+      : model(models::BuildModel(models::DefaultModelSpec(), "plug_in_gait_lower_body")), kin(model), dyn(model),
+        z(Eigen::VectorXd::Zero(model.num_dofs)), zd(z) {
+    Eigen::VectorXd zdd = z;
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(-0.5, 0.5);
+    for (int j = 0; j < model.num_dofs; ++j) z[j] = u(rng), zd[j] = 4 * u(rng), zdd[j] = 20 * u(rng);
+    CalcBodyPoses(model, z, &kin);
+    CalcBodyVelocities(model, zd, &kin);
+    SolveInverseDynamics(model, kin, zd, zdd, &dyn);
+  }
+  Model model;
+  KinematicsWorkspace kin;
+  DynamicsWorkspace dyn;
+  Eigen::VectorXd z, zd;
+};
+
 TEST(Power, MomentTimesRelativeAngularVelocity) {
-  const Model model = models::BuildModel(models::DefaultModelSpec(), "plug_in_gait_lower_body");
-  const ClinicalModel clinical = MakeClinicalModel(model);
-  KinematicsWorkspace kin(model);
-  DynamicsWorkspace dyn(model);
-  Eigen::VectorXd z = Eigen::VectorXd::Zero(model.num_dofs), zd = z, zdd = z;
-  std::mt19937_64 rng(3);
-  std::uniform_real_distribution<double> u(-0.5, 0.5);
-  for (int j = 0; j < model.num_dofs; ++j) z[j] = u(rng), zd[j] = 4 * u(rng), zdd[j] = 20 * u(rng);
-  CalcBodyPoses(model, z, &kin);
-  CalcBodyVelocities(model, zd, &kin);
-  SolveInverseDynamics(model, kin, zd, zdd, &dyn);
+  RandomMotion r(3);
+  const Model& model = r.model;
+  const KinematicsWorkspace& kin = r.kin;
+  const DynamicsWorkspace& dyn = r.dyn;
   Eigen::VectorXd c(kClinicalCount);
-  CalcClinical(model, clinical, kin, &dyn, 60, c);
+  CalcClinical(model, MakeClinicalModel(model), kin, &dyn, 60, c);
   // The knee's power from the efforts: a spherical joint's effort is the moment on the child in
   // the parent's axes, conjugate to the relative angular velocity in the parent's axes.
   const int thigh = model.FindBody("thigh_r").value, shank = model.FindBody("shank_r").value;
@@ -185,20 +197,14 @@ TEST(Power, MomentTimesRelativeAngularVelocity) {
 // P = −Σ (d angle_i / dt) · moment_i for the hip and the knee, on both sides. The rates by central
 // differences of the angles, the power from the bodies' angular velocities.
 TEST(Power, JointCoordinateSystemProjectionsGiveThePowerWithTheAngleRates) {
-  const Model model = models::BuildModel(models::DefaultModelSpec(), "plug_in_gait_lower_body");
+  RandomMotion r(5);
+  const Model& model = r.model;
+  KinematicsWorkspace& kin = r.kin;
+  const Eigen::VectorXd &z = r.z, &zd = r.zd;
   ClinicalModel clinical = MakeClinicalModel(model);
   clinical.moment_frame = MomentFrame::kJcs;
-  KinematicsWorkspace kin(model);
-  DynamicsWorkspace dyn(model);
-  Eigen::VectorXd z = Eigen::VectorXd::Zero(model.num_dofs), zd = z, zdd = z;
-  std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> u(-0.5, 0.5);
-  for (int j = 0; j < model.num_dofs; ++j) z[j] = u(rng), zd[j] = 4 * u(rng), zdd[j] = 20 * u(rng);
-  CalcBodyPoses(model, z, &kin);
-  CalcBodyVelocities(model, zd, &kin);
-  SolveInverseDynamics(model, kin, zd, zdd, &dyn);
   Eigen::VectorXd c(kClinicalCount), plus(kClinicalCount), minus(kClinicalCount);
-  CalcClinical(model, clinical, kin, &dyn, 60, c);
+  CalcClinical(model, clinical, kin, &r.dyn, 60, c);
   const double h = 1e-6;
   CalcBodyPoses(model, z + h * zd, &kin);
   CalcClinical(model, clinical, kin, nullptr, 60, plus);
