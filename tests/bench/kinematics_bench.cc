@@ -3,6 +3,8 @@
 
 #include <random>
 
+#include "server/biomech/clinical.h"
+#include "server/biomech/dynamics.h"
 #include "server/biomech/kinematics.h"
 #include "server/biomech/observability.h"
 #include "server/models/model_loader.h"
@@ -37,5 +39,24 @@ void BM_ObservationOnly(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ObservationOnly)->Apply(bench::Configure);
+
+// The clinical variables of one frame (angles, moments, powers; Plug-in Gait lower body) from
+// poses, velocities and the inverse dynamics' joint wrenches already computed.
+void BM_ClinicalFrame(benchmark::State& state) {
+  const biomech::Model model = models::BuildModel(models::DefaultModelSpec(), "plug_in_gait_lower_body");
+  const biomech::ClinicalModel clinical = biomech::MakeClinicalModel(model);
+  biomech::KinematicsWorkspace kin(model);
+  biomech::DynamicsWorkspace dyn(model);
+  const Eigen::VectorXd z = biomech::GenericPose(model), zd = Eigen::VectorXd::Constant(model.num_dofs, 0.3);
+  biomech::CalcBodyPoses(model, z, &kin);
+  biomech::CalcBodyVelocities(model, zd, &kin);
+  biomech::SolveInverseDynamics(model, kin, zd, zd, &dyn);
+  Eigen::VectorXd out(biomech::kClinicalCount);
+  for (auto _ : state) {
+    biomech::CalcClinical(model, clinical, kin, &dyn, 70, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+BENCHMARK(BM_ClinicalFrame)->Apply(bench::Configure);
 
 }  // namespace
