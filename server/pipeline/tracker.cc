@@ -70,7 +70,7 @@ void Tracker::CheckPlausibility(TrackResult* r) const {
       {biomech::kHipAngles, -40, 130, "hip flexion"},       {biomech::kHipAngles + 1, -50, 50, "hip adduction"},
       {biomech::kHipAngles + 2, -60, 60, "hip rotation"},   {biomech::kKneeAngles, -25, 160, "knee flexion"},
       {biomech::kKneeAngles + 1, -35, 35, "knee adduction"}, {biomech::kKneeAngles + 2, -60, 60, "knee rotation"},
-      {biomech::kAnkleAngles, -60, 50, "ankle dorsiflexion"}, {biomech::kAnkleAngles + 2, -60, 60, "ankle rotation"}};
+      {biomech::kAnkleAngles, -70, 60, "ankle dorsiflexion"}, {biomech::kAnkleAngles + 2, -60, 60, "ankle rotation"}};
   r->implausible = nullptr;
   for (int s = 0; s < 2 && !r->implausible; ++s)
     for (const Range& g : kRanges) {

@@ -4,6 +4,8 @@
 #include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -20,6 +22,7 @@
 #include "server/biomech/clinical.h"
 #include "server/biomech/kinematics.h"
 #include "server/models/model_loader.h"
+#include "server/pipeline/calibration.h"
 #include "storage/opensim_files.h"
 #include "tests/shared_data.h"
 
@@ -167,6 +170,37 @@ TEST(Process, UntrackableTakeExitsNamingWhy) {
   EXPECT_NE(log.find("no frame could be tracked"), std::string::npos) << log;
   EXPECT_NE(log.find("worst marker"), std::string::npos) << log;
   EXPECT_NE(log.find("limit"), std::string::npos) << log;
+}
+
+// Tracked but implausible says so: a subject whose stored calibration has the right shank's
+// markers placed as if the shank were turned 80° about its axis tracks every frame — the
+// markers are consistent — with the shank turned, and the summary's verdict names it.
+TEST(Process, TrackedButImplausibleSaysSo) {
+  const std::string d = (fs::temp_directory_path() / "myolive_implausible").string();
+  fs::remove_all(d);
+  ASSERT_EQ(RunCli("synth --motion gait --duration 4 --seed 8 --protocol plug_in_gait_lower_body --out " + d), 0);
+  biomech::Model subject = TruthModel(d, "plug_in_gait_lower_body");
+  const int shank = subject.FindBody("shank_r").value;
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(80 * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  for (auto& mk : subject.markers)
+    if (mk.body == shank) mk.p_BM = turn * mk.p_BM;
+  v1::Subject record = pipeline::SubjectFromModel(subject, "turned", 70);
+  std::string json;
+  ASSERT_TRUE(google::protobuf::util::MessageToJsonString(record, &json).ok());
+  std::ofstream(d + "/turned.json") << json;
+  std::string log;
+  ASSERT_EQ(RunCli("process --markers " + d + "/markers.trc --forces " + d + "/forces.mot --subject " + d +
+                       "/turned.json --protocol plug_in_gait_lower_body --out " + d + "/out",
+                   &log),
+            0)
+      << log;
+  v1::ProcessSummary s;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(ReadAll(d + "/out/summary.json"), &s).ok());
+  EXPECT_EQ(s.tracked_frames(), s.frames());
+  EXPECT_NE(s.plausibility().find("right shank axially rotated"), std::string::npos) << s.plausibility();
+  EXPECT_NE(log.find("WARNING: implausible results"), std::string::npos) << log;
+  ASSERT_EQ(s.mean_axial_rotation_deg_size(), 4);
+  EXPECT_LT(s.mean_axial_rotation_deg(1), -60);  // the shank turned outwards by the markers' 80°
 }
 
 // A static trial in which a segment's landmark is never seen refuses to calibrate, naming the
