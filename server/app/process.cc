@@ -310,8 +310,10 @@ int RunProcess(const std::vector<std::string>& argv) {
                 << c.residual_rms() * 1e3 << " mm, pose from " << c.determined_by() << "\n";
   } else if (!calibrated && !unlabeled) {
     // A labeled take calibrates on its first frames, mid-walk perhaps: the axial rotations and
-    // ab/adductions keep near neutral where markers leave them free.
+    // ab/adductions keep near neutral where markers leave them free, and the wands place the
+    // knee and ankle centres as Plug-in Gait would.
     opt.scaling.joint_prior_sigma << kWalkJointPrior, 0, kWalkJointPrior;
+    opt.measurements.wand_plane = true;
   }
   std::vector<InputFrame> frames = FramesFromTrc(markers, reference, unlabeled, seed, a.get("--markers"));
   if (c3d_plates)

@@ -41,7 +41,14 @@ std::optional<Eigen::Vector3d> Seen(const Model& m, const Eigen::Ref<const Eigen
 }  // namespace
 
 std::vector<JointCentreTarget> PlugInGaitJointCentres(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& y,
-                                                      const SubjectMeasurements& m) {
+                                                      const SubjectMeasurements& m, const KinematicsWorkspace* fit) {
+  // Stand-ins only for a marker set with Plug-in Gait's wands (its convention is what they rest on).
+  const bool stand_in = m.wand_plane && fit && (model.FindMarker("RTHI").value >= 0 || model.FindMarker("LTHI").value >= 0);
+  // The scaled model's distance from a lateral marker to the joint centre (body b's origin).
+  auto model_half_width = [&](const std::string& marker, int b) {
+    const MarkerIndex i = model.FindMarker(marker);
+    return i.value < 0 ? 0.0 : (model.marker(i).p_BM - model.bodies[b].p_PJ).norm();
+  };
   std::vector<JointCentreTarget> out;
   const auto rasi = Seen(model, y, "RASI"), lasi = Seen(model, y, "LASI");
   const auto rpsi = Seen(model, y, "RPSI"), lpsi = Seen(model, y, "LPSI"), sacr = Seen(model, y, "SACR");
@@ -64,17 +71,27 @@ std::vector<JointCentreTarget> PlugInGaitJointCentres(const Model& model, const 
     const std::string S = side[s];
     const auto kne = Seen(model, y, S + "KNE"), thi = Seen(model, y, S + "THI");
     const auto ank = Seen(model, y, S + "ANK"), tib = Seen(model, y, S + "TIB");
-    const double L = m.leg_length[s];
+    // The leg length as it is measured (ASIS to the medial malleolus, through the knee): the
+    // first fit's ASIS → knee centre → ankle centre where it was not measured.
+    const double L = m.leg_length[s] > 0 ? m.leg_length[s]
+                     : stand_in ? ((s == 0 ? *rasi : *lasi) - fit->p_WB[shank]).norm() +
+                                      (fit->p_WB[shank] - fit->p_WB[foot]).norm()
+                                : 0;
     if (!(L > 0)) continue;
     const Eigen::Vector3d hjc = origin + R * DavisHipCentre(L, D, m.asis_trochanter[s], m.marker_radius, s == 0);
     out.push_back({thigh, hjc});
-    if (!kne || !thi || !(m.knee_width[s] > 0)) continue;
-    const auto kjc = ChordJointCentre(hjc, *kne, *thi, m.knee_width[s] / 2 + m.marker_radius);
+    const double knee_d = m.knee_width[s] > 0 ? m.knee_width[s] / 2 + m.marker_radius
+                          : stand_in          ? model_half_width(S + "KNE", shank)
+                                              : 0;
+    if (!kne || !thi || !(knee_d > 0)) continue;
+    const auto kjc = ChordJointCentre(hjc, *kne, *thi, knee_d);
     if (!kjc) continue;
     out.push_back({shank, *kjc});
-    if (!ank || !tib || !(m.ankle_width[s] > 0)) continue;
-    if (const auto ajc = ChordJointCentre(*kjc, *ank, *tib, m.ankle_width[s] / 2 + m.marker_radius))
-      out.push_back({foot, *ajc});
+    const double ankle_d = m.ankle_width[s] > 0 ? m.ankle_width[s] / 2 + m.marker_radius
+                           : stand_in           ? model_half_width(S + "ANK", foot)
+                                                : 0;
+    if (!ank || !tib || !(ankle_d > 0)) continue;
+    if (const auto ajc = ChordJointCentre(*kjc, *ank, *tib, ankle_d)) out.push_back({foot, *ajc});
   }
   return out;
 }

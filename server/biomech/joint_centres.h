@@ -20,6 +20,7 @@
 #include <optional>
 #include <vector>
 
+#include "server/biomech/kinematics.h"
 #include "server/biomech/model.h"
 
 namespace myolive::biomech {
@@ -29,6 +30,12 @@ struct SubjectMeasurements {
   std::array<double, 2> leg_length{}, knee_width{}, ankle_width{}, asis_trochanter{};
   double inter_asis = 0;
   double marker_radius = 0.007;  // Plug-in Gait's default 14-mm markers
+  // Without a static trial, the wands are the only record of the knee's and ankle's axes
+  // (Plug-in Gait has them placed in the plane of the proximal centre, the lateral marker and
+  // the axis): then a knee or ankle without its width takes the scaled model's distance from the
+  // lateral marker to the joint centre, and a hip without the leg length the first fit's
+  // ASIS → knee → ankle centres for it. Only for a marker set with Plug-in Gait's wands.
+  bool wand_plane = false;
 };
 
 struct JointCentreTarget {
@@ -52,7 +59,10 @@ std::optional<Eigen::Vector3d> ChordJointCentre(const Eigen::Vector3d& H, const 
 // measurement it was built on), a knee its hip, the knee marker,
 // the thigh wand and the knee width, an ankle its knee, the ankle marker, the tibia wand and the
 // ankle width. What cannot be computed is left out.
+// With SubjectMeasurements::wand_plane, `fit` holds the poses of a preliminary fit of `model`
+// (scaled) to y: what stands in for the missing measurements.
 std::vector<JointCentreTarget> PlugInGaitJointCentres(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& y,
-                                                      const SubjectMeasurements& m);
+                                                      const SubjectMeasurements& m,
+                                                      const KinematicsWorkspace* fit = nullptr);
 
 }  // namespace myolive::biomech

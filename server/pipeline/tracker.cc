@@ -154,9 +154,23 @@ bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool lab
   if (labeled && !scaled_)
     for (int i = 0; i < nm; ++i)
       if (templ.markers[i].placement_free) y_fit_.segment<3>(3 * i).setConstant(NAN);
-  if (labeled && !scaled_ && opt_.anatomical_joint_centres)
+  Eigen::VectorXd z_start = z0, k_start = k0;
+  if (labeled && !scaled_ && opt_.anatomical_joint_centres) {
     so.joint_centres = biomech::PlugInGaitJointCentres(templ, y_, opt_.measurements);
-  scaling_ = biomech::SolveScaling(templ, y_fit_, z0, k0, so);
+    if (opt_.measurements.wand_plane) {
+      // What the measurements would give, from a first fit: the chord function on the wands.
+      const biomech::ScalingResult first = biomech::SolveScaling(templ, y_fit_, z0, k0, so);
+      if (first.ok()) {
+        biomech::Model scaled = templ;
+        biomech::ApplyScaleFactors(first.k, &scaled);
+        biomech::KinematicsWorkspace kin(scaled);
+        biomech::CalcBodyPoses(scaled, first.z, &kin);
+        so.joint_centres = biomech::PlugInGaitJointCentres(scaled, y_, opt_.measurements, &kin);
+        z_start = first.z, k_start = first.k;
+      }
+    }
+  }
+  scaling_ = biomech::SolveScaling(templ, y_fit_, z_start, k_start, so);
   if (!scaling_.ok()) {
     const int w = scaling_.worst_marker_index;
     failure_ = std::string(scaled_ ? "pose fit" : "scaling") + " failed: " + biomech::ToString(scaling_.status) +

@@ -324,3 +324,36 @@ TEST(RealData, PlugInGaitTrialAgreesWithItsOwnPlugInGait) {
 
 }  // namespace
 }  // namespace myolive
+
+namespace myolive {
+namespace {
+
+// c3d.org's gait-pig.c3d: no static, no measurements, no body mass, SACR instead of the PSIS and
+// no heel markers. Calibrated on the walk (the wands place the knee and ankle centres, Plug-in
+// Gait's convention), the mass estimated from the plates and said so. The ankle is not asserted:
+// without the lab's static its foot offset is unknown (README: about −11°).
+TEST(RealData, GaitPigCalibratedOnTheWalk) {
+  MYOLIVE_REQUIRE_SHARED_DATA(file, "c3d/c3d.org/sample_03/gait-pig.c3d");
+  const std::string out = (fs::temp_directory_path() / "myolive_gait_pig").string();
+  fs::remove_all(out);
+  std::string log;
+  ASSERT_EQ(RunCli("process --markers " + file + " --protocol plug_in_gait_lower_body --out " + out, &log), 0) << log;
+  EXPECT_NE(log.find("estimated from the plates"), std::string::npos) << log;
+  v1::ProcessSummary s;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(ReadAll(out + "/summary.json"), &s).ok());
+  EXPECT_EQ(s.tracked_frames(), s.frames());
+  EXPECT_NE(s.body_mass_source().find("force plates"), std::string::npos);
+  auto rows = CompareRows("--stance --ours " + out + " --reference " + file);
+  for (const char* side : {"R", "L"}) {
+    const std::string S = side;
+    for (const char* j : {"Hip", "Knee"}) {
+      EXPECT_GE(rows[S + j + "Angles_X"].at("r"), 0.98) << S << j;
+      EXPECT_LE(rows[S + j + "Angles_X"].at("rms"), 4.0) << S << j;
+    }
+    for (const char* j : {"Hip", "Knee", "Ankle"}) EXPECT_GE(rows[S + j + "Moment_X"].at("r"), 0.95) << S << j;
+    for (const char* c : {"_X", "_Y", "_Z"}) EXPECT_GE(rows[S + "PelvisAngles" + c].at("r"), 0.9) << S << c;
+  }
+}
+
+}  // namespace
+}  // namespace myolive
