@@ -284,7 +284,7 @@ int RunProcess(const std::vector<std::string>& argv) {
     for (const auto& n : st.names) static_labeled |= reference.FindMarker(n).value >= 0;
     const auto frames = FramesFromTrc(st, reference, !static_labeled, seed, a.get("--static"));
     // The static pose is known (standing, knees straight, feet forward): a strong prior on
-    // every joint's rotation while scaling; wand markers are placed once the pose is settled.
+    // the leg joints' rotations while scaling; wand markers are placed once the pose is settled.
     pipeline::TrackerOptions static_opt = opt;
     static_opt.scaling.joint_prior_sigma.setConstant(kStaticJointPrior);
     pipeline::Tracker tracker(reference, static_opt, calibrated ? &*calibrated : nullptr);
