@@ -59,10 +59,10 @@ commands:
   synth --motion squat|gait|jump|pendulum --duration S --seed N --out DIR
         [--mass KG] [--height M] [--protocol NAME|FILE] [--rate HZ] [--occlusion FRACTION]
         [--occlusion-burst S] [--occlusion-burst-at S] [--ghosts N] [--unlabeled] [--no-noise]
-        [--camera-noise MM] [--skin-noise MM] [--plate-noise N]
+        [--camera-noise MM] [--skin-noise MM] [--plate-noise N] [--wand-offset MM] [--start S]
                                              virtual-lab take with known truth: markers.trc,
-                                             forces.mot, markers.c3d, truth.sto, subject.json
-                                             (labels.csv)
+                                             forces.mot, forces_per_foot.mot, markers.c3d,
+                                             truth.sto, subject.json, static.trc (labels.csv)
   id --kinematics FILE --forces FILE --out DIR [--subject FILE] [--forces-up y|z]
                                              inverse dynamics: torques.sto
   process --markers FILE.trc|.c3d [--forces FILE [--external-loads FILE.xml]] [--static FILE]

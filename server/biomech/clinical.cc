@@ -1,6 +1,7 @@
 #include "server/biomech/clinical.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <stdexcept>
