@@ -187,7 +187,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
     for (int i = 0; i < 4; ++i) {
       const double mean = axial_sum[i] / clinical.size();
       s.add_mean_axial_rotation_deg(mean);
-      if (std::abs(mean) > 20)
+      if (std::abs(mean) > 30)  // a normal gait stays within about ±15° of the static's
         verdict += std::string(verdict.empty() ? "" : "; ") + seg[i] + " axially rotated " +
                    std::to_string(static_cast<int>(std::lround(mean))) + " deg from the pelvis on average";
     }
