@@ -65,11 +65,11 @@ void WriteMuscleFiles(const biomech::Model& model, const OfflineOutput& out, con
 }
 
 void WriteClinicalFile(const OfflineOutput& out, const std::string& dir, biomech::MomentFrame frame) {
+  if (out.clinical.size() == 0) return;
   const char* axes = frame == biomech::MomentFrame::kDistal     ? "in the distal segment's anatomical axes"
                      : frame == biomech::MomentFrame::kProximal ? "in the proximal segment's anatomical axes"
                      : frame == biomech::MomentFrame::kGlobal   ? "in the progression frame's axes"
                                                                 : "projected on the joint coordinate system's axes";
-  if (out.clinical.size() == 0) return;
   files::TimeSeries c;
   c.name = "clinical";
   c.time = out.time;
@@ -141,7 +141,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::Tracke
       for (int i = 0; i < 4; ++i) axial_sum[i] += r.axial[i];
       if (r.implausible) {
         s.set_implausible_frames(s.implausible_frames() + 1);
-        (*s.mutable_implausible_reasons())[std::string(r.implausible_side ? "left " : "right ") + r.implausible]++;
+        (*s.mutable_implausible_reasons())[r.implausible]++;
       }
     }
     out.time.push_back(f.time);

@@ -1,5 +1,7 @@
 #include "server/biomech/clinical.h"
 
+#include "server/biomech/body_parameters.h"
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -123,10 +125,7 @@ std::vector<std::string> ClinicalUnits() {
 
 void CalcClinical(const Model& model, const ClinicalModel& c, const KinematicsWorkspace& kin,
                   const DynamicsWorkspace* dyn, double mass, Eigen::Ref<Eigen::VectorXd> out) {
-  if (mass <= 0) {
-    mass = 0;
-    for (const Body& b : model.bodies) mass += b.mass;
-  }
+  if (mass <= 0) mass = TotalMass(model);
   const Eigen::Matrix3d pelvis = AnatomicalFrame(c, kin, c.pelvis);
   // Progression frame: the lab's horizontal axis nearest the pelvis's anterior direction.
   const Eigen::Vector3d fwd = pelvis.col(0);

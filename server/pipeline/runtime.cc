@@ -228,7 +228,7 @@ void FillFrame(const Tracker& tracker, const TrackResult& r, double time, const 
     q->set_worst_segment(worst);
     q->set_worst_segment_residual(static_cast<float>(worst_rms));
     if (r.implausible) {
-      q->set_implausible(std::string(r.implausible_side ? "left " : "right ") + r.implausible);
+      q->set_implausible(r.implausible);  // the field keeps its capacity across frames
       q->set_implausible_value(static_cast<float>(r.implausible_value));
     }
     if (tracker.clinical_model())

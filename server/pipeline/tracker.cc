@@ -53,41 +53,42 @@ Tracker::Tracker(const Model& reference, const TrackerOptions& options, const Mo
 }
 
 void Tracker::MakeClinical() {
-  clinical_model_.reset();
   try {
     clinical_model_ = biomech::MakeClinicalModel(model_);
     clinical_model_->moment_frame = opt_.moment_frame;
   } catch (const std::invalid_argument&) {
-    return;  // a model without the clinical segments: no clinical variables
+    clinical_model_.reset();  // a model without the clinical segments: no clinical variables
   }
 }
 
 void Tracker::CheckPlausibility(TrackResult* r) const {
   // Physiological ranges (generous: pathological gait included). A frame beyond them is tracked
-  // but implausible, and says which variable.
-  struct Range { int index; double lo, hi; const char* what; };
+  // but implausible, and says which variable (static strings: nothing allocated per frame).
+  struct Range { int index; double lo, hi; const char* what[2]; };
   static const Range kRanges[] = {
-      {biomech::kHipAngles, -40, 130, "hip flexion"},       {biomech::kHipAngles + 1, -50, 50, "hip adduction"},
-      {biomech::kHipAngles + 2, -60, 60, "hip rotation"},   {biomech::kKneeAngles, -25, 160, "knee flexion"},
-      {biomech::kKneeAngles + 1, -35, 35, "knee adduction"}, {biomech::kKneeAngles + 2, -60, 60, "knee rotation"},
-      {biomech::kAnkleAngles, -70, 60, "ankle dorsiflexion"}, {biomech::kAnkleAngles + 2, -60, 60, "ankle rotation"}};
+      {biomech::kHipAngles, -40, 130, {"right hip flexion", "left hip flexion"}},
+      {biomech::kHipAngles + 1, -50, 50, {"right hip adduction", "left hip adduction"}},
+      {biomech::kHipAngles + 2, -60, 60, {"right hip rotation", "left hip rotation"}},
+      {biomech::kKneeAngles, -25, 160, {"right knee flexion", "left knee flexion"}},
+      {biomech::kKneeAngles + 1, -35, 35, {"right knee adduction", "left knee adduction"}},
+      {biomech::kKneeAngles + 2, -60, 60, {"right knee rotation", "left knee rotation"}},
+      {biomech::kAnkleAngles, -70, 60, {"right ankle dorsiflexion", "left ankle dorsiflexion"}},
+      {biomech::kAnkleAngles + 2, -60, 60, {"right ankle rotation", "left ankle rotation"}}};
+  static const char* const kAxial[4] = {
+      "right thigh axial rotation to the pelvis", "right shank axial rotation to the pelvis",
+      "left thigh axial rotation to the pelvis", "left shank axial rotation to the pelvis"};
   r->implausible = nullptr;
   for (int s = 0; s < 2 && !r->implausible; ++s)
     for (const Range& g : kRanges) {
       const double v = clinical_[s * biomech::kClinicalPerSide + g.index];
       if (std::isfinite(v) && (v < g.lo || v > g.hi)) {
-        r->implausible = g.what;
-        r->implausible_side = s;
+        r->implausible = g.what[s];
         r->implausible_value = v;
         break;
       }
     }
   for (int i = 0; i < 4 && !r->implausible; ++i)
-    if (std::abs(r->axial[i]) > 45) {
-      r->implausible = i % 2 ? "shank axial rotation to the pelvis" : "thigh axial rotation to the pelvis";
-      r->implausible_side = i / 2;
-      r->implausible_value = r->axial[i];
-    }
+    if (std::abs(r->axial[i]) > 45) r->implausible = kAxial[i], r->implausible_value = r->axial[i];
 }
 
 bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool labeled) {

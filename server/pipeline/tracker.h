@@ -79,10 +79,10 @@ struct TrackResult {
   biomech::StaticOptimizationStatus muscle_status = biomech::StaticOptimizationStatus::kConverged;
   int muscle_iterations = 0;
   // Anatomical plausibility (tracked frames with clinical variables): the first variable beyond
-  // its physiological range (nullptr: none), its side (0 right) and value (deg), and the axial
-  // rotations of the thighs and shanks to the pelvis (AxialRotationsToPelvis).
+  // its physiological range with its side, e.g. "right knee rotation" (a static string; nullptr:
+  // none), its value (deg), and the axial rotations of the thighs and shanks to the pelvis
+  // (AxialRotationsToPelvis).
   const char* implausible = nullptr;
-  int implausible_side = 0;
   double implausible_value = 0;
   std::array<double, 4> axial{};
   StageTimes times;
