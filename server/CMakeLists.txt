@@ -50,14 +50,16 @@ target_link_libraries(myolive_models PUBLIC myolive_biomech myolive_proto
 
 # pipeline: the real-time loop's estimation state machine (tracker) on top of biomech.
 find_package(Threads REQUIRED)
-add_library(myolive_pipeline STATIC pipeline/tracker.cc pipeline/ekf_d_stage.cc pipeline/runtime.cc
-            pipeline/calibration.cc)
+add_library(myolive_pipeline STATIC pipeline/tracker.cc pipeline/ekf_d_stage.cc pipeline/frame_loop.cc
+            pipeline/runtime.cc pipeline/offline.cc pipeline/calibration.cc)
 target_link_libraries(myolive_pipeline PUBLIC myolive_biomech myolive_proto Threads::Threads
                       PRIVATE myolive_warnings)
 
 # api: the HTTP/WebSocket server (Boost.Beast, header-only).
 find_package(Boost 1.74 REQUIRED)
-add_library(myolive_api STATIC api/server.cc api/reprocess.cc)
+add_library(myolive_api STATIC api/server.cc api/listener.cc api/http_session.cc api/websocket_session.cc
+            api/shared_state.cc api/routes.cc api/http_util.cc api/live_service.cc api/login_limiter.cc
+            api/worker_pool.cc api/reprocess.cc)
 find_package(OpenSSL REQUIRED)
 target_link_libraries(myolive_api PUBLIC myolive_pipeline myolive_store Boost::boost
                       PRIVATE OpenSSL::SSL OpenSSL::Crypto myolive_warnings)

@@ -150,11 +150,11 @@ std::optional<v1::TrialRecord> GetTrial(Database& db, int64_t id) {
 namespace {
 template <class Message>
 std::vector<Message> ReadFrames(Database& db, const char* table, int64_t trial, double from, double to,
-                                int limit) {
+                                int limit, int64_t after) {
   std::vector<Message> out;
   Statement s = db.Prepare(std::string("SELECT data FROM ") + table +
-                           " WHERE trial_id = ? AND time >= ? AND time <= ? ORDER BY number LIMIT ?");
-  s.Bind(1, trial).Bind(2, from).Bind(3, to).Bind(4, static_cast<int64_t>(limit));
+                           " WHERE trial_id = ? AND number > ? AND time >= ? AND time <= ? ORDER BY number LIMIT ?");
+  s.Bind(1, trial).Bind(2, after).Bind(3, from).Bind(4, to).Bind(5, static_cast<int64_t>(limit));
   while (s.Step()) {
     out.emplace_back();
     if (!out.back().ParseFromString(s.Blob(0)))
@@ -175,14 +175,16 @@ bool DeleteTrial(Database& db, int64_t id) {
   return found;
 }
 
-std::vector<v1::Frame> ReadResultFrames(Database& db, int64_t trial, double from, double to, int limit) {
-  std::vector<v1::Frame> frames = ReadFrames<v1::Frame>(db, "result_frames", trial, from, to, limit);
+std::vector<v1::Frame> ReadResultFrames(Database& db, int64_t trial, double from, double to, int limit,
+                                        int64_t after) {
+  std::vector<v1::Frame> frames = ReadFrames<v1::Frame>(db, "result_frames", trial, from, to, limit, after);
   for (v1::Frame& f : frames) ExpandFromStorage(&f);
   return frames;
 }
 
-std::vector<v1::RawFrame> ReadRawFrames(Database& db, int64_t trial, double from, double to, int limit) {
-  return ReadFrames<v1::RawFrame>(db, "raw_frames", trial, from, to, limit);
+std::vector<v1::RawFrame> ReadRawFrames(Database& db, int64_t trial, double from, double to, int limit,
+                                        int64_t after) {
+  return ReadFrames<v1::RawFrame>(db, "raw_frames", trial, from, to, limit, after);
 }
 
 }  // namespace myolive::storage

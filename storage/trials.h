@@ -33,10 +33,11 @@ std::optional<v1::TrialRecord> GetTrial(Database& db, int64_t id);  // with its 
 // Deletes a trial with its raw and result frames, events and annotations, and the trials
 // reprocessed from it (they read its raw frames). False when there is no such trial.
 bool DeleteTrial(Database& db, int64_t id);
-// Result frames with from ≤ time ≤ to (s), in order, at most `limit`.
+// Result frames with from ≤ time ≤ to (s) and a number above `after`, in order, at most
+// `limit`: a long trial is read in pages, each starting after the last number of the one before.
 std::vector<v1::Frame> ReadResultFrames(Database& db, int64_t trial, double from, double to,
-                                        int limit = 100000);
+                                        int limit = 100000, int64_t after = -1);
 std::vector<v1::RawFrame> ReadRawFrames(Database& db, int64_t trial, double from, double to,
-                                        int limit = 100000);
+                                        int limit = 100000, int64_t after = -1);
 
 }  // namespace myolive::storage

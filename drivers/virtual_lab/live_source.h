@@ -28,6 +28,8 @@ class LiveSource : public pipeline::FrameSource {
   double rate() const override { return rate_; }
   bool Next(pipeline::SourceFrame* frame) override;
   void Stop() override { stop_ = true; }
+  // One loop of the motions, unpaced (times from 0).
+  const std::vector<pipeline::SourceFrame>& frames() const { return frames_; }
 
  private:
   std::string name_;

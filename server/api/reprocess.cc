@@ -5,7 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "server/pipeline/runtime.h"
+#include "server/pipeline/frame_loop.h"
 #include "storage/recorder.h"
 #include "storage/trials.h"
 #include "storage/users.h"
@@ -66,43 +66,23 @@ void Reprocessor::Run(int64_t source, int64_t target, ReprocessOptions o) {
       opt.filter = pipeline::TrackerFilter::kEkfD, opt.rate = t->camera_rate();
     }
     if (o.sigma_w2 > 0) opt.ekf.sigma_w2 = o.sigma_w2;
-    pipeline::Tracker tracker(reference_, opt);
-    biomech::KinematicsWorkspace kin(reference_);
-    biomech::MuscleWorkspace mus(reference_);
+    pipeline::FrameLoop loop(reference_, opt);
     storage::Statement insert = db.Prepare(
         "INSERT INTO result_frames (trial_id, number, time, data) VALUES (?, ?, ?, ?)");
     storage::Statement progress = db.Prepare("UPDATE trials SET frames = ? WHERE id = ?");
     int64_t done = 0, last_number = -1;
     double first_time = NAN, last_time = NAN;
-    std::vector<biomech::PlateSample> plates;
-    Eigen::Matrix3Xd points;
+    pipeline::SourceFrame in;
+    v1::Frame f;
     std::string bytes;
     constexpr int kChunk = 500;
     while (true) {  // chunks of raw frames by number, one transaction each
-      std::vector<v1::RawFrame> raw;
-      {
-        storage::Statement s = db.Prepare(
-            "SELECT data FROM raw_frames WHERE trial_id = ? AND number > ? ORDER BY number LIMIT ?");
-        s.Bind(1, source).Bind(2, last_number).Bind(3, static_cast<int64_t>(kChunk));
-        while (s.Step()) {
-          raw.emplace_back();
-          if (!raw.back().ParseFromString(s.Blob(0))) throw std::runtime_error("a corrupt raw frame");
-        }
-      }
+      const std::vector<v1::RawFrame> raw = storage::ReadRawFrames(db, source, -1e300, 1e300, kChunk, last_number);
       if (raw.empty()) break;
       db.Transaction([&] {
         for (const v1::RawFrame& r : raw) {
-          points.resize(3, r.points_size() / 3);
-          for (int c = 0; c < points.cols(); ++c)
-            for (int i = 0; i < 3; ++i) points(i, c) = r.points(3 * c + i);
-          plates.assign(r.plates_size() / 6, {});
-          for (size_t p = 0; p < plates.size(); ++p)
-            for (int i = 0; i < 3; ++i)
-              plates[p].f_W[i] = r.plates(6 * p + i), plates[p].n_WO[i] = r.plates(6 * p + 3 + i);
-          const pipeline::TrackResult& res = tracker.Step(r.time(), points, false, plates);
-          v1::Frame f;
-          f.set_number(r.number());
-          pipeline::FillFrame(tracker, res, r.time(), points, &kin, &mus, &f);
+          pipeline::DecodeRawFrame(r, &in);
+          loop.Step(r.number(), in, false, &f);
           storage::CompactForStorage(&f);
           f.SerializeToString(&bytes);
           insert.Bind(1, target).Bind(2, static_cast<int64_t>(r.number())).Bind(3, r.time())

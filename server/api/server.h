@@ -1,7 +1,9 @@
-// The HTTP and WebSocket server (Boost.Beast 1.74), shaped like Beast's chat-multi example:
-// a listener, an HTTP session per connection (REST under /api/v1, a built-in page at /), and a
-// WebSocket session per live client at /ws/live with its own strand and a bounded queue that
-// keeps the newest frames. Every frame is serialized once by the pipeline and shared.
+// The HTTP and WebSocket server (Boost.Beast 1.74), in the shape of Beast's advanced_server:
+// a listener (listener.h), an HTTP session per connection (http_session.h), a WebSocket session
+// per live client at /ws/live (websocket_session.h), the state they share (shared_state.h), the
+// REST routes (routes.h) and the live commands (live_service.h). The network threads only read
+// and write: every handler runs on a bounded worker pool (worker_pool.h), so the live frames
+// never wait on a request. Every frame is serialized once by the pipeline and shared.
 #pragma once
 
 #include <chrono>
@@ -9,6 +11,7 @@
 #include <memory>
 #include <string>
 
+#include "server/api/login_limiter.h"
 #include "server/pipeline/runtime.h"
 #include "storage/export.h"
 #include "storage/recorder.h"
@@ -19,7 +22,9 @@ namespace myolive::api {
 struct ServerOptions {
   std::string bind = "127.0.0.1";
   uint16_t port = 8080;  // 0: any free port
-  int threads = 1;
+  int threads = 1;       // network threads
+  int workers = 2;       // request handlers (at a lower CPU priority)
+  size_t max_waiting_requests = 64;  // beyond: 503 at once
   size_t client_queue = 16;  // frames buffered per client before the oldest are dropped
   // A client whose socket takes no data for this long (it stopped reading) is disconnected.
   std::chrono::milliseconds write_stall_limit{5000};
@@ -33,17 +38,22 @@ struct ServerOptions {
   // commands need the operator or admin role.
   storage::Database* db = nullptr;
   double session_hours = 12;
+  LoginLimits login_limits;
   // TLS (PEM files): when set, every connection is HTTPS/WSS and the session cookie is Secure.
   std::string tls_certificate, tls_private_key;
   // Recording (start/stop commands); none: the commands answer 409.
   storage::Recorder* recorder = nullptr;
 };
 
+struct SharedState;
+class Listener;
+
 class Server {
  public:
   Server(pipeline::Runtime* runtime, const ServerOptions& options);
   ~Server();
-  // Binds and starts the network threads; returns the bound port. Throws on bind errors.
+  // Binds and starts the network threads and the workers; returns the bound port. Throws on
+  // bind errors and unusable TLS files.
   uint16_t Start();
   void Stop();
   // For the runtime's publish callback: shares one serialized message with every client.
@@ -54,10 +64,10 @@ class Server {
   // The runtime's status with the clients, their drops, send latency and recording.
   v1::Status status() const;
 
-  struct State;
-
  private:
-  std::shared_ptr<State> state_;
+  std::shared_ptr<SharedState> state_;
+  std::shared_ptr<Listener> listener_;
+  std::unique_ptr<class CalibrationTimer> calibrations_;
 };
 
 // The names an export of a trial recorded with model m uses (storage/export.h).

@@ -1,5 +1,4 @@
-// The causal real-time pipeline run frame by frame over recorded (or synthetic) data: what
-// `process` and `bench` share.
+// The files `process` writes of an offline run (server/pipeline/offline.h).
 #pragma once
 
 #include <Eigen/Core>
@@ -9,37 +8,15 @@
 
 #include "myolive/v1/summary.pb.h"
 #include "server/biomech/force_plates.h"
-#include "server/pipeline/tracker.h"
+#include "server/pipeline/offline.h"
 
 namespace myolive::app {
 
-// One input frame: points (3 × n; labeled: the protocol's markers in order) and plate samples.
-struct InputFrame {
-  double time = 0;
-  Eigen::Matrix3Xd points;
-  std::vector<biomech::PlateSample> plates;
-};
-
-struct OfflineOutput {
-  std::vector<double> time;  // tracked frames only
-  Eigen::MatrixXd z, zd, zdd, T;
-  Eigen::MatrixXd feet;  // per tracked frame, per foot: force (3), moment about its CoG (3)
-  Eigen::MatrixXd activations;  // per tracked frame: F/F⁰ per muscle
-  Eigen::MatrixXd reactions;    // per tracked frame: force (3), moment (3) per reaction joint
-  Eigen::MatrixXd clinical;     // per tracked frame: biomech::ClinicalNames (empty: no segments)
-  v1::ProcessSummary summary;
-  std::string failure;  // the last failed initialization's reason (tracker.last_failure())
-};
-
-// Runs the tracker over every frame; `labeled` as in Tracker::Step. `calibrated` skips scaling.
-OfflineOutput RunOffline(const biomech::Model& reference, const pipeline::TrackerOptions& options,
-                         const std::vector<InputFrame>& frames, bool labeled,
-                         const biomech::Model* calibrated = nullptr);
-
-v1::StageTiming Timing(std::vector<double> samples);
-
-// The muscle stage's results of one frame into row i of out->activations / out->reactions.
-void StoreMuscles(const biomech::MuscleAnalysis& muscles, int i, OfflineOutput* out);
+using pipeline::OfflineOutput;
+using pipeline::RunOffline;
+using pipeline::StoreMuscles;
+using pipeline::Timing;
+using InputFrame = pipeline::SourceFrame;
 
 // muscles.sto (activations) and reactions.sto (joint reactions, N and body weights) in dir.
 void WriteMuscleFiles(const biomech::Model& model, const OfflineOutput& out, const std::string& dir);

@@ -19,36 +19,10 @@
 #include "myolive/v1/live.pb.h"
 #include "myolive/v1/subject.pb.h"
 #include "server/biomech/force_plates.h"
-#include "server/pipeline/tracker.h"
+#include "server/pipeline/frame_loop.h"
+#include "server/pipeline/frame_source.h"
 
 namespace myolive::pipeline {
-
-struct SourceFrame {
-  double time = 0;  // s, the source's clock
-  std::chrono::steady_clock::time_point arrival;
-  Eigen::Matrix3Xd points;
-  std::vector<biomech::PlateSample> plates;
-};
-
-// What a source reports of itself (thread-safe to read while it runs).
-struct SourceStatus {
-  bool connected = true;
-  double rate = 0;          // Hz, measured over the last second of frames
-  uint64_t frames = 0, drops = 0, errors = 0;
-  std::string last_error;
-};
-
-// A source of frames. Next() blocks until the next frame is due (a replay paces itself, a
-// device waits for data) and returns false at the end or when asked to stop.
-class FrameSource {
- public:
-  virtual ~FrameSource() = default;
-  virtual SourceStatus status() const { return {}; }
-  virtual std::string name() const = 0;
-  virtual double rate() const = 0;
-  virtual bool Next(SourceFrame* frame) = 0;
-  virtual void Stop() = 0;
-};
 
 // Bounded queue between threads that keeps the newest items: a push on a full queue drops the
 // oldest (counted).
@@ -94,19 +68,9 @@ class DropOldestQueue {
   bool closed_ = false;
 };
 
-// Poses, estimated markers and muscle paths of a frame from its coordinates z (kin and mus
-// sized for m). The live frames and the recorded ones read back for review are filled alike.
-void FillGeometry(const biomech::Model& m, const Eigen::Ref<const Eigen::VectorXd>& z,
-                  biomech::KinematicsWorkspace* kin, biomech::MuscleWorkspace* mus, v1::Frame* f);
-
 // SCHED_FIFO at `priority` for the calling thread: true when the system allowed it (root or
 // CAP_SYS_NICE / an rtprio limit, e.g. the systemd unit's LimitRTPRIO).
 bool RaiseToRealtime(int priority);
-
-// One frame's results from the tracker after Step(): state, points and labels, geometry,
-// coordinates, efforts, feet, muscles, quality and stage times (live and reprocessing alike).
-void FillFrame(const Tracker& tracker, const TrackResult& r, double time, const Eigen::Matrix3Xd& points,
-               biomech::KinematicsWorkspace* kin, biomech::MuscleWorkspace* mus, v1::Frame* f);
 
 class Runtime {
  public:
@@ -157,14 +121,11 @@ class Runtime {
  private:
   void SourceLoop();
   void PipelineLoop();
-  void Fill(const SourceFrame& in, const TrackResult& r, v1::Frame* f);
 
   const biomech::Model& reference_;
   TrackerOptions options_;
   std::unique_ptr<FrameSource> source_;
-  std::unique_ptr<Tracker> tracker_;
-  std::unique_ptr<biomech::KinematicsWorkspace> kin_;  // the estimate's poses, for the frame
-  std::unique_ptr<biomech::MuscleWorkspace> mus_;
+  FrameLoop loop_;  // the pipeline thread's
   v1::TrialSettings settings_;  // under latest_mu_
   // Subject changes for the pipeline thread, and the calibrations it made (under latest_mu_).
   struct PendingSubject {

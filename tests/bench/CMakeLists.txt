@@ -11,3 +11,7 @@ target_link_libraries(myolive_server_bench PRIVATE myolive_api myolive_drivers m
 
 add_executable(myolive_storage_bench storage_bench.cc)
 target_link_libraries(myolive_storage_bench PRIVATE myolive_store benchmark::benchmark_main)
+
+# The live stream while other clients fetch frames, download exports and guess passwords.
+add_executable(myolive_server_contention server_contention.cc)
+target_link_libraries(myolive_server_contention PRIVATE myolive_api myolive_drivers myolive_models)

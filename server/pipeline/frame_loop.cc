@@ -1,0 +1,158 @@
+#include "server/pipeline/frame_loop.h"
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+namespace myolive::pipeline {
+
+void FillGeometry(const biomech::Model& m, const Eigen::Ref<const Eigen::VectorXd>& z,
+                  biomech::KinematicsWorkspace* kin, biomech::MuscleWorkspace* mus, v1::Frame* f) {
+  biomech::CalcBodyPoses(m, z, kin);
+  biomech::CalcMarkerPositions(m, kin);
+  f->clear_body_positions(), f->clear_body_rotations(), f->clear_markers();
+  f->clear_muscle_points(), f->clear_muscle_point_counts();
+  for (int b = 0; b < m.num_bodies(); ++b) {
+    const Eigen::Quaterniond q(kin->R_WB[b]);
+    for (int i = 0; i < 3; ++i) f->add_body_positions(static_cast<float>(kin->p_WB[b][i]));
+    f->add_body_rotations(q.w()), f->add_body_rotations(q.x()), f->add_body_rotations(q.y()),
+        f->add_body_rotations(q.z());
+  }
+  for (int i = 0; i < kin->m.size(); ++i) f->add_markers(static_cast<float>(kin->m[i]));
+  if (m.num_muscles() == 0) return;
+  biomech::CalcMusclePaths(m, *kin, mus);
+  for (const biomech::Muscle& mu : m.muscles) {
+    uint32_t count = 0;
+    for (int k = mu.first_point; k < mu.first_point + mu.num_points; ++k) {
+      if (!mus->active[k]) continue;
+      ++count;
+      for (int i = 0; i < 3; ++i) f->add_muscle_points(static_cast<float>(mus->p_W(i, k)));
+    }
+    f->add_muscle_point_counts(count);
+  }
+}
+
+void EncodeRawFrame(uint64_t number, const SourceFrame& in, v1::RawFrame* raw) {
+  raw->Clear();
+  raw->set_number(number);
+  raw->set_time(in.time);
+  for (int c = 0; c < in.points.cols(); ++c)
+    for (int i = 0; i < 3; ++i) raw->add_points(static_cast<float>(in.points(i, c)));
+  for (const biomech::PlateSample& p : in.plates) {
+    for (int i = 0; i < 3; ++i) raw->add_plates(static_cast<float>(p.f_W[i]));
+    for (int i = 0; i < 3; ++i) raw->add_plates(static_cast<float>(p.n_WO[i]));
+  }
+}
+
+void DecodeRawFrame(const v1::RawFrame& raw, SourceFrame* in) {
+  in->time = raw.time();
+  in->points.resize(3, raw.points_size() / 3);
+  for (int c = 0; c < in->points.cols(); ++c)
+    for (int i = 0; i < 3; ++i) in->points(i, c) = raw.points(3 * c + i);
+  in->plates.assign(raw.plates_size() / 6, {});
+  for (size_t p = 0; p < in->plates.size(); ++p)
+    for (int i = 0; i < 3; ++i)
+      in->plates[p].f_W[i] = raw.plates(6 * p + i), in->plates[p].n_WO[i] = raw.plates(6 * p + 3 + i);
+}
+
+FrameLoop::FrameLoop(const biomech::Model& reference, const TrackerOptions& options,
+                     const biomech::Model* calibrated)
+    : reference_(reference), tracker_(std::make_unique<Tracker>(reference, options, calibrated)),
+      kin_(reference), mus_(reference), body_ss_(reference.num_bodies()), body_n_(reference.num_bodies()) {}
+
+void FrameLoop::Reset(const TrackerOptions& options, const biomech::Model* calibrated) {
+  tracker_ = std::make_unique<Tracker>(reference_, options, calibrated);
+}
+
+const TrackResult& FrameLoop::Step(uint64_t number, const SourceFrame& in, bool labeled, v1::Frame* out) {
+  const TrackResult& r = tracker_->Step(in.time, in.points, labeled, in.plates);
+  out->Clear();
+  out->set_number(number);
+  Encode(r, in, out);
+  return r;
+}
+
+void FrameLoop::Encode(const TrackResult& r, const SourceFrame& in, v1::Frame* f) {
+  const Tracker& tracker = *tracker_;
+  const biomech::Model& m = tracker.model();
+  const Eigen::Matrix3Xd& points = in.points;
+  f->set_time(in.time);
+  f->set_state(r.state == TrackState::kTracking ? v1::TRACKING
+               : r.rebooted                      ? v1::REBOOTING
+               : points.cols() > 0               ? v1::LABELING
+                                                 : v1::WAITING_FOR_MARKERS);
+  for (int c = 0; c < points.cols(); ++c) {
+    if (!points.col(c).allFinite()) continue;
+    for (int i = 0; i < 3; ++i) f->add_points(static_cast<float>(points(i, c)));
+    f->add_point_labels(c < kMaxInputColumns ? tracker.marker_of_point()[c] : -1);
+  }
+  v1::Quality* q = f->mutable_quality();
+  if (r.tracked) {
+    FillGeometry(m, tracker.z(), &kin_, &mus_, f);  // leaves the estimated markers in kin_.m
+    const auto z = tracker.z();
+    for (int j = 0; j < z.size(); ++j) f->add_coordinates(static_cast<float>(z[j]));
+    const Eigen::VectorXd& T = tracker.efforts();
+    for (int j = 0; j < T.size(); ++j) f->add_efforts(static_cast<float>(T[j]));
+    for (size_t s = 0; s < m.feet.size(); ++s) {
+      const biomech::BodyWrench& w = tracker.foot_wrenches()[m.feet[s]];
+      v1::FootReaction* fr = f->add_feet();
+      fr->set_body(m.feet[s]);
+      for (int i = 0; i < 3; ++i) fr->add_force(static_cast<float>(w.f_W[i]));
+      const auto& a = tracker.plate_assignment();
+      int plate = -1;
+      for (int p = 0; p < a.num_plates; ++p)
+        if (a.foot[p] == static_cast<int>(s) && a.reading[p].loaded) plate = p;
+      fr->set_plate(plate);
+      if (plate >= 0)
+        for (int i = 0; i < 3; ++i) fr->add_cop(static_cast<float>(a.reading[plate].cop_W[i]));
+    }
+    const biomech::MuscleAnalysis& mus = tracker.muscles();
+    for (int i = 0; i < mus.activations().size(); ++i)
+      f->add_muscle_activations(static_cast<float>(mus.activations()[i]));
+    for (const biomech::JointReactionLoad& jr : mus.reactions()) {
+      v1::JointReaction* o = f->add_joint_reactions();
+      for (int i = 0; i < 3; ++i)
+        o->add_force(static_cast<float>(jr.force_B[i])), o->add_moment(static_cast<float>(jr.moment_B[i]));
+    }
+    q->set_residual_force(static_cast<float>(T.head<3>().norm()));
+    q->set_residual_moment(static_cast<float>(T.segment<3>(3).norm()));
+    // Residuals of the labeled points, per segment.
+    std::fill(body_ss_.begin(), body_ss_.end(), 0.0);
+    std::fill(body_n_.begin(), body_n_.end(), 0);
+    double total = 0;
+    int n = 0;
+    for (int c = 0; c < points.cols() && c < kMaxInputColumns; ++c) {
+      const int mk = tracker.marker_of_point()[c];
+      if (mk < 0 || !points.col(c).allFinite()) continue;
+      const double e2 = (points.col(c) - kin_.m.segment<3>(3 * mk)).squaredNorm();
+      total += e2, ++n;
+      const int b = m.markers[mk].body;
+      body_ss_[b] += e2, ++body_n_[b];
+    }
+    int worst = -1;
+    double worst_rms = 0;
+    for (int b = 0; b < m.num_bodies(); ++b)
+      if (body_n_[b] && std::sqrt(body_ss_[b] / body_n_[b]) > worst_rms)
+        worst = b, worst_rms = std::sqrt(body_ss_[b] / body_n_[b]);
+    q->set_marker_residual(n ? static_cast<float>(std::sqrt(total / n)) : 0.f);
+    q->set_worst_segment(worst);
+    q->set_worst_segment_residual(static_cast<float>(worst_rms));
+    if (r.implausible) {
+      q->set_implausible(r.implausible);  // the field keeps its capacity across frames
+      q->set_implausible_value(static_cast<float>(r.implausible_value));
+    }
+    if (tracker.clinical_model())
+      for (double a : r.axial) q->add_axial_rotation_deg(static_cast<float>(a));
+  }
+  q->set_markers_seen(r.markers_used);
+  q->set_markers_lost(r.lost);
+  q->set_unassigned_points(r.unassigned_points);
+  q->set_innovation(static_cast<float>(r.nis));
+  q->set_reboots(tracker.reboots());
+  q->set_ekf_d(r.dynamic);
+  v1::StageTimes* t = f->mutable_timings();
+  t->set_label_us(r.times.label_us), t->set_ekf_us(r.times.ekf_us), t->set_id_us(r.times.id_us);
+  t->set_muscles_us(r.times.muscles_us), t->set_muscle_iterations(r.muscle_iterations);
+  t->set_ekf_d_us(r.times.ekf_d_us);
+}
+
+}  // namespace myolive::pipeline
