@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets with clang (AddressSanitizer + UBSan) and runs each on seeds made
 # here or taken from ../shared/data: the text formats (TRC, MOT/STO, OpenSim per-foot loads with
-# ExternalLoads XML, model JSON) for FUZZ_SECONDS (default 20), the binary
+# ExternalLoads XML, model JSON, the REST layer's own parsing) for FUZZ_SECONDS (default 20), the binary
 # C3D and NatNet readers for at least 60 s (FUZZ_BINARY_SECONDS). A crash fails the script.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,8 +24,12 @@ clang++ "${flags[@]}" tests/fuzz/fuzz_natnet.cc drivers/natnet/natnet.cc -o "$ou
 clang++ "${flags[@]}" tests/fuzz/fuzz_ground_loads.cc drivers/replay/forces_file.cc storage/opensim_files.cc \
   server/biomech/force_plates.cc server/biomech/model.cc server/biomech/kinematics.cc server/biomech/dynamics.cc \
   -lpugixml -o "$out/fuzz_ground_loads"
+clang++ "${flags[@]}" tests/fuzz/fuzz_rest.cc server/api/http_util.cc storage/users.cc storage/database.cc \
+  -lprotobuf -lsqlite3 -lsodium -o "$out/fuzz_rest"
 # Seeds: small valid files written by the project itself.
-mkdir -p "$out/seeds_trc" "$out/seeds_sto" "$out/seeds_model" "$out/seeds_loads"
+mkdir -p "$out/seeds_trc" "$out/seeds_sto" "$out/seeds_model" "$out/seeds_loads" "$out/seeds_rest"
+printf '/api/v1/trials/12/frames?from=1.5&to=2e1&limit=600&format=protobuf\nmyolive_session=abc; x=1\nhttp://127.0.0.1:8080\n127.0.0.1:8080\n' > "$out/seeds_rest/frames"
+printf '/api/v1/trials?name=%%27%%3B+DROP&limit=9999999999999999999999\na=b;myolive_session=\nnull\n\n' > "$out/seeds_rest/odd"
 build/bin/myolive synth --motion squat --duration 0.05 --seed 1 --out "$out/seed_take" 2>/dev/null
 cp "$out/seed_take/markers.trc" "$out/seeds_trc/"
 cp "$out/seed_take/forces.mot" "$out/seed_take/truth.sto" "$out/seeds_sto/"
@@ -51,5 +55,6 @@ run trc trc "$seconds" 65536
 run storage sto "$seconds" 65536
 run ground_loads loads "$seconds" 65536
 run model model "$seconds" 65536
+run rest rest "$seconds" 4096
 run c3d c3d "$binary_seconds" 131072
 run natnet natnet "$binary_seconds" 65536

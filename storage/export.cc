@@ -172,15 +172,25 @@ std::string ExportTrial(Database& db, int64_t trial, const ExportNames& names, c
       {"scale_factors", k.str()},
       {"model", settings.model() + " protocol " + settings.protocol()},
       {"filter", t->filter()},
+      {"range_s", o.from > -1e300 || o.to < 1e300 ? std::to_string(o.from) + " to " + std::to_string(o.to) : "whole trial"},
       {"software", names.software}};
 
-  const std::vector<v1::Frame> frames = ReadResultFrames(db, trial, -1e300, 1e300, 100000000);
+  if (o.max_frames > 0) {
+    Statement n = db.Prepare("SELECT count(*) FROM result_frames WHERE trial_id = ? AND time >= ? AND time <= ?");
+    n.Bind(1, trial).Bind(2, o.from).Bind(3, o.to);
+    n.Step();
+    if (n.Int(0) > o.max_frames)
+      throw std::length_error("trial " + std::to_string(trial) + " has " + std::to_string(n.Int(0)) +
+                              " frames in that range; an export takes at most " + std::to_string(o.max_frames) +
+                              ": export a time range (from, to in s)");
+  }
+  const std::vector<v1::Frame> frames = ReadResultFrames(db, trial, o.from, o.to, 100000000);
   std::vector<double> time;
   for (const auto& f : frames) time.push_back(f.time());
   std::ostringstream out;
   if (o.what == ExportWhat::kMarkers || o.format == ExportFormat::kC3d) {
     const std::vector<v1::RawFrame> raw =
-        ReadRawFrames(db, t->source_trial() ? t->source_trial() : trial, -1e300, 1e300, 100000000);
+        ReadRawFrames(db, t->source_trial() ? t->source_trial() : trial, o.from, o.to, 100000000);
     const files::MarkerTable m = LabeledMarkers(*t, frames, raw, names);
     if (o.format == ExportFormat::kC3d) {
       std::vector<std::pair<std::string, double>> events;

@@ -38,6 +38,8 @@ struct ExportOptions {
   ExportWhat what = ExportWhat::kKinematics;
   ExportFormat format = ExportFormat::kSto;
   bool per_kg = false;  // torques in N·m/kg (the trial's subject mass)
+  double from = -1e300, to = 1e300;  // s: the frames with from ≤ time ≤ to
+  int64_t max_frames = 0;  // an export is built whole: more frames than this throw std::length_error (0: any)
 };
 
 // A take as C3D (what `format=c3d` and `synth` write): markers (m, lab axes, NaN: unseen) in mm;

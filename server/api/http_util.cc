@@ -112,6 +112,25 @@ bool Query::Flag(const std::string& key) const {
   return v == "1" || v == "true";
 }
 
+bool MatchPath(const char* pattern, const std::string& path, int64_t* id) {
+  const std::string pat = pattern;
+  size_t p = 0, q = 0;
+  while (p < pat.size() && q < path.size()) {
+    if (pat.compare(p, 4, "{id}") == 0) {
+      const size_t end = std::min(path.find('/', q), path.size());
+      const std::string text = path.substr(q, end - q);
+      if (text.empty() || text.size() > 18 || text.find_first_not_of("0123456789") != std::string::npos) return false;
+      *id = std::stoll(text);
+      if (*id <= 0) return false;
+      p += 4, q = end;
+      continue;
+    }
+    if (pat[p] != path[q]) return false;
+    ++p, ++q;
+  }
+  return p == pat.size() && q == path.size();
+}
+
 std::string CookieToken(const Request& req) {
   const auto cookie = req.find(http::field::cookie);
   if (cookie == req.end()) return {};

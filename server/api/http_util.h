@@ -42,6 +42,10 @@ class Query {
   std::vector<std::pair<std::string, std::string>> params_;
 };
 
+// The path matches a route's pattern ("/api/v1/trials/{id}/frames"): true, with the {id}
+// segment (a positive integer of at most 18 digits) in *id. A malformed id matches nothing.
+bool MatchPath(const char* pattern, const std::string& path, int64_t* id);
+
 // The session cookie's token; empty when there is none.
 std::string CookieToken(const Request& req);
 // Who is calling: from a bearer token or the session cookie; the demo operator without a

@@ -220,15 +220,18 @@ Reply Frames(Call& c) {
 Reply Export(Call& c) {
   const auto t = storage::GetTrial(*c.db, c.id);
   if (!t) return Fail(c, http::status::not_found, "no trial " + std::to_string(c.id));
-  if (static_cast<long long>(t->frames()) > kMaxExportFrames)
-    return Fail(c, http::status::payload_too_large,
-                "trial " + std::to_string(c.id) + " has " + std::to_string(t->frames()) + " frames; an export takes at most " +
-                    std::to_string(kMaxExportFrames));
   storage::ExportOptions eo;
   eo.what = storage::ParseExportWhat(c.query.Get("what").empty() ? "kinematics" : c.query.Get("what"));
   eo.format = storage::ParseExportFormat(c.query.Get("format").empty() ? "sto" : c.query.Get("format"));
   eo.per_kg = c.query.Flag("per_kg");
-  std::string body = storage::ExportTrial(*c.db, c.id, ExportNamesOf(c.st.runtime->reference()), eo);
+  eo.from = c.query.Double("from", -1e300), eo.to = c.query.Double("to", 1e300);
+  eo.max_frames = kMaxExportFrames;
+  std::string body;
+  try {
+    body = storage::ExportTrial(*c.db, c.id, ExportNamesOf(c.st.runtime->reference()), eo);
+  } catch (const std::length_error& e) {
+    return Fail(c, http::status::payload_too_large, e.what());
+  }
   const std::string file = storage::ExportFileName(c.id, eo);
   storage::Audit(*c.db, c.user.name, "export", file);
   const char* type = eo.format == storage::ExportFormat::kCsv   ? "text/csv; charset=utf-8"
@@ -285,26 +288,6 @@ const Route kRoutes[] = {
     {http::verb::get, "/api/v1/trials/{id}/export", Access::kUser, "", 404, Export},
     {http::verb::post, "/api/v1/trials/{id}/reprocess", Access::kOperator, "reprocessing needs", 409, Reprocess},
 };
-
-// The path matches the pattern: true, with {id} in *id. A malformed id matches nothing.
-bool Match(const char* pattern, const std::string& path, int64_t* id) {
-  size_t p = 0, q = 0;
-  const std::string pat = pattern;
-  while (p < pat.size() && q < path.size()) {
-    if (pat.compare(p, 4, "{id}") == 0) {
-      const size_t end = std::min(path.find('/', q), path.size());
-      const std::string text = path.substr(q, end - q);
-      if (text.empty() || text.size() > 18 || text.find_first_not_of("0123456789") != std::string::npos) return false;
-      *id = std::stoll(text);
-      if (*id <= 0) return false;
-      p += 4, q = end;
-      continue;
-    }
-    if (pat[p] != path[q]) return false;
-    ++p, ++q;
-  }
-  return p == pat.size() && q == path.size();
-}
 
 // POST /api/v1/login {"name": …, "password": …}: a session cookie and the caller's role. Failed
 // logins back off per account and address (429 with Retry-After); every attempt is audited.
@@ -364,7 +347,7 @@ Reply Answer(SharedState& st, const Request& req, const std::string& address, st
   bool path_known = false;
   for (const Route& r : kRoutes) {
     int64_t id = 0;
-    if (!Match(r.pattern, path, &id)) continue;
+    if (!MatchPath(r.pattern, path, &id)) continue;
     path_known = true;
     if (r.verb != req.method()) continue;
     if (r.access == Access::kOperator && !MayCommand(*user))

@@ -36,7 +36,8 @@ std::optional<storage::User> AdmitUpgrade(SharedState& st, const Request& req, s
 
 // At most this many frames per request for a trial's frames (an hour at 100 Hz), default 6000.
 constexpr long long kMaxFramesPerRequest = 360000;
-// Exports are built whole: at most this many frames (half an hour at 100 Hz).
-constexpr long long kMaxExportFrames = 180000;
+// Exports are built whole: at most this many frames (10 minutes at 100 Hz) per request; longer
+// trials export in time ranges.
+constexpr int64_t kMaxExportFrames = 60000;
 
 }  // namespace myolive::api

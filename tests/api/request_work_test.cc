@@ -3,6 +3,7 @@
 // limiter hold on their own.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 
 #include "server/api/login_limiter.h"
@@ -240,6 +241,17 @@ TEST(Server, AWholeHourOfATrialsFramesStreamsInBoundedMemory) {
                                http::verb::get, "", &status, {{http::field::authorization, "Bearer " + token}});
   EXPECT_EQ(status, 400);
   EXPECT_NE(over.find("360000"), std::string::npos) << over;
+  // An export is built whole: the hour is too long for one (413, saying what to do), ten
+  // seconds of it are not.
+  const std::string base = "/api/v1/trials/" + std::to_string(trial) + "/export?what=kinematics&format=csv";
+  const std::string refused = Get(demo.port, base, http::verb::get, "", &status, {{http::field::authorization, "Bearer " + token}});
+  EXPECT_EQ(status, 413);
+  EXPECT_NE(refused.find("export a time range"), std::string::npos) << refused;
+  const std::string csv = Get(demo.port, base + "&from=10&to=19.995", http::verb::get, "", &status,
+                              {{http::field::authorization, "Bearer " + token}});
+  EXPECT_EQ(status, 200);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n') - std::count(csv.begin(), csv.end(), '#'), 1 + 1000) << "header and 1000 rows";
+  EXPECT_NE(csv.find("# range_s: 10.000000 to 19.995000"), std::string::npos);
 }
 
 }  // namespace
