@@ -81,10 +81,10 @@ struct Client {
   }
 };
 
-inline std::string Get(uint16_t port, const std::string& target, http::verb verb = http::verb::get,
-                const std::string& body = "", int* status = nullptr,
-                const std::vector<std::pair<http::field, std::string>>& headers = {},
-                std::string* set_cookie = nullptr) {
+// One request on a fresh connection: the whole response.
+inline http::response<http::string_body> Exchange(uint16_t port, const std::string& target,
+                                                  http::verb verb = http::verb::get, const std::string& body = "",
+                                                  const std::vector<std::pair<http::field, std::string>>& headers = {}) {
   net::io_context ioc;
   beast::tcp_stream s(ioc);
   tcp::resolver r(ioc);
@@ -98,6 +98,15 @@ inline std::string Get(uint16_t port, const std::string& target, http::verb verb
   beast::flat_buffer b;
   http::response<http::string_body> res;
   http::read(s, b, res);
+  return res;
+}
+
+// Its body; the status and the Set-Cookie header where asked.
+inline std::string Get(uint16_t port, const std::string& target, http::verb verb = http::verb::get,
+                       const std::string& body = "", int* status = nullptr,
+                       const std::vector<std::pair<http::field, std::string>>& headers = {},
+                       std::string* set_cookie = nullptr) {
+  const http::response<http::string_body> res = Exchange(port, target, verb, body, headers);
   if (status) *status = res.result_int();
   if (set_cookie) *set_cookie = std::string(res[http::field::set_cookie]);
   return res.body();

@@ -57,23 +57,12 @@ TEST(LoginLimiter, AccountsAndAddressesBackOffExponentiallyAndHashesAreBudgeted)
   EXPECT_EQ(slow.Admit("c", "z", &why, t1 + 500ms), LClock::duration::zero());
 }
 
-// One request; its status, Retry-After and body.
 struct Answer {
   int status = 0;
   std::string retry_after, body;
 };
 Answer Post(uint16_t port, const std::string& target, const std::string& body) {
-  net::io_context ioc;
-  beast::tcp_stream s(ioc);
-  s.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"), port));
-  http::request<http::string_body> req{http::verb::post, target, 11};
-  req.set(http::field::host, "127.0.0.1");
-  req.body() = body;
-  req.prepare_payload();
-  http::write(s, req);
-  beast::flat_buffer b;
-  http::response<http::string_body> res;
-  http::read(s, b, res);
+  const auto res = Exchange(port, target, http::verb::post, body);
   return {res.result_int(), std::string(res[http::field::retry_after]), res.body()};
 }
 
