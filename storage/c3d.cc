@@ -646,6 +646,7 @@ std::string WriteC3d(const C3dFile& f) {
   std::vector<std::string> desc = f.point_descriptions;
   desc.resize(np);
   labels(1, "DESCRIPTIONS", desc);
+  for (const auto& [name, values] : f.point_strings) labels(1, name, values);
   params.push_back(Nums(2, "USED", 2, {}, {static_cast<double>(na)}));
   params.push_back(Nums(2, "RATE", 4, {}, {f.analog_rate()}));
   params.push_back(Nums(2, "GEN_SCALE", 4, {}, {1.0}));

@@ -69,7 +69,10 @@ struct C3dFile {
   Eigen::MatrixXd analog;
   std::vector<C3dForcePlate> plates;
   std::vector<C3dEvent> events;
-  std::vector<C3dParameter> parameters;  // everything, in file order
+  // Written: further string parameters of the POINT group, e.g. Vicon's ANGLES, ANGLE_UNITS,
+  // MOMENTS, MOMENT_UNITS, POWERS, POWER_UNITS for model outputs stored as points.
+  std::vector<std::pair<std::string, std::vector<std::string>>> point_strings;
+  std::vector<C3dParameter> parameters;  // read: everything, in file order
   std::vector<std::string> warnings;     // readable oddities the reader corrected
 
   int num_frames() const { return static_cast<int>(points.rows()); }
@@ -101,7 +104,7 @@ struct C3dWrench {
 C3dWrench PlateWrench(const C3dFile& file, int plate, int sample);
 
 // The file with the given content: POINT, ANALOG, FORCE_PLATFORM, EVENT and TRIAL groups are
-// written from the fields above (`parameters` is not written). Throws std::invalid_argument
+// written from the fields above (`point_strings` too; `parameters` is not written). Throws std::invalid_argument
 // on inconsistent sizes or more than 65535 frames or points.
 std::string WriteC3d(const C3dFile& file);
 void WriteC3dFile(const std::string& path, const C3dFile& file);

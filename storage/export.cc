@@ -2,6 +2,8 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <iomanip>
 #include <sstream>
@@ -19,7 +21,8 @@ ExportWhat ParseExportWhat(const std::string& s) {
   if (s == "torques") return ExportWhat::kTorques;
   if (s == "grf") return ExportWhat::kGrf;
   if (s == "muscles") return ExportWhat::kMuscles;
-  throw std::invalid_argument("what= takes markers, kinematics, torques, grf or muscles, not '" + s + "'");
+  if (s == "clinical") return ExportWhat::kClinical;
+  throw std::invalid_argument("what= takes markers, kinematics, torques, grf, muscles or clinical, not '" + s + "'");
 }
 
 ExportFormat ParseExportFormat(const std::string& s) {
@@ -40,6 +43,7 @@ const char* WhatName(ExportWhat w) {
     case ExportWhat::kTorques: return "torques";
     case ExportWhat::kGrf: return "grf";
     case ExportWhat::kMuscles: return "muscles";
+    case ExportWhat::kClinical: return "clinical";
   }
   return "?";
 }
@@ -64,6 +68,12 @@ std::string Conventions(ExportWhat w, bool per_kg) {
              "pressure (m); zero when the foot is off the plates";
     case ExportWhat::kMuscles:
       return "muscle activations F/F0 (static optimization, 2023 paper Eq. 22), 0..1";
+    case ExportWhat::kClinical:
+      return "Plug-in Gait: angles of the distal segment to the proximal (YXZ Cardan; ankle YZX), pelvis "
+             "and foot progression to the progression frame, deg; flexion, adduction, internal rotation, "
+             "dorsiflexion, anterior tilt, obliquity up +. Internal moments on the distal segment in its "
+             "anatomical axes, N*m/kg (X extensor / plantarflexor +, Y abductor + = external adduction, Z "
+             "external rotator +); powers W/kg, generation +; empty where the frame was not tracked";
   }
   return "";
 }
@@ -92,6 +102,14 @@ files::MarkerTable LabeledMarkers(const v1::TrialRecord& t, const std::vector<v1
   return m;
 }
 
+// The result frames' clinical variables (frames × n; NaN where a frame has none).
+Eigen::MatrixXd ClinicalValues(const std::vector<v1::Frame>& frames, size_t n) {
+  Eigen::MatrixXd v = Eigen::MatrixXd::Constant(frames.size(), n, NAN);
+  for (size_t i = 0; i < frames.size(); ++i)
+    for (int c = 0; c < frames[i].clinical_size() && c < static_cast<int>(n); ++c) v(i, c) = frames[i].clinical(c);
+  return v;
+}
+
 // The raw frames' plate samples at the result frames (frames × 6 per plate; zero when absent).
 Eigen::MatrixXd PlateSamples(const std::vector<v1::Frame>& frames, const std::vector<v1::RawFrame>& raw,
                              int plates) {
@@ -107,8 +125,63 @@ Eigen::MatrixXd PlateSamples(const std::vector<v1::Frame>& frames, const std::ve
 
 }  // namespace
 
+namespace {
+
+// Plug-in Gait's outputs as points after the markers: "RKneeAngles" from RKneeAngles_X/_Y/_Z,
+// powers ("RKneePower_Z") in Z; moments N·m/kg → N·mm/kg as Vicon writes them.
+void AddClinicalPoints(const ClinicalPoints& cp, files::C3dFile* c) {
+  if (cp.values.rows() != c->num_frames() || cp.values.cols() != static_cast<long>(cp.ids.size()) ||
+      cp.units.size() != cp.ids.size())
+    throw std::invalid_argument("C3D: clinical values must be frames × variables, with a unit each");
+  std::vector<std::string> angles, moments, powers;
+  std::vector<std::string> names;  // outputs in order of first appearance
+  std::vector<std::array<int, 3>> columns;
+  std::vector<double> scale;
+  for (size_t k = 0; k < cp.ids.size(); ++k) {
+    const std::string& id = cp.ids[k];
+    const size_t us = id.rfind('_');
+    const std::string name = id.substr(0, us);
+    const int axis = us == std::string::npos || id.size() != us + 2 ? -1 : id[us + 1] - 'X';
+    if (axis < 0 || axis > 2) throw std::invalid_argument("C3D: clinical id " + id + " is not NAME_X, _Y or _Z");
+    auto it = std::find(names.begin(), names.end(), name);
+    if (it == names.end()) {
+      names.push_back(name);
+      columns.push_back({-1, -1, -1});
+      const std::string& unit = cp.units[k];
+      scale.push_back(unit == "N*m/kg" ? 1e3 : 1.0);
+      (unit == "deg" ? angles : unit == "W/kg" ? powers : moments).push_back(name);
+      it = names.end() - 1;
+    }
+    columns[it - names.begin()][axis] = static_cast<int>(k);
+  }
+  const int nf = c->num_frames(), np = c->num_points();
+  c->points.conservativeResize(nf, 3 * (np + static_cast<int>(names.size())));
+  c->residuals.conservativeResize(nf, np + static_cast<int>(names.size()));
+  for (size_t n = 0; n < names.size(); ++n) {
+    c->point_labels.push_back(names[n]);
+    for (int i = 0; i < nf; ++i) {
+      bool valid = true;
+      for (int a = 0; a < 3; ++a) {
+        const int col = columns[n][a];
+        const double v = col < 0 ? 0.0 : cp.values(i, col) * scale[n];
+        valid = valid && std::isfinite(v);
+        c->points(i, 3 * (np + n) + a) = v;
+      }
+      c->residuals(i, np + n) = valid ? 0.0 : -1.0;
+      if (!valid) c->points.block<1, 3>(i, 3 * (np + n)).setConstant(NAN);
+    }
+  }
+  c->point_descriptions.resize(np);
+  for (const std::string& n : names) c->point_descriptions.push_back("myolive clinical (Plug-in Gait conventions)");
+  c->point_strings = {{"ANGLES", angles}, {"ANGLE_UNITS", {"deg"}}, {"MOMENTS", moments},
+                      {"MOMENT_UNITS", {"Nmm/kg"}}, {"POWERS", powers}, {"POWER_UNITS", {"W/kg"}}};
+}
+
+}  // namespace
+
 std::string TakeToC3d(const files::MarkerTable& m, const std::vector<ExportNames::Plate>& plates,
-                      const Eigen::MatrixXd& samples, const std::vector<std::pair<std::string, double>>& events) {
+                      const Eigen::MatrixXd& samples, const std::vector<std::pair<std::string, double>>& events,
+                      const ClinicalPoints* clinical) {
   files::C3dFile c;
   c.point_rate = m.rate;
   c.point_units = "mm";
@@ -142,6 +215,7 @@ std::string TakeToC3d(const files::MarkerTable& m, const std::vector<ExportNames
     }
   }
   for (const auto& [label, time] : events) c.events.push_back({"", label, time});
+  if (clinical) AddClinicalPoints(*clinical, &c);
   return files::WriteC3d(c);
 }
 
@@ -195,7 +269,10 @@ std::string ExportTrial(Database& db, int64_t trial, const ExportNames& names, c
     if (o.format == ExportFormat::kC3d) {
       std::vector<std::pair<std::string, double>> events;
       for (const v1::Event& e : t->events()) events.emplace_back(e.kind(), e.time());
-      return TakeToC3d(m, names.plates, PlateSamples(frames, raw, static_cast<int>(names.plates.size())), events);
+      ClinicalPoints cp{names.clinical, names.clinical_units, ClinicalValues(frames, names.clinical.size())};
+      const bool has_clinical = std::any_of(frames.begin(), frames.end(), [](const v1::Frame& f) { return f.clinical_size() > 0; });
+      return TakeToC3d(m, names.plates, PlateSamples(frames, raw, static_cast<int>(names.plates.size())), events,
+                       has_clinical ? &cp : nullptr);
     }
     if (o.format == ExportFormat::kTrc) {
       files::WriteTrc(out, m, ExportFileName(trial, o));
@@ -249,6 +326,11 @@ std::string ExportTrial(Database& db, int64_t trial, const ExportNames& names, c
         return comp - 3 < r.cop_size() ? r.cop(comp - 3) : 0.0;
       }, ts.labels.size());
       unit = "N|m";
+      break;
+    case ExportWhat::kClinical:
+      ts.labels = names.clinical;
+      ts.data = ClinicalValues(frames, names.clinical.size());
+      unit = "deg|N*m/kg|W/kg";
       break;
     case ExportWhat::kMuscles:
       ts.labels = names.muscles;

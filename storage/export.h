@@ -16,7 +16,7 @@
 
 namespace myolive::storage {
 
-enum class ExportWhat { kMarkers, kKinematics, kTorques, kGrf, kMuscles };
+enum class ExportWhat { kMarkers, kKinematics, kTorques, kGrf, kMuscles, kClinical };
 enum class ExportFormat { kCsv, kTrc, kMot, kSto, kC3d };
 // Throw std::invalid_argument naming the accepted values.
 ExportWhat ParseExportWhat(const std::string& s);
@@ -25,6 +25,9 @@ ExportFormat ParseExportFormat(const std::string& s);
 // Names from the model the trial was recorded with.
 struct ExportNames {
   std::vector<std::string> coordinates, efforts, muscles, markers, feet;
+  // The clinical variables' Plug-in Gait ids ("RKneeAngles_X") and units ("deg", "N*m/kg",
+  // "W/kg"), in Frame.clinical's order.
+  std::vector<std::string> clinical, clinical_units;
   struct Plate {  // lab axes, m: the model's plate (ẑ up; biomech::CalcPlateFrame)
     std::array<Eigen::Vector3d, 4> corners;  // C3D order
     Eigen::Vector3d origin = Eigen::Vector3d::Zero(), center = Eigen::Vector3d::Zero();
@@ -42,13 +45,24 @@ struct ExportOptions {
   int64_t max_frames = 0;  // an export is built whole: more frames than this throw std::length_error (0: any)
 };
 
+// Clinical variables stored as Plug-in Gait points: `values` frames × ids (NaN: none that
+// frame), ids "RKneeAngles_X" … with units "deg", "N*m/kg", "W/kg".
+struct ClinicalPoints {
+  std::vector<std::string> ids, units;
+  Eigen::MatrixXd values;
+};
+
 // A take as C3D (what `format=c3d` and `synth` write): markers (m, lab axes, NaN: unseen) in mm;
 // each plate a TYPE-2 platform described in its own z-down axes, the six channels (N, N·mm) the
 // reaction on the subject as C3D files carry it, from `plate_samples` (frames × 6 per plate:
-// force, moment about the plate's origin, lab axes); events.
+// force, moment about the plate's origin, lab axes); events. With `clinical`: after the
+// markers, a point per output as Vicon's Plug-in Gait writes them (RKneeAngles in deg,
+// RKneeMoment in N·mm/kg, RKneePower in W/kg in Z), listed in POINT:ANGLES, MOMENTS and POWERS
+// with POINT:ANGLE_UNITS, MOMENT_UNITS and POWER_UNITS.
 std::string TakeToC3d(const files::MarkerTable& markers, const std::vector<ExportNames::Plate>& plates,
                       const Eigen::MatrixXd& plate_samples,
-                      const std::vector<std::pair<std::string, double>>& events = {});
+                      const std::vector<std::pair<std::string, double>>& events = {},
+                      const ClinicalPoints* clinical = nullptr);
 
 // The file's content. Throws std::invalid_argument (no such trial, a format that does not fit).
 std::string ExportTrial(Database& db, int64_t trial, const ExportNames& names, const ExportOptions& o);

@@ -71,7 +71,12 @@ Reply ModelOf(Call& c) {
   return JsonOk(c, m.hello().model());
 }
 
-Reply LiveFrame(Call& c) { return JsonOk(c, c.st.runtime->latest_frame()); }
+// The latest frame, with the names of its clinical variables.
+Reply LiveFrame(Call& c) {
+  v1::Frame f = c.st.runtime->latest_frame();
+  if (f.clinical_size() > 0) *f.mutable_clinical_variables() = pipeline::ClinicalVariablesMessage();
+  return JsonOk(c, f);
+}
 
 Reply LiveCommand(Call& c) {
   v1::Command cmd;

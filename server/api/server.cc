@@ -5,6 +5,7 @@
 
 #include "server/api/listener.h"
 #include "server/api/shared_state.h"
+#include "server/biomech/clinical.h"
 
 namespace myolive::api {
 
@@ -93,6 +94,8 @@ storage::ExportNames ExportNamesOf(const biomech::Model& m) {
     n.plates.push_back({p.corners, p.origin, f.center_W, f.R_WP});
   }
   for (int f : m.feet) n.feet.push_back(m.bodies[f].name);
+  for (const biomech::ClinicalVariable& c : biomech::ClinicalVariables())
+    n.clinical.push_back(c.id), n.clinical_units.push_back(c.unit);
   return n;
 }
 

@@ -90,6 +90,13 @@ class WebSocketSession : public LiveClient, public std::enable_shared_from_this<
                       [self = this->shared_from_this()](beast::error_code) {});
       return;
     }
+    if (m.has_ping()) {  // at once, on this strand: the client's clock offset needs a short round trip
+      v1::ServerMessage pong;
+      pong.mutable_pong()->set_client_time_ms(m.ping().client_time_ms());
+      pong.mutable_pong()->set_server_steady_ns(static_cast<uint64_t>(
+          std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count()));
+      Reply(pong);
+    }
     if (m.has_subscribe()) {
       const double hz = m.subscribe().max_rate_hz();
       min_interval_ = hz > 0 ? std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(0.999 / hz))

@@ -101,25 +101,61 @@ ClinicalModel MakeClinicalModel(const Model& m) {
   return c;
 }
 
+std::vector<ClinicalVariable> ClinicalVariables() {
+  struct Group {
+    const char* id;     // Plug-in Gait's output
+    const char* joint;  // for display
+    const char* kind;
+    const char* unit;
+    const char* axis[3][2];  // per component: name and what is positive (empty: none)
+  };
+  static const Group kGroups[] = {
+      {"PelvisAngles", "pelvis", "angle", "deg",
+       {{"pelvic tilt", "anterior +"}, {"pelvic obliquity", "up +"}, {"pelvic rotation", "internal +"}}},
+      {"HipAngles", "hip", "angle", "deg",
+       {{"hip flexion", "flexion +"}, {"hip adduction", "adduction +"}, {"hip rotation", "internal +"}}},
+      {"KneeAngles", "knee", "angle", "deg",
+       {{"knee flexion", "flexion +"}, {"knee adduction (varus)", "varus +"}, {"knee rotation", "internal +"}}},
+      {"AnkleAngles", "ankle", "angle", "deg",
+       {{"ankle dorsiflexion", "dorsiflexion +"}, {"ankle inversion", "inversion +"}, {"ankle rotation", "internal +"}}},
+      {"FootProgressAngles", "foot progression", "angle", "deg",
+       {{"foot tilt", "toe up +"}, {"foot obliquity", "inversion +"}, {"foot progression", "internal (toe-in) +"}}},
+      {"HipMoment", "hip", "moment", "N*m/kg",
+       {{"hip extensor moment", "extensor +"}, {"hip adduction moment (external)", "adduction +"},
+        {"hip rotation moment", "external rotator +"}}},
+      {"KneeMoment", "knee", "moment", "N*m/kg",
+       {{"knee extensor moment", "extensor +"}, {"knee adduction moment (external)", "adduction +"},
+        {"knee rotation moment", "external rotator +"}}},
+      {"AnkleMoment", "ankle", "moment", "N*m/kg",
+       {{"ankle plantarflexor moment", "plantarflexor +"}, {"ankle adduction moment (external)", "adduction +"},
+        {"ankle rotation moment", "external rotator +"}}},
+  };
+  static const Group kPowers[] = {{"HipPower", "hip", "power", "W/kg", {{"hip power", "generation +"}}},
+                                  {"KneePower", "knee", "power", "W/kg", {{"knee power", "generation +"}}},
+                                  {"AnklePower", "ankle", "power", "W/kg", {{"ankle power", "generation +"}}}};
+  std::vector<ClinicalVariable> v;
+  for (const char* side : {"Right", "Left"}) {
+    const std::string prefix(1, side[0]);
+    auto add = [&](const Group& g, int axis, const char* component) {
+      v.push_back({prefix + g.id + component, std::string(side) + " " + g.axis[axis][0], g.unit,
+                   std::string(side) + " " + g.joint, g.kind, g.axis[axis][1]});
+    };
+    for (const Group& g : kGroups)
+      for (int a = 0; a < 3; ++a) add(g, a, a == 0 ? "_X" : a == 1 ? "_Y" : "_Z");
+    for (const Group& g : kPowers) add(g, 0, "_Z");
+  }
+  return v;
+}
+
 std::vector<std::string> ClinicalNames() {
   std::vector<std::string> names;
-  const char* groups[8] = {"PelvisAngles", "HipAngles", "KneeAngles", "AnkleAngles",
-                           "FootProgressAngles", "HipMoment", "KneeMoment", "AnkleMoment"};
-  for (const char* side : {"R", "L"}) {
-    for (const char* g : groups)
-      for (const char* a : {"_X", "_Y", "_Z"}) names.push_back(std::string(side) + g + a);
-    for (const char* p : {"HipPower_Z", "KneePower_Z", "AnklePower_Z"}) names.push_back(std::string(side) + p);
-  }
+  for (const ClinicalVariable& c : ClinicalVariables()) names.push_back(c.id);
   return names;
 }
 
 std::vector<std::string> ClinicalUnits() {
   std::vector<std::string> units;
-  for (int s = 0; s < 2; ++s) {
-    for (int i = 0; i < 15; ++i) units.push_back("deg");
-    for (int i = 0; i < 9; ++i) units.push_back("N*m/kg");
-    for (int i = 0; i < 3; ++i) units.push_back("W/kg");
-  }
+  for (const ClinicalVariable& c : ClinicalVariables()) units.push_back(c.unit);
   return units;
 }
 

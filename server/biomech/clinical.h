@@ -77,6 +77,13 @@ constexpr int kClinicalCount = 2 * kClinicalPerSide;
 std::vector<std::string> ClinicalNames();
 // The unit of each variable ("deg", "N*m/kg", "W/kg"), in the order of ClinicalNames.
 std::vector<std::string> ClinicalUnits();
+// Each variable for display, in the order of ClinicalNames: its Plug-in Gait id
+// ("RKneeAngles_X"), a clinical name ("Right knee flexion"), unit, joint ("Right knee"), kind
+// ("angle", "moment", "power") and what is positive ("flexion +").
+struct ClinicalVariable {
+  std::string id, name, unit, joint, kind, sign;
+};
+std::vector<ClinicalVariable> ClinicalVariables();
 
 // Offsets of the groups within one side's block.
 enum ClinicalGroup { kPelvisAngles = 0, kHipAngles = 3, kKneeAngles = 6, kAnkleAngles = 9,

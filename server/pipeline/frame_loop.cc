@@ -140,8 +140,10 @@ void FrameLoop::Encode(const TrackResult& r, const SourceFrame& in, v1::Frame* f
       q->set_implausible(r.implausible);  // the field keeps its capacity across frames
       q->set_implausible_value(static_cast<float>(r.implausible_value));
     }
-    if (tracker.clinical_model())
+    if (tracker.clinical_model()) {
       for (double a : r.axial) q->add_axial_rotation_deg(static_cast<float>(a));
+      for (int i = 0; i < tracker.clinical().size(); ++i) f->add_clinical(static_cast<float>(tracker.clinical()[i]));
+    }
   }
   q->set_markers_seen(r.markers_used);
   q->set_markers_lost(r.lost);

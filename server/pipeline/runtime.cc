@@ -21,6 +21,16 @@ bool RaiseToRealtime(int priority) {
   return pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0;
 }
 
+google::protobuf::RepeatedPtrField<v1::ClinicalVariable> ClinicalVariablesMessage() {
+  google::protobuf::RepeatedPtrField<v1::ClinicalVariable> out;
+  for (const biomech::ClinicalVariable& c : biomech::ClinicalVariables()) {
+    v1::ClinicalVariable* v = out.Add();
+    v->set_id(c.id), v->set_name(c.name), v->set_unit(c.unit), v->set_joint(c.joint), v->set_kind(c.kind);
+    v->set_sign(c.sign);
+  }
+  return out;
+}
+
 v1::ModelDrawing MakeDrawing(const biomech::Model& m) {
   v1::ModelDrawing d;
   d.set_name(m.name);
@@ -99,6 +109,7 @@ std::shared_ptr<const std::string> Runtime::MakeHello(const biomech::Model& m) c
   *h->mutable_model() = MakeDrawing(m);
   h->set_camera_rate(source_->rate());
   h->set_demo(demo_);
+  if (loop_.tracker().clinical_model()) *h->mutable_clinical() = ClinicalVariablesMessage();
   return std::make_shared<const std::string>(msg.SerializeAsString());
 }
 

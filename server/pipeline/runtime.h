@@ -157,5 +157,7 @@ class Runtime {
 
 // The scaled model as the client draws it.
 v1::ModelDrawing MakeDrawing(const biomech::Model& model);
+// The clinical library's variables (biomech::ClinicalVariables) as Hello.clinical carries them.
+google::protobuf::RepeatedPtrField<v1::ClinicalVariable> ClinicalVariablesMessage();
 
 }  // namespace myolive::pipeline

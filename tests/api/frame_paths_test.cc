@@ -6,10 +6,15 @@
 #include <google/protobuf/util/message_differencer.h>
 
 #include <condition_variable>
+#include <filesystem>
 #include <mutex>
 
 #include "drivers/virtual_lab/live_source.h"
 #include "server/api/reprocess.h"
+#include "server/app/offline.h"
+#include "server/biomech/clinical.h"
+#include "drivers/virtual_lab/virtual_lab.h"
+#include "storage/opensim_files.h"
 #include "server/pipeline/offline.h"
 #include "server/pipeline/runtime.h"
 #include "storage/recorder.h"
@@ -76,17 +81,53 @@ void ExpectSameFrames(const std::vector<v1::Frame>& a, const std::vector<v1::Fra
   EXPECT_GT(tracked, static_cast<int>(a.size()) / 2) << what << ": the comparison must cover tracked frames";
 }
 
-TEST(FramePaths, LiveReprocessingAndOfflineGiveTheSameFramesBitForBit) {
-  const biomech::Model& model = testing::DefaultModel();
-  // 4 s of the virtual lab's gait (unlabeled, ghosts, occlusions, plates), as recorded: float.
-  const vlab::LiveSource lab(model, 7, {{"gait", 4}});
+// The frames as the live runtime publishes them (a recorder given: recorded too).
+std::vector<v1::Frame> LiveFrames(const std::vector<pipeline::SourceFrame>& frames, const pipeline::TrackerOptions& o,
+                                  storage::Recorder* recorder = nullptr) {
+  auto source = std::make_unique<LockstepSource>(frames);
+  LockstepSource* lockstep = source.get();
+  pipeline::Runtime runtime(testing::DefaultModel(), o, std::move(source), false);
+  if (recorder)
+    runtime.SetRecord([&](const v1::RawFrame& raw, std::shared_ptr<const std::string> m) { recorder->Push(raw, std::move(m)); });
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<v1::Frame> live;
+  runtime.Start([&](std::shared_ptr<const std::string> bytes, auto) {
+    v1::ServerMessage m;
+    EXPECT_TRUE(m.ParseFromString(*bytes));
+    if (!m.has_frame()) return;
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      live.push_back(WithoutClocks(m.frame()));
+      cv.notify_all();
+    }
+    lockstep->Published();
+  });
+  {
+    std::unique_lock<std::mutex> lock(mu);
+    EXPECT_TRUE(cv.wait_for(lock, std::chrono::seconds(120), [&] { return live.size() == frames.size(); }));
+  }
+  runtime.Stop();
+  return live;
+}
+
+// A take's frames as recorded (float).
+std::vector<pipeline::SourceFrame> AsRecorded(const std::vector<pipeline::SourceFrame>& in) {
   std::vector<pipeline::SourceFrame> frames;
-  for (const pipeline::SourceFrame& f : lab.frames()) {
+  for (const pipeline::SourceFrame& f : in) {
     v1::RawFrame raw;
     pipeline::EncodeRawFrame(frames.size(), f, &raw);
     frames.emplace_back();
     pipeline::DecodeRawFrame(raw, &frames.back());
   }
+  return frames;
+}
+
+TEST(FramePaths, LiveReprocessingAndOfflineGiveTheSameFramesBitForBit) {
+  const biomech::Model& model = testing::DefaultModel();
+  // 4 s of the virtual lab's gait (unlabeled, ghosts, occlusions, plates), as recorded: float.
+  const vlab::LiveSource lab(model, 7, {{"gait", 4}});
+  const std::vector<pipeline::SourceFrame> frames = AsRecorded(lab.frames());
   pipeline::TrackerOptions o;
   o.subject_mass = 70;
 
@@ -103,29 +144,7 @@ TEST(FramePaths, LiveReprocessingAndOfflineGiveTheSameFramesBitForBit) {
   spec.camera_rate = 100;
   spec.settings = "{\"subjectMass\":70}";
   const int64_t trial = recorder.Start(spec);
-  auto source = std::make_unique<LockstepSource>(frames);
-  LockstepSource* lockstep = source.get();
-  pipeline::Runtime runtime(model, o, std::move(source), false);
-  runtime.SetRecord([&](const v1::RawFrame& raw, std::shared_ptr<const std::string> m) { recorder.Push(raw, std::move(m)); });
-  std::mutex mu;
-  std::condition_variable cv;
-  std::vector<v1::Frame> live;
-  runtime.Start([&](std::shared_ptr<const std::string> bytes, auto) {
-    v1::ServerMessage m;
-    ASSERT_TRUE(m.ParseFromString(*bytes));
-    if (!m.has_frame()) return;
-    {
-      std::lock_guard<std::mutex> lock(mu);
-      live.push_back(WithoutClocks(m.frame()));
-      cv.notify_all();
-    }
-    lockstep->Published();
-  });
-  {
-    std::unique_lock<std::mutex> lock(mu);
-    ASSERT_TRUE(cv.wait_for(lock, std::chrono::seconds(120), [&] { return live.size() == frames.size(); }));
-  }
-  runtime.Stop();
+  const std::vector<v1::Frame> live = LiveFrames(frames, o, &recorder);
   recorder.Stop();
   ExpectSameFrames(live, offline, "live vs offline");
 
@@ -147,6 +166,62 @@ TEST(FramePaths, LiveReprocessingAndOfflineGiveTheSameFramesBitForBit) {
     stored_live.push_back(c);
   }
   ExpectSameFrames(reprocessed, stored_live, "reprocessed vs live");
+}
+
+// The virtual lab's squat (the paper's noise, unlabeled points with ghosts and occlusions):
+// the clinical knee flexion of the live stream equals `process`'s clinical.sto (the same
+// chain), and the truth's within the tracking error.
+TEST(FramePaths, TheSquatsClinicalKneeFlexionLiveEqualsProcessAndTheTruth) {
+  const biomech::Model& model = testing::DefaultModel();
+  vlab::SynthOptions so;
+  so.motion = "squat", so.duration = 8, so.seed = 4, so.unlabeled = true, so.ghosts = 2, so.occlusion = 0.02;
+  const vlab::Take take = vlab::GenerateTake(model, so);
+  std::vector<pipeline::SourceFrame> taken(take.num_frames());
+  for (int f = 0; f < take.num_frames(); ++f) {
+    taken[f].time = take.time[f];
+    taken[f].points.resize(3, take.markers.num_markers());
+    for (int c = 0; c < take.markers.num_markers(); ++c)
+      taken[f].points.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
+    taken[f].plates = vlab::PlateSamples(take.plates, f);
+  }
+  const std::vector<pipeline::SourceFrame> frames = AsRecorded(taken);
+  pipeline::TrackerOptions o;
+  o.subject_mass = take.mass;
+  const std::vector<v1::Frame> live = LiveFrames(frames, o);
+  const pipeline::OfflineOutput out = pipeline::RunOffline(model, o, frames, false);
+  const std::string dir = ::testing::TempDir() + "/squat_clinical";
+  std::filesystem::create_directories(dir);
+  app::WriteClinicalFile(out, dir);
+  const files::TimeSeries sto = files::ReadStorageFile(dir + "/clinical.sto");
+  const int knee = sto.Column("RKneeAngles_X");
+  ASSERT_GE(knee, 0);
+  // The truth's knee flexion: the library on the true poses of the true subject.
+  const biomech::ClinicalModel truth_clinical = biomech::MakeClinicalModel(take.model);
+  biomech::KinematicsWorkspace kin(take.model);
+  Eigen::VectorXd truth(biomech::kClinicalCount);
+  size_t row = 0;
+  double ss = 0, peak = 0, worst_file = 0;
+  int n = 0;
+  for (size_t i = 0; i < live.size(); ++i) {
+    if (live[i].clinical_size() != biomech::kClinicalCount) continue;
+    ASSERT_LT(row, static_cast<size_t>(sto.num_rows()));
+    ASSERT_DOUBLE_EQ(sto.time[row], live[i].time());
+    const double ours = live[i].clinical(biomech::kKneeAngles);
+    worst_file = std::max(worst_file, std::abs(sto.data(row, knee) - ours));
+    ++row;
+    biomech::CalcBodyPoses(take.model, take.z.row(i).transpose(), &kin);
+    biomech::CalcClinical(take.model, truth_clinical, kin, nullptr, take.mass, truth);
+    peak = std::max(peak, ours);
+    if (live[i].time() < 1) continue;  // the filter's start-up
+    ss += std::pow(ours - truth[biomech::kKneeAngles], 2), ++n;
+  }
+  EXPECT_EQ(row, static_cast<size_t>(sto.num_rows())) << "every tracked frame, in both";
+  EXPECT_LT(worst_file, 1e-4) << "clinical.sto is the live stream's knee flexion (to its print precision)";
+  const double rms = std::sqrt(ss / n);
+  std::printf("squat: right knee flexion peaks at %.1f deg; live vs truth RMS %.2f deg over %d frames; "
+              "clinical.sto vs live at most %.1e deg\n", peak, rms, n, worst_file);
+  EXPECT_GT(peak, 60);
+  EXPECT_LT(rms, 3.0);
 }
 
 }  // namespace

@@ -6,7 +6,10 @@
 #include <algorithm>
 #include <fstream>
 
+#include <google/protobuf/util/json_util.h>
+
 #include "server/api/login_limiter.h"
+#include "server/biomech/clinical.h"
 #include "server/pipeline/frame_loop.h"
 #include "storage/recorder.h"
 #include "storage/trials.h"
@@ -91,6 +94,51 @@ TEST(Server, FailedLoginsBackOffWith429AndEveryAttemptIsAudited) {
   EXPECT_EQ(s.Text(0),
             "login_failed login_failed login_failed login_failed login_failed login_throttled login_throttled login");
   EXPECT_NE(s.Text(1).find("127.0.0.1"), std::string::npos) << s.Text(1);
+}
+
+// The clinical variables on the wire: names once in the Hello, values in every tracked frame,
+// both in GET /api/v1/live/frame; a Ping is answered with the server's clock.
+TEST(Server, TheHelloAndTheFramesCarryTheClinicalVariables) {
+  DemoServer demo;
+  Client ws(demo.port);
+  const v1::ServerMessage hello = ws.Read();
+  ASSERT_TRUE(hello.has_hello());
+  ASSERT_EQ(hello.hello().clinical_size(), 54);
+  EXPECT_EQ(hello.hello().clinical(6).id(), "RKneeAngles_X");
+  EXPECT_EQ(hello.hello().clinical(6).name(), "Right knee flexion");
+  EXPECT_EQ(hello.hello().clinical(6).sign(), "flexion +");
+  v1::ClientMessage ping;
+  ping.mutable_ping()->set_client_time_ms(1234.5);
+  ws.ws.binary(true);
+  ws.ws.write(net::buffer(ping.SerializeAsString()));
+  const auto sent = std::chrono::steady_clock::now();
+  bool pong = false, tracked = false;
+  for (int i = 0; i < 3000 && !(pong && tracked); ++i) {
+    const v1::ServerMessage m = ws.Read();
+    if (m.has_pong()) {
+      pong = true;
+      EXPECT_EQ(m.pong().client_time_ms(), 1234.5);
+      const auto server = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(m.pong().server_steady_ns()));
+      EXPECT_GE(server, sent - std::chrono::milliseconds(1));  // the same process's steady clock
+      EXPECT_LE(server, std::chrono::steady_clock::now());
+    }
+    if (m.has_frame() && m.frame().clinical_size() == 54) {
+      tracked = true;
+      EXPECT_GT(m.frame().clinical(6), -20);  // a knee flexion in degrees
+      EXPECT_LT(m.frame().clinical(6), 150);
+    }
+  }
+  EXPECT_TRUE(pong);
+  EXPECT_TRUE(tracked);
+  int status = 0;
+  const std::string json = Get(demo.port, "/api/v1/live/frame", http::verb::get, "", &status);
+  ASSERT_EQ(status, 200);
+  v1::Frame f;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(json, &f).ok()) << json.substr(0, 300);
+  ASSERT_EQ(f.clinical_size(), 54);
+  ASSERT_EQ(f.clinical_variables_size(), 54);
+  EXPECT_EQ(f.clinical_variables(biomech::kKneeMoment + 1).name(), "Right knee adduction moment (external)");
+  EXPECT_EQ(f.clinical_variables(biomech::kKneeMoment + 1).unit(), "N*m/kg");
 }
 
 long StatusKiB(const char* field) {

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "server/biomech/clinical.h"
 #include "storage/c3d.h"
 
 #include <boost/asio.hpp>
@@ -560,8 +561,45 @@ TEST(Server, OperatorsRecordReviewersReviewAndExportAndInjectionIsData) {
   ASSERT_EQ(status, 200);
   const files::C3dFile cf = files::ReadC3d(c3d, "export.c3d");
   EXPECT_EQ(static_cast<uint64_t>(cf.num_frames()), t.frames());
-  EXPECT_EQ(cf.num_points(), 36);
+  EXPECT_EQ(cf.num_points(), 36 + 22);  // the markers, then Plug-in Gait's 11 outputs per side
   EXPECT_EQ(cf.plates.size(), 2u);
+  // The clinical variables as Plug-in Gait points: equal to the trial's within float precision,
+  // moments in N·mm/kg, the units in the POINT parameters as Vicon writes them.
+  const int knee = cf.Point("RKneeAngles"), moment = cf.Point("LKneeMoment"), power = cf.Point("RAnklePower");
+  ASSERT_GE(knee, 36);
+  ASSERT_GE(moment, 36);
+  ASSERT_GE(power, 36);
+  const std::vector<v1::Frame> stored = storage::ReadResultFrames(db, t.id(), -1e300, 1e300);
+  ASSERT_EQ(static_cast<int>(stored.size()), cf.num_frames());
+  int compared = 0;
+  for (size_t i = 0; i < stored.size(); ++i) {
+    if (stored[i].clinical_size() != biomech::kClinicalCount) {
+      EXPECT_TRUE(std::isnan(cf.points(i, 3 * knee))) << i;
+      continue;
+    }
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_EQ(cf.points(i, 3 * knee + a), stored[i].clinical(biomech::kKneeAngles + a)) << i;
+      EXPECT_FLOAT_EQ(cf.points(i, 3 * moment + a), 1e3 * stored[i].clinical(biomech::kClinicalPerSide + biomech::kKneeMoment + a));
+    }
+    EXPECT_EQ(cf.points(i, 3 * power + 2), stored[i].clinical(biomech::kAnklePower));
+    ++compared;
+  }
+  EXPECT_GT(compared, 100);
+  for (const auto& [name, unit] : std::vector<std::pair<std::string, std::string>>{
+           {"ANGLE_UNITS", "deg"}, {"MOMENT_UNITS", "Nmm/kg"}, {"POWER_UNITS", "W/kg"}}) {
+    const files::C3dParameter* p = cf.Find("POINT", name);
+    ASSERT_TRUE(p && !p->strings.empty()) << name;
+    EXPECT_EQ(p->strings[0], unit);
+  }
+  const files::C3dParameter* angles = cf.Find("POINT", "ANGLES");
+  ASSERT_TRUE(angles);
+  EXPECT_NE(std::find(angles->strings.begin(), angles->strings.end(), "RKneeAngles"), angles->strings.end());
+  // And as a table with the library's column names.
+  const std::string csv = Get(demo.port, "/api/v1/trials/" + std::to_string(t.id()) + "/export?what=clinical&format=csv",
+                              http::verb::get, "", &status, as(rev));
+  ASSERT_EQ(status, 200);
+  EXPECT_NE(csv.find("time_s,RPelvisAngles_X,RPelvisAngles_Y"), std::string::npos);
+  EXPECT_NE(csv.find(",LAnklePower_Z\n"), std::string::npos);
   // A reviewer may not delete; an operator may, and the trial's frames go with it.
   const std::string trial_path = "/api/v1/trials/" + std::to_string(t.id());
   Get(demo.port, trial_path, http::verb::delete_, "", &status, as(rev));
@@ -577,7 +615,7 @@ TEST(Server, OperatorsRecordReviewersReviewAndExportAndInjectionIsData) {
   EXPECT_EQ(gone.Int(2), 0);
   storage::Statement a = db.Prepare("SELECT group_concat(user || ':' || action, ' ') FROM audit_log");
   ASSERT_TRUE(a.Step());
-  EXPECT_EQ(a.Text(0), "olga:recording_started olga:recording_stopped rita:export rita:export olga:trial_deleted");
+  EXPECT_EQ(a.Text(0), "olga:recording_started olga:recording_stopped rita:export rita:export rita:export olga:trial_deleted");
 }
 
 }  // namespace

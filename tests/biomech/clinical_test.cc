@@ -4,6 +4,7 @@
 // defining conditions.
 #include "server/biomech/clinical.h"
 
+#include <set>
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -242,6 +243,36 @@ TEST(JointCentres, DavisHipMirrorsAndSitsBelowBehindTheAsis) {
   EXPECT_NEAR(r.x(), C * std::cos(0.5) * std::sin(0.314) - a * std::cos(0.314), 1e-15);
   EXPECT_NEAR(r.z(), -C * std::cos(0.5) * std::cos(0.314) - a * std::sin(0.314), 1e-15);
   EXPECT_NEAR(r.y(), C * std::sin(0.5) - 0.245 / 2, 1e-15);
+}
+
+}  // namespace
+}  // namespace myolive::biomech
+
+namespace myolive::biomech {
+namespace {
+
+TEST(ClinicalVariables, NameEveryOutputInTheLibrarysOrderWithUnitsAndSigns) {
+  const std::vector<ClinicalVariable> v = ClinicalVariables();
+  ASSERT_EQ(static_cast<int>(v.size()), kClinicalCount);
+  const ClinicalVariable& knee = v[kKneeAngles];
+  EXPECT_EQ(knee.id, "RKneeAngles_X");
+  EXPECT_EQ(knee.name, "Right knee flexion");
+  EXPECT_EQ(knee.unit, "deg");
+  EXPECT_EQ(knee.joint, "Right knee");
+  EXPECT_EQ(knee.sign, "flexion +");
+  const ClinicalVariable& kam = v[kClinicalPerSide + kKneeMoment + 1];
+  EXPECT_EQ(kam.id, "LKneeMoment_Y");
+  EXPECT_EQ(kam.name, "Left knee adduction moment (external)");
+  EXPECT_EQ(kam.unit, "N*m/kg");
+  EXPECT_EQ(kam.kind, "moment");
+  EXPECT_EQ(v[kAnklePower].id, "RAnklePower_Z");
+  EXPECT_EQ(v[kAnklePower].unit, "W/kg");
+  EXPECT_EQ(v.back().id, "LAnklePower_Z");
+  // Ids are unique; names too.
+  std::set<std::string> ids, names;
+  for (const auto& c : v) ids.insert(c.id), names.insert(c.name);
+  EXPECT_EQ(ids.size(), v.size());
+  EXPECT_EQ(names.size(), v.size());
 }
 
 }  // namespace
