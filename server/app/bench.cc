@@ -15,7 +15,7 @@ int RunBench(const std::vector<std::string>& argv) {
   const Args a(argv, {"--duration"}, {"--json"});
   vlab::SynthOptions o;
   o.motion = "gait";
-  o.duration = a.has("--duration") ? std::stod(a.get("--duration")) : 20;
+  o.duration = a.number("--duration", 20, 0.01, 36000);
   o.occlusion = 0.1;
   o.ghosts = 5;
   o.unlabeled = true;

@@ -26,33 +26,33 @@ int RunBenchBody(const std::vector<std::string>& argv) {
   vlab::SynthOptions so;
   so.motion = a.get("--motion", "jump");
   if (so.motion != "jump" && so.motion != "gait") throw UsageError("--motion is jump or gait");
-  so.duration = a.has("--duration") ? std::stod(a.get("--duration")) : 6;
-  so.seed = a.has("--seed") ? std::stoull(a.get("--seed")) : 1;
+  so.duration = a.number("--duration", 6, 0.01, 36000);
+  so.seed = static_cast<uint64_t>(a.integer("--seed", 1, 0));
   so.noise = !a.has("--exact");
   vlab::FullBodyStudyOptions o;
   o.all_feet = a.has("--all-feet");
-  o.start = a.has("--start") ? std::stod(a.get("--start")) : 0;
+  o.start = a.number("--start", 0, 0);
   o.ekf.linearization = biomech::ParseEkfDLinearization(a.get("--fk", "full"));
   o.ekf.integrator = biomech::ParseEkfDIntegrator(a.get("--integrator", "heun"));
   o.ekf.transition = biomech::ParseEkfDTransition(a.get("--phi", "2"));
   const std::string noise = a.get("--effort-noise", "accelerations");
   if (noise != "per-effort" && noise != "accelerations") throw UsageError("--effort-noise is per-effort or accelerations");
   o.ekf.effort_noise = noise == "accelerations" ? biomech::EkfDEffortNoise::kAccelerations : biomech::EkfDEffortNoise::kPerEffort;
-  o.ekf.threads = a.has("--threads") ? std::stoi(a.get("--threads")) : 1;
+  o.ekf.threads = static_cast<int>(a.integer("--threads", 1, 1, 64));
   if (o.ekf.threads != 1 && o.ekf.threads != 2) throw UsageError("--threads is 1 or 2");
-  if (a.has("--sigma-a")) o.ekf.sigma_a = std::stod(a.get("--sigma-a"));
-  if (a.has("--sigma-marker")) o.ekf.sigma_marker = 1e-3 * std::stod(a.get("--sigma-marker"));
+  o.ekf.sigma_a = a.number("--sigma-a", o.ekf.sigma_a, 0);
+  o.ekf.sigma_marker = 1e-3 * a.number("--sigma-marker", 1e3 * o.ekf.sigma_marker, 0);
   if (a.has("--no-priors")) o.priors = biomech::FullBodyPriors();
-  if (a.has("--axial-prior")) o.priors.sigma2_axial = std::stod(a.get("--axial-prior"));
-  if (a.has("--foot-roll-prior")) o.priors.sigma2_foot_roll = std::stod(a.get("--foot-roll-prior"));
+  o.priors.sigma2_axial = a.number("--axial-prior", o.priors.sigma2_axial, 0);
+  o.priors.sigma2_foot_roll = a.number("--foot-roll-prior", o.priors.sigma2_foot_roll, 0);
   const std::string density = a.get("--density", "per-step");
   if (density != "per-step" && density != "eq22") throw UsageError("--density is per-step or eq22");
   o.ekf.density = density == "eq22" ? biomech::EkfDNoiseDensity::kVarianceTimesStep
                                     : biomech::EkfDNoiseDensity::kVariancePerStep;
-  const int runs = a.has("--runs") ? std::stoi(a.get("--runs")) : 1;
+  const int runs = static_cast<int>(a.integer("--runs", 1, 1, 100000));
   if (runs < 1 || runs > 1000) throw UsageError("--runs must be in [1, 1000]");
   const biomech::Model reference = models::BuildModel(models::DefaultModelSpec());
-  const double sigma_t_scale = a.has("--sigma-t-scale") ? std::stod(a.get("--sigma-t-scale")) : 1;
+  const double sigma_t_scale = a.number("--sigma-t-scale", 1, 0);
   const double from = o.start + 0.5;
   std::printf("%s, %.0f s, %s sensors, %s; EKF-D: %s F, %s, Φ %s, σ_s %g mm, σ_t %s ×%g, efforts' noise %s "
               "(σ_a %g)\n",
@@ -65,7 +65,7 @@ int RunBenchBody(const std::vector<std::string>& argv) {
   std::vector<double> rms_d, rms_k, ms;
   int kept = 0;
   for (int r = 0; r < runs; ++r) {
-    so.seed = (a.has("--seed") ? std::stoull(a.get("--seed")) : 1) + r;
+    so.seed = static_cast<uint64_t>(a.integer("--seed", 1, 0)) + r;
     const vlab::Take take = vlab::GenerateTake(reference, so);
     o.ekf.sigma_t = sigma_t_scale * biomech::FullBodyEkfDOptions(take.model, so.rate).sigma_t;
     const vlab::FullBodyEstimate d = vlab::RunFullBodyEkfD(take, o), k = vlab::RunFullBodyEkfK(take);

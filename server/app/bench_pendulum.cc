@@ -75,9 +75,9 @@ SampleStats MeanSd(const std::vector<double>& x) {
 
 int RunBenchPendulum(const std::vector<std::string>& argv) {
   const Args a(argv, {"--runs", "--seed", "--density", "--skin"}, {"--json", "--speeds"});
-  const int runs = a.has("--runs") ? std::stoi(a.get("--runs")) : 100;
+  const int runs = static_cast<int>(a.integer("--runs", 100, 1, 1000000));
   if (runs < 1 || runs > 10000) throw UsageError("--runs must be in [1, 10000]");
-  const uint64_t seed = a.has("--seed") ? std::stoull(a.get("--seed")) : 1;
+  const uint64_t seed = static_cast<uint64_t>(a.integer("--seed", 1, 0));
   const std::string density = a.get("--density", "per-step");
   if (density != "per-step" && density != "eq22") throw UsageError("--density is per-step or eq22");
   const double rate = 100, duration = 4;

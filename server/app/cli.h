@@ -1,6 +1,7 @@
 // Small helpers shared by the subcommands: argument parsing with clear errors.
 #pragma once
 
+#include <climits>
 #include <cmath>
 #include <map>
 #include <stdexcept>
@@ -23,6 +24,11 @@ struct Args {
        const std::vector<std::string>& flags);
   bool has(const std::string& name) const { return values.count(name) != 0; }
   std::string get(const std::string& name, const std::string& fallback = "") const;
+  // The option's value as a number: the whole text, finite, within [min, max]; the fallback
+  // when absent. Anything else is a UsageError naming the option (exit 2).
+  double number(const std::string& name, double fallback, double min = -HUGE_VAL, double max = HUGE_VAL) const;
+  long long integer(const std::string& name, long long fallback, long long min = LLONG_MIN,
+                    long long max = LLONG_MAX) const;
 };
 
 int RunModelInfo(const std::vector<std::string>& argv);

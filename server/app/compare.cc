@@ -162,11 +162,7 @@ int RunCompare(const std::vector<std::string>& argv) {
   const files::TimeSeries ours = files::ReadStorageFile(clinical_path);
   double mass = 0;
   if (a.has("--mass")) {
-    try {
-      mass = std::stod(a.get("--mass"));
-    } catch (const std::exception&) {
-      throw UsageError("--mass expects a number, got '" + a.get("--mass") + "'");
-    }
+    mass = a.number("--mass", 0, 0, 500);
   } else if (fs::exists(dir / "summary.json")) {
     std::ifstream in(dir / "summary.json");
     std::stringstream ss;

@@ -23,10 +23,10 @@ int RunExport(const std::vector<std::string>& argv) {
   o.format = storage::ParseExportFormat(a.get("--format", "sto"));
   o.per_kg = a.has("--per-kg");
   storage::Database db(a.get("--db"));
-  const std::string body = storage::ExportTrial(db, std::stoll(a.get("--trial")), n, o);
+  const std::string body = storage::ExportTrial(db, a.integer("--trial", 0, 1), n, o);
   std::ofstream out(a.get("--out"), std::ios::binary);
   if (!(out << body)) throw std::runtime_error(a.get("--out") + ": cannot write");
-  storage::Audit(db, "cli", "export", storage::ExportFileName(std::stoll(a.get("--trial")), o));
+  storage::Audit(db, "cli", "export", storage::ExportFileName(a.integer("--trial", 0, 1), o));
   std::cerr << "export: " << a.get("--out") << "\n";
   return 0;
 }

@@ -4,6 +4,9 @@
 #include <iostream>
 
 #include "server/app/cli.h"
+
+#include <cerrno>
+#include <cstdlib>
 #include "server/models/model_loader.h"
 #include "server/models/osim_import.h"
 #include "storage/database.h"
@@ -34,6 +37,30 @@ Args::Args(const std::vector<std::string>& argv, const std::vector<std::string>&
 std::string Args::get(const std::string& name, const std::string& fallback) const {
   auto it = values.find(name);
   return it == values.end() ? fallback : it->second;
+}
+
+double Args::number(const std::string& name, double fallback, double min, double max) const {
+  if (!has(name)) return fallback;
+  const std::string v = get(name);
+  char* end = nullptr;
+  const double x = std::strtod(v.c_str(), &end);
+  if (v.empty() || *end != '\0' || !std::isfinite(x))
+    throw UsageError(name + " expects a number, got '" + v + "'");
+  if (x < min || x > max)
+    throw UsageError(name + " takes " + std::to_string(min) + " to " + std::to_string(max) + ", got " + v);
+  return x;
+}
+
+long long Args::integer(const std::string& name, long long fallback, long long min, long long max) const {
+  if (!has(name)) return fallback;
+  const std::string v = get(name);
+  char* end = nullptr;
+  errno = 0;
+  const long long x = std::strtoll(v.c_str(), &end, 10);
+  if (v.empty() || *end != '\0' || errno == ERANGE) throw UsageError(name + " expects an integer, got '" + v + "'");
+  if (x < min || x > max)
+    throw UsageError(name + " takes " + std::to_string(min) + " to " + std::to_string(max) + ", got " + v);
+  return x;
 }
 
 }  // namespace myolive::app

@@ -22,15 +22,6 @@ natnet::Version ParseVersion(const std::string& s) {
   return v;
 }
 
-uint16_t Port(const Args& a, const std::string& k, uint16_t fallback) {
-  if (!a.has(k)) return fallback;
-  const std::string v = a.get(k);
-  char* end = nullptr;
-  const long p = std::strtol(v.c_str(), &end, 10);
-  if (v.empty() || *end || p < 1 || p > 65535) throw UsageError(k + " takes a port number (got '" + v + "')");
-  return static_cast<uint16_t>(p);
-}
-
 }  // namespace
 
 int RunNatNetEmulate(const std::vector<std::string>& argv) {
@@ -41,12 +32,9 @@ int RunNatNetEmulate(const std::vector<std::string>& argv) {
   o.version = ParseVersion(a.get("--version", "3.0"));
   o.loop = a.has("--loop");
   o.multicast = a.has("--multicast");
-  o.command_port = Port(a, "--command-port", natnet::kCommandPort);
-  o.data_port = Port(a, "--data-port", natnet::kDataPort);
-  if (a.has("--rate")) {
-    o.rate = std::stod(a.get("--rate"));
-    if (!(o.rate > 0 && o.rate <= 10000)) throw UsageError("--rate takes a rate in Hz, above 0 and at most 10000");
-  }
+  o.command_port = static_cast<uint16_t>(a.integer("--command-port", natnet::kCommandPort, 1, 65535));
+  o.data_port = static_cast<uint16_t>(a.integer("--data-port", natnet::kDataPort, 1, 65535));
+  o.rate = a.number("--rate", o.rate, 0.001, 10000);
   natnet::Stream stream = natnet::StreamFromFile(a.get("--from"), o.version);
   const size_t frames = stream.frames.size();
   const double rate = o.rate > 0 ? o.rate : stream.rate;

@@ -96,15 +96,6 @@ files::MarkerTable ReadMarkers(const std::string& path, const Args& a, const bio
   return markers;
 }
 
-double Number(const Args& a, const std::string& k, double fallback) {
-  if (!a.has(k)) return fallback;
-  try {
-    return std::stod(a.get(k));
-  } catch (const std::exception&) {
-    throw UsageError(k + " expects a number, got '" + a.get(k) + "'");
-  }
-}
-
 files::UpAxis Up(const Args& a, const std::string& k) {
   const std::string v = a.get(k, "y");
   if (v != "y" && v != "z") throw UsageError(k + " takes y or z");
@@ -203,7 +194,7 @@ int RunProcess(const std::vector<std::string>& argv) {
   if (filter != "ekf-k" && filter != "reference" && filter != "ekf-d")
     throw UsageError("--filter takes ekf-k, reference or ekf-d");
   const bool unlabeled = a.has("--unlabeled");
-  const uint64_t seed = static_cast<uint64_t>(Number(a, "--seed", 1));
+  const uint64_t seed = static_cast<uint64_t>(a.integer("--seed", 1, 0));
   const v1::ModelSpec spec =
       a.has("--model") ? models::LoadModelSpecFile(a.get("--model")) : models::DefaultModelSpec();
   biomech::Model reference = models::BuildModelWithProtocolArg(spec, a.get("--protocol"));
@@ -245,7 +236,7 @@ int RunProcess(const std::vector<std::string>& argv) {
   opt.measurements = replay::PlugInGaitMeasurements(c3d);  // the static's, when it has them
   // --mass KG, or --mass plates: estimated from the plates even where the file has a mass.
   const bool mass_from_plates = a.get("--mass") == "plates";
-  opt.subject_mass = mass_from_plates ? 0 : Number(a, "--mass", 0);
+  opt.subject_mass = mass_from_plates ? 0 : a.number("--mass", 0);
   std::string mass_source = a.has("--mass") && !mass_from_plates ? "--mass" : "";
   if (!a.has("--mass") && c3d.body_mass > 0 && !a.has("--subject")) {
     opt.subject_mass = c3d.body_mass;

@@ -75,7 +75,7 @@ int RunServe(const std::vector<std::string>& argv) {
   if (a.has("--demo")) cfg.set_demo(true);
   if (a.has("--db")) cfg.set_database(a.get("--db"));
   if (a.has("--bind")) cfg.set_bind(a.get("--bind"));
-  if (a.has("--port")) cfg.set_port(static_cast<uint32_t>(std::stoul(a.get("--port"))));
+  if (a.has("--port")) cfg.set_port(static_cast<uint32_t>(a.integer("--port", 0, 0, 65535)));
   if (a.has("--web-root")) cfg.set_web_root(a.get("--web-root"));
   if (a.has("--filter")) cfg.set_filter(a.get("--filter"));
   pipeline::TrackerFilter filter;

@@ -22,18 +22,6 @@ namespace myolive::app {
 
 namespace {
 
-double ParseDouble(const Args& a, const std::string& name, double fallback) {
-  if (!a.has(name)) return fallback;
-  try {
-    size_t used = 0;
-    const double v = std::stod(a.get(name), &used);
-    if (used != a.get(name).size()) throw std::invalid_argument("trailing");
-    return v;
-  } catch (const std::exception&) {
-    throw UsageError(name + " expects a number, got '" + a.get(name) + "'");
-  }
-}
-
 void WriteJson(const std::string& path, const google::protobuf::Message& msg) {
   std::ofstream f(path);
   f << ToJson(msg, true);
@@ -124,20 +112,20 @@ int RunSynth(const std::vector<std::string>& argv) {
   if (!a.has("--motion") || !a.has("--out")) throw UsageError("synth needs --motion and --out");
   vlab::SynthOptions o;
   o.motion = a.get("--motion");
-  o.duration = ParseDouble(a, "--duration", 10);
-  o.seed = static_cast<uint64_t>(ParseDouble(a, "--seed", 1));
-  o.mass = ParseDouble(a, "--mass", 70);
-  o.height = ParseDouble(a, "--height", 0);
-  o.rate = ParseDouble(a, "--rate", 100);
-  o.occlusion = ParseDouble(a, "--occlusion", 0);
-  o.occlusion_burst = ParseDouble(a, "--occlusion-burst", 0);
-  o.occlusion_burst_at = ParseDouble(a, "--occlusion-burst-at", -1);
-  o.ghosts = static_cast<int>(ParseDouble(a, "--ghosts", 0));
-  o.camera_noise = ParseDouble(a, "--camera-noise", o.camera_noise * 1e3) * 1e-3;
-  o.skin_noise = ParseDouble(a, "--skin-noise", o.skin_noise * 1e3) * 1e-3;
-  o.plate_noise = ParseDouble(a, "--plate-noise", o.plate_noise);
-  o.wand_offset = ParseDouble(a, "--wand-offset", 0) * 1e-3;
-  const double start = ParseDouble(a, "--start", 0);
+  o.duration = a.number("--duration", 10);
+  o.seed = static_cast<uint64_t>(a.integer("--seed", 1, 0));
+  o.mass = a.number("--mass", 70);
+  o.height = a.number("--height", 0);
+  o.rate = a.number("--rate", 100);
+  o.occlusion = a.number("--occlusion", 0);
+  o.occlusion_burst = a.number("--occlusion-burst", 0);
+  o.occlusion_burst_at = a.number("--occlusion-burst-at", -1);
+  o.ghosts = static_cast<int>(a.integer("--ghosts", 0, 0, 1000));
+  o.camera_noise = a.number("--camera-noise", o.camera_noise * 1e3) * 1e-3;
+  o.skin_noise = a.number("--skin-noise", o.skin_noise * 1e3) * 1e-3;
+  o.plate_noise = a.number("--plate-noise", o.plate_noise);
+  o.wand_offset = a.number("--wand-offset", 0) * 1e-3;
+  const double start = a.number("--start", 0);
   if (!(start >= 0 && start < o.duration)) throw UsageError("--start must be in [0, duration)");
   o.unlabeled = a.has("--unlabeled");
   o.noise = !a.has("--no-noise");

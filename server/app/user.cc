@@ -46,7 +46,7 @@ int RunUser(const std::vector<std::string>& argv) {
     const std::string n = name();
     for (const auto& u : storage::ListUsers(db))
       if (u.name == n) {
-        const double days = std::stod(a.get("--days", "90"));
+        const double days = a.number("--days", 90, 0.001, 36500);
         std::cout << storage::IssueToken(db, u, storage::TokenKind::kApi, days * 86400, a.get("--label", "")) << "\n";
         storage::Audit(db, "cli", "token_issued", n);
         return 0;

@@ -268,3 +268,30 @@ TEST(BenchPendulum, JsonHasTable3sRows) {
 
 }  // namespace
 }  // namespace myolive
+
+namespace myolive {
+namespace {
+
+// Every command parses its numbers with one checked parser: a value that is not a number, or
+// out of range, is a usage error (exit 2) naming the option.
+TEST(Cli, ABadNumberIsAUsageErrorNamingItsOption) {
+  const std::pair<const char*, const char*> cases[] = {
+      {"serve --demo --port x", "--port expects an integer, got 'x'"},
+      {"serve --demo --port 70000", "--port takes 0 to 65535"},
+      {"synth --motion squat --duration 1e999 --out /tmp/myolive_bad", "--duration expects a number"},
+      {"synth --motion squat --seed -3 --out /tmp/myolive_bad", "--seed takes 0 to"},
+      {"natnet-emulate --from /nonexistent --rate abc", "--rate expects a number, got 'abc'"},
+  };
+  const std::string log = (fs::temp_directory_path() / "myolive_bad_number.log").string();
+  for (const auto& [args, message] : cases) {
+    const int rc = std::system((std::string(MYOLIVE_BIN) + " " + args + " > " + log + " 2>&1").c_str());
+    std::ifstream in(log);
+    std::stringstream out;
+    out << in.rdbuf();
+    EXPECT_EQ(WEXITSTATUS(rc), 2) << args << ": " << out.str();
+    EXPECT_NE(out.str().find(message), std::string::npos) << args << ": " << out.str();
+  }
+}
+
+}  // namespace
+}  // namespace myolive
