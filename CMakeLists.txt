@@ -35,9 +35,11 @@ target_compile_options(myolive_warnings INTERFACE -Wall -Wextra -Wpedantic -Wsha
                        -Wnon-virtual-dtor -Wno-missing-field-initializers)
 
 add_subdirectory(proto)
+add_subdirectory(formats)
 add_subdirectory(storage)
 add_subdirectory(server)
 add_subdirectory(drivers)
+add_subdirectory(studies)
 
 if(MYOLIVE_TESTS)
   enable_testing()

@@ -12,11 +12,10 @@ add_library(myolive_drivers STATIC
   plates/plate_clock.cc
   plates/amti.cc
   virtual_lab/live_source.cc
-  virtual_lab/pendulum.cc
-  virtual_lab/pendulum_study.cc virtual_lab/full_body_study.cc)
+  virtual_lab/pendulum.cc)
 target_include_directories(myolive_drivers PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(Boost 1.74 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(pugixml REQUIRED)
-target_link_libraries(myolive_drivers PUBLIC myolive_biomech myolive_files myolive_pipeline Boost::boost Threads::Threads
+target_link_libraries(myolive_drivers PUBLIC myolive_biomech myolive_formats Boost::boost Threads::Threads
                       PRIVATE pugixml::pugixml myolive_warnings)

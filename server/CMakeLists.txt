@@ -67,7 +67,7 @@ target_link_libraries(myolive_api PUBLIC myolive_pipeline myolive_store Boost::b
 add_executable(myolive app/main.cc app/model_info.cc app/synth.cc app/id.cc app/subject_file.cc
                app/offline.cc app/process.cc app/compare.cc app/bench.cc app/bench_pendulum.cc app/bench_body.cc app/serve.cc app/import_osim.cc
                app/user.cc app/export.cc app/natnet_emulate.cc)
-target_link_libraries(myolive PRIVATE myolive_models myolive_drivers myolive_pipeline myolive_api
+target_link_libraries(myolive PRIVATE myolive_models myolive_drivers myolive_studies myolive_pipeline myolive_api
                       myolive_warnings)
 # Where `serve` finds the built web client unless --web-root says otherwise.
 target_compile_definitions(myolive PRIVATE MYOLIVE_WEB_DIST="${PROJECT_SOURCE_DIR}/web/dist")

@@ -9,8 +9,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "storage/c3d.h"
-#include "storage/opensim_files.h"
+#include "formats/c3d.h"
+#include "formats/opensim_files.h"
 #include "storage/trials.h"
 
 namespace myolive::storage {

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "storage/database.h"
-#include "storage/opensim_files.h"
+#include "formats/opensim_files.h"
 
 namespace myolive::storage {
 

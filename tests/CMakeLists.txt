@@ -39,10 +39,13 @@ target_link_libraries(models_tests PRIVATE myolive_models pugixml::pugixml GTest
                       myolive_warnings)
 gtest_discover_tests(models_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(storage_tests storage/opensim_files_test.cc storage/database_test.cc
-  storage/recorder_test.cc storage/export_test.cc storage/c3d_test.cc)
+add_executable(formats_tests formats/opensim_files_test.cc formats/c3d_test.cc)
+target_link_libraries(formats_tests PRIVATE myolive_formats GTest::gtest_main myolive_warnings)
+gtest_discover_tests(formats_tests DISCOVERY_TIMEOUT 60)
+
+add_executable(storage_tests storage/database_test.cc storage/recorder_test.cc storage/export_test.cc)
 # The C3D export is read back in lab terms by the drivers' C3D trial.
-target_link_libraries(storage_tests PRIVATE myolive_files myolive_store myolive_drivers GTest::gtest_main
+target_link_libraries(storage_tests PRIVATE myolive_store myolive_drivers GTest::gtest_main
                       myolive_warnings)
 gtest_discover_tests(storage_tests DISCOVERY_TIMEOUT 60)
 
@@ -51,7 +54,7 @@ add_executable(drivers_tests drivers/virtual_lab_test.cc drivers/force_plates_te
   drivers/natnet_test.cc drivers/natnet_stream_test.cc drivers/plate_clock_test.cc
   drivers/amti_test.cc drivers/replay_source_test.cc drivers/ekf_d_test.cc
   drivers/full_body_plant_vlab_test.cc drivers/full_body_ekfd_test.cc)
-target_link_libraries(drivers_tests PRIVATE myolive_drivers myolive_models GTest::gtest_main
+target_link_libraries(drivers_tests PRIVATE myolive_drivers myolive_studies myolive_pipeline myolive_models GTest::gtest_main
                       myolive_warnings)
 gtest_discover_tests(drivers_tests DISCOVERY_TIMEOUT 60)
 
@@ -70,9 +73,12 @@ gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(app_tests app/synth_id_test.cc app/process_c3d_test.cc app/calibration_test.cc)
 target_compile_definitions(app_tests PRIVATE MYOLIVE_BIN="$<TARGET_FILE:myolive>")
-target_link_libraries(app_tests PRIVATE myolive_drivers myolive_models GTest::gtest_main myolive_warnings)
+target_link_libraries(app_tests PRIVATE myolive_drivers myolive_pipeline myolive_models GTest::gtest_main myolive_warnings)
 add_dependencies(app_tests myolive)
 gtest_discover_tests(app_tests DISCOVERY_TIMEOUT 60)
+
+add_test(NAME layout_includes COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
+         -P ${CMAKE_CURRENT_SOURCE_DIR}/layout_test.cmake)
 
 add_test(NAME cli_model_info COMMAND ${CMAKE_COMMAND} -DMYOLIVE=$<TARGET_FILE:myolive>
          -P ${CMAKE_CURRENT_SOURCE_DIR}/app/model_info_test.cmake)

@@ -14,8 +14,9 @@
 #include <thread>
 
 #include "drivers/natnet/natnet.h"
-#include "server/pipeline/runtime.h"
-#include "storage/opensim_files.h"
+#include "server/pipeline/drop_oldest_queue.h"
+#include "server/pipeline/frame_source.h"
+#include "formats/opensim_files.h"
 
 namespace myolive::natnet {
 

@@ -5,7 +5,7 @@
 #include <cstring>
 
 #include "drivers/replay/c3d_trial.h"
-#include "storage/c3d.h"
+#include "formats/c3d.h"
 
 namespace myolive::natnet {
 

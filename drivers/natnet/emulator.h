@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "drivers/natnet/natnet.h"
-#include "storage/opensim_files.h"
+#include "formats/opensim_files.h"
 
 namespace myolive::natnet {
 

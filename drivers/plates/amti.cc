@@ -1,5 +1,6 @@
 #include "drivers/plates/amti.h"
 
+#include <utility>  // before Boost 1.74's asio: its awaitable.hpp uses std::exchange
 #include <boost/asio.hpp>
 #include <chrono>
 #include <cstdlib>

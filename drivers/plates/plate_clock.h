@@ -23,7 +23,7 @@
 #include <vector>
 
 #include "server/biomech/force_plates.h"
-#include "server/pipeline/runtime.h"
+#include "server/pipeline/frame_source.h"
 
 namespace myolive::plates {
 

@@ -17,8 +17,8 @@
 
 #include "server/biomech/force_plates.h"
 #include "server/biomech/joint_centres.h"
-#include "storage/c3d.h"
-#include "storage/opensim_files.h"
+#include "formats/c3d.h"
+#include "formats/opensim_files.h"
 
 namespace myolive::replay {
 

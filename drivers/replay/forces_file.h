@@ -12,7 +12,7 @@
 
 #include "server/biomech/force_plates.h"
 #include "server/biomech/model.h"
-#include "storage/opensim_files.h"
+#include "formats/opensim_files.h"
 
 namespace myolive::replay {
 

@@ -5,7 +5,7 @@
 #include <Eigen/Core>
 
 #include "server/biomech/model.h"
-#include "storage/opensim_files.h"
+#include "formats/opensim_files.h"
 
 namespace myolive::replay {
 

@@ -9,7 +9,7 @@
 #include <random>
 
 #include "drivers/replay/c3d_trial.h"
-#include "server/pipeline/runtime.h"
+#include "server/pipeline/frame_source.h"
 
 namespace myolive::replay {
 

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "drivers/virtual_lab/virtual_lab.h"
-#include "server/pipeline/runtime.h"
+#include "server/pipeline/frame_source.h"
 
 namespace myolive::vlab {
 

@@ -4,7 +4,7 @@
 // [--effort-noise accelerations|per-effort] [--sigma-a A] [--sigma-t-scale K]
 // [--sigma-marker MM] [--axial-prior S2] [--foot-roll-prior S2] [--no-priors] [--threads 1|2]`: the full-body
 // EKF-D on virtual-lab takes against the truth and against the EKF-K with inverse dynamics
-// (drivers/virtual_lab/full_body_study.h). Defaults: full F, Heun, 2nd-order Φ, Table 4's
+// (studies/full_body_study.h). Defaults: full F, Heun, 2nd-order Φ, Table 4's
 // σ_s = 20 mm, the efforts' noise shaped by the accelerations (σ_a 100) with Table 4's σ_t in
 // the null space, the EKF-K's plausibility priors with the axial one at σ² 0.005 and the feet's
 // roll on the shanks at 0.01; `--effort-noise per-effort --fk simplified --no-priors` is the
@@ -13,7 +13,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "drivers/virtual_lab/full_body_study.h"
+#include "studies/full_body_study.h"
 #include "server/app/cli.h"
 #include "server/models/model_loader.h"
 

@@ -2,14 +2,14 @@
 // [--skin zero-phase|causal] [--speeds]`:
 // the 2025 paper's Table 3 (every EKF-D implementation option on the double pendulum, 100
 // noise realisations each, the same realisations for every row) or, with --speeds, Fig. 5
-// (EKF-K and EKF-D at several movement speeds). See drivers/virtual_lab/pendulum_study.h.
+// (EKF-K and EKF-D at several movement speeds). See studies/pendulum_study.h.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
 
-#include "drivers/virtual_lab/pendulum_study.h"
+#include "studies/pendulum_study.h"
 #include "server/app/cli.h"
 
 namespace myolive::app {

@@ -16,8 +16,8 @@
 #include "server/app/cli.h"
 #include "server/app/offline.h"
 #include "server/biomech/clinical.h"
-#include "storage/c3d.h"
-#include "storage/opensim_files.h"
+#include "formats/c3d.h"
+#include "formats/opensim_files.h"
 
 namespace myolive::app {
 

@@ -10,7 +10,7 @@
 #include "server/models/model_loader.h"
 #include "server/models/osim_import.h"
 #include "storage/database.h"
-#include "storage/opensim_files.h"
+#include "formats/opensim_files.h"
 
 namespace myolive::app {
 

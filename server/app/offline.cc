@@ -3,7 +3,7 @@
 #include <google/protobuf/util/json_util.h>
 
 #include "server/biomech/body_parameters.h"
-#include "storage/opensim_files.h"
+#include "formats/opensim_files.h"
 
 
 namespace myolive::app {

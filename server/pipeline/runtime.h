@@ -20,53 +20,10 @@
 #include "myolive/v1/subject.pb.h"
 #include "server/biomech/force_plates.h"
 #include "server/pipeline/frame_loop.h"
+#include "server/pipeline/drop_oldest_queue.h"
 #include "server/pipeline/frame_source.h"
 
 namespace myolive::pipeline {
-
-// Bounded queue between threads that keeps the newest items: a push on a full queue drops the
-// oldest (counted).
-template <class T>
-class DropOldestQueue {
- public:
-  explicit DropOldestQueue(size_t capacity) : capacity_(capacity) {}
-  void Push(T item) {
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      if (items_.size() == capacity_) items_.pop_front(), ++dropped_;
-      items_.push_back(std::move(item));
-    }
-    cv_.notify_one();
-  }
-  // Waits up to `timeout`; false when nothing came or the queue is closed.
-  bool Pop(T* out, std::chrono::milliseconds timeout) {
-    std::unique_lock<std::mutex> lock(mu_);
-    if (!cv_.wait_for(lock, timeout, [&] { return !items_.empty() || closed_; })) return false;
-    if (items_.empty()) return false;
-    *out = std::move(items_.front());
-    items_.pop_front();
-    return true;
-  }
-  void Close() {
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      closed_ = true;
-    }
-    cv_.notify_all();
-  }
-  uint64_t dropped() const {
-    std::lock_guard<std::mutex> lock(mu_);
-    return dropped_;
-  }
-
- private:
-  mutable std::mutex mu_;
-  std::condition_variable cv_;
-  std::deque<T> items_;
-  size_t capacity_;
-  uint64_t dropped_ = 0;
-  bool closed_ = false;
-};
 
 // SCHED_FIFO at `priority` for the calling thread: true when the system allowed it (root or
 // CAP_SYS_NICE / an rtprio limit, e.g. the systemd unit's LimitRTPRIO).

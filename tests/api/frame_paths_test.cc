@@ -14,7 +14,7 @@
 #include "server/app/offline.h"
 #include "server/biomech/clinical.h"
 #include "drivers/virtual_lab/virtual_lab.h"
-#include "storage/opensim_files.h"
+#include "formats/opensim_files.h"
 #include "server/pipeline/offline.h"
 #include "server/pipeline/runtime.h"
 #include "storage/recorder.h"

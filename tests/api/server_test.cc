@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "server/biomech/clinical.h"
-#include "storage/c3d.h"
+#include "formats/c3d.h"
 
 #include <boost/asio.hpp>
 #include <boost/beast.hpp>

@@ -23,7 +23,7 @@
 #include "server/biomech/kinematics.h"
 #include "server/models/model_loader.h"
 #include "server/pipeline/calibration.h"
-#include "storage/opensim_files.h"
+#include "formats/opensim_files.h"
 #include "tests/shared_data.h"
 
 namespace myolive {

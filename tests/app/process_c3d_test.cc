@@ -7,7 +7,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "storage/opensim_files.h"
+#include "formats/opensim_files.h"
 #include "tests/shared_data.h"
 
 namespace myolive {

@@ -8,7 +8,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "storage/opensim_files.h"
+#include "formats/opensim_files.h"
 
 namespace myolive {
 namespace {

@@ -3,7 +3,7 @@
 find_package(benchmark REQUIRED)
 add_executable(myolive_bench kinematics_bench.cc dynamics_bench.cc ekf_bench.cc muscles_bench.cc
                drivers_bench.cc ekf_d_bench.cc)
-target_link_libraries(myolive_bench PRIVATE myolive_models myolive_drivers simbody_tree
+target_link_libraries(myolive_bench PRIVATE myolive_models myolive_drivers myolive_studies simbody_tree
                       benchmark::benchmark_main)
 
 add_executable(myolive_server_bench server_bench.cc)

@@ -7,7 +7,7 @@
 
 #include "drivers/natnet/natnet.h"
 #include "drivers/replay/c3d_trial.h"
-#include "storage/c3d.h"
+#include "formats/c3d.h"
 
 namespace {
 

@@ -4,7 +4,7 @@
 // threads (targets ≤ 0.5 and ≤ 0.2 ms per frame: 20× and 50× real time at 100 Hz).
 #include <benchmark/benchmark.h>
 
-#include "drivers/virtual_lab/pendulum_study.h"
+#include "studies/pendulum_study.h"
 #include "drivers/virtual_lab/virtual_lab.h"
 #include "server/biomech/full_body_plant.h"
 #include "server/biomech/pendulum_plant.h"

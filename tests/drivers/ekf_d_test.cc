@@ -9,7 +9,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "drivers/virtual_lab/pendulum.h"
-#include "drivers/virtual_lab/pendulum_study.h"
+#include "studies/pendulum_study.h"
 #include "server/biomech/ekf_d.h"
 #include "server/biomech/pendulum_plant.h"
 

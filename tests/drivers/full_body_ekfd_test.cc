@@ -12,7 +12,7 @@
 
 #include <stdexcept>
 
-#include "drivers/virtual_lab/full_body_study.h"
+#include "studies/full_body_study.h"
 #include "server/biomech/full_body_plant.h"
 #include "server/models/model_loader.h"
 

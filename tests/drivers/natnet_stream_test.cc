@@ -12,6 +12,7 @@
 #include "drivers/natnet/emulator.h"
 #include "drivers/virtual_lab/virtual_lab.h"
 #include "myolive/v1/live.pb.h"
+#include "server/pipeline/runtime.h"
 #include "server/models/model_loader.h"
 #include "tests/shared_data.h"
 

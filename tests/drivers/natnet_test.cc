@@ -12,7 +12,7 @@
 #include <random>
 #include <sstream>
 
-#include "storage/opensim_files.h"
+#include "formats/opensim_files.h"
 #include "tests/shared_data.h"
 
 namespace myolive::natnet {

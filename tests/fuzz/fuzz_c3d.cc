@@ -2,7 +2,7 @@
 // it reads, the plate maths and the writer accept.
 #include <string_view>
 
-#include "storage/c3d.h"
+#include "formats/c3d.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {

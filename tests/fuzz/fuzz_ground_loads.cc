@@ -5,7 +5,7 @@
 #include <string>
 
 #include "drivers/replay/forces_file.h"
-#include "storage/opensim_files.h"
+#include "formats/opensim_files.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static const myolive::biomech::Model model = [] {

@@ -2,7 +2,7 @@
 #include <sstream>
 #include <string>
 
-#include "storage/opensim_files.h"
+#include "formats/opensim_files.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::istringstream in(std::string(reinterpret_cast<const char*>(data), size));

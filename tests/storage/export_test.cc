@@ -8,8 +8,8 @@
 #include <sstream>
 
 #include "drivers/replay/c3d_trial.h"
-#include "storage/c3d.h"
-#include "storage/opensim_files.h"
+#include "formats/c3d.h"
+#include "formats/opensim_files.h"
 #include "storage/recorder.h"
 #include "tests/storage/temp_db.h"
 

@@ -14,7 +14,7 @@
 #include <string_view>
 #include <vector>
 
-#include "storage/opensim_files.h"
+#include "formats/opensim_files.h"
 
 namespace myolive::files {
 

@@ -1,4 +1,4 @@
-#include "storage/c3d.h"
+#include "formats/c3d.h"
 
 #include <Eigen/Geometry>
 #include <algorithm>

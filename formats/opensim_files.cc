@@ -1,4 +1,4 @@
-#include "storage/opensim_files.h"
+#include "formats/opensim_files.h"
 
 #include <filesystem>
 

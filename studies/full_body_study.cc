@@ -1,4 +1,4 @@
-#include "drivers/virtual_lab/full_body_study.h"
+#include "studies/full_body_study.h"
 
 #include <chrono>
 #include <cmath>

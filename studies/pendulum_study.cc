@@ -1,4 +1,4 @@
-#include "drivers/virtual_lab/pendulum_study.h"
+#include "studies/pendulum_study.h"
 
 #include <Eigen/Cholesky>
 #include <chrono>

@@ -1,6 +1,6 @@
 // The C3D reader on c3d.org's sample suite and BTK's Plug-in Gait trial, and the writer by
 // round trips in every processor format and storage kind.
-#include "storage/c3d.h"
+#include "formats/c3d.h"
 
 #include <gtest/gtest.h>
 
