@@ -34,6 +34,18 @@ target_link_libraries(biomech_tests PRIVATE myolive_models simbody_tree GTest::g
                       myolive_warnings)
 gtest_discover_tests(biomech_tests DISCOVERY_TIMEOUT 60)
 
+# The estimation library against the virtual lab's truth (plates, dynamics, muscles, the plant).
+add_executable(biomech_vlab_tests biomech/force_plates_test.cc biomech/pendulum_test.cc
+  biomech/muscles_gait_test.cc biomech/full_body_plant_vlab_test.cc)
+target_link_libraries(biomech_vlab_tests PRIVATE myolive_drivers myolive_models GTest::gtest_main
+                      myolive_warnings)
+gtest_discover_tests(biomech_vlab_tests DISCOVERY_TIMEOUT 60)
+
+# The papers' studies: the pendulum's and the full body's EKF-D.
+add_executable(studies_tests studies/ekf_d_test.cc studies/full_body_ekfd_test.cc)
+target_link_libraries(studies_tests PRIVATE myolive_studies myolive_models GTest::gtest_main myolive_warnings)
+gtest_discover_tests(studies_tests DISCOVERY_TIMEOUT 60)
+
 add_executable(models_tests models/model_loader_test.cc models/osim_import_test.cc)
 target_link_libraries(models_tests PRIVATE myolive_models pugixml::pugixml GTest::gtest_main
                       myolive_warnings)
@@ -49,12 +61,10 @@ target_link_libraries(storage_tests PRIVATE myolive_store myolive_drivers GTest:
                       myolive_warnings)
 gtest_discover_tests(storage_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(drivers_tests drivers/virtual_lab_test.cc drivers/force_plates_test.cc
-  drivers/pendulum_test.cc drivers/muscles_gait_test.cc drivers/c3d_trial_test.cc
+add_executable(drivers_tests drivers/virtual_lab_test.cc drivers/c3d_trial_test.cc
   drivers/natnet_test.cc drivers/natnet_stream_test.cc drivers/plate_clock_test.cc
-  drivers/amti_test.cc drivers/replay_source_test.cc drivers/ekf_d_test.cc
-  drivers/full_body_plant_vlab_test.cc drivers/full_body_ekfd_test.cc)
-target_link_libraries(drivers_tests PRIVATE myolive_drivers myolive_studies myolive_pipeline myolive_models GTest::gtest_main
+  drivers/amti_test.cc drivers/replay_source_test.cc)
+target_link_libraries(drivers_tests PRIVATE myolive_drivers myolive_pipeline myolive_models GTest::gtest_main
                       myolive_warnings)
 gtest_discover_tests(drivers_tests DISCOVERY_TIMEOUT 60)
 

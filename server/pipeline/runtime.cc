@@ -21,6 +21,19 @@ bool RaiseToRealtime(int priority) {
   return pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0;
 }
 
+namespace {
+// The model has the pelvis, thighs, shanks and feet the clinical library needs (its variables
+// are in the frames once the subject is calibrated).
+bool HasClinicalSegments(const biomech::Model& m) {
+  try {
+    biomech::MakeClinicalModel(m);
+    return true;
+  } catch (const std::invalid_argument&) {
+    return false;
+  }
+}
+}  // namespace
+
 google::protobuf::RepeatedPtrField<v1::ClinicalVariable> ClinicalVariablesMessage() {
   google::protobuf::RepeatedPtrField<v1::ClinicalVariable> out;
   for (const biomech::ClinicalVariable& c : biomech::ClinicalVariables()) {
@@ -109,7 +122,7 @@ std::shared_ptr<const std::string> Runtime::MakeHello(const biomech::Model& m) c
   *h->mutable_model() = MakeDrawing(m);
   h->set_camera_rate(source_->rate());
   h->set_demo(demo_);
-  if (loop_.tracker().clinical_model()) *h->mutable_clinical() = ClinicalVariablesMessage();
+  if (HasClinicalSegments(m)) *h->mutable_clinical() = ClinicalVariablesMessage();
   return std::make_shared<const std::string>(msg.SerializeAsString());
 }
 
