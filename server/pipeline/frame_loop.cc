@@ -1,7 +1,9 @@
 #include "server/pipeline/frame_loop.h"
 
 #include <Eigen/Geometry>
+#include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 namespace myolive::pipeline {
 
@@ -56,22 +58,101 @@ void DecodeRawFrame(const v1::RawFrame& raw, SourceFrame* in) {
 
 FrameLoop::FrameLoop(const biomech::Model& reference, const TrackerOptions& options,
                      const biomech::Model* calibrated)
-    : reference_(reference), tracker_(std::make_unique<Tracker>(reference, options, calibrated)),
-      kin_(reference), mus_(reference), body_ss_(reference.num_bodies()), body_n_(reference.num_bodies()) {}
+    : reference_(reference), options_(options),
+      tracker_(std::make_unique<Tracker>(reference, options, calibrated)), muscles_(reference, options.muscles),
+      kin_(reference), mus_(reference), body_ss_(reference.num_bodies()), body_n_(reference.num_bodies()) {
+  MakeClinicalModel();
+}
 
 void FrameLoop::Reset(const TrackerOptions& options, const biomech::Model* calibrated) {
+  options_ = options;
   tracker_ = std::make_unique<Tracker>(reference_, options, calibrated);
+  MakeClinicalModel();
 }
 
-const TrackResult& FrameLoop::Step(uint64_t number, const SourceFrame& in, bool labeled, v1::Frame* out) {
-  const TrackResult& r = tracker_->Step(in.time, in.points, labeled, in.plates);
+// The anatomical frames from the calibrated model (none before the subject is scaled).
+void FrameLoop::MakeClinicalModel() {
+  clinical_model_.reset();
+  if (!tracker_->scaled()) return;
+  try {
+    clinical_model_ = biomech::MakeClinicalModel(tracker_->model());
+    clinical_model_->moment_frame = options_.moment_frame;
+  } catch (const std::invalid_argument&) {
+    // a model without the clinical segments: no clinical variables
+  }
+}
+
+const FrameResult& FrameLoop::Step(uint64_t number, const SourceFrame& in, bool labeled, v1::Frame* out) {
+  const bool was_scaled = tracker_->scaled();
+  static_cast<TrackResult&>(result_) = tracker_->Step(in.time, in.points, labeled, in.plates);
+  result_.muscle_status = biomech::StaticOptimizationStatus::kConverged;
+  result_.muscle_iterations = 0;
+  result_.implausible = nullptr, result_.implausible_value = 0, result_.axial = {};
+  if (!was_scaled && tracker_->scaled()) MakeClinicalModel();  // the subject just scaled
+  if (result_.tracked) {
+    Muscles();
+    Clinical();
+  }
   out->Clear();
   out->set_number(number);
-  Encode(r, in, out);
-  return r;
+  Encode(in, out);
+  return result_;
 }
 
-void FrameLoop::Encode(const TrackResult& r, const SourceFrame& in, v1::Frame* f) {
+void FrameLoop::Muscles() {
+  const biomech::Model& m = tracker_->model();
+  if (m.num_muscles() == 0) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  result_.muscle_status = muscles_.Run(m, tracker_->kinematics(), tracker_->dynamics());
+  result_.muscle_iterations = muscles_.iterations();
+  result_.times.muscles_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+}
+
+namespace {
+
+// Physiological ranges (generous: pathological gait included). A frame beyond them is tracked
+// but implausible, and says which variable (static strings: nothing allocated per frame).
+void CheckPlausibility(const Eigen::VectorXd& clinical, FrameResult* r) {
+  struct Range { int index; double lo, hi; const char* what[2]; };
+  static const Range kRanges[] = {
+      {biomech::kHipAngles, -40, 130, {"right hip flexion", "left hip flexion"}},
+      {biomech::kHipAngles + 1, -50, 50, {"right hip adduction", "left hip adduction"}},
+      {biomech::kHipAngles + 2, -60, 60, {"right hip rotation", "left hip rotation"}},
+      {biomech::kKneeAngles, -25, 160, {"right knee flexion", "left knee flexion"}},
+      {biomech::kKneeAngles + 1, -35, 35, {"right knee adduction", "left knee adduction"}},
+      {biomech::kKneeAngles + 2, -60, 60, {"right knee rotation", "left knee rotation"}},
+      {biomech::kAnkleAngles, -70, 60, {"right ankle dorsiflexion", "left ankle dorsiflexion"}},
+      {biomech::kAnkleAngles + 2, -60, 60, {"right ankle rotation", "left ankle rotation"}}};
+  static const char* const kAxial[4] = {
+      "right thigh axial rotation to the pelvis", "right shank axial rotation to the pelvis",
+      "left thigh axial rotation to the pelvis", "left shank axial rotation to the pelvis"};
+  r->implausible = nullptr;
+  for (int s = 0; s < 2 && !r->implausible; ++s)
+    for (const Range& g : kRanges) {
+      const double v = clinical[s * biomech::kClinicalPerSide + g.index];
+      if (std::isfinite(v) && (v < g.lo || v > g.hi)) {
+        r->implausible = g.what[s];
+        r->implausible_value = v;
+        break;
+      }
+    }
+  for (int i = 0; i < 4 && !r->implausible; ++i)
+    if (std::abs(r->axial[i]) > 45) r->implausible = kAxial[i], r->implausible_value = r->axial[i];
+}
+
+}  // namespace
+
+void FrameLoop::Clinical() {
+  if (!clinical_model_) return;
+  const biomech::Model& m = tracker_->model();
+  biomech::CalcClinical(m, *clinical_model_, tracker_->kinematics(), &tracker_->dynamics(), options_.subject_mass,
+                        clinical_);
+  result_.axial = biomech::AxialRotationsToPelvis(*clinical_model_, tracker_->kinematics());
+  CheckPlausibility(clinical_, &result_);
+}
+
+void FrameLoop::Encode(const SourceFrame& in, v1::Frame* f) {
+  const FrameResult& r = result_;
   const Tracker& tracker = *tracker_;
   const biomech::Model& m = tracker.model();
   const Eigen::Matrix3Xd& points = in.points;
@@ -105,7 +186,7 @@ void FrameLoop::Encode(const TrackResult& r, const SourceFrame& in, v1::Frame* f
       if (plate >= 0)
         for (int i = 0; i < 3; ++i) fr->add_cop(static_cast<float>(a.reading[plate].cop_W[i]));
     }
-    const biomech::MuscleAnalysis& mus = tracker.muscles();
+    const biomech::MuscleAnalysis& mus = muscles_;
     for (int i = 0; i < mus.activations().size(); ++i)
       f->add_muscle_activations(static_cast<float>(mus.activations()[i]));
     for (const biomech::JointReactionLoad& jr : mus.reactions()) {
@@ -140,9 +221,9 @@ void FrameLoop::Encode(const TrackResult& r, const SourceFrame& in, v1::Frame* f
       q->set_implausible(r.implausible);  // the field keeps its capacity across frames
       q->set_implausible_value(static_cast<float>(r.implausible_value));
     }
-    if (tracker.clinical_model()) {
+    if (clinical_model_) {
       for (double a : r.axial) q->add_axial_rotation_deg(static_cast<float>(a));
-      for (int i = 0; i < tracker.clinical().size(); ++i) f->add_clinical(static_cast<float>(tracker.clinical()[i]));
+      for (int i = 0; i < clinical_.size(); ++i) f->add_clinical(static_cast<float>(clinical_[i]));
     }
   }
   q->set_markers_seen(r.markers_used);

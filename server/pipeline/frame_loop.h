@@ -1,16 +1,22 @@
-// The per-frame chain, written once: the tracker's step (labeling, EKF-K, inverse dynamics,
-// EKF-D, muscles, the clinical library) and the frame's encoding (myolive.v1.Frame). The live
-// runtime, reprocessing and `process` drive it alike, so the same raw frames give the same
-// frames on each path (tests/pipeline/frame_loop_test.cc compares them bit for bit).
+// The per-frame chain, written once, in data-flow order: the tracker (labeling, EKF-K, inverse
+// dynamics, EKF-D: tracker.h), the muscles (static optimization and joint reactions), the
+// clinical library (Plug-in Gait angles, moments, powers) with its plausibility checks, and
+// the frame's encoding (myolive.v1.Frame). The live runtime, reprocessing and `process` drive
+// it alike, so the same raw frames give the same frames on each path
+// (tests/api/frame_paths_test.cc compares them bit for bit).
 #pragma once
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <array>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "myolive/v1/live.pb.h"
+#include "server/biomech/clinical.h"
 #include "server/biomech/kinematics.h"
+#include "server/biomech/muscle_analysis.h"
 #include "server/biomech/muscles.h"
 #include "server/pipeline/frame_source.h"
 #include "server/pipeline/tracker.h"
@@ -27,6 +33,20 @@ void FillGeometry(const biomech::Model& m, const Eigen::Ref<const Eigen::VectorX
 void EncodeRawFrame(uint64_t number, const SourceFrame& in, v1::RawFrame* raw);
 void DecodeRawFrame(const v1::RawFrame& raw, SourceFrame* in);
 
+// A frame's results beyond the tracker's: the muscle stage and the anatomical plausibility.
+struct FrameResult : TrackResult {
+  // The muscle stage (tracked frames of models with muscles).
+  biomech::StaticOptimizationStatus muscle_status = biomech::StaticOptimizationStatus::kConverged;
+  int muscle_iterations = 0;
+  // Anatomical plausibility (tracked frames with clinical variables): the first variable beyond
+  // its physiological range with its side, e.g. "right knee rotation" (a static string; nullptr:
+  // none), its value (deg), and the axial rotations of the thighs and shanks to the pelvis
+  // (AxialRotationsToPelvis).
+  const char* implausible = nullptr;
+  double implausible_value = 0;
+  std::array<double, 4> axial{};
+};
+
 class FrameLoop {
  public:
   // `calibrated` (kept by the caller): skip scaling, label the pose only.
@@ -37,18 +57,32 @@ class FrameLoop {
 
   // One input frame through the chain into *out (cleared first). `labeled` as in Tracker::Step.
   // Allocates nothing once *out has been through a few frames (its fields keep their capacity).
-  const TrackResult& Step(uint64_t number, const SourceFrame& in, bool labeled, v1::Frame* out);
+  const FrameResult& Step(uint64_t number, const SourceFrame& in, bool labeled, v1::Frame* out);
 
   const Tracker& tracker() const { return *tracker_; }
+  const biomech::MuscleAnalysis& muscles() const { return muscles_; }
+  // Clinical variables of the last tracked frame (biomech::ClinicalNames; NaN before one), and
+  // the anatomical frames they use (null before the subject is calibrated, or for a model
+  // without the clinical segments).
+  const Eigen::VectorXd& clinical() const { return clinical_; }
+  const biomech::ClinicalModel* clinical_model() const { return clinical_model_ ? &*clinical_model_ : nullptr; }
   // After a tracked Step: per body, the sum of squared residuals (m²) of its labeled points
   // against the estimated markers, and their count.
   const std::vector<double>& body_residual_ss() const { return body_ss_; }
   const std::vector<int>& body_residual_count() const { return body_n_; }
 
  private:
-  void Encode(const TrackResult& r, const SourceFrame& in, v1::Frame* f);
+  void Muscles();
+  void Clinical();
+  void MakeClinicalModel();
+  void Encode(const SourceFrame& in, v1::Frame* f);
   const biomech::Model& reference_;
+  TrackerOptions options_;
   std::unique_ptr<Tracker> tracker_;
+  biomech::MuscleAnalysis muscles_;
+  std::optional<biomech::ClinicalModel> clinical_model_;
+  Eigen::VectorXd clinical_ = Eigen::VectorXd::Constant(biomech::kClinicalCount, NAN);
+  FrameResult result_;
   biomech::KinematicsWorkspace kin_;
   biomech::MuscleWorkspace mus_;
   std::vector<double> body_ss_;

@@ -47,7 +47,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const TrackerOptions& 
   for (size_t i = 0; i < frames.size(); ++i) {
     const SourceFrame& f = frames[i];
     const auto t0 = std::chrono::steady_clock::now();
-    const TrackResult& r = loop.Step(i, f, labeled, &frame);
+    const FrameResult& r = loop.Step(i, f, labeled, &frame);
     if (on_frame) on_frame(frame);
     pipe_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
     s.set_initializations(s.initializations() + r.initialized);
@@ -72,14 +72,14 @@ OfflineOutput RunOffline(const biomech::Model& reference, const TrackerOptions& 
       iteration_limit += r.muscle_status == biomech::StaticOptimizationStatus::kIterationLimit ||
                          r.muscle_status == biomech::StaticOptimizationStatus::kBadInput;
     }
-    const biomech::MuscleAnalysis& mus = tracker.muscles();
+    const biomech::MuscleAnalysis& mus = loop.muscles();
     act.push_back(mus.activations());
     Eigen::VectorXd jr(6 * mus.reactions().size());
     for (size_t j = 0; j < mus.reactions().size(); ++j)
       jr.segment<6>(6 * j) << mus.reactions()[j].force_B, mus.reactions()[j].moment_B;
     react.push_back(jr);
-    if (tracker.clinical_model()) {
-      clinical.push_back(tracker.clinical());
+    if (loop.clinical_model()) {
+      clinical.push_back(loop.clinical());
       for (int i = 0; i < 4; ++i) axial_sum[i] += r.axial[i];
       if (r.implausible) {
         s.set_implausible_frames(s.implausible_frames() + 1);

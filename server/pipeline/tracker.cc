@@ -41,7 +41,7 @@ Eigen::Ref<const Eigen::VectorXd> Tracker::zdd() const {
 
 Tracker::Tracker(const Model& reference, const TrackerOptions& options, const Model* calibrated)
     : reference_(reference), opt_(options), model_(calibrated ? *calibrated : reference),
-      scaled_(calibrated != nullptr), dyn_(reference), muscles_(reference, options.muscles), points_(3, biomech::kMaxPoints),
+      scaled_(calibrated != nullptr), dyn_(reference), points_(3, biomech::kMaxPoints),
       P_post_(reference.num_dofs, reference.num_dofs), dP_(reference.num_dofs, reference.num_dofs),
       y_(3 * reference.num_markers()), marker_of_point_(kMaxInputColumns, -1),
       index_of_point_(biomech::kMaxPoints) {
@@ -49,46 +49,6 @@ Tracker::Tracker(const Model& reference, const TrackerOptions& options, const Mo
   kin_ = std::make_unique<biomech::KinematicsWorkspace>(model_);
   labeler_ = std::make_unique<biomech::OnlineLabeler>(model_, opt_.online);
   if (opt_.filter == TrackerFilter::kEkfD) ekf_d_ = std::make_unique<EkfDStage>(model_, opt_.rate, opt_.ekf_d_delay, opt_.ekf_d_threads);
-  if (scaled_) MakeClinical();
-}
-
-void Tracker::MakeClinical() {
-  try {
-    clinical_model_ = biomech::MakeClinicalModel(model_);
-    clinical_model_->moment_frame = opt_.moment_frame;
-  } catch (const std::invalid_argument&) {
-    clinical_model_.reset();  // a model without the clinical segments: no clinical variables
-  }
-}
-
-void Tracker::CheckPlausibility(TrackResult* r) const {
-  // Physiological ranges (generous: pathological gait included). A frame beyond them is tracked
-  // but implausible, and says which variable (static strings: nothing allocated per frame).
-  struct Range { int index; double lo, hi; const char* what[2]; };
-  static const Range kRanges[] = {
-      {biomech::kHipAngles, -40, 130, {"right hip flexion", "left hip flexion"}},
-      {biomech::kHipAngles + 1, -50, 50, {"right hip adduction", "left hip adduction"}},
-      {biomech::kHipAngles + 2, -60, 60, {"right hip rotation", "left hip rotation"}},
-      {biomech::kKneeAngles, -25, 160, {"right knee flexion", "left knee flexion"}},
-      {biomech::kKneeAngles + 1, -35, 35, {"right knee adduction", "left knee adduction"}},
-      {biomech::kKneeAngles + 2, -60, 60, {"right knee rotation", "left knee rotation"}},
-      {biomech::kAnkleAngles, -70, 60, {"right ankle dorsiflexion", "left ankle dorsiflexion"}},
-      {biomech::kAnkleAngles + 2, -60, 60, {"right ankle rotation", "left ankle rotation"}}};
-  static const char* const kAxial[4] = {
-      "right thigh axial rotation to the pelvis", "right shank axial rotation to the pelvis",
-      "left thigh axial rotation to the pelvis", "left shank axial rotation to the pelvis"};
-  r->implausible = nullptr;
-  for (int s = 0; s < 2 && !r->implausible; ++s)
-    for (const Range& g : kRanges) {
-      const double v = clinical_[s * biomech::kClinicalPerSide + g.index];
-      if (std::isfinite(v) && (v < g.lo || v > g.hi)) {
-        r->implausible = g.what[s];
-        r->implausible_value = v;
-        break;
-      }
-    }
-  for (int i = 0; i < 4 && !r->implausible; ++i)
-    if (std::abs(r->axial[i]) > 45) r->implausible = kAxial[i], r->implausible_value = r->axial[i];
 }
 
 bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool labeled) {
@@ -188,7 +148,6 @@ bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool lab
     biomech::ScaleBodySegmentParameters(opt_.subject_mass, &model_);
     biomech::AdjustMarkers(scaling_.z, y_, &model_);
     scaled_ = true;
-    MakeClinical();
   }
   ekf_->Initialize(scaling_.z);
   P_post_ = ekf_->P().topLeftCorner(model_.num_dofs, model_.num_dofs);
@@ -312,18 +271,7 @@ const TrackResult& Tracker::Step(double t, const Eigen::Ref<const Eigen::Matrix3
       }
       r.times.ekf_d_us = Micros(td, Clock::now());
     }
-    const auto t5 = Clock::now();
-    r.times.id_us = Micros(t4, t5) - r.times.ekf_d_us;
-    if (model_.num_muscles() > 0) {
-      r.muscle_status = muscles_.Run(model_, *kin_, dyn_);
-      r.muscle_iterations = muscles_.iterations();
-      r.times.muscles_us = Micros(t5, Clock::now());
-    }
-    if (clinical_model_) {
-      biomech::CalcClinical(model_, *clinical_model_, *kin_, &dyn_, opt_.subject_mass, clinical_);
-      r.axial = biomech::AxialRotationsToPelvis(*clinical_model_, *kin_);
-      CheckPlausibility(&r);
-    }
+    r.times.id_us = Micros(t4, Clock::now()) - r.times.ekf_d_us;
   }
   // Labels back to the caller's point indices.
   if (!labeled) {

@@ -1,7 +1,9 @@
 // The tracking state machine of the real-time pipeline (2023 paper §3.1): waiting for markers →
 // pose-based labeling and scaling → tracking with the EKF-K and on-the-fly labeling → reboot
 // (labeling again, scale factors kept) when too many markers are lost or the innovation grows
-// too large. One instance per pipeline thread; Step() allocates nothing while tracking.
+// too large; then, on each tracked frame, the inverse dynamics with the plates' loads and, with
+// TrackerFilter::kEkfD, the EKF-D. The muscles and the clinical variables follow in the frame
+// loop (frame_loop.h). One instance per pipeline thread; Step() allocates nothing while tracking.
 #pragma once
 
 #include <Eigen/Core>
@@ -75,16 +77,6 @@ struct TrackResult {
   bool dynamic = false;     // the estimate is the EKF-D's
   int markers_used = 0, lost = 0, unassigned_points = 0, dropped_points = 0;
   double nis = 0;
-  // The muscle stage (tracked frames of models with muscles).
-  biomech::StaticOptimizationStatus muscle_status = biomech::StaticOptimizationStatus::kConverged;
-  int muscle_iterations = 0;
-  // Anatomical plausibility (tracked frames with clinical variables): the first variable beyond
-  // its physiological range with its side, e.g. "right knee rotation" (a static string; nullptr:
-  // none), its value (deg), and the axial rotations of the thighs and shanks to the pelvis
-  // (AxialRotationsToPelvis).
-  const char* implausible = nullptr;
-  double implausible_value = 0;
-  std::array<double, 4> axial{};
   StageTimes times;
 };
 
@@ -113,7 +105,10 @@ class Tracker {
   const Eigen::VectorXd& efforts() const { return dyn_.T; }
   const biomech::PlateAssignment& plate_assignment() const { return assignment_; }
   const std::vector<biomech::BodyWrench>& foot_wrenches() const { return dyn_.external; }
-  const biomech::MuscleAnalysis& muscles() const { return muscles_; }
+  // The last tracked frame's poses and velocities, and its inverse dynamics (efforts, the
+  // feet's wrenches): what the muscle and clinical stages read.
+  const biomech::KinematicsWorkspace& kinematics() const { return *kin_; }
+  const biomech::DynamicsWorkspace& dynamics() const { return dyn_; }
   // Marker of each input point in the last frame (−1: unlabeled / ghost).
   const std::vector<int>& marker_of_point() const { return marker_of_point_; }
   const biomech::ScalingResult& last_scaling() const { return scaling_; }
@@ -123,16 +118,8 @@ class Tracker {
   const Eigen::VectorXd& last_fit() const { return y_fit_; }
   const std::string& last_failure() const { return failure_; }
   int reboots() const { return reboots_; }
-  // Clinical variables of the last tracked frame (biomech::ClinicalNames; NaN before one), and
-  // the anatomical frames they use (null for a model without the clinical segments).
-  const Eigen::VectorXd& clinical() const { return clinical_; }
-  const biomech::ClinicalModel* clinical_model() const {
-    return clinical_model_ ? &*clinical_model_ : nullptr;
-  }
 
  private:
-  void MakeClinical();
-  void CheckPlausibility(TrackResult* r) const;
   bool Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool labeled);
   void InverseDynamics(const std::vector<biomech::PlateSample>& plates);
 
@@ -146,11 +133,8 @@ class Tracker {
   std::unique_ptr<biomech::KinematicsWorkspace> kin_;
   std::unique_ptr<biomech::OnlineLabeler> labeler_;
   biomech::DynamicsWorkspace dyn_;
-  biomech::MuscleAnalysis muscles_;
   biomech::PlateAssignment assignment_;
   biomech::ScalingResult scaling_;
-  std::optional<biomech::ClinicalModel> clinical_model_;
-  Eigen::VectorXd clinical_ = Eigen::VectorXd::Constant(biomech::kClinicalCount, NAN);
   Eigen::Matrix3Xd points_;
   Eigen::MatrixXd P_post_, dP_;  // position block of the last posterior; what prediction added
   Eigen::VectorXd y_, y_fit_;
