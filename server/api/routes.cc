@@ -71,10 +71,13 @@ Reply ModelOf(Call& c) {
   return JsonOk(c, m.hello().model());
 }
 
-// The latest frame, with the names of its clinical variables.
+// The latest frame, with the names of the clinical variables the frames carry (the Hello's:
+// named also while no frame is tracked, for the review page).
 Reply LiveFrame(Call& c) {
   v1::Frame f = c.st.runtime->latest_frame();
-  if (f.clinical_size() > 0) *f.mutable_clinical_variables() = pipeline::ClinicalVariablesMessage();
+  v1::ServerMessage hello;
+  hello.ParseFromString(*c.st.runtime->hello());
+  *f.mutable_clinical_variables() = hello.hello().clinical();
   return JsonOk(c, f);
 }
 

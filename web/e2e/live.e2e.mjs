@@ -3,8 +3,11 @@
 // Checks: connection and ≥ 90 frames/s received in the page; a non-blank 3-D view with skeleton
 // colours where the body is (muscle colours too, when the server streams muscles); switching a
 // plot variable; the gauge's band colours; the Reinitialize command; a reviewer sees no operator
-// controls; tablet viewports; decode+apply time per frame and render fps. Screenshots and a
-// results.json go to build/web-e2e/.
+// controls; tablet viewports; decode+apply time per frame and render fps; the clinical
+// variables (the plot's and the gauge's choosers and defaults, knee flexion in the squat), the
+// muscles in the default view (their colours over the body, a tooltip naming the one under the
+// pointer), the arrival-to-paint latency (reported); the review's clinical plot and export.
+// Screenshots and a results.json go to build/web-e2e/.
 //
 // The two timing targets (decode+apply ≤ 2 ms per frame, render ≥ 50 fps) are measured and
 // reported, not failed on (STYLE: a benchmark reports; it does not fail on a machine-dependent
@@ -180,6 +183,12 @@ async function pauseWhenTracking(page) {
   }, 30000, 0);
 }
 
+/** The demo loops walking 28 s, squatting 10 s, jumping 10 s (drivers/virtual_lab/live_source.cc). */
+const DEMO_LOOP_S = 48;
+const demoPhase = (t) => { const p = ((t % DEMO_LOOP_S) + DEMO_LOOP_S) % DEMO_LOOP_S; return { p, motion: p < 28 ? "walk" : p < 38 ? "squat" : "jump" }; };
+/** What the pixel check must not see: the view's tools, legends and overlays (the muscle list's bars are muscle-coloured). */
+const OVERLAYS = ".view-tools, .legend, .view-info, .view-overlay";
+
 const state = (page) => page.evaluate(() => window.__myolive && {
   connection: window.__myolive.connection, frame: window.__myolive.frame, render: window.__myolive.render,
   plot: window.__myolive.plot, gauge: window.__myolive.gauge, hello: window.__myolive.hello,
@@ -250,12 +259,87 @@ async function liveChecks(context, base) {
     `${(b.totalMs * 1000).toFixed(0)} µs (decode ${(b.decodeMs * 1000).toFixed(0)} µs, history + scene ${(b.applyMs * 1000).toFixed(0)} µs; ` +
     `${b.bytes} bytes/frame; live: decode ${(r1.c.decodeMs * 1000).toFixed(0)} µs, scene ${(r1.r.applyMs * 1000).toFixed(0)} µs)`);
 
+  // Arrival at the server → paint, from the pings' clock offset (reported, not failed on).
+  const lat = await waitFor("latency samples", async () => {
+    const l = await page.evaluate(() => window.__myolive.latency);
+    return l.pongs > 0 && l.paint.n > 50 ? l : null;
+  }, 10000).catch(() => null);
+  results.figures.latency = lat;
+  if (lat) {
+    const ms = (x) => Number(x).toFixed(1);
+    target("arrival → paint p99 ≤ 15 ms (loopback, software GL)", lat.paint.p99 <= 15,
+      `median ${ms(lat.paint.median)} ms, p99 ${ms(lat.paint.p99)} ms over ${lat.paint.n} painted frames in 5 s ` +
+      `(arrival → received in the page: median ${ms(lat.receive.median)}, p99 ${ms(lat.receive.p99)} ms); ` +
+      `to the next display frame median ${ms(lat.nextFrame.median)}, p99 ${ms(lat.nextFrame.p99)} ms; clock from the best of ${lat.pongs} pongs (round trip ${ms(lat.rttMs)} ms)`);
+    target(`decode + apply ≤ ${MAX_DECODE_APPLY_MS} ms per painted frame (live)`, lat.cost.p99 <= MAX_DECODE_APPLY_MS,
+      `median ${(lat.cost.median * 1000).toFixed(0)} µs, p99 ${(lat.cost.p99 * 1000).toFixed(0)} µs (decode + history + scene + plot and gauge)`);
+  } else {
+    target("arrival → paint p99 ≤ 15 ms (loopback, software GL)", false, "no pongs or painted frames with arrival_steady_ns");
+  }
+
+  // Clinical variables: the choosers name them (grouped by joint), the defaults are clinical.
+  const choosers = await page.evaluate(() => {
+    const opts = (sel) => [...document.querySelectorAll(`${sel} option`)].map((o) => o.textContent);
+    const groups = (sel) => [...document.querySelectorAll(`${sel} optgroup`)].map((g) => g.label);
+    return { plot: opts("#plot-var"), gauge: opts("#gauge-var"), groups: groups("#gauge-var"), hello: window.__myolive.hello,
+      plotChannel: window.__myolive.plot.channel, gaugeChannel: window.__myolive.gauge.channel, title: window.__myolive.plot.title };
+  });
+  const kneeFlexion = choosers.gauge.find((t) => /^Right knee flexion/.test(t));
+  const kneeMoment = choosers.gauge.find((t) => /^Right knee .*moment/.test(t));
+  check("gauge chooser lists clinical variables by name", choosers.hello.clinical > 0 && !!kneeFlexion && !!kneeMoment &&
+      /^clin:RKneeMoment_/.test(choosers.gaugeChannel) && choosers.groups.includes("Right knee") && choosers.groups.some((g) => /^Advanced/.test(g)),
+    `${choosers.hello.clinical} clinical variables; "${kneeFlexion}", "${kneeMoment}"; default ${choosers.gaugeChannel}; ` +
+    `groups ${choosers.groups.slice(0, 4).join(", ")} … ${choosers.groups.slice(-3).join(", ")}`);
+  check("plot's default: clinical right knee flexion", choosers.plotChannel === "clin:RKneeAngles_X" && /^Right knee flexion \[deg, flexion \+\]/.test(choosers.title),
+    `${choosers.plotChannel}: "${choosers.title}"`);
+
+  // The default view (3/4, as the page opens) while the demo walks: the muscles cover the body.
+  const walking = await waitFor("a tracked frame while walking", async () => {
+    const f = (await state(page)).frame;
+    return f && f.drawnBodies > 0 && demoPhase(f.time).motion === "walk" ? f : null;
+  }, 60000);
+  const frameDefault = await pauseWhenTracking(page);
+  const boxDefault = await page.evaluate(() => window.__myolive.bodyScreenBox());
+  const hideOverlays = (v) => page.evaluate(({ v, sel }) => document.querySelectorAll(sel).forEach((e) => { e.style.visibility = v; }), { v, sel: OVERLAYS });
+  await hideOverlays("hidden");
+  const shotDefault = await page.locator("#view3d").screenshot();
+  await hideOverlays("");
+  writeFileSync(join(outDir, "live-3d-default.png"), shotDefault);
+  results.screenshots.push("live-3d-default.png");
+  const paletteNow = await page.evaluate(() => window.__myolive.palette);
+  const pxd = await analyse(page, shotDefault, boxDefault, paletteNow);
+  results.figures.pixelsDefaultView = pxd;
+  const muscleShare = pxd.inBox.area > 0 ? pxd.inBox.muscle / pxd.inBox.area : 0;
+  results.figures.muscleShareOfBodyBox = muscleShare;
+  check("default view: muscles over ≥ 10 % of the body while walking", frameDefault.muscleSegments > 0 && muscleShare >= 0.1,
+    `${(100 * muscleShare).toFixed(1)} % of the body's ${pxd.inBox.area} px box muscle-coloured (${pxd.inBox.muscle} px; bones ${pxd.inBox.bone}, joints ${pxd.inBox.joint}); ` +
+    `${frameDefault.muscleSegments} muscle segments; demo ${demoPhase(frameDefault.time).motion} at ${demoPhase(frameDefault.time).p.toFixed(1)} s of its loop (frame ${walking.number} seen walking)`);
+
+  // Pointing at a muscle names it, with its activation and force.
+  const names = (await page.evaluate(() => window.__myolive.muscles)).names;
+  const target3d = await page.evaluate(() => window.__myolive.muscleScreenPoint());
+  const canvasBox = await page.locator("#view3d").boundingBox();
+  let tip = "";
+  if (target3d && canvasBox) {
+    await page.mouse.move(canvasBox.x + target3d.x, canvasBox.y + target3d.y, { steps: 3 });
+    tip = await waitFor("the muscle tooltip", async () => (await page.evaluate(() => window.__myolive.muscles)).tip || null, 3000).catch(() => "");
+    await page.screenshot({ path: join(outDir, "live-muscle-tooltip.png") });
+    results.screenshots.push("live-muscle-tooltip.png");
+    await page.mouse.move(canvasBox.x + 5, canvasBox.y + canvasBox.height - 5);
+  }
+  const named = names.find((n) => tip.includes(n));
+  check("hovering a muscle names it", !!named && /activation/.test(tip),
+    target3d ? `at (${target3d.x.toFixed(0)}, ${target3d.y.toFixed(0)}): "${tip}"` : "no muscle drawn on the screen");
+  const topList = await page.evaluate(() => [...document.querySelectorAll("#top-muscles .top-row:not([hidden]) .top-name")].map((e) => e.textContent));
+  log(`most active muscles listed: ${topList.join(", ")}`);
+  await page.evaluate(() => window.__myolive.pause(false));
+
   // The 3-D view: a screenshot, pixel-checked where the body is.
   await page.evaluate(() => { window.__myolive.setPreset("front"); });
   await page.waitForTimeout(300);
   const frameNow = await pauseWhenTracking(page);
   const box = await page.evaluate(() => window.__myolive.bodyScreenBox());
-  const overlays = (v) => page.evaluate((v) => document.querySelectorAll(".view-tools, .legend, .view-info").forEach((e) => { e.style.visibility = v; }), v);
+  const overlays = (v) => page.evaluate(({ v, sel }) => document.querySelectorAll(sel).forEach((e) => { e.style.visibility = v; }), { v, sel: OVERLAYS });
   await overlays("hidden"); // the pixel check sees only the canvas
   const shot = await page.locator("#view3d").screenshot();
   await overlays("");
@@ -307,6 +391,22 @@ async function liveChecks(context, base) {
   const gaugeBg = await page.locator("#gauge").evaluate((el) => getComputedStyle(el).backgroundColor);
   log(`gauge card colour outside the band: ${gaugeBg}`);
 
+  // The squat (28–38 s of the demo's loop; 3-s squats): the right knee flexes beyond 60°. Read
+  // from 33 s of the loop over the last 4 s (all squatting), from the history the plot draws.
+  await page.selectOption("#plot-var", "clin:RKneeAngles_X");
+  const walkRange = await page.evaluate(() => window.__myolive.range("clin:RKneeAngles_X", 10));
+  const squat = await waitFor("the demo's squat", async () => {
+    const f = (await state(page)).frame;
+    const ph = f ? demoPhase(f.time) : null;
+    return ph && ph.p >= 33 && ph.p < 38 ? { ph, range: await page.evaluate(() => window.__myolive.range("clin:RKneeAngles_X", 4)), plot: (await state(page)).plot } : null;
+  }, 60000).catch(() => null);
+  results.figures.kneeFlexionSquat = squat?.range ?? null;
+  check("clinical knee flexion > 60° in the squat", !!squat?.range && squat.range.max > 60 && squat.plot.channel === "clin:RKneeAngles_X" && squat.plot.points > 50,
+    squat ? `right knee flexion ${squat.range.min.toFixed(1)}…${squat.range.max.toFixed(1)}° over the last 4 s at ${squat.ph.p.toFixed(1)} s of the loop (squatting); ` +
+      `plot ${squat.plot.points} points, "${squat.plot.title}"; before: ${walkRange ? `${walkRange.min.toFixed(1)}…${walkRange.max.toFixed(1)}°` : "none"}` : "the squat was not reached");
+  await page.screenshot({ path: join(outDir, "live-squat.png") });
+  results.screenshots.push("live-squat.png");
+
   await page.close();
 
   // Reviewer: no operator controls.
@@ -331,9 +431,11 @@ async function liveChecks(context, base) {
     const tshot = await tp.locator("#view3d").screenshot();
     const tpx = await analyse(tp, tshot, await tp.evaluate(() => window.__myolive.bodyScreenBox()), palette);
     const c = layout.canvas;
-    check(`tablet ${w}×${h} renders`, c.w >= 0.45 * Math.min(w, h) && c.h >= 250 && layout.scrollWidth <= layout.innerWidth &&
+    // Everything within the screen's width (a long variable name in a chooser must not widen the panel).
+    const right = Math.max(c.x + c.w, layout.gauge.x + layout.gauge.w, layout.plot.x + layout.plot.w, layout.status.x + layout.status.w);
+    check(`tablet ${w}×${h} renders`, c.w >= 0.45 * Math.min(w, h) && c.h >= 250 && layout.scrollWidth <= layout.innerWidth && right <= w + 1 &&
       layout.gauge.w > 200 && layout.plot.w > 200 && tpx.nonBackground > 0.02 * tpx.total && tpx.inBox.bone + tpx.inBox.joint > 100,
-      `3-D view ${c.w.toFixed(0)}×${c.h.toFixed(0)}, gauge ${layout.gauge.w.toFixed(0)} px wide, plot ${layout.plot.w.toFixed(0)} px, ` +
+      `3-D view ${c.w.toFixed(0)}×${c.h.toFixed(0)}, gauge ${layout.gauge.w.toFixed(0)} px wide, plot ${layout.plot.w.toFixed(0)} px, right edge ${right.toFixed(0)}, ` +
       `page width ${layout.scrollWidth}/${layout.innerWidth}, ${((100 * tpx.nonBackground) / tpx.total).toFixed(1)} % drawn, skeleton pixels ${tpx.inBox.bone + tpx.inBox.joint}`);
     await ctx.close();
   }
@@ -464,12 +566,11 @@ async function reviewChecks(authBase) {
     `${advanced.toFixed(2)} s of trial in ${wall.toFixed(2)} s wall; frame ${p0.f} → ${p1.f}; shows "${p1.text}"; plot ${p1.plot.points} points`);
   target(`review render ≥ ${MIN_RENDER_FPS} fps while playing (software GL)`, playFps >= MIN_RENDER_FPS,
     `${playFps.toFixed(1)} fps, render() ${p1.render.renderMs.toFixed(2)} ms CPU`);
-
   // A screenshot of the playing trial, pixel-checked for the skeleton where the body is.
   const box = await rp.evaluate(() => window.__myolive.bodyScreenBox());
-  await rp.evaluate(() => document.querySelectorAll(".view-tools, .legend, .view-info").forEach((e) => { e.style.visibility = "hidden"; }));
+  await rp.evaluate((sel) => document.querySelectorAll(sel).forEach((e) => { e.style.visibility = "hidden"; }), OVERLAYS);
   const shot = await rp.locator("#view3d").screenshot();
-  await rp.evaluate(() => document.querySelectorAll(".view-tools, .legend, .view-info").forEach((e) => { e.style.visibility = ""; }));
+  await rp.evaluate((sel) => document.querySelectorAll(sel).forEach((e) => { e.style.visibility = ""; }), OVERLAYS);
   writeFileSync(join(outDir, "review-3d.png"), shot);
   results.screenshots.push("review-3d.png");
   const palette = await rp.evaluate(() => window.__myolive.palette);
@@ -486,6 +587,14 @@ async function reviewChecks(authBase) {
   const q1 = await rp.evaluate(() => ({ ...window.__myolive.review, button: document.querySelector("#play").textContent }));
   check("pause holds the position", !q1.playing && q1.time === q0.time && /Play/.test(q1.button),
     `paused at ${(q1.time - q1.start).toFixed(2)} s, after 300 ms at ${(q1.time - q1.start).toFixed(2)} s, button "${q1.button}"`);
+
+  // The plot shows the clinical variables (its default: right knee flexion) from the recorded frames.
+  const rc = await rp.evaluate(() => ({ clinical: window.__myolive.clinical, plot: window.__myolive.plot,
+    range: window.__myolive.range("clin:RKneeAngles_X", 5), options: [...document.querySelectorAll("#plot-var option")].map((o) => o.textContent) }));
+  check("review: clinical variables plotted", rc.clinical.length > 0 && rc.plot.channel === "clin:RKneeAngles_X" && rc.plot.points > 50 && !!rc.range &&
+      rc.options.some((t) => /^Right knee flexion \(deg, flexion \+\)/.test(t)),
+    `${rc.clinical.length} clinical variables; plot ${rc.plot.channel}, ${rc.plot.points} points, last ${Number(rc.plot.lastValue).toFixed(1)}; ` +
+    `range ${rc.range ? `${rc.range.min.toFixed(1)}…${rc.range.max.toFixed(1)}` : "none"}`);
 
   // Scrub to 1.0 s with the slider: the position and the drawn frame follow.
   await rp.evaluate(() => { const el = document.querySelector("#scrub"); el.value = "1.00"; el.dispatchEvent(new Event("input", { bubbles: true })); });
@@ -523,6 +632,11 @@ async function reviewChecks(authBase) {
   };
   const sto = await download("torques", "sto", true);
   const trc = await download("markers", "trc");
+  const clin = await download("clinical", "csv");
+  const clinHeader = clin.text.split("\n").find((l) => /RKneeAngles_X/.test(l)) ?? clin.text.split("\n")[0];
+  const clinRows = clin.text.split("\n").filter((l) => /^\s*-?\d/.test(l)).length;
+  check("export: clinical variables as CSV", /\.csv$/.test(clin.name) && /(^|[,;\t])RKneeAngles_X([,;\t]|$)/.test(clinHeader) && clinRows > 50,
+    `${clin.name}: ${clin.text.length} bytes, ${clinRows} rows, header "${clinHeader.slice(0, 80)}…"`);
   const stoLines = sto.text.split("\n");
   check("export: joint moments per kg as STO", /\.sto$/.test(sto.name) && stoLines.some((l) => l.trim() === "endheader") && sto.text.length > 1000,
     `${sto.name}: ${sto.text.length} bytes, first line "${stoLines[0]}", endheader at line ${stoLines.findIndex((l) => l.trim() === "endheader") + 1}`);

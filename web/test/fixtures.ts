@@ -1,10 +1,12 @@
 // Synthetic Hello/Frame messages built with protobuf-es create(), as the server would send them.
 import { create, toBinary } from "@bufbuild/protobuf";
 import {
+  ClinicalVariableSchema,
   FrameSchema,
   ModelDrawingSchema,
   PipelineState,
   ServerMessageSchema,
+  type ClinicalVariable,
   type Frame,
   type ModelDrawing,
 } from "../src/gen/myolive/v1/live_pb.js";
@@ -63,4 +65,22 @@ export function frame(extra: Init<typeof FrameSchema> = {}): Frame {
 /** The bytes of ServerMessage{frame}, as they arrive on the WebSocket. */
 export function frameBytes(f: Frame): Uint8Array {
   return toBinary(ServerMessageSchema, create(ServerMessageSchema, { kind: { case: "frame", value: f } }));
+}
+
+/** Clinical variables as the server's Hello.clinical names them (a subset, in its order: right side, then left). */
+export function clinicalVariables(): ClinicalVariable[] {
+  const v = (id: string, name: string, unit: string, joint: string, kind: string, sign: string) =>
+    create(ClinicalVariableSchema, { id, name, unit, joint, kind, sign });
+  return [
+    v("RPelvisAngles_X", "Right pelvic tilt", "deg", "Right pelvis", "angle", "anterior +"),
+    v("RHipAngles_X", "Right hip flexion", "deg", "Right hip", "angle", "flexion +"),
+    v("RKneeAngles_X", "Right knee flexion", "deg", "Right knee", "angle", "flexion +"),
+    v("RKneeAngles_Y", "Right knee adduction (varus)", "deg", "Right knee", "angle", "varus +"),
+    v("RHipMoment_X", "Right hip extensor moment", "N*m/kg", "Right hip", "moment", "extensor +"),
+    v("RKneeMoment_X", "Right knee extensor moment", "N*m/kg", "Right knee", "moment", "extensor +"),
+    v("RKneeMoment_Y", "Right knee adduction moment (external)", "N*m/kg", "Right knee", "moment", "adduction +"),
+    v("RKneePower_Z", "Right knee power", "W/kg", "Right knee", "power", "generation +"),
+    v("LKneeAngles_X", "Left knee flexion", "deg", "Left knee", "angle", "flexion +"),
+    v("LKneeMoment_Y", "Left knee adduction moment (external)", "N*m/kg", "Left knee", "moment", "adduction +"),
+  ];
 }

@@ -9,6 +9,7 @@ import {
   type Event,
   type Frame,
   type Hello,
+  type Pong,
   type Status,
 } from "../gen/myolive/v1/live_pb.js";
 
@@ -18,7 +19,9 @@ export type ConnectionState = "connecting" | "open" | "closed";
 
 export interface LiveHandlers {
   hello(h: Hello): void;
-  frame(f: Frame, receivedAt: number): void;
+  /** decodeMs: the time fromBinary took for this frame's message. */
+  frame(f: Frame, receivedAt: number, decodeMs: number): void;
+  pong?(p: Pong, receivedAt: number): void;
   status?(s: Status): void;
   event?(e: Event): void;
   state?(s: ConnectionState, detail: string): void;
@@ -49,6 +52,11 @@ export function decodeServerMessage(bytes: Uint8Array) {
 /** The bytes of ClientMessage{command}. */
 export function encodeCommand(command: CommandInit): Uint8Array {
   return toBinary(ClientMessageSchema, create(ClientMessageSchema, { kind: { case: "command", value: { kind: command } } }));
+}
+
+/** The bytes of ClientMessage{ping}: the server answers at once with a Pong echoing the time. */
+export function encodePing(clientTimeMs: number): Uint8Array {
+  return toBinary(ClientMessageSchema, create(ClientMessageSchema, { kind: { case: "ping", value: { clientTimeMs } } }));
 }
 
 export class LiveConnection {
@@ -83,6 +91,13 @@ export class LiveConnection {
   send(command: CommandInit): boolean {
     if (!this.ws || this.ws.readyState !== WebSocket.OPEN) return false;
     this.ws.send(encodeCommand(command));
+    return true;
+  }
+
+  /** Sends a ping stamped with the page's clock; false when not connected. */
+  ping(clientTimeMs = performance.now()): boolean {
+    if (!this.ws || this.ws.readyState !== WebSocket.OPEN) return false;
+    this.ws.send(encodePing(clientTimeMs));
     return true;
   }
 
@@ -131,7 +146,8 @@ export class LiveConnection {
       this.stats.decodeErrors++;
       return;
     }
-    this.decodeTotal += performance.now() - now;
+    const decodeMs = performance.now() - now;
+    this.decodeTotal += decodeMs;
     this.decodeCount++;
     this.stats.decodeMs = this.decodeTotal / this.decodeCount;
     this.stats.messages++;
@@ -153,7 +169,10 @@ export class LiveConnection {
           // The first second after connecting: a provisional rate rather than 0.
           this.stats.frameRate = (this.rateWindowFrames * 1000) / (now - this.rateWindowStart);
         }
-        this.on.frame(msg.kind.value, now);
+        this.on.frame(msg.kind.value, now, decodeMs);
+        break;
+      case "pong":
+        this.on.pong?.(msg.kind.value, now);
         break;
       case "status":
         this.on.status?.(msg.kind.value);

@@ -6,6 +6,7 @@ import { PALETTE } from "../viewer/palette.js";
 import type { CameraPreset } from "../viewer/viewer.js";
 import { decodeServerMessage, LiveConnection, liveUrl, type ConnectionState } from "./connection.js";
 import { h, setLevel, setText } from "./dom.js";
+import { LatencyMonitor } from "./latency-monitor.js";
 import { ServerStatusPoller, type ServerStatusView } from "./server-status.js";
 import { applyRole, logOut, mayOperate, type Session } from "./session.js";
 import { assessLive, STATE_TEXT, type Level } from "./status-logic.js";
@@ -25,7 +26,7 @@ export function logoutButton(): HTMLButtonElement {
 
 export function mountLivePage(root: HTMLElement, session: Session): void {
   // ---- layout
-  const { view, overlay, plotCard, gaugeCard, follow, bench } = buildWorkbench();
+  const { view, overlay, plotCard, gaugeCard, follow, muscles, bench } = buildWorkbench();
 
   const stateBadge = h("span.badge#pipeline-state", null, "—");
   const recBadge = h("span.badge.rec#recording", { hidden: true }, "● REC");
@@ -77,20 +78,28 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
   let serverView: ServerStatusView | null = null;
   const events: { kind: string; message: string; at: number }[] = [];
   let subject: SubjectState = NO_SUBJECT;
+  /** Decode + history append of the newest frame (ms): its share of the per-frame cost. */
+  let latestReceiveMs = 0;
+  const latency = new LatencyMonitor((t) => conn.ping(t));
 
   const conn = new LiveConnection(liveUrl(), {
     hello(hm) {
       hello = hm;
-      if (hm.model) bench.setModel(hm.model, hm.cameraRate);
+      if (hm.model) bench.setModel(hm.model, hm.cameraRate, hm.clinical);
       lastReboots = -1;
     },
-    frame(f: Frame, at: number) {
+    frame(f: Frame, at: number, decodeMs: number) {
       lastFrameAt = at;
       const reboots = f.quality?.reboots ?? 0;
       if (lastReboots >= 0 && reboots > lastReboots) rebootAt = at;
       lastReboots = reboots;
       if (f.state !== PipelineState.TRACKING) lastNotTracking = Number(f.number);
       bench.ingest(f);
+      latestReceiveMs = decodeMs + bench.lastIngestMs;
+      latency.received(f, at);
+    },
+    pong(p, at) {
+      latency.pong(p, at);
     },
     event(e) {
       events.push({ kind: e.kind, message: e.message, at: performance.now() });
@@ -101,7 +110,10 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
     },
     state(s, detail) {
       connState = s;
-      if (s === "open") connectedAt = performance.now();
+      if (s === "open") {
+        connectedAt = performance.now();
+        latency.connected();
+      }
       if (s !== "open") setText(overlay, detail ? `${s} (${detail})` : s);
       // A refused upgrade looks like any lost connection: if the login expired, go to the form.
       if (s === "closed" && !session.demo)
@@ -139,7 +151,8 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
       connectedForMs: now - connectedAt,
       bodyLabels: model?.bodies.map((b) => b.name),
     });
-    tiles.update(a.items);
+    tiles.update([...a.items, latency.statusItem(now)]);
+    muscles.update();
     const sub = describeSubject(subject, now);
     setText(subjectLine, sub.text);
     setLevel(subjectLine, sub.level);
@@ -176,7 +189,9 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
   // ---- one loop
   let lastStatus = 0;
   function loop(now: number): void {
-    bench.tick();
+    latency.displayFrame(now);
+    const applied = bench.tick();
+    if (applied) latency.painted(applied, performance.now(), latestReceiveMs + bench.lastApplyMs + bench.lastPlotMs);
     if (now - lastStatus > 200) {
       renderStatus(now);
       lastStatus = now;
@@ -190,17 +205,24 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
     palette: PALETTE,
     session,
     get connection() { return { state: connState, ...conn.stats }; },
-    get hello() { return hello ? { cameraRate: hello.cameraRate, bodies: hello.model?.bodies.length ?? 0, markers: hello.model?.markerNames.length ?? 0, muscles: hello.model?.muscleNames.length ?? 0, bodyMass: hello.model?.bodyMass ?? 0 } : null; },
+    get hello() { return hello ? { cameraRate: hello.cameraRate, bodies: hello.model?.bodies.length ?? 0, markers: hello.model?.markerNames.length ?? 0, muscles: hello.model?.muscleNames.length ?? 0, bodyMass: hello.model?.bodyMass ?? 0, clinical: hello.clinical.length } : null; },
+    /** Arrival at the server → paint (and → the next display frame), the clock offset, the per-frame cost; over the last 5 s. */
+    get latency() { return latency.summary(performance.now()); },
+    get muscles() { return { names: hello?.model?.muscleNames.slice() ?? [], hovered: muscles.hovered, tip: muscles.tip.hidden ? "" : muscles.tip.textContent ?? "" }; },
+    /** Minimum and maximum of a plotted variable over the last `seconds`, in its display unit. */
+    range: (id: string, seconds = 10) => bench.range(id, seconds),
+    /** A screen point (canvas CSS px) on a drawn muscle (by name, or any), for the hover test. */
+    muscleScreenPoint: (name?: string) => bench.viewer.muscleScreenPoint(name ? hello?.model?.muscleNames.indexOf(name) ?? -1 : -1),
     get render() { return { ...bench.viewer.stats }; },
     get frame() {
       const f = bench.latest;
       const m = bench.viewer.model;
-      return f ? { number: Number(f.number), state: f.state, bodies: f.bodyPositions.length / 3, points: f.points.length / 3,
-        drawnBodies: m?.skeleton.visibleBodies ?? 0, lastNotTracking,
+      return f ? { number: Number(f.number), time: f.time, state: f.state, bodies: f.bodyPositions.length / 3, points: f.points.length / 3,
+        drawnBodies: m?.skeleton.visibleBodies ?? 0, lastNotTracking, clinical: f.clinical.length,
         musclePoints: f.musclePoints.length / 3, muscleSegments: m?.muscles.segments ?? 0, muscleError: m?.muscles.error ?? "",
         arrows: m?.arrows.shown ?? 0 } : null;
     },
-    get plot() { return { channel: bench.channels?.channels[bench.plotChannel]?.id ?? "", points: bench.plot?.points ?? 0, generation: bench.plot?.generation ?? 0, lastValue: bench.plot?.lastValue ?? NaN }; },
+    get plot() { return { channel: bench.channels?.channels[bench.plotChannel]?.id ?? "", points: bench.plot?.points ?? 0, generation: bench.plot?.generation ?? 0, lastValue: bench.plot?.lastValue ?? NaN, title: document.querySelector("#plot-title")?.textContent ?? "", units: bench.unitMode }; },
     get gauge() { return { channel: bench.channels?.channels[bench.gaugeChannel]?.id ?? "", band: bench.band, state: bench.bandState }; },
     get problems() { return problems.textContent; },
     get events() { return events.slice(); },

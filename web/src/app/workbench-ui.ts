@@ -1,11 +1,24 @@
-// The elements of the workbench (3-D view with its tools and legend, the plot card, the
-// biofeedback card), built the same way for the live and the review page.
+// The elements of the workbench (3-D view with its tools, the muscles' colour scale, legend,
+// tooltip and most-active list, the plot card, the biofeedback card), built the same way for
+// the live and the review page.
+import { UNIT_MODES } from "../data/units.js";
+import { ACTIVE_RGB, INACTIVE_RGB, UNKNOWN_RGB } from "../viewer/colormap.js";
 import { PALETTE } from "../viewer/palette.js";
 import type { CameraPreset } from "../viewer/viewer.js";
 import { h } from "./dom.js";
+import { MusclePanel } from "./muscle-panel.js";
 import { Workbench, type WorkbenchElements } from "./workbench.js";
 
 const hex = (c: number) => `#${c.toString(16).padStart(6, "0")}`;
+const rgb = (c: readonly number[]) => `rgb(${c.map((x) => Math.round(255 * x)).join(", ")})`;
+
+/** The activation scale (the colour map is linear in RGB, so is a CSS gradient). */
+function activationScale(): HTMLElement {
+  const bar = h("span.act-bar", { style: `background: linear-gradient(90deg, ${rgb(INACTIVE_RGB)}, ${rgb(ACTIVE_RGB)})` });
+  return h("span.act-scale#activation-scale", { title: "muscle activation: blue inactive, red fully active; grey: not estimated" },
+    h("b", null, "muscle activation"), h("span.act-end", null, "0"), bar, h("span.act-end", null, "1"),
+    h("i", { style: `background:${rgb(UNKNOWN_RGB)}` }), "none");
+}
 
 export interface WorkbenchUi {
   /** The 3-D view section (canvas, camera presets, follow, legend, info overlay). */
@@ -15,6 +28,9 @@ export interface WorkbenchUi {
   plotCard: HTMLElement;
   gaugeCard: HTMLElement;
   follow: HTMLInputElement;
+  bones: HTMLInputElement;
+  /** The muscle tooltip and the most-active list: update() a few times a second. */
+  muscles: MusclePanel;
   bench: Workbench;
 }
 
@@ -23,21 +39,19 @@ export function buildWorkbench(): WorkbenchUi {
   const presetButtons = (["front", "side", "top", "oblique"] as CameraPreset[]).map((p) =>
     h("button.preset", { type: "button", "data-preset": p }, p === "oblique" ? "3/4" : p[0].toUpperCase() + p.slice(1)));
   const follow = h("input#follow", { type: "checkbox", checked: true });
-  const legend = h("div.legend", null,
-    ...([["bone", "skeleton"], ["joint", "joints"], ["point", "measured"], ["ghost", "unlabeled"], ["marker", "estimated"], ["grf", "ground reaction"]] as const)
-      .map(([k, label]) => h("span", null, h("i", { style: `background:${hex(PALETTE[k])}` }), label)),
-    h("span", null, h("i.gradient"), "muscle 0→1"));
+  const bones = h("input#bones", { type: "checkbox", checked: true });
+  const legend = h("div.legend", null, activationScale(),
+    ...([["bone", "bones"], ["joint", "joints"], ["point", "measured"], ["ghost", "unlabeled"], ["marker", "estimated"], ["grf", "ground reaction"]] as const)
+      .map(([k, label]) => h("span", null, h("i", { style: `background:${hex(PALETTE[k])}` }), label)));
   const overlay = h("div.view-info");
-  const view = h("section.view", null, canvas,
-    h("div.view-tools", null, ...presetButtons, h("label", null, follow, "follow")),
-    legend, overlay);
 
   const plotSelect = h("select#plot-var", { "aria-label": "plot variable" });
   const plotTitle = h("div.plot-title#plot-title");
-  const perKg = h("input#per-kg", { type: "checkbox" });
+  const units = h("select#units", { "aria-label": "units of forces and moments", title: "units of forces and moments" },
+    ...UNIT_MODES.map((u) => h("option", { value: u.mode }, u.label)));
   const plotBox = h("div.plot#plot");
   const plotCard = h("section.card.plot-card", null,
-    h("div.row", null, h("h2", null, "Plot"), plotSelect, h("label", null, perKg, "per kg")), plotTitle, plotBox);
+    h("div.row", null, h("h2", null, "Plot"), plotSelect, units), plotTitle, plotBox);
 
   const gaugeSelect = h("select#gauge-var", { "aria-label": "gauge variable" });
   const bandLo = h("input#band-lo", { type: "number", step: "any", "aria-label": "band low" });
@@ -50,9 +64,16 @@ export function buildWorkbench(): WorkbenchUi {
     h("div.row", null, h("label", null, "target ", bandLo), h("label", null, "to ", bandHi), bandAuto, h("label", null, tone, "tone")),
     gaugeBox);
 
-  const el: WorkbenchElements = { canvas, plotBox, plotSelect, plotTitle, perKg, gaugeCard, gaugeBox, gaugeSelect, bandLo, bandHi, bandAuto, tone };
+  const el: WorkbenchElements = { canvas, plotBox, plotSelect, plotTitle, units, gaugeCard, gaugeBox, gaugeSelect, bandLo, bandHi, bandAuto, tone };
   const bench = new Workbench(el);
+  const muscles = new MusclePanel(canvas, bench.viewer,
+    () => ({ model: bench.model, activations: bench.drawn?.muscleActivations ?? [] }),
+    (name) => bench.selectPlot(`act:${name}`));
+  const view = h("section.view", null, canvas,
+    h("div.view-tools", null, ...presetButtons, h("label", null, follow, "follow"), h("label", { title: "show the bones" }, bones, "bones")),
+    legend, overlay, muscles.list, muscles.tip);
   presetButtons.forEach((b) => b.addEventListener("click", () => bench.viewer.setPreset(b.dataset.preset as CameraPreset)));
   follow.addEventListener("change", () => (bench.viewer.follow = follow.checked));
-  return { view, overlay, plotCard, gaugeCard, follow, bench };
+  bones.addEventListener("change", () => (bench.viewer.bones = bones.checked));
+  return { view, overlay, plotCard, gaugeCard, follow, bones, muscles, bench };
 }

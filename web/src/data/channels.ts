@@ -1,30 +1,28 @@
-// The plottable variables of a model: joint angles, joint moments, ground reactions, muscle
-// activations, joint reactions and quality figures, named from the Hello's ModelDrawing.
-// `sample` fills one row of values (SI, as on the wire) per frame; units for display come
-// from each channel's factor (rad → deg) and, for moments, optionally 1/body mass.
-import type { Frame, ModelDrawing } from "../gen/myolive/v1/live_pb.js";
-
-export type ChannelGroup = "angle" | "moment" | "grf" | "activation" | "reaction" | "quality";
-
-export const GROUP_LABELS: Record<ChannelGroup, string> = {
-  angle: "Joint angles",
-  moment: "Joint moments",
-  grf: "Ground reactions",
-  activation: "Muscle activations",
-  reaction: "Joint reactions",
-  quality: "Tracking quality",
-};
+// The plottable variables of a model: the clinical variables the server computes (Hello.clinical:
+// Plug-in Gait's angles, moments and powers), ground reactions, muscle activations, tracking
+// quality, and — for the specialist — the multibody coordinates, efforts and joint reactions,
+// named from the Hello's ModelDrawing. `sample` fills one row of values per frame (SI as on the
+// wire, clinical values in their own units); display units come from each channel's factor
+// (rad → deg) and its quantity (force, moment, power) with the body mass (units.ts).
+import type { ClinicalVariable, Frame, ModelDrawing } from "../gen/myolive/v1/live_pb.js";
+import { displayScale, prettyUnit, type Quantity, type Scale, type UnitMode } from "./units.js";
 
 export interface Channel {
-  /** Stable id, e.g. "coord:thigh_r_beta", "effort:knee_r_y", "grf:foot_r:fz". */
+  /** Stable id, e.g. "clin:RKneeAngles_X", "coord:thigh_r_beta", "effort:knee_r_y", "grf:foot_r:fz". */
   id: string;
-  group: ChannelGroup;
+  /** Key of its group in the chooser (channel-groups.ts), e.g. "joint:Right knee", "grf", "adv:coord". */
+  group: string;
   label: string;
-  /** Display unit with factor 1 applied, e.g. "deg", "N·m", "N". */
+  /** What is positive, in words ("flexion +"), or "". */
+  sign: string;
+  /** Unit of the sampled value × factor, e.g. "deg", "N·m", "N", "N·m/kg". */
   unit: string;
-  /** Display value = SI value × factor. */
+  /** Base value = sampled value × factor. */
   factor: number;
-  /** Moments and forces that can be shown per kg of body mass. */
+  quantity: Quantity;
+  /** Already divided by the body mass (the clinical moments and powers). */
+  perKgNative: boolean;
+  /** A force or moment: shown per kg or in body weights when asked. */
   perKg: boolean;
 }
 
@@ -32,55 +30,99 @@ const RAD2DEG = 180 / Math.PI;
 const TRANSLATION = /_t[xyz]$/;
 const RESIDUAL_FORCE = /_residual_f[xyz]$/;
 const AXES = ["x", "y", "z"] as const;
+const AXIS_WORDS = { x: "anteroposterior", y: "mediolateral", z: "vertical" } as const;
+
+/** "Right", "Left" or "" from a name's "_r" / "_l" suffix (OpenSim's convention). */
+export function sideOfName(name: string): "Right" | "Left" | "" {
+  return /_r$/i.test(name) ? "Right" : /_l$/i.test(name) ? "Left" : "";
+}
+
+/** The quantity and base unit of a multibody coordinate or effort from its wire unit ("m", "rad", "N", "N*m"). */
+function fromWireUnit(unit: string): { quantity: Quantity; unit: string; factor: number } {
+  switch (unit) {
+    case "rad": return { quantity: "other", unit: "deg", factor: RAD2DEG };
+    case "N": return { quantity: "force", unit: "N", factor: 1 };
+    case "N*m": return { quantity: "moment", unit: "N·m", factor: 1 };
+    default: return { quantity: "other", unit: prettyUnit(unit), factor: 1 };
+  }
+}
+
+/** The quantity of a clinical variable from its kind and unit. */
+export function clinicalQuantity(v: Pick<ClinicalVariable, "kind" | "unit">): { quantity: Quantity; perKgNative: boolean } {
+  const perKg = /\/kg$/.test(v.unit);
+  if (v.kind === "moment") return { quantity: "moment", perKgNative: perKg };
+  if (v.kind === "power") return { quantity: "power", perKgNative: perKg };
+  return { quantity: "other", perKgNative: false };
+}
 
 export class ChannelSet {
   readonly channels: Channel[] = [];
+  /** The clinical variables (Hello.clinical), in Frame.clinical's order. */
+  readonly clinical: readonly ClinicalVariable[];
   private readonly byId = new Map<string, number>();
+  private readonly nClin: number;
   private readonly nCoord: number;
   private readonly nEffort: number;
   private readonly nFeet: number;
   private readonly nMuscle: number;
   private readonly nReaction: number;
-  private readonly base: { effort: number; grf: number; activation: number; reaction: number; quality: number };
+  private readonly base: { coord: number; effort: number; grf: number; activation: number; reaction: number; quality: number };
 
-  constructor(model: ModelDrawing) {
+  constructor(model: ModelDrawing, clinical: readonly ClinicalVariable[] = []) {
+    this.clinical = clinical;
+    this.nClin = clinical.length;
     this.nCoord = model.coordinateNames.length;
     this.nEffort = model.effortNames.length;
     this.nFeet = model.feet.length;
     this.nMuscle = model.muscleNames.length;
     this.nReaction = model.reactionJoints.length;
 
-    for (const name of model.coordinateNames) {
-      const lin = TRANSLATION.test(name);
-      this.add({ id: `coord:${name}`, group: "angle", label: name, unit: lin ? "m" : "deg", factor: lin ? 1 : RAD2DEG, perKg: false });
+    for (const v of clinical) {
+      const q = clinicalQuantity(v);
+      this.add({ id: `clin:${v.id}`, group: `joint:${v.joint || "Clinical"}`, label: v.name || v.id, sign: v.sign,
+        unit: prettyUnit(v.unit), factor: 1, ...q });
     }
-    for (const name of model.effortNames) {
-      const force = RESIDUAL_FORCE.test(name);
-      this.add({ id: `effort:${name}`, group: "moment", label: name, unit: force ? "N" : "N·m", factor: 1, perKg: true });
-    }
+    model.coordinateNames.forEach((name, i) => {
+      const wire = model.coordinateUnits[i] || (TRANSLATION.test(name) ? "m" : "rad");
+      this.add({ id: `coord:${name}`, group: "adv:coord", label: name, sign: "", perKgNative: false, ...fromWireUnit(wire) });
+    });
+    model.effortNames.forEach((name, i) => {
+      const wire = model.effortUnits[i] || (RESIDUAL_FORCE.test(name) ? "N" : "N*m");
+      this.add({ id: `effort:${name}`, group: "adv:effort", label: name, sign: "", perKgNative: false, ...fromWireUnit(wire) });
+    });
     for (const foot of model.feet) {
-      for (const a of AXES) this.add({ id: `grf:${foot}:f${a}`, group: "grf", label: `${foot} F${a}`, unit: "N", factor: 1, perKg: true });
-      this.add({ id: `grf:${foot}:norm`, group: "grf", label: `${foot} |F|`, unit: "N", factor: 1, perKg: true });
+      const who = sideOfName(foot) || foot;
+      for (const a of AXES) {
+        this.add({ id: `grf:${foot}:f${a}`, group: "grf", label: `${who} ground reaction, ${AXIS_WORDS[a]} (F${a})`, sign: "",
+          unit: "N", factor: 1, quantity: "force", perKgNative: false });
+      }
+      this.add({ id: `grf:${foot}:norm`, group: "grf", label: `${who} ground reaction, magnitude |F|`, sign: "",
+        unit: "N", factor: 1, quantity: "force", perKgNative: false });
     }
     for (const name of model.muscleNames) {
-      this.add({ id: `act:${name}`, group: "activation", label: name, unit: "", factor: 1, perKg: false });
+      const side = sideOfName(name);
+      this.add({ id: `act:${name}`, group: side ? `muscles:${side}` : "muscles", label: name, sign: "", unit: "", factor: 1,
+        quantity: "other", perKgNative: false });
     }
     for (const j of model.reactionJoints) {
-      this.add({ id: `jr:${j}:force`, group: "reaction", label: `${j} |F|`, unit: "N", factor: 1, perKg: true });
-      this.add({ id: `jr:${j}:moment`, group: "reaction", label: `${j} |M|`, unit: "N·m", factor: 1, perKg: true });
+      this.add({ id: `jr:${j}:force`, group: "adv:reaction", label: `${j} |F|`, sign: "", unit: "N", factor: 1, quantity: "force", perKgNative: false });
+      this.add({ id: `jr:${j}:moment`, group: "adv:reaction", label: `${j} |M|`, sign: "", unit: "N·m", factor: 1, quantity: "moment", perKgNative: false });
     }
-    this.add({ id: "q:innovation", group: "quality", label: "innovation (NIS)", unit: "", factor: 1, perKg: false });
-    this.add({ id: "q:residual_force", group: "quality", label: "residual force", unit: "N", factor: 1, perKg: true });
-    this.add({ id: "q:residual_moment", group: "quality", label: "residual moment", unit: "N·m", factor: 1, perKg: true });
-    this.add({ id: "q:markers_lost", group: "quality", label: "markers lost", unit: "", factor: 1, perKg: false });
-    this.add({ id: "q:latency", group: "quality", label: "server latency", unit: "ms", factor: 1e-3, perKg: false });
+    const quality = (id: string, label: string, unit: string, quantity: Quantity, factor = 1) =>
+      this.add({ id, group: "quality", label, sign: "", unit, factor, quantity, perKgNative: false });
+    quality("q:innovation", "innovation (NIS)", "", "other");
+    quality("q:residual_force", "residual force", "N", "force");
+    quality("q:residual_moment", "residual moment", "N·m", "moment");
+    quality("q:markers_lost", "markers lost", "", "other");
+    quality("q:latency", "server latency", "ms", "other", 1e-3);
 
-    const effort = this.nCoord;
+    const coord = this.nClin;
+    const effort = coord + this.nCoord;
     const grf = effort + this.nEffort;
     const activation = grf + 4 * this.nFeet;
     const reaction = activation + this.nMuscle;
-    const quality = reaction + 2 * this.nReaction;
-    this.base = { effort, grf, activation, reaction, quality };
+    const qualityBase = reaction + 2 * this.nReaction;
+    this.base = { coord, effort, grf, activation, reaction, quality: qualityBase };
   }
 
   get size(): number {
@@ -100,9 +142,10 @@ export class ChannelSet {
     return -1;
   }
 
-  /** Writes one value per channel (SI; NaN when the frame lacks it) into out (length ≥ size). */
+  /** Writes one value per channel (NaN when the frame lacks it) into out (length ≥ size). */
   sample(f: Frame, out: Float32Array): void {
-    copyOrNaN(f.coordinates, this.nCoord, out, 0);
+    copyOrNaN(f.clinical, this.nClin, out, 0);
+    copyOrNaN(f.coordinates, this.nCoord, out, this.base.coord);
     copyOrNaN(f.efforts, this.nEffort, out, this.base.effort);
     for (let i = 0; i < this.nFeet; i++) {
       const o = this.base.grf + 4 * i;
@@ -132,23 +175,31 @@ export class ChannelSet {
     out[o + 4] = f.latencyUs;
   }
 
-  /** Display factor of channel i: unit factor, and 1/mass for per-kg display when possible. */
-  displayFactor(i: number, perKg: boolean, bodyMass: number): number {
+  /** Display factor (from the sampled value) and unit of channel i in a unit mode. */
+  scale(i: number, mode: UnitMode, bodyMass: number): Scale {
     const c = this.channels[i];
-    if (!c) return 1;
-    return c.factor * (perKg && c.perKg && bodyMass > 0 ? 1 / bodyMass : 1);
+    if (!c) return { factor: 1, unit: "" };
+    const s = displayScale(c.quantity, c.unit, c.perKgNative, mode, bodyMass);
+    return { factor: c.factor * s.factor, unit: s.unit };
   }
 
-  displayUnit(i: number, perKg: boolean, bodyMass: number): string {
-    const c = this.channels[i];
-    if (!c) return "";
-    return perKg && c.perKg && bodyMass > 0 ? `${c.unit}/kg` : c.unit;
+  /** Display factor of channel i; `perKg` true/false stands for the modes "perKg"/"si". */
+  displayFactor(i: number, perKg: boolean | UnitMode, bodyMass: number): number {
+    return this.scale(i, modeOf(perKg), bodyMass).factor;
   }
 
-  private add(c: Channel): void {
+  displayUnit(i: number, perKg: boolean | UnitMode, bodyMass: number): string {
+    return this.scale(i, modeOf(perKg), bodyMass).unit;
+  }
+
+  private add(c: Omit<Channel, "perKg">): void {
     this.byId.set(c.id, this.channels.length);
-    this.channels.push(c);
+    this.channels.push({ ...c, perKg: c.quantity !== "other" });
   }
+}
+
+function modeOf(m: boolean | UnitMode): UnitMode {
+  return m === true ? "perKg" : m === false ? "si" : m;
 }
 
 function copyOrNaN(src: ArrayLike<number>, n: number, out: Float32Array, offset: number): void {

@@ -1,10 +1,10 @@
 // The storage's review endpoints (any logged-in role): subjects, sessions, trials, a trial's
 // frames (binary myolive.v1.FrameList) and its exports. JSON answers follow the Protobuf JSON
 // mapping of the messages in proto/myolive/v1/live.proto.
-import { fromBinary, fromJson, type DescMessage, type MessageShape } from "@bufbuild/protobuf";
+import { create, fromBinary, fromJson, type DescMessage, type MessageShape } from "@bufbuild/protobuf";
 import {
-  FrameListSchema, ModelDrawingSchema, SessionListSchema, SubjectListSchema, TrialListSchema, TrialRecordSchema,
-  type Frame, type ModelDrawing, type SessionRecord, type SubjectRecord, type TrialRecord,
+  ClinicalVariableSchema, FrameListSchema, FrameSchema, ModelDrawingSchema, SessionListSchema, SubjectListSchema, TrialListSchema, TrialRecordSchema,
+  type ClinicalVariable, type Frame, type ModelDrawing, type SessionRecord, type SubjectRecord, type TrialRecord,
 } from "../gen/myolive/v1/live_pb.js";
 
 export class HttpError extends Error {
@@ -55,6 +55,30 @@ export async function getModel(): Promise<ModelDrawing> {
   return getJson(ModelDrawingSchema, "/api/v1/model");
 }
 
+/**
+ * What the frames' `clinical` values are: GET /api/v1/live/frame names them (the server's
+ * Hello.clinical, tracking or not; a few tries while the server starts); [] if it does not.
+ */
+export async function getClinicalVariables(tries = 4, waitMs = 250): Promise<ClinicalVariable[]> {
+  for (let k = 0; k < tries; k++) {
+    try {
+      const f = await getJson(FrameSchema, "/api/v1/live/frame");
+      if (f.clinicalVariables.length > 0) return f.clinicalVariables;
+    } catch (e) {
+      if (e instanceof HttpError && e.status !== 503) return []; // no live pipeline here
+    }
+    await new Promise((r) => setTimeout(r, waitMs));
+  }
+  return [];
+}
+
+/** Stand-ins for n clinical values nobody named (a server that does not say what they are). */
+export function unnamedClinical(n: number): ClinicalVariable[] {
+  return Array.from({ length: n }, (_, i) => create(ClinicalVariableSchema, {
+    id: `clinical_${i + 1}`, name: `clinical variable ${i + 1}`, joint: "Clinical (unnamed)", kind: "", unit: "", sign: "",
+  }));
+}
+
 /** Frames with from ≤ time ≤ to (source clock, s), decoded from the binary FrameList. */
 export async function fetchFrames(id: bigint | string, from: number, to: number, limit: number): Promise<{ frames: Frame[]; bytes: number; decodeMs: number }> {
   const url = `/api/v1/trials/${id}/frames${query({ from: from.toFixed(4), to: to.toFixed(4), limit, format: "protobuf" })}`;
@@ -65,12 +89,14 @@ export async function fetchFrames(id: bigint | string, from: number, to: number,
   return { frames, bytes: bytes.byteLength, decodeMs: performance.now() - t0 };
 }
 
-export type ExportWhat = "markers" | "kinematics" | "torques" | "grf" | "muscles";
+export type ExportWhat = "markers" | "kinematics" | "torques" | "grf" | "muscles" | "clinical";
 export type ExportFormat = "trc" | "mot" | "sto" | "csv" | "c3d";
 
-/** The exports the storage offers: markers as TRC or CSV (or the whole take — markers, plates,
- * events — as C3D), the others as MOT, STO or CSV. */
+/** The exports the storage offers: the clinical variables (Plug-in Gait's names) as CSV or STO,
+ * markers as TRC or CSV (or the whole take — markers, plates, events, clinical variables as
+ * Plug-in Gait points — as C3D), the others as MOT, STO or CSV. */
 export const EXPORTS: readonly { what: ExportWhat; label: string; formats: readonly ExportFormat[]; perKg?: boolean }[] = [
+  { what: "clinical", label: "Clinical (Plug-in Gait)", formats: ["csv", "sto"] },
   { what: "markers", label: "Markers", formats: ["trc", "csv", "c3d"] },
   { what: "kinematics", label: "Kinematics", formats: ["mot", "sto", "csv"] },
   { what: "torques", label: "Joint moments", formats: ["sto", "mot", "csv"], perKg: true },

@@ -3,7 +3,7 @@
 // the live page, fed from frames fetched over REST in chunks (FrameStore) at the position of a
 // playback clock (PlaybackClock); export buttons for the storage's formats. One
 // requestAnimationFrame loop: advance the clock, append the frames passed to the history, draw.
-import type { ModelDrawing, TrialRecord } from "../gen/myolive/v1/live_pb.js";
+import type { ClinicalVariable, ModelDrawing, TrialRecord } from "../gen/myolive/v1/live_pb.js";
 import { PipelineState } from "../gen/myolive/v1/live_pb.js";
 import { h, setLevel, setText } from "../app/dom.js";
 import { logoutButton } from "../app/live-page.js";
@@ -16,14 +16,16 @@ import { PALETTE } from "../viewer/palette.js";
 import type { CameraPreset } from "../viewer/viewer.js";
 import { FrameStore } from "./frame-store.js";
 import { formatTime, PlaybackClock, SPEEDS } from "./playback.js";
-import { EXPORTS, exportUrl, fetchFrames, getModel, getTrial, HttpError, listSessions, listSubjects, listTrials } from "./review-api.js";
+import {
+  EXPORTS, exportUrl, fetchFrames, getClinicalVariables, getModel, getTrial, HttpError, listSessions, listSubjects, listTrials, unnamedClinical,
+} from "./review-api.js";
 
 /** Status items that describe a live connection, not a recording. */
 const LIVE_ONLY = new Set(["connection", "rate", "latency"]);
 
 export function mountReviewPage(root: HTMLElement, session: Session): void {
   // ---- layout
-  const { view, overlay, plotCard, gaugeCard, follow, bench } = buildWorkbench();
+  const { view, overlay, plotCard, gaugeCard, follow, muscles, bench } = buildWorkbench();
   const stateBadge = h("span.badge#pipeline-state", null, "—");
   const header = h("header.topbar", null,
     h("span.brand", null, "myolive"), stateBadge,
@@ -72,6 +74,7 @@ export function mountReviewPage(root: HTMLElement, session: Session): void {
 
   // ---- state
   let model: ModelDrawing | null = null;
+  let clinical: ClinicalVariable[] | null = null;
   let trial: TrialRecord | null = null;
   let clock: PlaybackClock | null = null;
   let store: FrameStore | null = null;
@@ -146,12 +149,13 @@ export function mountReviewPage(root: HTMLElement, session: Session): void {
     setText(trialTitle, `opening trial ${id}…`);
     try {
       if (!model) model = await getModel();
+      if (!clinical?.length) clinical = await getClinicalVariables();
       const t = await getTrial(id);
       if (my !== opening) return;
       trial = t;
       let mass = model.bodyMass;
       try { mass = (JSON.parse(t.settings || "{}") as { subjectMass?: number }).subjectMass ?? mass; } catch { /* no settings */ }
-      bench.setModel({ ...model, bodyMass: mass > 0 ? mass : model.bodyMass }, t.cameraRate);
+      bench.setModel({ ...model, bodyMass: mass > 0 ? mass : model.bodyMass }, t.cameraRate, clinical);
       clock = new PlaybackClock(t.started, Math.max(t.started, t.ended));
       clock.setSpeed(parseFloat(speed.value));
       store = new FrameStore(t.started, clock.end, t.cameraRate, (a, b, limit) => fetchFrames(t.id, a, b, limit));
@@ -210,6 +214,12 @@ export function mountReviewPage(root: HTMLElement, session: Session): void {
     if (clock && store) {
       const t = clock.advance(now, store.loadedUntil(clock.time));
       store.ensure(t);
+      // Clinical values nobody named (a server without the live frame's names): plotted as such.
+      const shown = store.frameAt(t);
+      if (model && shown && shown.clinical.length > 0 && bench.channels && bench.channels.clinical.length === 0) {
+        bench.setModel(bench.model ?? model, trial?.cameraRate ?? 100, unnamedClinical(shown.clinical.length));
+        needRefill = true;
+      }
       if (needRefill) {
         if (store.isLoaded(t)) {
           bench.resetHistory();
@@ -250,6 +260,7 @@ export function mountReviewPage(root: HTMLElement, session: Session): void {
       markerCount: m?.markerNames.length ?? 0, bodyMass: m?.bodyMass ?? 0, sinceRebootMs: Infinity, connectedForMs: Infinity,
     });
     tiles.update(a.items.filter((i) => !LIVE_ONLY.has(i.key)));
+    muscles.update();
     setText(stateBadge, f ? STATE_TEXT[f.state] ?? "—" : "—");
     setLevel(stateBadge, !f ? "idle" : f.state === PipelineState.TRACKING ? "ok" : f.state === PipelineState.REBOOTING ? "error" : "warn");
     const list = a.problems.filter((p) => !/server|frames\/s|latency/i.test(p.text)).map((p) => p.text);
@@ -286,6 +297,9 @@ export function mountReviewPage(root: HTMLElement, session: Session): void {
         drawnBodies: md?.skeleton.visibleBodies ?? 0, musclePoints: f.musclePoints.length / 3, muscleSegments: md?.muscles.segments ?? 0 } : null;
     },
     get plot() { return { channel: bench.channels?.channels[bench.plotChannel]?.id ?? "", points: bench.plot?.points ?? 0, generation: bench.plot?.generation ?? 0, lastValue: bench.plot?.lastValue ?? NaN }; },
+    get clinical() { return bench.channels?.clinical.map((c) => c.id) ?? []; },
+    /** Minimum and maximum of a plotted variable over the last `seconds` of history, in its display unit. */
+    range: (id: string, seconds = 10) => bench.range(id, seconds),
     setPreset: (p: CameraPreset) => bench.viewer.setPreset(p),
     setFollow: (on: boolean) => { bench.viewer.follow = on; follow.checked = on; },
     bodyScreenBox: () => bench.viewer.bodyScreenBox(),

@@ -25,6 +25,7 @@ export function countMuscleSegments(points: ArrayLike<number>, counts: ArrayLike
  * Writes one segment per consecutive pair of path points of each muscle: positions as
  * (start xyz, end xyz) in outPos, colours likewise in outCol (both 6 floats per segment),
  * muscle i coloured by activations[i] (grey when missing). At most `capacity` segments.
+ * outMuscle (optional, ≥ capacity long) receives each segment's muscle index (for picking).
  */
 export function buildMuscleSegments(
   points: ArrayLike<number>,
@@ -33,6 +34,7 @@ export function buildMuscleSegments(
   outPos: Float32Array,
   outCol: Float32Array,
   capacity: number,
+  outMuscle?: Uint16Array,
 ): MusclePathResult {
   if (counts.length === 0) {
     return { segments: 0, error: points.length > 0 ? "muscle_points without muscle_point_counts" : "" };
@@ -61,6 +63,7 @@ export function buildMuscleSegments(
       outCol[o + 3] = outCol[o];
       outCol[o + 4] = outCol[o + 1];
       outCol[o + 5] = outCol[o + 2];
+      if (outMuscle) outMuscle[seg] = m;
       seg++;
     }
     p += c;

@@ -1,7 +1,8 @@
-// Muscles as wide lines (LineSegments2, on a GPU) or camera-facing ribbons (software GL): one
-// segment per pair of consecutive path points, coloured by activation. The instanced buffers are allocated once (and doubled if a frame
-// needs more) and written in place: LineSegmentsGeometry.setPositions/setColors would allocate
-// new buffers on every call.
+// Muscles as wide lines (LineSegments2, on a GPU) or camera-facing ribbons shaded like tubes
+// (software GL): one segment per pair of consecutive path points, coloured by activation, each
+// segment's muscle kept for picking. The instanced buffers are allocated once (and doubled if a
+// frame needs more) and written in place: LineSegmentsGeometry.setPositions/setColors would
+// allocate new buffers on every call.
 import * as THREE from "three";
 import { LineSegments2 } from "three/examples/jsm/lines/LineSegments2.js";
 import { LineSegmentsGeometry } from "three/examples/jsm/lines/LineSegmentsGeometry.js";
@@ -23,14 +24,22 @@ export class MuscleLines {
   private geometry!: LineSegmentsGeometry;
   private pos!: Float32Array;
   private col!: Float32Array;
+  /** Muscle index of each drawn segment. */
+  segmentMuscle = new Uint16Array(0);
   private cap = 0;
   segments = 0;
   error = "";
   grows = 0;
 
-  constructor(capacitySegments: number, widthPx = 4) {
-    this.material = new LineMaterial({ linewidth: widthPx, vertexColors: true, worldUnits: false });
+  /** width: in pixels, or in metres with worldUnits (one width for all: LineMaterial has no per-segment width). */
+  constructor(capacitySegments: number, private readonly width = 4, private readonly worldUnits = false) {
+    this.material = new LineMaterial({ linewidth: width, vertexColors: true, worldUnits });
     this.allocate(Math.max(16, capacitySegments));
+  }
+
+  /** Half the drawn width of a muscle in metres (in pixel mode: about 1 cm), for picking. */
+  halfWidth(_muscle?: number): number {
+    return this.worldUnits ? this.width / 2 : 0.005;
   }
 
   get capacity(): number {
@@ -48,7 +57,7 @@ export class MuscleLines {
       this.allocate(cap);
       this.grows++;
     }
-    const r = buildMuscleSegments(points, counts, activations, this.pos, this.col, this.cap);
+    const r = buildMuscleSegments(points, counts, activations, this.pos, this.col, this.cap, this.segmentMuscle);
     this.segments = r.segments;
     this.error = r.error;
     this.geometry.instanceCount = r.segments;
@@ -72,6 +81,7 @@ export class MuscleLines {
       this.geometry.dispose();
     }
     this.cap = cap;
+    this.segmentMuscle = new Uint16Array(cap);
     this.geometry = new LineSegmentsGeometry();
     // One call each at full size creates the interleaved buffers we then write in place.
     this.geometry.setPositions(new Float32Array(6 * cap));
@@ -90,11 +100,28 @@ export class MuscleLines {
   }
 }
 
+/** Brightness across a ribbon: dark edges, a bright middle, so that a flat ribbon reads as a tube. */
+function tubeTexture(size = 32): THREE.DataTexture {
+  const data = new Uint8Array(4 * size);
+  for (let i = 0; i < size; i++) {
+    const u = (2 * (i + 0.5)) / size - 1;
+    const shade = Math.round(255 * (0.5 + 0.5 * Math.sqrt(Math.max(0, 1 - u * u))));
+    data[4 * i] = data[4 * i + 1] = data[4 * i + 2] = shade;
+    data[4 * i + 3] = 255;
+  }
+  const t = new THREE.DataTexture(data, size, 1);
+  t.magFilter = THREE.LinearFilter;
+  t.minFilter = THREE.LinearFilter;
+  t.needsUpdate = true;
+  return t;
+}
+
 /**
- * Muscles as camera-facing ribbons of a fixed width in metres: one non-instanced triangle list
- * rebuilt on the CPU for each render (6 vertices per segment). Used in software GL, where each
- * LineSegments2 instance costs about as much as a draw call (≈ 6 ms per frame for 200 muscle
- * segments in SwiftShader); on a GPU the wide lines above are used.
+ * Muscles as camera-facing ribbons in metres (one width, or one per muscle), shaded across
+ * their width like tubes: one non-instanced triangle list rebuilt on the CPU for each render
+ * (6 vertices per segment). Used in software GL, where each LineSegments2 instance costs about
+ * as much as a draw call (≈ 6 ms per frame for 200 muscle segments in SwiftShader); on a GPU
+ * the wide lines above are used.
  */
 export class MuscleRibbons {
   readonly group = new THREE.Group();
@@ -103,8 +130,10 @@ export class MuscleRibbons {
   private color!: THREE.BufferAttribute;
   private seg!: Float32Array; // segment ends, 6 per segment
   private segCol!: Float32Array;
+  /** Muscle index of each drawn segment. */
+  segmentMuscle = new Uint16Array(0);
   private cap = 0;
-  private readonly material = new THREE.MeshBasicMaterial({ vertexColors: true, side: THREE.DoubleSide });
+  private readonly material: THREE.MeshBasicMaterial;
   private readonly d = new THREE.Vector3();
   private readonly v = new THREE.Vector3();
   private readonly side = new THREE.Vector3();
@@ -114,8 +143,15 @@ export class MuscleRibbons {
   error = "";
   grows = 0;
 
-  constructor(capacitySegments: number, readonly width = 0.01) {
+  /** width: of every muscle (m), unless `widths` gives one per muscle (m). */
+  constructor(capacitySegments: number, readonly width = 0.01, private readonly widths: Float32Array | null = null, tube = false) {
+    this.material = new THREE.MeshBasicMaterial({ vertexColors: true, side: THREE.DoubleSide, ...(tube ? { map: tubeTexture() } : {}) });
     this.allocate(Math.max(16, capacitySegments));
+  }
+
+  /** Half the drawn width of muscle m (m). */
+  halfWidth(m: number): number {
+    return (this.widths && m < this.widths.length ? this.widths[m] : this.width) / 2;
   }
 
   get capacity(): number {
@@ -134,7 +170,7 @@ export class MuscleRibbons {
       this.allocate(cap);
       this.grows++;
     }
-    const r = buildMuscleSegments(points, counts, activations, this.seg, this.segCol, this.cap);
+    const r = buildMuscleSegments(points, counts, activations, this.seg, this.segCol, this.cap, this.segmentMuscle);
     this.segments = r.segments;
     this.error = r.error;
     this.mesh.visible = r.segments > 0;
@@ -148,9 +184,9 @@ export class MuscleRibbons {
     this.lastCamera.copy(camera.position);
     const pos = this.position.array as Float32Array;
     const col = this.color.array as Float32Array;
-    const h = this.width / 2;
     const cam = camera.position;
     for (let k = 0; k < this.segments; k++) {
+      const h = this.halfWidth(this.segmentMuscle[k]);
       const o = 6 * k;
       const ax = this.seg[o], ay = this.seg[o + 1], az = this.seg[o + 2];
       const bx = this.seg[o + 3], by = this.seg[o + 4], bz = this.seg[o + 5];
@@ -191,11 +227,17 @@ export class MuscleRibbons {
     this.cap = cap;
     this.seg = new Float32Array(6 * cap);
     this.segCol = new Float32Array(6 * cap);
+    this.segmentMuscle = new Uint16Array(cap);
     const geo = new THREE.BufferGeometry();
     this.position = new THREE.BufferAttribute(new Float32Array(18 * cap), 3).setUsage(THREE.DynamicDrawUsage);
     this.color = new THREE.BufferAttribute(new Float32Array(18 * cap), 3).setUsage(THREE.DynamicDrawUsage);
+    // Across the ribbon: u = 0 on the −side edge, 1 on the +side (the vertex order is fixed).
+    const uv = new Float32Array(12 * cap);
+    const U = [0, 1, 1, 0, 1, 0];
+    for (let k = 0; k < cap; k++) for (let q = 0; q < 6; q++) uv[12 * k + 2 * q] = U[q];
     geo.setAttribute("position", this.position);
     geo.setAttribute("color", this.color);
+    geo.setAttribute("uv", new THREE.BufferAttribute(uv, 2));
     geo.setDrawRange(0, 0);
     this.mesh = new THREE.Mesh(geo, this.material);
     this.mesh.frustumCulled = false;
@@ -207,3 +249,13 @@ export class MuscleRibbons {
 
 export type MuscleStyle = "lines" | "ribbons";
 export type MuscleDrawable = MuscleLines | MuscleRibbons;
+
+/**
+ * A muscle's drawn width (m) from its maximum isometric force: its cross-section grows with the
+ * force, its diameter with the root (about half the anatomical one, as muscles overlap);
+ * 1.4 cm when the model gives no force.
+ */
+export function muscleWidth(maxIsometricForce: number): number {
+  if (!(maxIsometricForce > 0)) return 0.014;
+  return Math.min(0.03, Math.max(0.008, 0.0007 * Math.sqrt(maxIsometricForce)));
+}

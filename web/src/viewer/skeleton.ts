@@ -1,6 +1,8 @@
 // The skeleton from the Hello's ModelDrawing: each body's shape (capsules as a cylinder with
 // spherical ends, ellipsoids as scaled spheres), joint centres as spheres, and thin links from
-// an ellipsoid-shaped parent (pelvis, trunk) to its children's joints.
+// an ellipsoid-shaped parent (pelvis, trunk) to its children's joints. Two looks: the segments'
+// envelopes (the model's capsule radii), or slim bones (a fraction of them) with fainter
+// volumes, so that the muscles around them are what one sees.
 // All parts are merged into two meshes (solid bones and joints; translucent volumes) whose
 // vertices are placed on the CPU from the body poses, into buffers sized once: about 2,400
 // vertices, a few µs per frame. Not instanced meshes: software GL (SwiftShader) runs every
@@ -115,6 +117,23 @@ export function defaultCapsuleRadius(length: number): number {
   return Math.min(0.024, Math.max(0.01, 0.06 * length));
 }
 
+/** A slim bone's radius from the segment's envelope radius: the bone inside the muscles. */
+export function slimBoneRadius(envelope: number): number {
+  return Math.min(0.015, Math.max(0.009, 0.3 * envelope));
+}
+
+export interface SkeletonLook {
+  /** Bones a fraction of the model's capsules (slimBoneRadius), smaller joints and links. */
+  slim: boolean;
+  /** Opacity of the pelvis, trunk and head volumes. */
+  volumeOpacity: number;
+}
+
+/** The segments' envelopes, as the model gives them. */
+export const ENVELOPE_LOOK: SkeletonLook = { slim: false, volumeOpacity: 0.55 };
+/** Slim bones and faint volumes: the muscles in front. */
+export const SLIM_LOOK: SkeletonLook = { slim: true, volumeOpacity: 0.2 };
+
 function vec3(a: ArrayLike<number> | undefined, fallback = 0): THREE.Vector3 {
   return new THREE.Vector3(a?.[0] ?? fallback, a?.[1] ?? fallback, a?.[2] ?? fallback);
 }
@@ -150,8 +169,10 @@ export class Skeleton {
   readonly jointPositions: Float32Array;
   visibleBodies = 0;
 
-  constructor(model: ModelDrawing) {
+  constructor(model: ModelDrawing, look: SkeletonLook = ENVELOPE_LOOK) {
     const bodies = model.bodies;
+    const jointRadius = look.slim ? 0.017 : JOINT_RADIUS;
+    const linkRadius = look.slim ? 0.008 : LINK_RADIUS;
     this.bodyCount = bodies.length;
     this.world = bodies.map(() => new THREE.Matrix4());
     this.rot = new Float32Array(9 * bodies.length);
@@ -172,25 +193,26 @@ export class Skeleton {
       if (s?.kind === Shape_Kind.CAPSULE) {
         const from = vec3(s.from);
         const to = vec3(s.to);
-        const r = s.radius > 0 ? s.radius : defaultCapsuleRadius(from.distanceTo(to));
+        const envelope = s.radius > 0 ? s.radius : defaultCapsuleRadius(from.distanceTo(to));
+        const r = look.slim ? slimBoneRadius(envelope) : envelope;
         add("cylinder", i, segmentMatrix(from, to, r), boneColor);
         // End caps, except where a joint sphere (at least as wide) already closes the bone.
         for (const end of [from, to]) {
-          if (r <= JOINT_RADIUS && jointsOf(i).some((j) => j.distanceTo(end) < 0.01)) continue;
+          if (r <= jointRadius && jointsOf(i).some((j) => j.distanceTo(end) < 0.01)) continue;
           add("sphere", i, sphereMatrix(end, new THREE.Vector3(r, r, r)), boneColor);
         }
       } else if (s?.kind === Shape_Kind.ELLIPSOID) {
         add("ellipsoid", i, sphereMatrix(vec3(s.from), vec3(s.radii, 0.05)), boneColor);
       }
       // The joint centre: the body's origin.
-      add("sphere", i, sphereMatrix(new THREE.Vector3(), new THREE.Vector3(JOINT_RADIUS, JOINT_RADIUS, JOINT_RADIUS)), jointColor);
+      add("sphere", i, sphereMatrix(new THREE.Vector3(), new THREE.Vector3(jointRadius, jointRadius, jointRadius)), jointColor);
       // A link from the parent's origin to this joint, unless the parent's capsule already ends there.
       const p = b.parent;
       if (p >= 0 && p < bodies.length) {
         const joint = vec3(b.joint);
         const ps = bodies[p].shape;
         const coveredByCapsule = ps?.kind === Shape_Kind.CAPSULE && vec3(ps.to).distanceTo(joint) < 0.02;
-        if (joint.length() > 0.02 && !coveredByCapsule) add("cylinder", p, segmentMatrix(new THREE.Vector3(), joint, LINK_RADIUS), boneColor);
+        if (joint.length() > 0.02 && !coveredByCapsule) add("cylinder", p, segmentMatrix(new THREE.Vector3(), joint, linkRadius), boneColor);
       }
     });
     this.parts = parts;
@@ -201,7 +223,7 @@ export class Skeleton {
     };
     const solidMat = new THREE.MeshLambertMaterial({ vertexColors: true });
     // Pelvis, trunk and head are volumes, not bones: translucent, so the muscles on them show.
-    const volumeMat = new THREE.MeshLambertMaterial({ vertexColors: true, transparent: true, opacity: 0.55, depthWrite: false });
+    const volumeMat = new THREE.MeshLambertMaterial({ vertexColors: true, transparent: true, opacity: look.volumeOpacity, depthWrite: false });
     this.solid = new MergedParts(parts.filter((q) => q.kind !== "ellipsoid"), this.templates, solidMat);
     this.volumes = new MergedParts(parts.filter((q) => q.kind === "ellipsoid"), this.templates, volumeMat);
     this.group.add(this.solid.mesh, this.volumes.mesh);

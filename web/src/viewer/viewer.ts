@@ -6,10 +6,11 @@ import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 import type { Frame, ModelDrawing } from "../gen/myolive/v1/live_pb.js";
 import { ForceArrows } from "./arrows.js";
 import { makeGrid, makePlates } from "./floor.js";
-import { MuscleLines, MuscleRibbons, type MuscleDrawable, type MuscleStyle } from "./muscles.js";
+import { PICK_STRIDE, pickSegment } from "./muscle-pick.js";
+import { MuscleLines, MuscleRibbons, muscleWidth, type MuscleDrawable, type MuscleStyle } from "./muscles.js";
 import { PALETTE } from "./palette.js";
 import { estimatedMarkers, measuredPoints, PointCloud } from "./points.js";
-import { Skeleton } from "./skeleton.js";
+import { ENVELOPE_LOOK, Skeleton, SLIM_LOOK, type SkeletonLook } from "./skeleton.js";
 
 export type CameraPreset = "front" | "side" | "top" | "oblique";
 
@@ -21,25 +22,47 @@ const PRESETS: Record<CameraPreset, [number, number, number]> = {
   oblique: [2.6, -2.5, 1.1],
 };
 
+/** How the body is drawn: the skeleton's look, and thin muscle lines or tubes sized by their force. */
+export interface SceneLook {
+  skeleton: SkeletonLook;
+  muscles: "thin" | "tubes";
+}
+
+/** The segments' envelopes with thin muscles (ModelScene's default; `?bones=envelopes` in the page). */
+export const ENVELOPE_SCENE: SceneLook = { skeleton: ENVELOPE_LOOK, muscles: "thin" };
+/** The page's default: slim bones, muscles as tubes in front of them. */
+export const MUSCLE_SCENE: SceneLook = { skeleton: SLIM_LOOK, muscles: "tubes" };
+
+/** Drawn width (m) of each muscle in ModelDrawing.muscle_names order, from its MuscleDrawing's force. */
+export function muscleWidths(model: ModelDrawing): Float32Array {
+  const force = new Map(model.muscles.map((m) => [m.name, m.maxIsometricForce]));
+  return Float32Array.from(model.muscleNames, (name) => muscleWidth(force.get(name) ?? 0));
+}
+
 /** What a model's drawables are, apart from the renderer: unit-tested in Node. */
 export class ModelScene {
   readonly root = new THREE.Group();
   readonly skeleton: Skeleton;
+  /** Holds the skeleton: hidden to show the muscles alone. */
+  readonly bones = new THREE.Group();
   readonly points: PointCloud;
   readonly markers: PointCloud;
   readonly muscles: MuscleDrawable;
   readonly arrows: ForceArrows;
 
-  constructor(readonly model: ModelDrawing, muscleStyle: MuscleStyle = "lines") {
-    this.skeleton = new Skeleton(model);
+  constructor(readonly model: ModelDrawing, muscleStyle: MuscleStyle = "lines", look: SceneLook = ENVELOPE_SCENE) {
+    this.skeleton = new Skeleton(model, look.skeleton);
     this.points = measuredPoints(Math.max(64, 2 * model.markerNames.length));
     this.markers = estimatedMarkers(Math.max(1, model.markerNames.length));
     // A guess for the path sizes; MuscleLines doubles it if a frame needs more.
     const cap = Math.max(64, 6 * model.muscleNames.length);
-    this.muscles = muscleStyle === "ribbons" ? new MuscleRibbons(cap) : new MuscleLines(cap);
+    const tubes = look.muscles === "tubes";
+    if (muscleStyle === "ribbons") this.muscles = tubes ? new MuscleRibbons(cap, 0.014, muscleWidths(model), true) : new MuscleRibbons(cap);
+    else this.muscles = tubes ? new MuscleLines(cap, 0.018, true) : new MuscleLines(cap);
     this.arrows = new ForceArrows(model.feet.length);
     this.arrows.bodyMass = model.bodyMass;
-    this.root.add(makePlates(model.forcePlates), this.skeleton.group, this.points.group, this.markers.group,
+    this.bones.add(this.skeleton.group);
+    this.root.add(makePlates(model.forcePlates), this.bones, this.points.group, this.markers.group,
       this.muscles.group, this.arrows.group);
   }
 
@@ -103,6 +126,9 @@ export class Viewer {
   readonly controls: OrbitControls;
   model: ModelScene | null = null;
   follow = true;
+  private bonesShown = true;
+  private pickScreen = new Float32Array(0);
+  private readonly pickTmp = new THREE.Vector3();
   readonly stats: RenderStats = { renders: 0, renderFps: 0, applyMs: 0, renderMs: 0, drawCalls: 0, triangles: 0 };
   private applyTotal = 0;
   private applyCount = 0;
@@ -118,14 +144,17 @@ export class Viewer {
 
   readonly muscleStyle: MuscleStyle;
 
+  readonly look: SceneLook;
+
   /**
    * antialias: MSAA; muscles: wide lines (LineSegments2) or ribbons. Defaults: MSAA and wide
    * lines on a GPU; in software GL neither (each costs several ms per frame there).
    */
-  constructor(private readonly canvas: HTMLCanvasElement, options: { antialias?: boolean; muscles?: MuscleStyle } = {}) {
+  constructor(private readonly canvas: HTMLCanvasElement, options: { antialias?: boolean; muscles?: MuscleStyle; look?: SceneLook } = {}) {
     const software = isSoftwareGL();
     this.antialias = options.antialias ?? !software;
     this.muscleStyle = options.muscles ?? (software ? "ribbons" : "lines");
+    this.look = options.look ?? MUSCLE_SCENE;
     this.renderer = new THREE.WebGLRenderer({ canvas, antialias: this.antialias, powerPreference: "high-performance" });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
     this.scene.background = new THREE.Color(PALETTE.background);
@@ -154,9 +183,79 @@ export class Viewer {
       this.scene.remove(this.model.root);
       this.model.dispose();
     }
-    this.model = new ModelScene(model, this.muscleStyle);
+    this.model = new ModelScene(model, this.muscleStyle, this.look);
+    this.model.bones.visible = this.bonesShown;
     this.scene.add(this.model.root);
     this.resize();
+  }
+
+  /** Shows or hides the skeleton (the muscles, markers and arrows stay). */
+  set bones(on: boolean) {
+    this.bonesShown = on;
+    if (this.model) this.model.bones.visible = on;
+  }
+
+  get bones(): boolean {
+    return this.bonesShown;
+  }
+
+  /**
+   * The muscle drawn under (x, y) (CSS px from the canvas's top left) in the last render, as
+   * an index into ModelDrawing.muscle_names; −1 if none.
+   */
+  pickMuscle(x: number, y: number): number {
+    const n = this.projectMuscles();
+    if (n === 0) return -1;
+    const k = pickSegment(this.pickScreen, n, x, y);
+    return k < 0 ? -1 : this.model!.muscles.segmentMuscle[k];
+  }
+
+  /**
+   * The middle of a muscle's longest segment on the screen (CSS px from the canvas's top
+   * left), of muscle `muscle` or of any (−1); null if none is drawn. For tests and tours.
+   */
+  muscleScreenPoint(muscle = -1): { x: number; y: number; muscle: number } | null {
+    const n = this.projectMuscles();
+    const s = this.pickScreen;
+    const w = this.canvas.clientWidth, h = this.canvas.clientHeight;
+    let best = -1, bestLen = 0;
+    for (let k = 0; k < n; k++) {
+      const o = PICK_STRIDE * k;
+      if (muscle >= 0 && this.model!.muscles.segmentMuscle[k] !== muscle) continue;
+      const mx = (s[o] + s[o + 2]) / 2, my = (s[o + 1] + s[o + 3]) / 2;
+      if (mx < 0 || my < 0 || mx > w || my > h || Math.abs(s[o + 4]) > 1) continue;
+      const len = Math.hypot(s[o + 2] - s[o], s[o + 3] - s[o + 1]);
+      if (len > bestLen) { bestLen = len; best = k; }
+    }
+    if (best < 0) return null;
+    const o = PICK_STRIDE * best;
+    return { x: (s[o] + s[o + 2]) / 2, y: (s[o + 1] + s[o + 3]) / 2, muscle: this.model!.muscles.segmentMuscle[best] };
+  }
+
+  /** Projects the drawn muscle segments into pickScreen; returns how many. */
+  private projectMuscles(): number {
+    const m = this.model?.muscles;
+    if (!m || m.segments === 0) return 0;
+    const n = m.segments;
+    if (this.pickScreen.length < PICK_STRIDE * n) this.pickScreen = new Float32Array(PICK_STRIDE * 2 * n);
+    const out = this.pickScreen;
+    const seg = m.buffers.positions;
+    const w = this.canvas.clientWidth;
+    const h = this.canvas.clientHeight;
+    const v = this.pickTmp;
+    // Pixels per metre at distance d: h / (2 tan(fov/2) d).
+    const perMetre = h / (2 * Math.tan((this.camera.fov * Math.PI) / 360));
+    const cam = this.camera.position;
+    for (let k = 0; k < n; k++) {
+      const i = 6 * k, o = PICK_STRIDE * k;
+      v.set(seg[i], seg[i + 1], seg[i + 2]).project(this.camera);
+      out[o] = ((v.x + 1) / 2) * w; out[o + 1] = ((1 - v.y) / 2) * h; out[o + 4] = v.z;
+      v.set(seg[i + 3], seg[i + 4], seg[i + 5]).project(this.camera);
+      out[o + 2] = ((v.x + 1) / 2) * w; out[o + 3] = ((1 - v.y) / 2) * h; out[o + 5] = v.z;
+      const dist = Math.hypot((seg[i] + seg[i + 3]) / 2 - cam.x, (seg[i + 1] + seg[i + 4]) / 2 - cam.y, (seg[i + 2] + seg[i + 5]) / 2 - cam.z);
+      out[o + 6] = (m.halfWidth(m.segmentMuscle[k]) * perMetre) / Math.max(dist, 1e-3);
+    }
+    return n;
   }
 
   setPreset(p: CameraPreset): void {
