@@ -24,9 +24,7 @@ class CalibrationTimer {
     timer_.expires_after(std::chrono::milliseconds(250));
     timer_.async_wait([this](boost::system::error_code ec) {
       if (ec) return;
-      state_->workers->TryPost([s = state_](storage::Database* db) {
-        if (db) s->live.StoreNewCalibrations(*db);
-      });
+      state_->workers->TryPost([s = state_](storage::Database* db) { s->live.StoreNewCalibrations(*db); });
       Arm();
     });
   }
@@ -58,7 +56,7 @@ uint16_t Server::Start() {
   listener_->Run();
   state_->workers = std::make_unique<WorkerPool>(o.workers, o.max_waiting_requests, o.db);
   if (o.db) state_->reprocessor = std::make_unique<Reprocessor>(o.db->path(), state_->runtime->reference());
-  calibrations_ = std::make_unique<CalibrationTimer>(state_);
+  if (o.db) calibrations_ = std::make_unique<CalibrationTimer>(state_);  // nothing to store without one
   for (int i = 0; i < std::max(1, o.threads); ++i)
     state_->threads.emplace_back([s = state_] {
       pipeline::RaiseToRealtime(10);  // below the pipeline: frames leave as soon as they exist
@@ -70,7 +68,7 @@ uint16_t Server::Start() {
 void Server::Stop() {
   if (state_->threads.empty()) return;
   listener_->Stop();
-  calibrations_->Cancel();
+  if (calibrations_) calibrations_->Cancel();
   state_->ioc.stop();
   for (auto& t : state_->threads) t.join();
   state_->threads.clear();
