@@ -1,8 +1,8 @@
 // Entry: picks the page from the path (the server answers index.html for every non-API path).
 import "./styles.css";
 import { mountLivePage } from "./app/live-page.js";
-import { mountLoginPage } from "./app/login-page.js";
-import { loadSession } from "./app/session.js";
+import { mountLoginPage } from "./shared/login-page.js";
+import { loadSession } from "./shared/session.js";
 import { mountReviewPage } from "./review/review-page.js";
 
 async function main(): Promise<void> {

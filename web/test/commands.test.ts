@@ -2,7 +2,7 @@ import { describe, expect, it } from "vitest";
 import { fromBinary } from "@bufbuild/protobuf";
 import { encodeCommand } from "../src/app/connection.js";
 import { ClientMessageSchema } from "../src/gen/myolive/v1/live_pb.js";
-import { mayOperate, parseRole } from "../src/app/session.js";
+import { mayOperate, parseRole } from "../src/shared/session.js";
 
 describe("commands and roles", () => {
   it("encodes Reinitialize as ClientMessage{command:{reinitialize:{}}}", () => {

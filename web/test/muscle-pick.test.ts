@@ -1,7 +1,7 @@
 import { describe, expect, it } from "vitest";
 import * as THREE from "three";
 import { decodeServerMessage } from "../src/app/connection.js";
-import { forceText } from "../src/app/muscle-panel.js";
+import { forceText } from "../src/workbench/muscle-panel.js";
 import { muscleForce, topActive } from "../src/data/muscle-ranking.js";
 import { PICK_STRIDE, pickSegment } from "../src/viewer/muscle-pick.js";
 import { MuscleRibbons, muscleWidth } from "../src/viewer/muscles.js";

@@ -1,6 +1,6 @@
 import { describe, expect, it } from "vitest";
 import { PipelineState } from "../src/gen/myolive/v1/live_pb.js";
-import { assessLive, type LiveInput } from "../src/app/status-logic.js";
+import { assessLive, type LiveInput } from "../src/shared/status-logic.js";
 import { frame } from "./fixtures.js";
 
 const base = (over: Partial<LiveInput> = {}): LiveInput => ({

@@ -12,10 +12,9 @@ import {
   type Pong,
   type Status,
 } from "../gen/myolive/v1/live_pb.js";
+import type { ConnectionState } from "../shared/status-logic.js";
 
 export type CommandInit = MessageInitShape<typeof CommandSchema>["kind"];
-
-export type ConnectionState = "connecting" | "open" | "closed";
 
 export interface LiveHandlers {
   hello(h: Hello): void;

@@ -2,7 +2,7 @@
 // arrival_steady_ns, Pong.server_steady_ns) mapped onto the page's clock (performance.now()) by
 // the pong with the smallest round trip over a recent window (its error is at most half that
 // round trip), and percentiles of recent samples. Pure (unit-tested).
-import type { Level } from "./status-logic.js";
+import type { Level } from "../shared/status-logic.js";
 
 /** Arrival-to-paint above this (ms, p99 over the window): amber. */
 export const PAINT_WARN_MS = 30;

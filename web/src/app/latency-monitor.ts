@@ -5,7 +5,7 @@
 // it about then), and its cost in the page (decode + history + scene + plot).
 import type { Frame, Pong } from "../gen/myolive/v1/live_pb.js";
 import { ClockOffset, paintLatencyItem, SampleWindow, type WindowStats } from "./latency-logic.js";
-import type { StatusItem } from "./status-logic.js";
+import type { StatusItem } from "../shared/status-logic.js";
 
 /** The span the figures summarise (ms). */
 export const LATENCY_SPAN_MS = 5000;

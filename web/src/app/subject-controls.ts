@@ -3,9 +3,10 @@
 // "new subject" form (POST /api/v1/subjects; validated here, the server's error shown). The
 // chosen subject's calibration state is not shown here but in the status card, for everyone.
 import type { SubjectRecord } from "../gen/myolive/v1/live_pb.js";
+import { h, setText } from "../shared/dom.js";
+import { HttpError } from "../shared/http.js";
+import { createSubject, listSubjects } from "../shared/subjects-api.js";
 import type { CommandInit } from "./connection.js";
-import { h, setText } from "./dom.js";
-import { createSubject, HttpError, listSubjects } from "./subjects-api.js";
 import { validateSubjectForm, type SubjectFormInput } from "./subject-logic.js";
 
 export interface SubjectControls {

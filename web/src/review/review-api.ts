@@ -1,50 +1,21 @@
-// The storage's review endpoints (any logged-in role): subjects, sessions, trials, a trial's
-// frames (binary myolive.v1.FrameList) and its exports. JSON answers follow the Protobuf JSON
-// mapping of the messages in proto/myolive/v1/live.proto.
-import { create, fromBinary, fromJson, type DescMessage, type MessageShape } from "@bufbuild/protobuf";
+// The storage's review endpoints (any logged-in role): sessions, trials, a trial's frames
+// (binary myolive.v1.FrameList) and its exports. JSON answers follow the Protobuf JSON mapping
+// of the messages in proto/myolive/v1/live.proto.
+import { create, fromBinary } from "@bufbuild/protobuf";
 import {
-  ClinicalVariableSchema, FrameListSchema, FrameSchema, ModelDrawingSchema, SessionListSchema, SubjectListSchema, TrialListSchema, TrialRecordSchema,
-  type ClinicalVariable, type Frame, type ModelDrawing, type SessionRecord, type SubjectRecord, type TrialRecord,
+  ClinicalVariableSchema, FrameListSchema, FrameSchema, ModelDrawingSchema, SessionListSchema, TrialListSchema, TrialRecordSchema,
+  type ClinicalVariable, type Frame, type ModelDrawing, type SessionRecord, type TrialRecord,
 } from "../gen/myolive/v1/live_pb.js";
-
-export class HttpError extends Error {
-  constructor(readonly status: number, readonly url: string, readonly detail: string) {
-    super(`${url}: ${status}${detail ? ` ${detail}` : ""}`);
-  }
-}
-
-/** The response if it is OK, else an HttpError with the problem+json `detail`. */
-export async function check(r: Response, url: string): Promise<Response> {
-  if (r.ok) return r;
-  let detail = "";
-  try { detail = ((await r.json()) as { detail?: string }).detail ?? ""; } catch { /* not JSON */ }
-  throw new HttpError(r.status, url, detail);
-}
-
-async function getJson<S extends DescMessage>(schema: S, url: string): Promise<MessageShape<S>> {
-  const r = await check(await fetch(url, { headers: { Accept: "application/json" }, cache: "no-store" }), url);
-  return fromJson(schema, await r.json(), { ignoreUnknownFields: true });
-}
-
-function query(params: Record<string, string | number | undefined>): string {
-  const q = new URLSearchParams();
-  for (const [k, v] of Object.entries(params)) if (v !== undefined && v !== "") q.set(k, String(v));
-  const s = q.toString();
-  return s ? `?${s}` : "";
-}
-
-export async function listSubjects(): Promise<SubjectRecord[]> {
-  return (await getJson(SubjectListSchema, "/api/v1/subjects")).subjects;
-}
+import { check, getJson, HttpError, queryString } from "../shared/http.js";
 
 export async function listSessions(subject = ""): Promise<SessionRecord[]> {
-  return (await getJson(SessionListSchema, `/api/v1/sessions${query({ subject })}`)).sessions;
+  return (await getJson(SessionListSchema, `/api/v1/sessions${queryString({ subject })}`)).sessions;
 }
 
 export interface TrialFilter { subject?: string; session?: string; name?: string; limit?: number }
 
 export async function listTrials(f: TrialFilter = {}): Promise<TrialRecord[]> {
-  return (await getJson(TrialListSchema, `/api/v1/trials${query({ subject: f.subject, session: f.session, name: f.name, limit: f.limit })}`)).trials;
+  return (await getJson(TrialListSchema, `/api/v1/trials${queryString({ subject: f.subject, session: f.session, name: f.name, limit: f.limit })}`)).trials;
 }
 
 export async function getTrial(id: bigint | string): Promise<TrialRecord> {
@@ -81,7 +52,7 @@ export function unnamedClinical(n: number): ClinicalVariable[] {
 
 /** Frames with from ≤ time ≤ to (source clock, s), decoded from the binary FrameList. */
 export async function fetchFrames(id: bigint | string, from: number, to: number, limit: number): Promise<{ frames: Frame[]; bytes: number; decodeMs: number }> {
-  const url = `/api/v1/trials/${id}/frames${query({ from: from.toFixed(4), to: to.toFixed(4), limit, format: "protobuf" })}`;
+  const url = `/api/v1/trials/${id}/frames${queryString({ from: from.toFixed(4), to: to.toFixed(4), limit, format: "protobuf" })}`;
   const r = await check(await fetch(url, { headers: { Accept: "application/x-protobuf" }, cache: "no-store" }), url);
   const bytes = new Uint8Array(await r.arrayBuffer());
   const t0 = performance.now();
@@ -105,5 +76,5 @@ export const EXPORTS: readonly { what: ExportWhat; label: string; formats: reado
 ];
 
 export function exportUrl(id: bigint | string, what: ExportWhat, format: ExportFormat, perKg = false): string {
-  return `/api/v1/trials/${id}/export${query({ what, format, per_kg: perKg ? 1 : undefined })}`;
+  return `/api/v1/trials/${id}/export${queryString({ what, format, per_kg: perKg ? 1 : undefined })}`;
 }

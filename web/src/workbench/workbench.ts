@@ -12,8 +12,8 @@ import { GaugeView } from "../gauge/gauge-view.js";
 import { Tone } from "../gauge/tone.js";
 import { TimePlot } from "../plots/time-plot.js";
 import { ENVELOPE_SCENE, Viewer } from "../viewer/viewer.js";
+import { setText } from "../shared/dom.js";
 import { ChannelChooser } from "./channel-chooser.js";
-import { setText } from "./dom.js";
 
 export const HISTORY_SECONDS = 10;
 export const PLOT_SECONDS = 5;

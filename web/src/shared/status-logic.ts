@@ -1,7 +1,10 @@
 // What the operator must see at a glance: each figure with a level, and the problems in words.
-// Pure (no DOM), unit-tested; thresholds are named here, once.
+// Pure (no DOM), unit-tested; thresholds are named here, once. The live page assesses its
+// stream, the review page a recorded frame (without the connection's items).
 import { PipelineState, type Frame } from "../gen/myolive/v1/live_pb.js";
-import type { ConnectionState } from "./connection.js";
+
+/** The live WebSocket's state (app/connection.ts); a recording is judged as "open". */
+export type ConnectionState = "connecting" | "open" | "closed";
 
 export type Level = "ok" | "warn" | "error" | "idle";
 

@@ -5,7 +5,7 @@ import { UNIT_MODES } from "../data/units.js";
 import { ACTIVE_RGB, INACTIVE_RGB, UNKNOWN_RGB } from "../viewer/colormap.js";
 import { PALETTE } from "../viewer/palette.js";
 import type { CameraPreset } from "../viewer/viewer.js";
-import { h } from "./dom.js";
+import { h } from "../shared/dom.js";
 import { MusclePanel } from "./muscle-panel.js";
 import { Workbench, type WorkbenchElements } from "./workbench.js";
 

@@ -1,5 +1,5 @@
 // The login form, shown when the server answers 401 (it has users). The server sets an
-// HttpOnly session cookie; the page then reloads into the live view.
+// HttpOnly session cookie; the page then reloads into the page asked for (live or review).
 import { h, setText } from "./dom.js";
 import { logIn } from "./session.js";
 

@@ -4,7 +4,7 @@
 import type { ChannelSet } from "../data/channels.js";
 import { groupChannels, optionText } from "../data/channel-groups.js";
 import type { UnitMode } from "../data/units.js";
-import { h } from "./dom.js";
+import { h } from "../shared/dom.js";
 
 export class ChannelChooser {
   private options: { el: HTMLOptionElement; index: number }[] = [];

@@ -3,6 +3,7 @@
 // controls only spares a reviewer buttons that cannot work.
 import { fromJson, toJsonString, create } from "@bufbuild/protobuf";
 import { LoginRequestSchema, SessionInfoSchema } from "../gen/myolive/v1/server_pb.js";
+import { HttpError } from "./http.js";
 
 export type Role = "operator" | "reviewer" | "admin";
 
@@ -69,9 +70,12 @@ export async function logOut(): Promise<void> {
   await fetch("/api/v1/logout", { method: "POST" }).catch(() => undefined);
 }
 
-/** Hides every element marked data-role="operator" unless the role may operate. */
-export function applyRole(root: ParentNode, role: Role): void {
-  root.querySelectorAll<HTMLElement>('[data-role="operator"]').forEach((el) => {
-    el.hidden = !mayOperate(role);
-  });
+/** A lost WebSocket looks the same whether or not the login expired: asks, and reloads into the login form if it did. */
+export function reloadIfLoggedOut(): void {
+  void fetch("/api/v1/session", { cache: "no-store" }).then((r) => { if (r.status === 401) window.location.reload(); }, () => undefined);
+}
+
+/** A REST call refused with 401 (the login expired): reloads into the login form. */
+export function reloadIfUnauthorized(e: unknown): void {
+  if (e instanceof HttpError && e.status === 401) window.location.reload();
 }

@@ -7,7 +7,7 @@ import { activationColor } from "../viewer/colormap.js";
 import type { Viewer } from "../viewer/viewer.js";
 import { muscleForce, topActive } from "../data/muscle-ranking.js";
 import { displayScale } from "../data/units.js";
-import { h, setText } from "./dom.js";
+import { h, setText } from "../shared/dom.js";
 
 const TOP_N = 8;
 
