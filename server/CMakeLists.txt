@@ -6,10 +6,14 @@ add_library(myolive_biomech STATIC
   biomech/kinematics.cc
   biomech/observability.cc
   biomech/body_parameters.cc
-  biomech/dynamics.cc
+  biomech/equations_of_motion.cc
+  biomech/inverse_dynamics.cc
+  biomech/inverse_dynamics_derivatives.cc
   biomech/force_plates.cc
   biomech/butterworth.cc
   biomech/ekf_k.cc
+  biomech/ekf_d_process_model.cc
+  biomech/ekf_d_schedule.cc
   biomech/ekf_d.cc
   biomech/pendulum_plant.cc
   biomech/full_body_plant.cc

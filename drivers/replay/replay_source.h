@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <memory>
 #include <random>
 
 #include "drivers/replay/c3d_trial.h"

@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <vector>
 
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
 #include "server/biomech/force_plates.h"
 #include "server/biomech/kinematics.h"
 

@@ -8,7 +8,7 @@
 #include "drivers/virtual_lab/motions.h"
 #include "server/biomech/body_parameters.h"
 #include "server/biomech/butterworth.h"
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
 #include "server/biomech/kinematics.h"
 
 namespace myolive::vlab {

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
 #include "server/biomech/force_plates.h"
 #include "server/biomech/model.h"
 #include "formats/opensim_files.h"

@@ -6,7 +6,7 @@
 #include "drivers/replay/kinematics_file.h"
 #include "server/app/cli.h"
 #include "server/app/subject_file.h"
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
 #include "server/biomech/force_plates.h"
 #include "server/models/model_loader.h"
 

@@ -14,7 +14,7 @@
 #include "server/biomech/body_parameters.h"
 #include "server/pipeline/calibration.h"
 #include "server/biomech/butterworth.h"
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
 #include "server/biomech/force_plates.h"
 #include "server/biomech/muscle_analysis.h"
 #include "server/models/model_loader.h"

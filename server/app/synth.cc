@@ -14,7 +14,7 @@
 #include "myolive/v1/subject.pb.h"
 #include "server/app/cli.h"
 #include "server/app/offline.h"
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
 #include "server/models/model_loader.h"
 #include "storage/export.h"
 

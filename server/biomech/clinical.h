@@ -38,7 +38,7 @@
 #include <string>
 #include <vector>
 
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
 #include "server/biomech/kinematics.h"
 #include "server/biomech/model.h"
 

@@ -5,84 +5,38 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
-#include <unsupported/Eigen/MatrixFunctions>
 
 #include "server/biomech/ekf_d.h"
+#include "server/biomech/ekf_d_process_model_impl.h"
 #include "server/biomech/small_dense.h"
 
 namespace myolive::biomech {
 
-namespace ekf_d_detail {
-// a·b, coefficient-based when every size is fixed (the small filter: no blocked-GEMM overhead).
-template <class A, class B>
-auto Prod(const A& a, const B& b) {
-  if constexpr (A::RowsAtCompileTime != Eigen::Dynamic && A::ColsAtCompileTime != Eigen::Dynamic &&
-                B::ColsAtCompileTime != Eigen::Dynamic)
-    return a.lazyProduct(b);
-  else
-    return a * b;
-}
-
-// The upper triangle from the lower (after a product that updated only the lower one).
-template <class M>
-void CopyLowerToUpper(M* A) {
-  for (int j = 1; j < A->cols(); ++j) A->col(j).head(j) = A->row(j).head(j).transpose();
-}
-
-template <class M>
-void Symmetrize(M* A) {
-  for (int j = 0; j < A->cols(); ++j)
-    for (int i = 0; i < j; ++i) (*A)(i, j) = (*A)(j, i) = 0.5 * ((*A)(i, j) + (*A)(j, i));
-}
-}  // namespace ekf_d_detail
-
 template <int NZ, int NT, int NR, int NM>
 EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& options)
     : plant_(plant),
-      opt_(options),
+      model_(plant, options),
+      opt_(model_.options()),
       nz_(plant.num_coordinates()),
       nT_(plant.num_efforts()),
       nr_(plant.num_measured_efforts()),
       nm_(plant.num_marker_coordinates()),
       n_(2 * nz_ + nT_),
-      k_(nm_ + nr_) {
+      k_(nm_ + nr_),
+      schedule_(options.threads == 2 && N == Eigen::Dynamic) {
   if ((NZ != D && NZ != nz_) || (NT != D && NT != nT_) || (NR != D && NR != nr_) || (NM != D && NM != nm_))
     throw std::invalid_argument("EKF-D: the plant's sizes differ from the filter's");
-  if (opt_.sigma_t.size() != nT_)
-    throw std::invalid_argument("EKF-D: sigma_t needs one value per effort (" + std::to_string(nT_) + ")");
   if (opt_.sigma_plate.size() != nr_)
     throw std::invalid_argument("EKF-D: sigma_plate needs one value per measured effort (" +
                                 std::to_string(nr_) + ")");
-  if (!(opt_.dt > 0) || !(opt_.sigma_marker > 0) || (opt_.sigma_t.array() <= 0).any() ||
-      (opt_.sigma_plate.array() <= 0).any())
+  if (!(opt_.sigma_marker > 0) || (opt_.sigma_plate.array() <= 0).any())
     throw std::invalid_argument("EKF-D: dt and every σ must be positive");
-  if (opt_.process_noise == EkfDProcessNoise::kVanLoan) opt_.transition = EkfDTransition::kExponential;
   if (opt_.threads != 1 && opt_.threads != 2) throw std::invalid_argument("EKF-D: threads must be 1 or 2");
-  if (opt_.threads == 2 && N == Eigen::Dynamic) helper_ = std::make_unique<ForkJoin>();
-  const double dt = opt_.dt;
-  S_ = opt_.density == EkfDNoiseDensity::kVariancePerStep ? Eigen::VectorXd(opt_.sigma_t.array().square() / dt)
-                                                           : Eigen::VectorXd(opt_.sigma_t.array().square() * dt);
-  if (opt_.effort_noise == EkfDEffortNoise::kAccelerations) {
-    if (!(opt_.sigma_a > 0)) throw std::invalid_argument("EKF-D: sigma_a must be positive");
-    if (nT_ < nz_) throw std::invalid_argument("EKF-D: acceleration-shaped effort noise needs n_T ≥ n_z");
-    const double a2 = opt_.sigma_a * opt_.sigma_a;
-    Sa_ = opt_.density == EkfDNoiseDensity::kVariancePerStep ? a2 / dt : a2 * dt;
-    ST_.setZero(nT_, nT_), Dp_.setZero(nT_, nz_);
-    Z_.setZero(nT_, nT_ - nz_), ZW_.setZero(nT_, nT_ - nz_), ZSZ_.setZero(nT_ - nz_, nT_ - nz_);
-  }
   x_.setZero(n_);
   P_.setIdentity(n_, n_);
-  F_.setZero(n_, n_);
-  F_.block(0, nz_, nz_, nz_).setIdentity();
-  Phi_.setIdentity(n_, n_);
-  Qk_.setZero(n_, n_);
-  dz_.setZero(nz_, nz_), dzd_.setZero(nz_, nz_), dT_.setZero(nz_, nT_);
-  zdd0_.setZero(nz_), zdd1_.setZero(nz_), zp_.setZero(nz_), zdp_.setZero(nz_), z1_.setZero(nz_), zd1_.setZero(nz_);
-  T_.setZero(nT_);
   m_.setZero(nm_), J_.setZero(nm_, nz_);
   G_.setZero(nz_, n_), X_.setZero(2 * nz_, n_), H_.setZero(nz_, nz_), K_.setZero(2 * nz_, nz_);
   XE_.setZero(2 * nz_, nz_), XEd_.setZero(nz_, nz_);
-  U_.setZero(nz_, nT_);
   PHt_.setZero(n_, k_), Kt_.setZero(k_, n_), S_k_.setZero(k_, k_), nu_.setZero(k_), R_.setZero(k_);
   llt_ = Eigen::LLT<Eigen::Matrix<double, K, K>>(k_);
   if constexpr (K == Eigen::Dynamic) {
@@ -94,94 +48,17 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
 
 template <int NZ, int NT, int NR, int NM>
 EkfDT<NZ, NT, NR, NM>::~EkfDT() {
-  CancelAhead();
+  schedule_.Cancel();
 }
 
 template <int NZ, int NT, int NR, int NM>
 void EkfDT<NZ, NT, NR, NM>::Initialize(const Vec& z, const Vec& zd, const Vec& T, const Vec& p0) {
   if (z.size() != nz_ || zd.size() != nz_ || T.size() != nT_ || p0.size() != n_)
     throw std::invalid_argument("EKF-D: initial state of the wrong size");
-  CancelAhead();
+  schedule_.Cancel();
   prepared_ = false;
   x_ << z, zd, T;
   P_ = p0.asDiagonal();
-}
-
-template <int NZ, int NT, int NR, int NM>
-void EkfDT<NZ, NT, NR, NM>::Linearize() {
-  const bool full = opt_.linearization == EkfDLinearization::kFull;
-  plant_.Jacobians(x_.template head<NZ>(nz_), x_.template segment<NZ>(nz_, nz_), x_.template segment<NT>(n_ - nT_, nT_), full,
-                   zdd0_, dz_, dzd_, dT_);
-  auto rows = F_.template middleRows<NZ>(nz_, nz_);
-  if (full) {
-    rows.template leftCols<NZ>(nz_) = dz_;
-    rows.template middleCols<NZ>(nz_, nz_) = dzd_;
-  }
-  rows.template rightCols<NT>(nT_) = dT_;
-}
-
-template <int NZ, int NT, int NR, int NM>
-void EkfDT<NZ, NT, NR, NM>::ShapeEffortNoise() {
-  // S_T = S_a D⁺D⁺ᵀ + N diag(S) N with N = Z Zᵀ: N diag(S) N = Z (Zᵀ diag(S) Z) Zᵀ, of rank
-  // n_T − n_z. The lower triangle, then copied.
-  plant_.EffortPseudoInverse(dT_, Dp_, Z_);
-  ZW_.noalias() = S_.asDiagonal() * Z_;
-  ZSZ_.noalias() = ekf_d_detail::Prod(Z_.transpose(), ZW_);
-  ZW_.noalias() = ekf_d_detail::Prod(Z_, ZSZ_);
-  ST_.template triangularView<Eigen::Lower>() = ekf_d_detail::Prod(ZW_, Z_.transpose());
-  ST_.template selfadjointView<Eigen::Lower>().rankUpdate(Dp_, Sa_);
-  ekf_d_detail::CopyLowerToUpper(&ST_);
-}
-
-template <int NZ, int NT, int NR, int NM>
-void EkfDT<NZ, NT, NR, NM>::Transition() {
-  const double dt = opt_.dt;
-  const bool shaped = opt_.effort_noise == EkfDEffortNoise::kAccelerations;
-  if (shaped) ShapeEffortNoise();
-  if (opt_.process_noise == EkfDProcessNoise::kVanLoan) {
-    // exp([[−F, Q′], [0, Fᵀ]] Δt) = [[·, Φ⁻¹ Q_k], [0, Φᵀ]]. The upper-right block is linear
-    // in Q′: scaled to unit size so that it does not set the exponential's scaling.
-    const double scale = shaped ? ST_.diagonal().maxCoeff() : S_.maxCoeff();
-    Eigen::MatrixXd V = Eigen::MatrixXd::Zero(2 * n_, 2 * n_);
-    V.topLeftCorner(n_, n_) = -F_ * dt;
-    V.bottomRightCorner(n_, n_) = F_.transpose() * dt;
-    if (shaped)
-      V.block(n_ - nT_, 2 * n_ - nT_, nT_, nT_) = ST_ * (dt / scale);
-    else
-      V.block(n_ - nT_, 2 * n_ - nT_, nT_, nT_).diagonal() = S_ * (dt / scale);
-    const Eigen::MatrixXd Ex = V.exp();
-    Phi_ = Ex.bottomRightCorner(n_, n_).transpose();
-    Qk_.noalias() = scale * Phi_ * Ex.topRightCorner(n_, n_);
-    ekf_d_detail::Symmetrize(&Qk_);
-    return;
-  }
-  if (opt_.transition == EkfDTransition::kExponential) Phi_ = (F_ * dt).exp();
-  // Eq. 19 with Q′ the efforts' density S_T (diag(S), or the shaped one) on T's block:
-  // F Q′ = [0; D S_T; 0] with D = ∂z̈/∂T, so Q_k = [[0 0 0], [0 V Δt³/3 U Δt²/2], [0 Uᵀ Δt²/2
-  // S_T Δt]] with U = D S_T and V = U Dᵀ. Shaped: D D⁺ = I and D N = 0 make U = S_a D⁺ᵀ and
-  // V = S_a I exactly (white acceleration noise of σ_a, by construction).
-  auto Qb = Qk_.template block<NZ, NZ>(nz_, nz_, nz_, nz_);
-  if (shaped) {
-    U_.noalias() = Sa_ * Dp_.transpose();
-    Qb.setIdentity();
-    Qb *= Sa_ * dt * dt * dt / 3;
-    Qk_.template bottomRightCorner<NT, NT>(nT_, nT_) = ST_ * dt;
-  } else {
-    U_.noalias() = dT_ * S_.asDiagonal();  // a column scaling
-    Qb.noalias() = (dt * dt * dt / 3) * ekf_d_detail::Prod(U_, dT_.transpose());
-    Qk_.template bottomRightCorner<NT, NT>(nT_, nT_) = (S_ * dt).asDiagonal();
-  }
-  Qk_.template block<NZ, NT>(nz_, n_ - nT_, nz_, nT_) = (0.5 * dt * dt) * U_;
-  Qk_.template block<NT, NZ>(n_ - nT_, nz_, nT_, nz_) = (0.5 * dt * dt) * U_.transpose();
-}
-
-template <int NZ, int NT, int NR, int NM>
-typename EkfDT<NZ, NT, NR, NM>::MatN EkfDT<NZ, NT, NR, NM>::Phi() const {
-  if (opt_.transition == EkfDTransition::kExponential) return Phi_;
-  const double dt = opt_.dt;
-  MatN Phi = MatN::Identity(n_, n_) + F_ * dt;
-  if (opt_.transition == EkfDTransition::kSecondOrder) Phi.noalias() += (0.5 * dt * dt) * F_ * F_;
-  return Phi;
 }
 
 template <int NZ, int NT, int NR, int NM>
@@ -201,7 +78,7 @@ void EkfDT<NZ, NT, NR, NM>::PropagateCovariance() {
   const bool full = opt_.linearization == EkfDLinearization::kFull;
   const bool second = opt_.transition == EkfDTransition::kSecondOrder;
   const double h = second ? 0.5 * dt * dt : 0.0;
-  const auto Fzd = F_.template middleRows<NZ>(nz_, nz_);
+  const auto Fzd = model_.F().template middleRows<NZ>(nz_, nz_);
   const auto A = Fzd.template leftCols<NZ>(nz_);
   const auto B = Fzd.template middleCols<NZ>(nz_, nz_);
   const auto Dm = Fzd.template rightCols<NT>(nT_);
@@ -247,77 +124,19 @@ void EkfDT<NZ, NT, NR, NM>::PropagateCovariance() {
 }
 
 template <int NZ, int NT, int NR, int NM>
-void EkfDT<NZ, NT, NR, NM>::Integrate() {
-  const double dt = opt_.dt;
-  const auto z = x_.template head<NZ>(nz_);
-  const auto zd = x_.template segment<NZ>(nz_, nz_);
-  T_ = x_.template segment<NT>(n_ - nT_, nT_);
-  switch (opt_.integrator) {
-    case EkfDIntegrator::kForwardEuler:
-      x_.template head<NZ>(nz_) += dt * zd;
-      x_.template segment<NZ>(nz_, nz_) += dt * zdd0_;
-      return;
-    case EkfDIntegrator::kHeun:
-    case EkfDIntegrator::kTrapezoidal: {
-      zp_ = z + dt * zd;
-      zdp_ = zd + dt * zdd0_;
-      plant_.Accelerations(zp_, zdp_, T_, zdd1_);
-      z1_ = z + 0.5 * dt * (zd + zdp_);
-      zd1_ = zd + 0.5 * dt * (zdd0_ + zdd1_);
-      if (opt_.integrator == EkfDIntegrator::kTrapezoidal) {
-        // z₁ = z + Δt/2 (ż + ż₁), ż₁ = ż + Δt/2 (z̈ + z̈(z₁, ż₁)) by fixed-point iteration.
-        for (int it = 0; it < opt_.trapezoid_max_iterations; ++it) {
-          plant_.Accelerations(z1_, zd1_, T_, zdd1_);
-          zdp_ = zd + 0.5 * dt * (zdd0_ + zdd1_);
-          const double change = (zdp_ - zd1_).template lpNorm<Eigen::Infinity>();
-          zd1_ = zdp_;
-          z1_ = z + 0.5 * dt * (zd + zd1_);
-          if (change < opt_.trapezoid_tolerance) break;
-        }
-      }
-      x_.template head<NZ>(nz_) = z1_;
-      x_.template segment<NZ>(nz_, nz_) = zd1_;
-      return;
-    }
-  }
-}
-
-template <int NZ, int NT, int NR, int NM>
 void EkfDT<NZ, NT, NR, NM>::AfterTheGate() {
-  if (opt_.linearization == EkfDLinearization::kFull) Integrate();
+  if (opt_.linearization == EkfDLinearization::kFull) model_.Integrate(&x_);
   if (y_next_) PrepareMarkers(*y_next_);
 }
 
 template <int NZ, int NT, int NR, int NM>
-void EkfDT<NZ, NT, NR, NM>::Ahead(void* self) {
-  auto* f = static_cast<EkfDT*>(self);
-  f->Linearize();
-  f->linearized_.store(true, std::memory_order_release);
-  f->Transition();
-  // Wait for the prediction, or a cancellation.
-  if (ForkJoin::AwaitChange(f->gate_, kGateClosed) == kGateOpen) f->AfterTheGate();
-}
-
-template <int NZ, int NT, int NR, int NM>
-void EkfDT<NZ, NT, NR, NM>::LaunchAhead() {
-  linearized_.store(false, std::memory_order_relaxed);
-  gate_.store(kGateClosed, std::memory_order_relaxed);
-  helper_->Fork(&Ahead, this);  // publishes both
-  ahead_ = true;
-}
-
-template <int NZ, int NT, int NR, int NM>
-void EkfDT<NZ, NT, NR, NM>::OpenTheGate(int g) {
-  gate_.store(g, std::memory_order_release);
-  gate_.notify_one();
-}
-
-template <int NZ, int NT, int NR, int NM>
-void EkfDT<NZ, NT, NR, NM>::CancelAhead() {
-  if (!ahead_) return;
-  OpenTheGate(kGateCancelled);
-  helper_->Join();
-  ahead_ = false;
+EkfDSchedule::Task EkfDT<NZ, NT, NR, NM>::Ahead() {
+  EkfDSchedule::Task t;
+  t.first = [](void* f) { static_cast<EkfDT*>(f)->model_.Linearize(static_cast<EkfDT*>(f)->x_); };
+  t.second = [](void* f) { static_cast<EkfDT*>(f)->model_.Transition(); };
+  t.after_gate = [](void* f) { static_cast<EkfDT*>(f)->AfterTheGate(); };
+  t.self = this;
+  return t;
 }
 
 template <int NZ, int NT, int NR, int NM>
@@ -335,43 +154,40 @@ template <int NZ, int NT, int NR, int NM>
 void EkfDT<NZ, NT, NR, NM>::PredictWith(const Eigen::Ref<const Eigen::VectorXd>* y) {
   prepared_ = false;
   if (opt_.transition != EkfDTransition::kExponential) {
-    // Disjoint data: Linearize reads x_ and writes F_ (and the plant's workspace); Transition
-    // reads F_ and writes Qk_ (and the plant's workspace for D⁺, which Integrate's Accelerations
+    // Disjoint data: Linearize reads x_ and writes F (and the plant's workspace); Transition
+    // reads F and writes Q_k (and the plant's workspace for D⁺, which Integrate's Accelerations
     // leaves alone); Integrate writes x_; PrepareMarkers reads the integrated z and writes the
-    // correction's marker terms; PropagateCovariance reads F_ and writes P_. With the simplified
+    // correction's marker terms; PropagateCovariance reads F and writes P_. With the simplified
     // F the caller integrates (Φ P Φᵀ is cheap), with the full F the helper.
     const bool simplified = opt_.linearization == EkfDLinearization::kSimplified;
     y_next_ = y;
-    if (helper_) {
-      const auto linearized = [&] {
-        while (!linearized_.load(std::memory_order_acquire)) ForkJoin::Pause();
-      };
-      if (!ahead_) LaunchAhead();  // else started by the last correction
-      if (simplified) linearized(), Integrate();
-      OpenTheGate(kGateOpen);
-      linearized();
+    if (schedule_.two_threads()) {
+      if (!schedule_.ahead()) schedule_.Launch(Ahead());  // else launched by the last correction
+      if (simplified) schedule_.AwaitFirst(), model_.Integrate(&x_);
+      schedule_.OpenGate();
+      schedule_.AwaitFirst();
       PropagateCovariance();
-      helper_->Join();
-      ahead_ = false;
+      schedule_.Finish();
     } else {
-      Linearize();
-      Transition();
-      if (simplified) Integrate();
+      model_.Linearize(x_);
+      model_.Transition();
+      if (simplified) model_.Integrate(&x_);
       PropagateCovariance();
       AfterTheGate();
     }
     y_next_ = nullptr;
     // Q_k by Eq. 19 is non-zero in the ż and T rows and columns only.
     const int m = n_ - nz_;
-    P_.bottomRightCorner(m, m).template triangularView<Eigen::Lower>() += Qk_.bottomRightCorner(m, m);
+    P_.bottomRightCorner(m, m).template triangularView<Eigen::Lower>() += model_.Qk().bottomRightCorner(m, m);
     ekf_d_detail::CopyLowerToUpper(&P_);
   } else {
-    Linearize();
-    Transition();
-    Integrate();
-    MatN tmp = Phi_ * P_;
-    P_.noalias() = tmp * Phi_.transpose();
-    P_ += Qk_;
+    model_.Linearize(x_);
+    model_.Transition();
+    model_.Integrate(&x_);
+    const MatN& Phi = model_.ExponentialPhi();
+    MatN tmp = Phi * P_;
+    P_.noalias() = tmp * Phi.transpose();
+    P_ += model_.Qk();
     ekf_d_detail::Symmetrize(&P_);
     if (y) PrepareMarkers(*y);
   }
@@ -405,7 +221,7 @@ template <int NZ, int NT, int NR, int NM>
 bool EkfDT<NZ, NT, NR, NM>::Correct(const Eigen::Ref<const Eigen::VectorXd>& y,
                                     const Eigen::Ref<const Eigen::VectorXd>& r) {
   if (y.size() != nm_ || r.size() != nr_) throw std::invalid_argument("EKF-D: measurement of the wrong size");
-  CancelAhead();  // a second correction without a prediction: x_ changes
+  schedule_.Cancel();  // a second correction without a prediction: x_ changes
   PrepareMarkers(y);
   return Update(r);
 }
@@ -481,7 +297,7 @@ bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
   // Δx = V C⁻¹ L⁻¹ b — O(n² n_o) instead of O(n² k + k³) for the k × k innovation covariance.
   // G is block diagonal (the plates see T_r alone, R diagonal): L = diag(L_z, W_r^½), L_z and
   // b's z part from PrepareMarkers.
-  if (helper_) helper_->Wake();  // if asleep, spinning by the time the estimate is final
+  schedule_.Wake();  // if asleep, spinning by the time the estimate is final
   const int t0 = n_ - nr_;
   wo_.tail(nr_) = R_.tail(nr_).cwiseInverse();
   const auto& w = wo_;
@@ -511,7 +327,7 @@ bool EkfDT<NZ, NT, NR, NM>::CorrectInInformationForm() {
   do_.noalias() = Ro_ * bo_;
   x_.noalias() += P_.leftCols(nz_) * do_.head(nz_);
   x_.noalias() += P_.rightCols(nr_) * do_.tail(nr_);
-  if (helper_ && opt_.transition != EkfDTransition::kExponential) LaunchAhead();
+  if (schedule_.two_threads() && opt_.transition != EkfDTransition::kExponential) schedule_.Launch(Ahead());
   Vo_.noalias() = P_.leftCols(nz_) * Ro_.topRows(nz_);
   Vo_.noalias() += P_.rightCols(nr_) * Ro_.bottomRows(nr_);
   P_.template selfadjointView<Eigen::Lower>().rankUpdate(Vo_, -1.0);

@@ -5,7 +5,7 @@
 #include <array>
 #include <vector>
 
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
 #include "server/biomech/kinematics.h"
 #include "server/biomech/model.h"
 

@@ -20,7 +20,9 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
+#include "server/biomech/equations_of_motion.h"
+#include "server/biomech/inverse_dynamics_derivatives.h"
 #include "server/biomech/ekf_d.h"
 #include "server/biomech/kinematics.h"
 #include "server/biomech/model.h"

@@ -13,7 +13,7 @@
 #include <Eigen/Core>
 #include <vector>
 
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
 #include "server/biomech/muscles.h"
 #include "server/biomech/static_optimization.h"
 

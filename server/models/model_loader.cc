@@ -1,7 +1,7 @@
 #include "server/models/model_loader.h"
 
 #include "server/biomech/body_parameters.h"
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
 
 #include <google/protobuf/util/json_util.h>
 

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "server/biomech/clinical.h"
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
 #include "server/biomech/ekf_k.h"
 #include "server/biomech/force_plates.h"
 #include "server/biomech/joint_centres.h"

@@ -6,7 +6,8 @@
 #include <random>
 
 #include "server/biomech/body_parameters.h"
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
+#include "server/biomech/equations_of_motion.h"
 #include "server/biomech/force_plates.h"
 #include "server/biomech/observability.h"
 #include "server/models/model_loader.h"

@@ -4,7 +4,7 @@
 #include <random>
 
 #include "server/biomech/clinical.h"
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
 #include "server/biomech/kinematics.h"
 #include "server/biomech/observability.h"
 #include "server/models/model_loader.h"

@@ -10,7 +10,7 @@
 #include <Eigen/Geometry>
 #include <random>
 
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
 #include "server/biomech/force_plates.h"
 #include "server/biomech/joint_centres.h"
 #include "server/biomech/kinematics.h"

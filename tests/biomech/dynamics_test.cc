@@ -1,4 +1,6 @@
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
+#include "server/biomech/equations_of_motion.h"
+#include "server/biomech/inverse_dynamics_derivatives.h"
 
 #include <gtest/gtest.h>
 

@@ -6,7 +6,7 @@
 
 #include <random>
 
-#include "server/biomech/dynamics.h"
+#include "server/biomech/equations_of_motion.h"
 #include "tests/alloc_counter.h"
 #include "tests/biomech/test_util.h"
 

@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
 #include "server/biomech/kinematics.h"
 
 namespace myolive::vlab {

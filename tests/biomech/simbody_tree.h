@@ -7,7 +7,7 @@
 #include <memory>
 #include <vector>
 
-#include "server/biomech/dynamics.h"
+#include "server/biomech/inverse_dynamics.h"
 
 namespace myolive::testing {
 

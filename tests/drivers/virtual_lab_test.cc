@@ -4,6 +4,7 @@
 
 #include "drivers/virtual_lab/motions.h"
 #include "server/biomech/body_parameters.h"
+#include "server/biomech/equations_of_motion.h"
 #include "server/biomech/kinematics.h"
 #include "tests/biomech/test_util.h"
 
