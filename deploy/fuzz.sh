@@ -18,11 +18,11 @@ clang++ "${flags[@]}" tests/fuzz/fuzz_storage.cc formats/opensim_files.cc -o "$o
 clang++ "${flags[@]}" -Wno-deprecated-declarations tests/fuzz/fuzz_model.cc \
   server/models/model_loader.cc build/server/default_model_json.cc build/server/default_muscles_json.cc \
   server/biomech/model.cc server/biomech/kinematics.cc server/biomech/body_parameters.cc \
-  server/biomech/dynamics.cc build/proto/myolive/v1/model.pb.cc -lprotobuf -o "$out/fuzz_model"
+  server/biomech/inverse_dynamics.cc build/proto/myolive/v1/model.pb.cc -lprotobuf -o "$out/fuzz_model"
 clang++ "${flags[@]}" tests/fuzz/fuzz_c3d.cc formats/c3d.cc formats/opensim_files.cc -o "$out/fuzz_c3d"
 clang++ "${flags[@]}" tests/fuzz/fuzz_natnet.cc drivers/natnet/natnet.cc -o "$out/fuzz_natnet"
 clang++ "${flags[@]}" tests/fuzz/fuzz_ground_loads.cc drivers/replay/forces_file.cc formats/opensim_files.cc \
-  server/biomech/force_plates.cc server/biomech/model.cc server/biomech/kinematics.cc server/biomech/dynamics.cc \
+  server/biomech/force_plates.cc server/biomech/model.cc server/biomech/kinematics.cc server/biomech/inverse_dynamics.cc \
   -lpugixml -o "$out/fuzz_ground_loads"
 clang++ "${flags[@]}" tests/fuzz/fuzz_rest.cc server/api/http_util.cc storage/users.cc storage/database.cc \
   -lprotobuf -lsqlite3 -lsodium -o "$out/fuzz_rest"

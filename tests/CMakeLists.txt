@@ -21,7 +21,10 @@ add_executable(biomech_tests
   biomech/kinematics_test.cc
   biomech/clinical_test.cc
   biomech/model_test.cc
-  biomech/dynamics_test.cc
+  biomech/inverse_dynamics_test.cc
+  biomech/equations_of_motion_test.cc
+  biomech/inverse_dynamics_derivatives_test.cc
+  biomech/body_parameters_test.cc
   biomech/ekf_k_test.cc
   biomech/labeling_test.cc
   biomech/muscles_test.cc

@@ -531,7 +531,7 @@ class Gait : public MotionBase {
       Eigen::Vector2d c = Eigen::Vector2d::Zero();
       double mass = 0;
       for (int b = 0; b < m_.num_bodies(); ++b) {
-        c += m_.bodies[b].mass * (kin_.p_WB[b] + kin_.R_WB[b] * m_.bodies[b].p_BCm).head<2>();
+        c += m_.bodies[b].mass * (kin_.p_WB[b] + kin_.R_WB[b] * m_.bodies[b].p_BG).head<2>();
         mass += m_.bodies[b].mass;
       }
       const Eigen::Vector2d step = target - c / mass;

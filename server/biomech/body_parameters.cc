@@ -33,10 +33,10 @@ void ScaleBodySegmentParameters(double subject_mass, Model* model) {
   for (Body& b : model->bodies) {
     const Eigen::Vector3d k = BodyScale(b, model->k);
     b.mass *= normalise;
-    b.p_BCm = k.cwiseProduct(b.p_BCm_ref);
-    const Eigen::Matrix3d S_ref = PhysicalSecondMoments(b.I_Bcm_ref);
+    b.p_BG = k.cwiseProduct(b.p_BG_ref);
+    const Eigen::Matrix3d S_ref = PhysicalSecondMoments(b.I_BG_ref);
     const Eigen::Matrix3d S = (b.mass / b.mass_ref) * k.asDiagonal() * S_ref * k.asDiagonal();
-    b.I_Bcm = S.trace() * Eigen::Matrix3d::Identity() - S;
+    b.I_BG = S.trace() * Eigen::Matrix3d::Identity() - S;
   }
 }
 

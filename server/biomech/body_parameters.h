@@ -10,7 +10,7 @@ namespace myolive::biomech {
 // material is stretched by diag(kx, ky, kz) in its own axes:
 //   mass      m  = m_ref · kx·ky·kz, then all masses multiplied by one factor so that they sum
 //             to `subject_mass` (if subject_mass > 0; otherwise uniform density is kept);
-//   centre    p_BCm = diag(k) p_BCm_ref;
+//   centre    p_BG = diag(k) p_BG_ref;
 //   inertia   from the second-moment matrix S = ½ tr(I) 1 − I (S = ∫ r rᵀ dm about the centre):
 //             S = (m / m_ref) K S_ref K with K = diag(k), then I = tr(S) 1 − S. This keeps the
 //             inertia consistent with the new mass and lengths (a uniform k gives m k² scaling).

@@ -100,7 +100,7 @@ void CalcEquationsOfMotion(const Model& model, const KinematicsWorkspace& kin,
     const std::vector<int>& S = eom->dofs[b];
     const int s = static_cast<int>(S.size());
     const Eigen::Matrix3d& R_WB = kin.R_WB[b];
-    const Eigen::Vector3d r_G = R_WB * B.p_BCm;
+    const Eigen::Vector3d r_G = R_WB * B.p_BG;
     auto JG = eom->Jc.topLeftCorner(3, s);
     auto Jw = eom->Jc.bottomLeftCorner(3, s);
     Eigen::Vector3d lever = kin.p_WB[b] + r_G;  // the point carried rigidly by the rotations met so far
@@ -128,7 +128,7 @@ void CalcEquationsOfMotion(const Model& model, const KinematicsWorkspace& kin,
     auto Jb = eom->Jb.leftCols(s);
     auto IJb = eom->IJb.leftCols(s);
     Jb.noalias() = R_WB.transpose() * Jw;
-    IJb.noalias() = B.I_Bcm * Jb;
+    IJb.noalias() = B.I_BG * Jb;
     const Eigen::Vector3d& w = kin.w_WB[b];
     const Eigen::Vector3d& alpha = acc.alpha_WB[b];
     const Eigen::Vector3d Rdz_G = acc.a_WBo[b] + alpha.cross(r_G) + w.cross(w.cross(r_G));
@@ -136,7 +136,7 @@ void CalcEquationsOfMotion(const Model& model, const KinematicsWorkspace& kin,
     const Eigen::Vector3d w_B = R_WB.transpose() * w;
     // Q̄ − M̄ Ṙż with Q̄ by Eq. (9).
     const Eigen::Vector3d q_G = external[b].f_W + B.mass * (model.gravity - Rdz_G);
-    const Eigen::Vector3d q_w = R_WB.transpose() * external[b].n_WG - w_B.cross(B.I_Bcm * w_B) - B.I_Bcm * Rdz_w;
+    const Eigen::Vector3d q_w = R_WB.transpose() * external[b].n_WG - w_B.cross(B.I_BG * w_B) - B.I_BG * Rdz_w;
     eom->Rdot_zdot.segment<3>(6 * b) = Rdz_G;
     eom->Rdot_zdot.segment<3>(6 * b + 3) = Rdz_w;
     for (int k = 0; k < s; ++k) {

@@ -84,7 +84,7 @@ void SolveInverseDynamicsWithPlates(const Model& model, const Eigen::Ref<const E
 
 // World position of a body's centre of gravity.
 inline Eigen::Vector3d CenterOfGravity(const Model& model, const KinematicsWorkspace& kin, int b) {
-  return kin.p_WB[b] + kin.R_WB[b] * model.bodies[b].p_BCm;
+  return kin.p_WB[b] + kin.R_WB[b] * model.bodies[b].p_BG;
 }
 
 }  // namespace myolive::biomech

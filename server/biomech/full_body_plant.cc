@@ -81,7 +81,7 @@ void FullBodyPlant::Evaluate(In z, In zd, In T) const {
     // Moment about the ankle (the foot's origin) → about G: n_G = n_A + (A − G) × F.
     const Eigen::Vector3d F = T.segment<3>(nj_ + 6 * f);
     external_[b].f_W = F;
-    external_[b].n_WG = T.segment<3>(nj_ + 6 * f + 3) - (kin_.R_WB[b] * model_.bodies[b].p_BCm).cross(F);
+    external_[b].n_WG = T.segment<3>(nj_ + 6 * f + 3) - (kin_.R_WB[b] * model_.bodies[b].p_BG).cross(F);
   }
   CalcEquationsOfMotion(model_, kin_, zd, external_, &eom_);
   Lm_ = eom_.M;
@@ -112,7 +112,7 @@ void FullBodyPlant::Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::Ve
   cols_.leftCols(nj_) = eom_.B.bottomRows(nj_).transpose();
   for (int f = 0; f < nf_; ++f) {
     const int b = model_.feet[f];
-    const Eigen::Vector3d AG = -kin_.R_WB[b] * model_.bodies[b].p_BCm;
+    const Eigen::Vector3d AG = -kin_.R_WB[b] * model_.bodies[b].p_BG;
     Eigen::Matrix3d lever;
     lever << 0, -AG.z(), AG.y(), AG.z(), 0, -AG.x(), -AG.y(), AG.x(), 0;
     auto moment = cols_.middleCols(nj_ + 6 * f + 3, 3);

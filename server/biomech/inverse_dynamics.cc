@@ -64,9 +64,9 @@ void SolveInverseDynamics(const Model& model, const KinematicsWorkspace& kin,
     const Eigen::Matrix3d& R = kin.R_WB[b];
     const Eigen::Vector3d& w = kin.w_WB[b];
     const Eigen::Vector3d& alpha = ws->alpha_WB[b];
-    const Eigen::Vector3d r_G = R * B.p_BCm;
+    const Eigen::Vector3d r_G = R * B.p_BG;
     const Eigen::Vector3d a_G = ws->a_WBo[b] + alpha.cross(r_G) + w.cross(w.cross(r_G));
-    const Eigen::Matrix3d I_W = R * B.I_Bcm * R.transpose();
+    const Eigen::Matrix3d I_W = R * B.I_BG * R.transpose();
     const Eigen::Vector3d F = B.mass * (a_G - model.gravity) - ws->external[b].f_W;
     const Eigen::Vector3d N = I_W * alpha + w.cross(I_W * w) - ws->external[b].n_WG;
     ws->f_WJ[b] = F;

@@ -76,8 +76,8 @@ template <class SP>
           break;
       }
     }
-    rG[b] = R[b] * B.p_BCm.cast<SP>();
-    I[b] = R[b] * B.I_Bcm.cast<SP>() * R[b].transpose();
+    rG[b] = R[b] * B.p_BG.cast<SP>();
+    I[b] = R[b] * B.I_BG.cast<SP>() * R[b].transpose();
   }
 }
 

@@ -79,19 +79,19 @@ std::vector<JointCentreTarget> PlugInGaitJointCentres(const Model& model, const 
                                 : 0;
     if (!(L > 0)) continue;
     const Eigen::Vector3d hjc = origin + R * DavisHipCentre(L, D, m.asis_trochanter[s], m.marker_radius, s == 0);
-    out.push_back({thigh, hjc});
+    out.push_back({BodyIndex(thigh), hjc});
     const double knee_d = m.knee_width[s] > 0 ? m.knee_width[s] / 2 + m.marker_radius
                           : stand_in          ? model_half_width(S + "KNE", shank)
                                               : 0;
     if (!kne || !thi || !(knee_d > 0)) continue;
     const auto kjc = ChordJointCentre(hjc, *kne, *thi, knee_d);
     if (!kjc) continue;
-    out.push_back({shank, *kjc});
+    out.push_back({BodyIndex(shank), *kjc});
     const double ankle_d = m.ankle_width[s] > 0 ? m.ankle_width[s] / 2 + m.marker_radius
                            : stand_in           ? model_half_width(S + "ANK", foot)
                                                 : 0;
     if (!ank || !tib || !(ankle_d > 0)) continue;
-    if (const auto ajc = ChordJointCentre(*kjc, *ank, *tib, ankle_d)) out.push_back({foot, *ajc});
+    if (const auto ajc = ChordJointCentre(*kjc, *ank, *tib, ankle_d)) out.push_back({BodyIndex(foot), *ajc});
   }
   return out;
 }

@@ -39,7 +39,7 @@ struct SubjectMeasurements {
 };
 
 struct JointCentreTarget {
-  int body = -1;  // the body whose origin (proximal joint centre) the target is
+  BodyIndex body;  // the body whose origin (proximal joint centre) the target is
   Eigen::Vector3d p_W = Eigen::Vector3d::Zero();
 };
 

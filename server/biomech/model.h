@@ -13,13 +13,15 @@
 
 namespace myolive::biomech {
 
-// Distinct index types keep body, marker and coordinate indices apart at API boundaries.
+// Distinct index types keep body, marker and coordinate indices apart: an index is made
+// explicitly (BodyIndex(3)) and one kind is never assigned to another, while it reads as the
+// plain int it holds (bodies[marker.body], first_dof + 2). -1: none.
 template <class Tag>
 struct Index {
   int value = -1;
   constexpr explicit Index(int v = -1) : value(v) {}
-  constexpr bool operator==(const Index& o) const { return value == o.value; }
-  constexpr bool operator!=(const Index& o) const { return value != o.value; }
+  constexpr operator int() const { return value; }
+  constexpr bool valid() const { return value >= 0; }
 };
 using BodyIndex = Index<struct BodyTag>;
 using MarkerIndex = Index<struct MarkerTag>;
@@ -57,22 +59,24 @@ struct Shape {
 
 struct Body {
   std::string name, label, joint_name;
-  int parent = -1;  // -1: attached to the world
+  BodyIndex parent;  // invalid: attached to the world
   JointType joint = JointType::kSpherical;
   Eigen::Vector3d p_PJ_ref = Eigen::Vector3d::Zero();  // unscaled, parent frame
   Eigen::Vector3d p_PJ = Eigen::Vector3d::Zero();      // scaled by the parent's factors
   std::array<Eigen::Vector3d, 2> axis{Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY()};
+  // Its coordinates z[first_dof, first_dof + num_dofs): plain ints, as Eigen's operator() takes
+  // any other index type for a list of indices.
   int first_dof = 0, num_dofs = 0;
   double mass_ref = 0, mass = 0;
-  Eigen::Vector3d p_BCm_ref = Eigen::Vector3d::Zero(), p_BCm = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d I_Bcm_ref = Eigen::Matrix3d::Zero(), I_Bcm = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d p_BG_ref = Eigen::Vector3d::Zero(), p_BG = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d I_BG_ref = Eigen::Matrix3d::Zero(), I_BG = Eigen::Matrix3d::Zero();
   std::array<ScaleAxis, 3> scale{};  // empty (count 0) when the model has no scale factors
   Shape shape;
 };
 
 struct Marker {
   std::string name, landmark;
-  int body = -1;
+  BodyIndex body;
   Eigen::Vector3d p_BM_ref = Eigen::Vector3d::Zero();  // unscaled, from the protocol
   Eigen::Vector3d p_BM = Eigen::Vector3d::Zero();      // scaled (and adjusted after scaling)
   double sigma = 0;                                    // 0: the filter's default
@@ -104,10 +108,10 @@ CubicSpline MakeCubicSpline(const std::vector<double>& x, const std::vector<doub
 // follows splines of θ). θ: the rotation of the child relative to its parent about the parent's
 // −y axis (MuscleFlexionAngle).
 struct MusclePoint {
-  int body = -1;
+  BodyIndex body;
   Eigen::Vector3d p_B_ref = Eigen::Vector3d::Zero(), p_B = Eigen::Vector3d::Zero();
   Eigen::Vector3d scale = Eigen::Vector3d::Ones();  // the body's factors (moving points)
-  int joint_body = -1;  // -1: a fixed point
+  BodyIndex joint_body;  // invalid: a fixed point
   bool conditional = false;
   double range_min = 0, range_max = 0;
   bool moving = false;
@@ -127,10 +131,10 @@ struct Model {
   std::vector<ForcePlate> force_plates;
   std::vector<Muscle> muscles;
   std::vector<MusclePoint> muscle_points;
-  std::vector<int> actuated_efforts;  // indices into T the muscles must supply
-  std::vector<int> feet;  // bodies receiving the plates' ground reactions
+  std::vector<int> actuated_efforts;  // components of T (laid out like z) the muscles must supply
+  std::vector<BodyIndex> feet;  // bodies receiving the plates' ground reactions
   std::vector<std::string> dof_names;
-  std::vector<int> dof_body;  // body owning each coordinate
+  std::vector<BodyIndex> dof_body;  // body owning each coordinate
   int num_dofs = 0;
   int num_scale_factors = 0;
   Eigen::VectorXd k;  // scale factors currently applied (all 1: the reference model)

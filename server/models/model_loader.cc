@@ -21,6 +21,7 @@ extern const char kDefaultMusclesJson[];  // generated from gait2392_muscles.jso
 
 namespace {
 
+using biomech::BodyIndex;
 using biomech::JointType;
 using google::protobuf::RepeatedField;
 
@@ -165,7 +166,7 @@ std::vector<BodyBuild> BuildBodies(const v1::ModelSpec& spec) {
     CheckFinite(where + ".mass", b.mass(), kMaxMass);
     if (b.mass() <= 0) Fail(where + ".mass", "must be positive, got " + Num(b.mass()));
     B.mass_ref = B.mass = b.mass();
-    B.p_BCm_ref = B.p_BCm = Vec3(where + ".com", b.com());
+    B.p_BG_ref = B.p_BG = Vec3(where + ".com", b.com());
     const auto& I = b.inertia();
     if (I.size() != 3 && I.size() != 6)
       Fail(where + ".inertia", "expected 3 or 6 values (Ixx Iyy Izz [Ixy Ixz Iyz]), got " +
@@ -183,7 +184,7 @@ std::vector<BodyBuild> BuildBodies(const v1::ModelSpec& spec) {
     // 5 % slack for rounding in published tables: Table 3's toes have 34 + 16 < 51 (×1e-6).
     if (ev[0] + ev[1] < ev[2] * (1 - 0.05))
       Fail(where + ".inertia", "principal moments violate the triangle inequality");
-    B.I_Bcm_ref = B.I_Bcm = T;
+    B.I_BG_ref = B.I_BG = T;
     if (nk == 0) {
       if (b.scale_size() != 0) Fail(where + ".scale", "the model declares no scale factors");
     } else {
@@ -243,7 +244,7 @@ std::vector<BodyBuild> BuildBodies(const v1::ModelSpec& spec) {
     stack.pop_back();
     new_index[i] = static_cast<int>(out.size());
     out.push_back(in[i]);
-    out.back().body.parent = parent[i] < 0 ? -1 : new_index[parent[i]];
+    out.back().body.parent = BodyIndex(parent[i] < 0 ? -1 : new_index[parent[i]]);
     for (int c = n - 1; c >= 0; --c)
       if (parent[c] == i) stack.push_back(c);
   }
@@ -263,7 +264,7 @@ std::vector<biomech::Marker> BuildMarkers(const biomech::Model& model,
     biomech::Marker M;
     M.name = m.name();
     M.landmark = m.landmark();
-    M.body = model.FindBody(m.body()).value;
+    M.body = model.FindBody(m.body());
     if (M.body < 0) Fail(where + ".body", "unknown body " + Quoted(m.body()));
     M.p_BM_ref = M.p_BM = Vec3(where + ".location", m.location());
     CheckFinite(where + ".sigma", m.sigma(), kMaxLength);
@@ -314,14 +315,14 @@ void BuildMuscles(const v1::ModelSpec& spec, biomech::Model* model) {
       const v1::PathPoint& pp = mu.path(p);
       const std::string w = where + ".path[" + std::to_string(p) + "]";
       biomech::MusclePoint P;
-      P.body = model->FindBody(pp.body()).value;
+      P.body = model->FindBody(pp.body());
       if (P.body < 0) Fail(w + ".body", "unknown body " + Quoted(pp.body()));
       const bool moving = pp.has_x() || pp.has_y() || pp.has_z();
       P.conditional = pp.range_size() != 0;
       if (moving || P.conditional) {
-        P.joint_body = -1;
+        P.joint_body = BodyIndex();
         for (int b = 0; b < model->num_bodies(); ++b)
-          if (model->bodies[b].joint_name == pp.joint()) P.joint_body = b;
+          if (model->bodies[b].joint_name == pp.joint()) P.joint_body = BodyIndex(b);
         if (P.joint_body < 0) Fail(w + ".joint", "unknown joint " + Quoted(pp.joint()));
         if (model->bodies[P.joint_body].joint != JointType::kSpherical)
           Fail(w + ".joint", "the flexion angle is defined for spherical joints only");
@@ -394,7 +395,7 @@ biomech::Model BuildSkeleton(const v1::ModelSpec& spec) {
         Fail("bodies " + Quoted(bb.body.name) + ".joint.coordinate_names",
              "duplicate coordinate name " + Quoted(c));
       model.dof_names.push_back(c);
-      model.dof_body.push_back(model.num_bodies());
+      model.dof_body.push_back(BodyIndex(model.num_bodies()));
     }
     model.bodies.push_back(std::move(bb.body));
   }
@@ -420,7 +421,7 @@ biomech::Model BuildSkeleton(const v1::ModelSpec& spec) {
   for (int i = 0; i < spec.feet_size(); ++i) {
     const int b = model.FindBody(spec.feet(i)).value;
     if (b < 0) Fail("feet[" + std::to_string(i) + "]", "unknown body " + Quoted(spec.feet(i)));
-    model.feet.push_back(b);
+    model.feet.push_back(BodyIndex(b));
   }
   BuildMuscles(spec, &model);
   model.k = Eigen::VectorXd::Ones(model.num_scale_factors);

@@ -7,6 +7,7 @@
 #include <boost/beast/websocket.hpp>
 #include <functional>
 #include <gtest/gtest.h>
+#include <google/protobuf/util/json_util.h>
 
 #include "drivers/virtual_lab/live_source.h"
 #include "server/api/server.h"
@@ -110,6 +111,16 @@ inline std::string Get(uint16_t port, const std::string& target, http::verb verb
   if (status) *status = res.result_int();
   if (set_cookie) *set_cookie = std::string(res[http::field::set_cookie]);
   return res.body();
+}
+
+// GET /api/v1/status parsed (a default Status if the answer is not one).
+inline v1::Status StatusOf(uint16_t port, const std::vector<std::pair<http::field, std::string>>& headers = {}) {
+  v1::Status st;
+  google::protobuf::util::JsonParseOptions lenient;
+  lenient.ignore_unknown_fields = true;
+  (void)google::protobuf::util::JsonStringToMessage(Get(port, "/api/v1/status", http::verb::get, "", nullptr, headers), &st,
+                                                    lenient);
+  return st;
 }
 
 }  // namespace myolive::api::testing_server

@@ -21,6 +21,7 @@
 #include "storage/trials.h"
 #include "tests/biomech/test_util.h"
 #include "tests/storage/temp_db.h"
+#include "tests/wait_until.h"
 
 namespace myolive::api {
 namespace {
@@ -151,9 +152,8 @@ TEST(FramePaths, LiveReprocessingAndOfflineGiveTheSameFramesBitForBit) {
   // Reprocessing the recorded trial's raw frames.
   Reprocessor reprocessor(path, model);
   const int64_t again = reprocessor.Start(trial, ReprocessOptions{}, "test");
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
-  while (storage::GetTrial(db, again)->state() == "processing" && std::chrono::steady_clock::now() < deadline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  myolive::testing::WaitUntil([&] { return storage::GetTrial(db, again)->state() != "processing"; },
+                              std::chrono::seconds(120), std::chrono::milliseconds(20));
   ASSERT_EQ(storage::GetTrial(db, again)->state(), "done");
   std::vector<v1::Frame> reprocessed = storage::ReadResultFrames(db, again, -1e300, 1e300);
   for (v1::Frame& f : reprocessed) f = WithoutClocks(f);

@@ -23,11 +23,14 @@
 #include "storage/trials.h"
 #include "tests/storage/temp_db.h"
 #include "tests/biomech/test_util.h"
+#include "tests/wait_until.h"
 
 namespace myolive::api {
 namespace {
 
 using namespace testing_server;
+using namespace std::chrono_literals;
+using myolive::testing::WaitUntil;
 
 TEST(Server, StreamsFramesAtTheCameraRateAndASlowClientDoesNotHurt) {
   DemoServer demo;
@@ -107,12 +110,12 @@ TEST(Server, DropsAClientThatNeverReads) {
   slow.ws.next_layer().set_option(net::socket_base::receive_buffer_size(4096));
   int status = 0;
   std::string s;
-  bool dropped = false;
-  for (int i = 0; i < 300 && !dropped; ++i) {  // up to 30 s
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    s = Get(port, "/api/v1/status", http::verb::get, "", &status);
-    dropped = s.find("\"clients\":0") != std::string::npos;
-  }
+  const bool dropped = WaitUntil(
+      [&] {
+        s = Get(port, "/api/v1/status", http::verb::get, "", &status);
+        return s.find("\"clients\":0") != std::string::npos;
+      },
+      30s, 100ms);
   EXPECT_TRUE(dropped) << s;
   runtime.Stop();
   server.Stop();
@@ -173,7 +176,17 @@ TEST(Server, ASubscribeRateLimitThinsTheFramesOfThatClientOnly) {
   m.mutable_subscribe()->set_max_rate_hz(10);
   slow.ws.binary(true);
   slow.ws.write(net::buffer(m.SerializeAsString()));
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  // The limit applies once the server has read the subscribe: frames then come ≥ 60 ms apart.
+  auto last = std::chrono::steady_clock::now();
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        if (!slow.Read().has_frame()) return false;
+        const auto now = std::chrono::steady_clock::now();
+        const bool apart = now - last > 60ms;
+        last = now;
+        return apart;
+      },
+      10s, 0ms));
   auto count = [](Client& c, double seconds) {
     int frames = 0;
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
@@ -360,8 +373,7 @@ TEST(Server, ASubjectIsScaledOnceThenItsStoredCalibrationIsUsedUntilRecalibrated
     return Get(demo.port, "/api/v1/live/commands", http::verb::post, json, &status, as(who));
   };
   auto wait_for = [&](int calibrations) {
-    for (int i = 0; i < 100 && storage::CountCalibrations(db, "S07") < calibrations; ++i)
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    WaitUntil([&] { return storage::CountCalibrations(db, "S07") >= calibrations; }, 10s);
     return storage::CountCalibrations(db, "S07");
   };
   Get(demo.port, "/api/v1/subjects", http::verb::post, "{\"code\":\"S07\",\"mass\":68.5,\"height\":1.74}", &status, as(rev));
@@ -382,8 +394,14 @@ TEST(Server, ASubjectIsScaledOnceThenItsStoredCalibrationIsUsedUntilRecalibrated
   EXPECT_DOUBLE_EQ(cal->mass(), 68.5);
   // Chosen again: the stored calibration is used (only the pose is labeled), nothing new stored.
   EXPECT_NE(command("{\"chooseSubject\":{\"code\":\"S07\"}}", op).find("stored"), std::string::npos);
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  const std::string st = Get(demo.port, "/api/v1/status", http::verb::get, "", &status, as(rev));
+  std::string st;
+  WaitUntil(
+      [&] {
+        st = Get(demo.port, "/api/v1/status", http::verb::get, "", &status, as(rev));
+        return st.find("\"subject\":\"S07\"") != std::string::npos &&
+               st.find("\"calibrationFromStore\":true") != std::string::npos;
+      },
+      10s, 50ms);
   EXPECT_NE(st.find("\"subject\":\"S07\""), std::string::npos) << st;
   EXPECT_NE(st.find("\"calibrationFromStore\":true"), std::string::npos) << st;
   EXPECT_EQ(storage::CountCalibrations(db, "S07"), 1);
@@ -402,10 +420,11 @@ TEST(Server, ReprocessingATrialRerunsItsRawFramesIntoANewTrialWithProgress) {
   const std::string &op = server.op, &rev = server.rev;
   int status = 0;
   const auto as = AsUser;
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // tracking before the recording
+  ASSERT_TRUE(WaitUntil([&] { return StatusOf(demo.port, as(op)).state() == v1::TRACKING; },
+                        20s, 50ms));  // tracking before the recording
   Get(demo.port, "/api/v1/live/commands", http::verb::post, "{\"startRecording\":{\"trialName\":\"walk\"}}", &status, as(op));
   ASSERT_EQ(status, 200);
-  std::this_thread::sleep_for(std::chrono::milliseconds(2500));
+  ASSERT_TRUE(WaitUntil([&] { return StatusOf(demo.port, as(op)).recorded_frames() >= 200; }, 20s, 50ms));  // 2 s at 100 Hz
   Get(demo.port, "/api/v1/live/commands", http::verb::post, "{\"stopRecording\":{}}", &status, as(op));
   const v1::TrialRecord source = storage::ListTrials(db, {}).trials(0);
   const std::string url = "/api/v1/trials/" + std::to_string(source.id()) + "/reprocess";
@@ -419,11 +438,12 @@ TEST(Server, ReprocessingATrialRerunsItsRawFramesIntoANewTrialWithProgress) {
     EXPECT_EQ(status, 200) << answer;
     *target = std::stoll(answer.substr(answer.find(':') + 2));
     std::optional<v1::TrialRecord> t;
-    for (int i = 0; i < 400; ++i) {
-      t = storage::GetTrial(db, *target);
-      if (t && t->state() != "processing") break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
+    WaitUntil(
+        [&] {
+          t = storage::GetTrial(db, *target);
+          return t && t->state() != "processing";
+        },
+        20s, 50ms);
     return t;
   };
   int64_t target = 0;
@@ -508,7 +528,7 @@ TEST(Server, OperatorsRecordReviewersReviewAndExportAndInjectionIsData) {
   const std::string started = Get(demo.port, "/api/v1/live/commands", http::verb::post,
                                   "{\"startRecording\":{\"trialName\":\"walk\"}}", &status, as(op));
   ASSERT_EQ(status, 200) << started;
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ASSERT_TRUE(WaitUntil([&] { return StatusOf(demo.port, as(rev)).recorded_frames() >= 150; }, 20s, 50ms));  // 1.5 s at 100 Hz
   const std::string st = Get(demo.port, "/api/v1/status", http::verb::get, "", &status, as(rev));
   EXPECT_NE(st.find("\"recording\":true"), std::string::npos) << st;
   Get(demo.port, "/api/v1/live/commands", http::verb::post, "{\"stopRecording\":{}}", &status, as(op));

@@ -38,7 +38,11 @@ Result SynthAndId(const std::string& motion, double duration, bool noise) {
   return {files::ReadStorageFile(out + "/truth.sto"), files::ReadStorageFile(out + "/torques.sto")};
 }
 
-TEST(SynthId, NoiseFreePlatesGiveTheTrueTorques) {
+// The truth's torques come from the same SolveInverseDynamics (checked against Simbody and the
+// explicit equations of motion in tests/biomech/): this checks what `synth` and `id` add around
+// it — the files written and read back, the plates' loads assigned to the feet through their
+// centres of pressure, the subject's scaling — not the dynamics.
+TEST(SynthId, IdOnTheWrittenFilesReproducesTheVirtualLabsTorquesWhereThePlatesMeasure) {
   for (const char* motion : {"squat", "jump", "gait"}) {
     const Result r = SynthAndId(motion, std::string(motion) == "gait" ? 16 : 6, false);
     ASSERT_EQ(r.truth.num_rows(), r.torques.num_rows());

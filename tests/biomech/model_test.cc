@@ -149,9 +149,9 @@ TEST(DefaultModel, BodySegmentParametersAreTable3WithTheErratum) {
   for (const Row& r : rows) {
     const Body& b = m.body(m.FindBody(r.body));
     EXPECT_EQ(b.mass_ref, r.mass) << r.body;
-    EXPECT_EQ(b.p_BCm_ref, Eigen::Vector3d(r.x, r.y, r.z)) << r.body;
-    EXPECT_EQ(b.I_Bcm_ref.diagonal(), Eigen::Vector3d(r.ixx, r.iyy, r.izz)) << r.body;
-    EXPECT_TRUE(b.I_Bcm_ref.isDiagonal(0)) << r.body;
+    EXPECT_EQ(b.p_BG_ref, Eigen::Vector3d(r.x, r.y, r.z)) << r.body;
+    EXPECT_EQ(b.I_BG_ref.diagonal(), Eigen::Vector3d(r.ixx, r.iyy, r.izz)) << r.body;
+    EXPECT_TRUE(b.I_BG_ref.isDiagonal(0)) << r.body;
     total += b.mass_ref;
   }
   double model_total = 0;

@@ -106,7 +106,7 @@ TEST(MusclesOnTheVirtualLab, JointReactionsBalanceEachSegment) {
       const int b = m.FindBody(name).value;
       const biomech::Body& B = m.bodies[b];
       const Eigen::Matrix3d& R = kin.R_WB[b];
-      const Eigen::Vector3d G = kin.p_WB[b] + R * B.p_BCm;
+      const Eigen::Vector3d G = kin.p_WB[b] + R * B.p_BG;
       Eigen::Vector3d F = B.mass * m.gravity + dyn.external[b].f_W;
       Eigen::Vector3d M = dyn.external[b].n_WG;
       auto add = [&](const Eigen::Vector3d& f, const Eigen::Vector3d& at, const Eigen::Vector3d& couple) {
@@ -140,9 +140,9 @@ TEST(MusclesOnTheVirtualLab, JointReactionsBalanceEachSegment) {
         if (m.muscle_points[k].body == b) add(pull, mus.paths().p_W.col(k), Eigen::Vector3d::Zero());
       });
       // m a_G and d/dt (I ω) about G.
-      const Eigen::Vector3d rG = R * B.p_BCm, w = kin.w_WB[b], al = dyn.alpha_WB[b];
+      const Eigen::Vector3d rG = R * B.p_BG, w = kin.w_WB[b], al = dyn.alpha_WB[b];
       const Eigen::Vector3d aG = dyn.a_WBo[b] + al.cross(rG) + w.cross(w.cross(rG));
-      const Eigen::Matrix3d I = R * B.I_Bcm * R.transpose();
+      const Eigen::Matrix3d I = R * B.I_BG * R.transpose();
       const Eigen::Vector3d Hdot = I * al + w.cross(I * w);
       worst_f = std::max(worst_f, (F - B.mass * aG).norm());
       worst_m = std::max(worst_m, (M - Hdot).norm());

@@ -16,20 +16,21 @@ biomech::Model PendulumModel(const PendulumParams& p) {
   auto rod = [&](double mass) {
     biomech::Body b;
     b.mass = b.mass_ref = mass;
-    b.p_BCm = b.p_BCm_ref = Eigen::Vector3d(0, 0, p.L / 2);
+    b.p_BG = b.p_BG_ref = Eigen::Vector3d(0, 0, p.L / 2);
     const double I = mass * p.L * p.L / 12;
-    b.I_Bcm = b.I_Bcm_ref = Eigen::Vector3d(I, I, 1e-9).asDiagonal();
+    b.I_BG = b.I_BG_ref = Eigen::Vector3d(I, I, 1e-9).asDiagonal();
     return b;
   };
   biomech::Body lower = rod(p.m2);  // origin at point 2, +z towards point 1
   lower.name = "lower", lower.joint = biomech::JointType::kFree, lower.num_dofs = 6;
   biomech::Body upper = rod(p.m1);  // origin at point 1, +z towards point 0
-  upper.name = "upper", upper.parent = 0, upper.joint = biomech::JointType::kRevolute;
+  upper.name = "upper", upper.parent = biomech::BodyIndex(0), upper.joint = biomech::JointType::kRevolute;
   upper.num_dofs = 1, upper.first_dof = 6, upper.axis[0] = Eigen::Vector3d::UnitY();
   upper.p_PJ = upper.p_PJ_ref = Eigen::Vector3d(0, 0, p.L);
   m.bodies = {lower, upper};
   m.num_dofs = 7;
-  m.dof_body = {0, 0, 0, 0, 0, 0, 1};
+  m.dof_body.assign(6, biomech::BodyIndex(0));
+  m.dof_body.push_back(biomech::BodyIndex(1));
   m.dof_names = {"x", "y", "z", "a", "b", "g", "q"};
   m.gravity = Eigen::Vector3d(0, 0, -p.g);
   return m;

@@ -41,8 +41,8 @@ struct SimbodyTree::Impl {
 
   explicit Impl(const biomech::Model& m) : model(m) {
     for (const biomech::Body& B : model.bodies) {
-      const MassProperties mp(B.mass, V(B.p_BCm),
-                              Inertia(M33(B.I_Bcm)).shiftFromMassCenter(V(B.p_BCm), B.mass));
+      const MassProperties mp(B.mass, V(B.p_BG),
+                              Inertia(M33(B.I_BG)).shiftFromMassCenter(V(B.p_BG), B.mass));
       const Body::Rigid body(mp);
       MobilizedBody& parent = B.parent < 0 ? matter.updGround() : mobod[B.parent];
       const Vec3 loc = V(B.p_PJ);
@@ -143,7 +143,7 @@ Eigen::VectorXd SimbodyTree::InverseDynamics(const biomech::KinematicsWorkspace&
         for (int i = 0; i < B.num_dofs; ++i) s.udot[u0 + i] = zddot[B.first_dof + i];
     }
     // Gravity and the external wrench as one spatial force: moment about the body origin.
-    const Eigen::Vector3d r_G = kin.R_WB[b] * B.p_BCm;
+    const Eigen::Vector3d r_G = kin.R_WB[b] * B.p_BG;
     const Eigen::Vector3d f = B.mass * model.gravity + external[b].f_W;
     const Eigen::Vector3d n = r_G.cross(f) + external[b].n_WG;
     s.forces[mb.getMobilizedBodyIndex()] = SpatialVec(V(n), V(f));

@@ -44,9 +44,9 @@ inline double MechanicalEnergy(const biomech::Model& m, const biomech::Kinematic
   double E = 0;
   for (int b = 0; b < m.num_bodies(); ++b) {
     const biomech::Body& B = m.bodies[b];
-    const Eigen::Vector3d rG = k.R_WB[b] * B.p_BCm;
+    const Eigen::Vector3d rG = k.R_WB[b] * B.p_BG;
     const Eigen::Vector3d vG = k.v_WBo[b] + k.w_WB[b].cross(rG);
-    const Eigen::Matrix3d I = k.R_WB[b] * B.I_Bcm * k.R_WB[b].transpose();
+    const Eigen::Matrix3d I = k.R_WB[b] * B.I_BG * k.R_WB[b].transpose();
     E += 0.5 * B.mass * vG.squaredNorm() + 0.5 * k.w_WB[b].dot(I * k.w_WB[b]) -
          B.mass * m.gravity.dot(k.p_WB[b] + rG);
   }

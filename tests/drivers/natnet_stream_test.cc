@@ -15,6 +15,7 @@
 #include "server/pipeline/runtime.h"
 #include "server/models/model_loader.h"
 #include "tests/shared_data.h"
+#include "tests/wait_until.h"
 
 namespace myolive::natnet {
 namespace {
@@ -168,7 +169,7 @@ TEST(NatNetStream, EmulatorToClientToPipelineTracks) {
     tracked += m.frame().state() == v1::TRACKING;
   });
   server.Wait();
-  for (int i = 0; i < 100 && frames < take.num_frames(); ++i) std::this_thread::sleep_for(50ms);
+  myolive::testing::WaitUntil([&] { return frames >= take.num_frames(); }, 5s, 50ms);
   const v1::Status s = runtime.status();
   runtime.Stop();
   std::printf("emulator → client → pipeline: %d of %d frames through, %d tracked; source %s, "

@@ -221,7 +221,7 @@ TEST(VirtualLab, PowerBalance) {
       biomech::CalcEquationsOfMotion(model, kin, ft.zd, dyn.external, &eom);
       double P = ft.T.dot(eom.B * ft.zd);
       for (int b = 0; b < model.num_bodies(); ++b) {
-        const Vector3d vG = kin.v_WBo[b] + kin.w_WB[b].cross(kin.R_WB[b] * model.bodies[b].p_BCm);
+        const Vector3d vG = kin.v_WBo[b] + kin.w_WB[b].cross(kin.R_WB[b] * model.bodies[b].p_BG);
         P += dyn.external[b].f_W.dot(vG) + dyn.external[b].n_WG.dot(kin.w_WB[b]);
       }
       // 4th-order stencil: the gait's energy has a large third derivative (swinging legs).

@@ -13,10 +13,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     for (const char* name : {"pelvis", "foot_r", "foot_l"}) {
       myolive::biomech::Body b;
       b.name = name;
-      b.parent = m.bodies.empty() ? -1 : 0;
+      b.parent = myolive::biomech::BodyIndex(m.bodies.empty() ? -1 : 0);
       m.bodies.push_back(b);
     }
-    m.feet = {1, 2};
+    m.feet = {myolive::biomech::BodyIndex(1), myolive::biomech::BodyIndex(2)};
     return m;
   }();
   const std::string all(reinterpret_cast<const char*>(data), size);

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "tests/storage/temp_db.h"
+#include "tests/wait_until.h"
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -98,7 +99,9 @@ TEST(Recorder, OverflowBeyondTheBudgetIsAnExplicitGap) {
     Recorder r(f, /*memory_budget=*/20000, /*batch_ms=*/300);
     trial = r.Start({"fast"});
     for (uint64_t n = 0; n < 200; ++n) PushFrame(&r, n);  // far beyond 20 kB before a batch
-    std::this_thread::sleep_for(std::chrono::milliseconds(400));
+    // The kept frames committed (the budget free again), then one more frame after the gap.
+    ASSERT_TRUE(myolive::testing::WaitUntil([&] { return r.stats().committed + r.stats().dropped >= 200; },
+                                            std::chrono::seconds(10)));
     PushFrame(&r, 200);
     r.Stop();
     EXPECT_GT(r.stats().dropped, 100u);
