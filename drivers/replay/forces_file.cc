@@ -202,18 +202,18 @@ std::vector<LoadColumns> LoadsFromNames(const biomech::Model& model, const files
   return loads;
 }
 
-GroundLoads Loads(const biomech::Model& model, const files::TimeSeries& mot, files::UpAxis up,
+GroundLoads Loads(const files::TimeSeries& mot, files::UpAxis up,
                   const std::vector<LoadColumns>& loads);
 
 }  // namespace
 
 GroundLoads GroundLoadsFromStorage(const biomech::Model& model, const files::TimeSeries& mot,
                                    files::UpAxis up, const std::string& external_loads) {
-  if (external_loads.empty()) return Loads(model, mot, up, LoadsFromNames(model, mot));
+  if (external_loads.empty()) return Loads(mot, up, LoadsFromNames(model, mot));
   pugi::xml_document doc;
   const pugi::xml_parse_result ok = doc.load_file(external_loads.c_str());
   if (!ok) throw files::FormatError(external_loads + ": not an XML file (" + ok.description() + ")");
-  return Loads(model, mot, up, LoadsFromXml(model, mot, doc, external_loads));
+  return Loads(mot, up, LoadsFromXml(model, mot, doc, external_loads));
 }
 
 GroundLoads GroundLoadsFromXmlText(const biomech::Model& model, const files::TimeSeries& mot, files::UpAxis up,
@@ -221,12 +221,12 @@ GroundLoads GroundLoadsFromXmlText(const biomech::Model& model, const files::Tim
   pugi::xml_document doc;
   const pugi::xml_parse_result ok = doc.load_buffer(xml.data(), xml.size());
   if (!ok) throw files::FormatError(source + ": not XML (" + ok.description() + ")");
-  return Loads(model, mot, up, LoadsFromXml(model, mot, doc, source));
+  return Loads(mot, up, LoadsFromXml(model, mot, doc, source));
 }
 
 namespace {
 
-GroundLoads Loads(const biomech::Model& model, const files::TimeSeries& mot, files::UpAxis up,
+GroundLoads Loads(const files::TimeSeries& mot, files::UpAxis up,
                   const std::vector<LoadColumns>& loads) {
   if (loads.size() > static_cast<size_t>(biomech::kMaxPlates))
     throw files::FormatError("forces file: " + std::to_string(loads.size()) + " loads, at most " +

@@ -72,7 +72,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
     const bool posted = state_->workers->TryPost([self = this->shared_from_this(), req](storage::Database* db) {
       if (websocket::is_upgrade(*req)) {
         auto refusal = std::make_shared<Response>();
-        auto user = AdmitUpgrade(*self->state_, *req, db, refusal.get());
+        auto user = AdmitUpgrade(*req, db, refusal.get());
         net::post(self->stream_.get_executor(), [self, req, user = std::move(user), refusal]() mutable {
           if (!user) return self->Send(Reply{std::move(*refusal), nullptr}, true);
           self->Upgrade(std::move(*user), std::move(*req));

@@ -378,7 +378,7 @@ Reply Answer(SharedState& st, const Request& req, const std::string& address, st
   return Whole(Problem(req, http::status::not_found, "no resource " + path));
 }
 
-std::optional<storage::User> AdmitUpgrade(SharedState& st, const Request& req, storage::Database* db,
+std::optional<storage::User> AdmitUpgrade(const Request& req, storage::Database* db,
                                           Response* refusal) {
   if (req.target() != "/ws/live") {
     *refusal = Problem(req, http::status::not_found, "no WebSocket at this path");

@@ -31,7 +31,7 @@ struct Reply {
 Reply Answer(SharedState& st, const Request& req, const std::string& address, storage::Database* db);
 
 // A WebSocket upgrade at /ws/live: the caller, or nullopt with the refusal in *refusal.
-std::optional<storage::User> AdmitUpgrade(SharedState& st, const Request& req, storage::Database* db,
+std::optional<storage::User> AdmitUpgrade(const Request& req, storage::Database* db,
                                           Response* refusal);
 
 // At most this many frames per request for a trial's frames (an hour at 100 Hz), default 6000.

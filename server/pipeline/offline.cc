@@ -80,7 +80,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const TrackerOptions& 
     react.push_back(jr);
     if (loop.clinical_model()) {
       clinical.push_back(loop.clinical());
-      for (int i = 0; i < 4; ++i) axial_sum[i] += r.axial[i];
+      for (int k = 0; k < 4; ++k) axial_sum[k] += r.axial[k];
       if (r.implausible) {
         s.set_implausible_frames(s.implausible_frames() + 1);
         (*s.mutable_implausible_reasons())[r.implausible]++;

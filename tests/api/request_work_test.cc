@@ -66,7 +66,7 @@ struct Answer {
 };
 Answer Post(uint16_t port, const std::string& target, const std::string& body) {
   const auto res = Exchange(port, target, http::verb::post, body);
-  return {res.result_int(), std::string(res[http::field::retry_after]), res.body()};
+  return {static_cast<int>(res.result_int()), std::string(res[http::field::retry_after]), res.body()};
 }
 
 TEST(Server, FailedLoginsBackOffWith429AndEveryAttemptIsAudited) {
@@ -170,7 +170,9 @@ class FrameListReader {
       v1::Frame f;
       ASSERT_TRUE(f.ParseFromArray(pending_.data() + q, static_cast<int>(len)));
       EXPECT_EQ(f.number(), static_cast<uint64_t>(frames_)) << "in order, none missing";
-      if (frames_ == 0) EXPECT_GT(f.body_positions_size(), 0) << "the geometry is recomputed";
+      if (frames_ == 0) {
+        EXPECT_GT(f.body_positions_size(), 0) << "the geometry is recomputed";
+      }
       ++frames_;
       p = q + len;
     }

@@ -10,13 +10,7 @@
 namespace myolive::biomech {
 namespace {
 
-using testing::DefaultModel;
-using dynamics_testing::Draw;
-using testing::RandomPose;
-using dynamics_testing::RandomState;
-using dynamics_testing::Recursive;
-using dynamics_testing::Rel;
-using dynamics_testing::Subject;
+using namespace dynamics_testing;  // random subjects and states
 
 // Second formulation: the paper's explicit M, Q0 and B (Eqs. 15–21) solved densely.
 TEST(EquationsOfMotion, RecursiveMatchesExplicitEquationsOfMotion) {

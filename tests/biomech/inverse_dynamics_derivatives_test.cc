@@ -9,16 +9,8 @@
 namespace myolive::biomech {
 namespace {
 
-using testing::DefaultModel;
-using dynamics_testing::Draw;
-using testing::RandomPose;
-using dynamics_testing::RandomState;
-using dynamics_testing::Recursive;
-using dynamics_testing::Rel;
-using dynamics_testing::Subject;
+using namespace dynamics_testing;  // random subjects and states
 
-// Power balance: Tᵀẏ + power of the external wrenches = d/dt (kinetic + potential energy),
-// along a smooth trajectory, the derivative taken by central differences of the energy.
 // The derivatives of T(z, ż, z̈) with the feet's wrenches held fixed about their origins
 // (automatic differentiation) against central differences of SolveInverseDynamics, at 200
 // random states; and T itself equal to it.

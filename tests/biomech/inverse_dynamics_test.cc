@@ -14,12 +14,7 @@ namespace myolive::biomech {
 namespace {
 
 using testing::DefaultModel;
-using dynamics_testing::Draw;
-using testing::RandomPose;
-using dynamics_testing::RandomState;
-using dynamics_testing::Recursive;
-using dynamics_testing::Rel;
-using dynamics_testing::Subject;
+using namespace dynamics_testing;  // random subjects and states
 
 // The independent check of formulation and signs: Simbody's O(n) inverse dynamics on the
 // same tree, mapped to T.
@@ -45,6 +40,8 @@ TEST(InverseDynamics, MatchesSimbodyAt200RandomStates) {
   std::printf("worst relative error: %s\n", buf);
 }
 
+// Power balance: Tᵀẏ + power of the external wrenches = d/dt (kinetic + potential energy),
+// along a smooth trajectory, the derivative taken by central differences of the energy.
 TEST(InverseDynamics, PowerBalance) {
   std::mt19937 rng(17);
   const Model m = Subject(rng);
