@@ -172,7 +172,7 @@ void AddClinicalPoints(const ClinicalPoints& cp, files::C3dFile* c) {
     }
   }
   c->point_descriptions.resize(np);
-  for (const std::string& n : names) c->point_descriptions.push_back("myolive clinical (Plug-in Gait conventions)");
+  c->point_descriptions.insert(c->point_descriptions.end(), names.size(), "myolive clinical (Plug-in Gait conventions)");
   c->point_strings = {{"ANGLES", angles}, {"ANGLE_UNITS", {"deg"}}, {"MOMENTS", moments},
                       {"MOMENT_UNITS", {"Nmm/kg"}}, {"POWERS", powers}, {"POWER_UNITS", {"W/kg"}}};
 }

@@ -20,6 +20,7 @@ target_link_libraries(simbody_tree PUBLIC myolive_biomech PRIVATE ${Simbody_LIBR
 add_executable(biomech_tests
   biomech/kinematics_test.cc
   biomech/clinical_test.cc
+  biomech/gait_events_test.cc
   biomech/model_test.cc
   biomech/inverse_dynamics_test.cc
   biomech/equations_of_motion_test.cc
@@ -84,7 +85,8 @@ target_link_libraries(api_tests PRIVATE myolive_api myolive_drivers myolive_mode
                       GTest::gtest_main myolive_warnings)
 gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(app_tests app/synth_id_test.cc app/process_c3d_test.cc app/calibration_test.cc)
+add_executable(app_tests app/synth_id_test.cc app/process_c3d_test.cc app/calibration_test.cc
+               app/gait_events_cli_test.cc)
 target_compile_definitions(app_tests PRIVATE MYOLIVE_BIN="$<TARGET_FILE:myolive>")
 target_link_libraries(app_tests PRIVATE myolive_drivers myolive_pipeline myolive_models GTest::gtest_main myolive_warnings)
 add_dependencies(app_tests myolive)

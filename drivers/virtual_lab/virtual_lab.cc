@@ -186,6 +186,21 @@ Take GenerateTake(const biomech::Model& reference, const SynthOptions& o) {
     }
   }
 
+  // The contacts' changes between frames, each bisected to 1 µs.
+  for (int f = 1; f < n; ++f) {
+    const Contact c0 = motion->ContactAt(take.time[f - 1]), c1 = motion->ContactAt(take.time[f]);
+    for (int s = 0; s < 2; ++s) {
+      if (c0.on_ground[s] == c1.on_ground[s]) continue;
+      double a = take.time[f - 1], b = take.time[f];
+      while (b - a > 1e-6) {
+        const double mid = 0.5 * (a + b);
+        (motion->ContactAt(mid).on_ground[s] == c0.on_ground[s] ? a : b) = mid;
+      }
+      take.events.push_back({s, c1.on_ground[s], 0.5 * (a + b)});
+    }
+  }
+  std::sort(take.events.begin(), take.events.end(), [](const ContactEvent& x, const ContactEvent& y) { return x.time < y.time; });
+
   // Sensors. Plates: white noise on every component.
   take.plates = take.plates_true;
   if (o.noise)

@@ -48,6 +48,13 @@ struct FootTruth {
   int plate = -1;                                   // plate under the foot, −1 none
 };
 
+// A foot touching the ground (strike) or leaving it (off), at the motion's exact instant.
+struct ContactEvent {
+  int side = 0;  // model.feet order: 0 right
+  bool strike = true;
+  double time = 0;  // s
+};
+
 struct Take {
   biomech::Model model;  // the scaled subject
   double mass = 0, height = 0;
@@ -58,6 +65,7 @@ struct Take {
   Eigen::MatrixXd plates_true, plates;
   files::MarkerTable markers;                   // what the cameras saw
   std::vector<std::vector<std::string>> labels;  // unlabeled: true marker, "ghost" or ""
+  std::vector<ContactEvent> events;             // the feet's contacts changing, in time order
   int num_frames() const { return static_cast<int>(time.size()); }
 };
 

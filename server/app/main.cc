@@ -89,7 +89,8 @@ commands:
         [--camera-noise MM] [--skin-noise MM] [--plate-noise N] [--wand-offset MM] [--start S]
                                              virtual-lab take with known truth: markers.trc,
                                              forces.mot, forces_per_foot.mot, markers.c3d,
-                                             truth.sto, subject.json, static.trc (labels.csv)
+                                             truth.sto, truth_events.csv, subject.json, static.trc
+                                             (labels.csv)
   id --kinematics FILE --forces FILE --out DIR [--subject FILE] [--forces-up y|z]
                                              inverse dynamics: torques.sto
   process --markers FILE.trc|.c3d [--forces FILE [--external-loads FILE.xml]] [--static FILE]

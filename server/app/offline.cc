@@ -2,6 +2,10 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+
 #include "server/biomech/body_parameters.h"
 #include "formats/opensim_files.h"
 
@@ -41,6 +45,18 @@ void WriteMuscleFiles(const biomech::Model& model, const OfflineOutput& out, con
   r.metadata = {{"units", "N and N*m on the child about the joint centre, child axes; _bw: per body "
                           "weight (" + std::to_string(weight) + " N; moments per body weight, m)"}};
   files::WriteStorageFile(dir + "/reactions.sto", r);
+}
+
+void WriteEventsFile(const OfflineOutput& out, const std::string& dir) {
+  std::ofstream f(dir + "/events.csv");
+  f << "time,side,event,source\n";
+  char line[96];
+  for (const biomech::GaitEvent& e : out.events) {
+    std::snprintf(line, sizeof line, "%.4f,%s,%s,%s\n", e.time, e.side == 0 ? "Right" : "Left",
+                  biomech::ToString(e.kind), biomech::ToString(e.source));
+    f << line;
+  }
+  if (!f) throw std::runtime_error("cannot write " + dir + "/events.csv");
 }
 
 void WriteClinicalFile(const OfflineOutput& out, const std::string& dir, biomech::MomentFrame frame) {

@@ -26,6 +26,9 @@ void WriteMuscleFiles(const biomech::Model& model, const OfflineOutput& out, con
 void WriteClinicalFile(const OfflineOutput& out, const std::string& dir,
                        biomech::MomentFrame frame = biomech::MomentFrame::kDistal);
 
+// events.csv: the gait events (time, side, event, source), in the order found.
+void WriteEventsFile(const OfflineOutput& out, const std::string& dir);
+
 std::string ToJson(const google::protobuf::Message& m, bool pretty);
 
 }  // namespace myolive::app

@@ -378,6 +378,7 @@ int RunProcess(const std::vector<std::string>& argv) {
     WriteMuscleFiles(model, out, dir);
   }
   WriteClinicalFile(out, dir, opt.moment_frame);
+  WriteEventsFile(out, dir);
   std::cerr << "process: " << out.summary.tracked_frames() << " of " << out.summary.frames()
             << " frames tracked, " << out.summary.reboots() << " reboots; " << dir << "\n";
   if (out.summary.plausibility() != "plausible")

@@ -1,6 +1,7 @@
 // `myolive synth --motion squat|gait|jump|pendulum --duration S --seed N [options] --out DIR`
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <random>
 #include <fstream>
@@ -208,6 +209,16 @@ int RunSynth(const std::vector<std::string>& argv) {
   truth.data = all;
   truth.metadata.push_back({"foot_plate", "1-based index of the plate under the foot, 0: none"});
   files::WriteStorageFile(dir + "/truth.sto", truth);
+  {
+    std::ofstream f(dir + "/truth_events.csv");
+    f << "time,side,event\n";
+    char line[64];
+    for (const vlab::ContactEvent& e : take.events) {
+      std::snprintf(line, sizeof line, "%.6f,%s,%s\n", e.time, e.side == 0 ? "Right" : "Left",
+                    e.strike ? "Foot Strike" : "Foot Off");
+      f << line;
+    }
+  }
 
   if (o.unlabeled) {
     std::ofstream f(dir + "/labels.csv");

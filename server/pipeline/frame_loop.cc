@@ -62,12 +62,24 @@ FrameLoop::FrameLoop(const biomech::Model& reference, const TrackerOptions& opti
       tracker_(std::make_unique<Tracker>(reference, options, calibrated)), muscles_(reference, options.muscles),
       kin_(reference), mus_(reference), body_ss_(reference.num_bodies()), body_n_(reference.num_bodies()) {
   MakeClinicalModel();
+  // Zeni's heel and toe markers where the protocol has them on the feet.
+  auto is = [](const std::string& name, const char* a, const char* b) {
+    return name.find(a) != std::string::npos || name.find(b) != std::string::npos;
+  };
+  for (size_t s = 0; s < reference.feet.size() && s < 2; ++s)
+    for (int i = 0; i < reference.num_markers(); ++i) {
+      const biomech::Marker& mk = reference.markers[i];
+      if (mk.body != reference.feet[s]) continue;
+      if (is(mk.name, "HEE", "Heel")) heel_marker_[s] = i;
+      if (is(mk.name, "TOE", "Toe")) toe_marker_[s] = i;
+    }
 }
 
 void FrameLoop::Reset(const TrackerOptions& options, const biomech::Model* calibrated) {
   options_ = options;
   tracker_ = std::make_unique<Tracker>(reference_, options, calibrated);
   MakeClinicalModel();
+  gait_.Reset();
 }
 
 // The anatomical frames from the calibrated model (none before the subject is scaled).
@@ -88,10 +100,12 @@ const FrameResult& FrameLoop::Step(uint64_t number, const SourceFrame& in, bool 
   result_.muscle_status = biomech::StaticOptimizationStatus::kConverged;
   result_.muscle_iterations = 0;
   result_.implausible = nullptr, result_.implausible_value = 0, result_.axial = {};
+  result_.num_events = 0;
   if (!was_scaled && tracker_->scaled()) MakeClinicalModel();  // the subject just scaled
   if (result_.tracked) {
     Muscles();
     Clinical();
+    GaitEvents(in.time);
   }
   out->Clear();
   out->set_number(number);
@@ -149,6 +163,27 @@ void FrameLoop::Clinical() {
                         clinical_);
   result_.axial = biomech::AxialRotationsToPelvis(*clinical_model_, tracker_->kinematics());
   CheckPlausibility(clinical_, &result_);
+}
+
+void FrameLoop::GaitEvents(double time) {
+  const biomech::Model& m = tracker_->model();
+  if (m.feet.size() < 2) return;
+  const biomech::KinematicsWorkspace& kin = tracker_->kinematics();
+  biomech::GaitFrame g;
+  g.time = time;
+  g.pelvis = kin.p_WB[0];
+  g.velocity = kin.v_WBo[0];
+  for (int s = 0; s < 2; ++s) {
+    const int foot = m.feet[s];
+    auto marker = [&](int i) -> Eigen::Vector3d {
+      return i < 0 ? kin.p_WB[foot] : Eigen::Vector3d(kin.p_WB[foot] + kin.R_WB[foot] * m.markers[i].p_BM);
+    };
+    g.heel[s] = marker(heel_marker_[s]);
+    g.toe[s] = marker(toe_marker_[s]);
+    if (!m.force_plates.empty()) g.plate_load[s] = tracker_->dynamics().external[foot].f_W.z();
+  }
+  result_.num_events = gait_.Step(g);
+  result_.events = gait_.events();
 }
 
 void FrameLoop::Encode(const SourceFrame& in, v1::Frame* f) {
@@ -236,6 +271,14 @@ void FrameLoop::Encode(const SourceFrame& in, v1::Frame* f) {
   t->set_label_us(r.times.label_us), t->set_ekf_us(r.times.ekf_us), t->set_id_us(r.times.id_us);
   t->set_muscles_us(r.times.muscles_us), t->set_muscle_iterations(r.muscle_iterations);
   t->set_ekf_d_us(r.times.ekf_d_us);
+  for (int i = 0; i < r.num_events; ++i) {
+    const biomech::GaitEvent& e = r.events[i];
+    v1::GaitEvent* g = f->add_gait_events();
+    g->set_side(e.side);
+    g->set_kind(e.kind == biomech::GaitEventKind::kFootStrike ? v1::GaitEvent::FOOT_STRIKE : v1::GaitEvent::FOOT_OFF);
+    g->set_source(e.source == biomech::GaitEventSource::kPlate ? v1::GaitEvent::PLATE : v1::GaitEvent::KINEMATIC);
+    g->set_time(e.time);
+  }
 }
 
 }  // namespace myolive::pipeline

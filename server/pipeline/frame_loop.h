@@ -1,7 +1,7 @@
 // The per-frame chain, written once, in data-flow order: the tracker (labeling, EKF-K, inverse
 // dynamics, EKF-D: tracker.h), the muscles (static optimization and joint reactions), the
-// clinical library (Plug-in Gait angles, moments, powers) with its plausibility checks, and
-// the frame's encoding (myolive.v1.Frame). The live runtime, reprocessing and `process` drive
+// clinical library (Plug-in Gait angles, moments, powers) with its plausibility checks, the gait
+// events, and the frame's encoding (myolive.v1.Frame). The live runtime, reprocessing and `process` drive
 // it alike, so the same raw frames give the same frames on each path
 // (tests/api/frame_paths_test.cc compares them bit for bit).
 #pragma once
@@ -15,6 +15,7 @@
 
 #include "myolive/v1/live.pb.h"
 #include "server/biomech/clinical.h"
+#include "server/biomech/gait_events.h"
 #include "server/biomech/kinematics.h"
 #include "server/biomech/muscle_analysis.h"
 #include "server/biomech/muscles.h"
@@ -33,7 +34,8 @@ void FillGeometry(const biomech::Model& m, const Eigen::Ref<const Eigen::VectorX
 void EncodeRawFrame(uint64_t number, const SourceFrame& in, v1::RawFrame* raw);
 void DecodeRawFrame(const v1::RawFrame& raw, SourceFrame* in);
 
-// A frame's results beyond the tracker's: the muscle stage and the anatomical plausibility.
+// A frame's results beyond the tracker's: the muscle stage, the anatomical plausibility and the
+// gait events.
 struct FrameResult : TrackResult {
   // The muscle stage (tracked frames of models with muscles).
   biomech::StaticOptimizationStatus muscle_status = biomech::StaticOptimizationStatus::kConverged;
@@ -45,6 +47,9 @@ struct FrameResult : TrackResult {
   const char* implausible = nullptr;
   double implausible_value = 0;
   std::array<double, 4> axial{};
+  // Gait events found at this frame (tracked frames): events[0 … num_events).
+  std::array<biomech::GaitEvent, 8> events{};
+  int num_events = 0;
 };
 
 class FrameLoop {
@@ -74,6 +79,7 @@ class FrameLoop {
  private:
   void Muscles();
   void Clinical();
+  void GaitEvents(double time);
   void MakeClinicalModel();
   void Encode(const SourceFrame& in, v1::Frame* f);
   const biomech::Model& reference_;
@@ -82,6 +88,9 @@ class FrameLoop {
   biomech::MuscleAnalysis muscles_;
   std::optional<biomech::ClinicalModel> clinical_model_;
   Eigen::VectorXd clinical_ = Eigen::VectorXd::Constant(biomech::kClinicalCount, NAN);
+  biomech::GaitEventDetector gait_;
+  // Per side the heel and toe markers the kinematic events follow (-1: the ankle).
+  std::array<int, 2> heel_marker_{-1, -1}, toe_marker_{-1, -1};
   FrameResult result_;
   biomech::KinematicsWorkspace kin_;
   biomech::MuscleWorkspace mus_;

@@ -50,6 +50,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const TrackerOptions& 
     const FrameResult& r = loop.Step(i, f, labeled, &frame);
     if (on_frame) on_frame(frame);
     pipe_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+    out.events.insert(out.events.end(), r.events.begin(), r.events.begin() + r.num_events);
     s.set_initializations(s.initializations() + r.initialized);
     s.set_unassigned_points(s.unassigned_points() + r.unassigned_points);
     s.set_dropped_points(s.dropped_points() + r.dropped_points);

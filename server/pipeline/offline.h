@@ -20,6 +20,7 @@ struct OfflineOutput {
   Eigen::MatrixXd activations;  // per tracked frame: F/F⁰ per muscle
   Eigen::MatrixXd reactions;    // per tracked frame: force (3), moment (3) per reaction joint
   Eigen::MatrixXd clinical;     // per tracked frame: biomech::ClinicalNames (empty: no segments)
+  std::vector<biomech::GaitEvent> events;  // in the order found
   v1::ProcessSummary summary;
   std::string failure;  // the last failed initialization's reason (tracker.last_failure())
 };

@@ -1,0 +1,124 @@
+#include "server/biomech/gait_events.h"
+
+#include <algorithm>
+
+namespace myolive::biomech {
+
+namespace {
+
+int KindIndex(GaitEventKind k) { return k == GaitEventKind::kFootStrike ? 0 : 1; }
+
+// The time of the level's crossing between (t0, a) and (t1, b), linearly.
+double Crossing(double t0, double a, double t1, double b, double level) {
+  if (!std::isfinite(a) || a == b) return t1;
+  return t0 + (t1 - t0) * std::clamp((level - a) / (b - a), 0.0, 1.0);
+}
+
+}  // namespace
+
+const char* ToString(GaitEventKind k) { return k == GaitEventKind::kFootStrike ? "Foot Strike" : "Foot Off"; }
+const char* ToString(GaitEventSource s) { return s == GaitEventSource::kPlate ? "plate" : "kinematic"; }
+
+GaitEventDetector::GaitEventDetector(const GaitEventOptions& options) : opt_(options) {}
+
+void GaitEventDetector::Reset() {
+  side_ = {};
+  count_ = 0;
+}
+
+void GaitEventDetector::Emit(const GaitEvent& e) {
+  Side& sd = side_[e.side];
+  const bool strike = e.kind == GaitEventKind::kFootStrike;
+  if (sd.any_event && sd.in_stance == strike) return;  // out of turn
+  sd.any_event = true;
+  sd.in_stance = strike;
+  if (count_ < static_cast<int>(out_.size())) out_[count_++] = e;
+}
+
+void GaitEventDetector::PlateEvents(int s, const GaitFrame& in) {
+  Side& sd = side_[s];
+  const double load = in.plate_load[s];
+  const double last = sd.last_load, t0 = sd.prev_t;
+  sd.last_load = load;
+  if (!std::isfinite(load)) return;
+  GaitEvent e;
+  e.side = s, e.source = GaitEventSource::kPlate;
+  if (!sd.loaded && load > opt_.strike_n) {
+    sd.loaded = true;
+    e.kind = GaitEventKind::kFootStrike;
+  } else if (sd.loaded && load < opt_.off_n) {
+    sd.loaded = false;
+    e.kind = GaitEventKind::kFootOff;
+  } else {
+    return;
+  }
+  // The thresholds decide that the foot is loaded or not; when: the crossing of strike_n.
+  e.time = Crossing(t0, last, in.time, load, opt_.strike_n);
+  sd.last_plate_time[KindIndex(e.kind)] = e.time;
+  if (sd.pending && sd.candidate.kind == e.kind) sd.pending = false;  // superseded
+  Emit(e);
+}
+
+void GaitEventDetector::KinematicCandidate(int s, const GaitFrame& in) {
+  Side& sd = side_[s];
+  const Eigen::Vector2d v = in.velocity.head<2>();
+  const double speed = v.norm();
+  const double prev_t = sd.prev_t;
+  sd.prev_t = in.time;
+  if (!(speed >= opt_.min_speed)) {  // standing (or no estimate): start afresh, either event next
+    sd.prev_d[0] = sd.prev_d[1] = sd.ext_d = NAN;
+    sd.any_event = false;
+    return;
+  }
+  const Eigen::Vector2d u = v / speed;
+  const double d_now[2] = {(in.heel[s] - in.pelvis).head<2>().dot(u), (in.toe[s] - in.pelvis).head<2>().dot(u)};
+  const double prev[2] = {sd.prev_d[0], sd.prev_d[1]};
+  sd.prev_d[0] = d_now[0], sd.prev_d[1] = d_now[1];
+  const int point = sd.seek_max ? 0 : 1;  // the heel's maximum, then the toe's minimum
+  const double d = d_now[point];
+  if (!std::isfinite(d)) return;
+  const double sign = sd.seek_max ? 1.0 : -1.0;  // seek the maximum of sign · d
+  if (!std::isfinite(sd.ext_d) || sign * d > sign * sd.ext_d) {
+    sd.ext_d = d, sd.ext_t = in.time, sd.before_d = prev[point], sd.after_d = NAN;
+    sd.dt = in.time - prev_t;
+    return;
+  }
+  if (!std::isfinite(sd.after_d)) sd.after_d = d;
+  if (sign * d > sign * sd.ext_d - opt_.hysteresis_m) return;
+  // An extreme, unless it is where the search began (d only fell from there): its time refined
+  // by the parabola through the samples about it. Then the other extreme, on the other point.
+  const double a = sd.before_d, b = sd.ext_d, c = sd.after_d;
+  const bool extreme = std::isfinite(a) && sign * a < sign * b;
+  double t = sd.ext_t;
+  if (extreme && std::isfinite(c) && a - 2 * b + c != 0 && sd.dt > 0)
+    t += std::clamp(0.5 * (a - c) / (a - 2 * b + c), -0.5, 0.5) * sd.dt;
+  const GaitEventKind kind = sd.seek_max ? GaitEventKind::kFootStrike : GaitEventKind::kFootOff;
+  sd.seek_max = !sd.seek_max;
+  const int next = sd.seek_max ? 0 : 1;
+  sd.ext_d = d_now[next], sd.ext_t = in.time, sd.before_d = prev[next], sd.after_d = NAN, sd.dt = in.time - prev_t;
+  if (!extreme || sd.loaded || std::abs(t - sd.last_plate_time[KindIndex(kind)]) < opt_.confirm_s) return;
+  if (sd.pending) Emit(sd.candidate);  // the last one's window is over in all but name
+  sd.pending = true;
+  sd.candidate = {s, kind, GaitEventSource::kKinematic, t};
+}
+
+void GaitEventDetector::Confirm(int s, double now) {
+  Side& sd = side_[s];
+  if (!sd.pending || now - sd.candidate.time < opt_.confirm_s) return;
+  sd.pending = false;
+  if (sd.loaded) return;  // a plate carries the foot: its events stand
+  Emit(sd.candidate);
+}
+
+int GaitEventDetector::Step(const GaitFrame& in) {
+  count_ = 0;
+  for (int s = 0; s < 2; ++s) {
+    PlateEvents(s, in);
+    KinematicCandidate(s, in);
+    Confirm(s, in.time);
+  }
+  std::sort(out_.begin(), out_.begin() + count_, [](const GaitEvent& a, const GaitEvent& b) { return a.time < b.time; });
+  return count_;
+}
+
+}  // namespace myolive::biomech
