@@ -27,6 +27,7 @@ add_library(myolive_biomech STATIC
   biomech/muscle_analysis.cc
   biomech/clinical.cc
   biomech/gait_events.cc
+  biomech/gait_cycles.cc
   biomech/joint_centres.cc)
 target_include_directories(myolive_biomech PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(myolive_biomech PUBLIC Eigen3::Eigen Threads::Threads PRIVATE myolive_warnings)

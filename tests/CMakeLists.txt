@@ -21,6 +21,7 @@ add_executable(biomech_tests
   biomech/kinematics_test.cc
   biomech/clinical_test.cc
   biomech/gait_events_test.cc
+  biomech/gait_cycles_test.cc
   biomech/model_test.cc
   biomech/inverse_dynamics_test.cc
   biomech/equations_of_motion_test.cc

@@ -28,6 +28,10 @@ void WriteClinicalFile(const OfflineOutput& out, const std::string& dir,
 
 // events.csv: the gait events (time, side, event, source), in the order found.
 void WriteEventsFile(const OfflineOutput& out, const std::string& dir);
+// steps.csv: one row per complete stride (biomech::GaitStride); cycles.csv: per stride its side's
+// clinical variables at 0, 1, …, 100 % of the cycle (side, stride, percent, then the variables
+// without their side's letter: "KneeAngles_X", …).
+void WriteGaitFiles(const OfflineOutput& out, const std::string& dir);
 
 std::string ToJson(const google::protobuf::Message& m, bool pretty);
 

@@ -379,6 +379,7 @@ int RunProcess(const std::vector<std::string>& argv) {
   }
   WriteClinicalFile(out, dir, opt.moment_frame);
   WriteEventsFile(out, dir);
+  WriteGaitFiles(out, dir);
   std::cerr << "process: " << out.summary.tracked_frames() << " of " << out.summary.frames()
             << " frames tracked, " << out.summary.reboots() << " reboots; " << dir << "\n";
   if (out.summary.plausibility() != "plausible")

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "server/biomech/body_parameters.h"
+
 namespace myolive::pipeline {
 
 void FillGeometry(const biomech::Model& m, const Eigen::Ref<const Eigen::VectorXd>& z,
@@ -80,6 +82,7 @@ void FrameLoop::Reset(const TrackerOptions& options, const biomech::Model* calib
   tracker_ = std::make_unique<Tracker>(reference_, options, calibrated);
   MakeClinicalModel();
   gait_.Reset();
+  cycles_.Reset();
 }
 
 // The anatomical frames from the calibrated model (none before the subject is scaled).
@@ -100,7 +103,7 @@ const FrameResult& FrameLoop::Step(uint64_t number, const SourceFrame& in, bool 
   result_.muscle_status = biomech::StaticOptimizationStatus::kConverged;
   result_.muscle_iterations = 0;
   result_.implausible = nullptr, result_.implausible_value = 0, result_.axial = {};
-  result_.num_events = 0;
+  result_.num_events = result_.num_strides = result_.completed_cycles = 0;
   if (!was_scaled && tracker_->scaled()) MakeClinicalModel();  // the subject just scaled
   if (result_.tracked) {
     Muscles();
@@ -184,6 +187,16 @@ void FrameLoop::GaitEvents(double time) {
   }
   result_.num_events = gait_.Step(g);
   result_.events = gait_.events();
+  biomech::CycleFrame c;
+  c.time = time;
+  c.clinical = clinical_model_ ? &clinical_ : nullptr;
+  c.heel = g.heel;
+  c.velocity = g.velocity;
+  c.vertical_load = g.plate_load;
+  c.body_weight = biomech::TotalMass(m) * m.gravity.norm();
+  result_.num_strides = cycles_.Step(c, result_.events.data(), result_.num_events);
+  result_.strides = cycles_.strides();
+  result_.completed_cycles = cycles_.completed_cycles();
 }
 
 void FrameLoop::Encode(const SourceFrame& in, v1::Frame* f) {
@@ -278,6 +291,23 @@ void FrameLoop::Encode(const SourceFrame& in, v1::Frame* f) {
     g->set_kind(e.kind == biomech::GaitEventKind::kFootStrike ? v1::GaitEvent::FOOT_STRIKE : v1::GaitEvent::FOOT_OFF);
     g->set_source(e.source == biomech::GaitEventSource::kPlate ? v1::GaitEvent::PLATE : v1::GaitEvent::KINEMATIC);
     g->set_time(e.time);
+  }
+  for (int i = 0; i < r.num_strides; ++i) {
+    const biomech::GaitStride& s = r.strides[i];
+    v1::GaitStride* g = f->add_gait_strides();
+    g->set_side(s.side), g->set_complete(s.complete);
+    g->set_strike(s.strike), g->set_foot_off(s.foot_off), g->set_next_strike(s.complete ? s.next_strike : 0);
+    g->set_kinetics_measured(s.kinetics_measured);
+    auto fl = [](double v) { return static_cast<float>(v); };
+    g->set_stance_time(fl(s.stance_time)), g->set_kam_first(fl(s.kam_first)), g->set_kam_second(fl(s.kam_second));
+    g->set_knee_extensor_moment(fl(s.knee_extensor_moment));
+    g->set_ankle_plantarflexor_moment(fl(s.ankle_plantarflexor_moment)), g->set_ankle_power(fl(s.ankle_power));
+    g->set_loading_rate(fl(s.loading_rate)), g->set_hip_extension(fl(s.hip_extension));
+    g->set_stride_time(fl(s.stride_time)), g->set_step_time(fl(s.step_time)), g->set_cadence(fl(s.cadence));
+    g->set_stance_pct(fl(s.stance_pct)), g->set_swing_pct(fl(s.swing_pct));
+    g->set_double_support_pct(fl(s.double_support_pct)), g->set_stride_length(fl(s.stride_length));
+    g->set_step_length(fl(s.step_length)), g->set_step_width(fl(s.step_width)), g->set_speed(fl(s.speed));
+    g->set_knee_flexion_swing(fl(s.knee_flexion_swing));
   }
 }
 

@@ -15,6 +15,7 @@
 
 #include "myolive/v1/live.pb.h"
 #include "server/biomech/clinical.h"
+#include "server/biomech/gait_cycles.h"
 #include "server/biomech/gait_events.h"
 #include "server/biomech/kinematics.h"
 #include "server/biomech/muscle_analysis.h"
@@ -50,6 +51,10 @@ struct FrameResult : TrackResult {
   // Gait events found at this frame (tracked frames): events[0 … num_events).
   std::array<biomech::GaitEvent, 8> events{};
   int num_events = 0;
+  // Strides reported at this frame, and the cycles completed (FrameLoop::cycles().last_cycle).
+  std::array<biomech::GaitStride, 4> strides{};
+  int num_strides = 0;
+  int completed_cycles = 0;
 };
 
 class FrameLoop {
@@ -66,6 +71,7 @@ class FrameLoop {
 
   const Tracker& tracker() const { return *tracker_; }
   const biomech::MuscleAnalysis& muscles() const { return muscles_; }
+  const biomech::GaitCycles& cycles() const { return cycles_; }
   // Clinical variables of the last tracked frame (biomech::ClinicalNames; NaN before one), and
   // the anatomical frames they use (null before the subject is calibrated, or for a model
   // without the clinical segments).
@@ -89,6 +95,7 @@ class FrameLoop {
   std::optional<biomech::ClinicalModel> clinical_model_;
   Eigen::VectorXd clinical_ = Eigen::VectorXd::Constant(biomech::kClinicalCount, NAN);
   biomech::GaitEventDetector gait_;
+  biomech::GaitCycles cycles_;
   // Per side the heel and toe markers the kinematic events follow (-1: the ankle).
   std::array<int, 2> heel_marker_{-1, -1}, toe_marker_{-1, -1};
   FrameResult result_;

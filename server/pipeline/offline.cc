@@ -51,6 +51,11 @@ OfflineOutput RunOffline(const biomech::Model& reference, const TrackerOptions& 
     if (on_frame) on_frame(frame);
     pipe_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
     out.events.insert(out.events.end(), r.events.begin(), r.events.begin() + r.num_events);
+    for (int k = 0; k < r.num_strides; ++k)
+      if (r.strides[k].complete) {
+        out.strides.push_back(r.strides[k]);
+        out.cycles.push_back(loop.cycles().last_cycle(r.strides[k].side));
+      }
     s.set_initializations(s.initializations() + r.initialized);
     s.set_unassigned_points(s.unassigned_points() + r.unassigned_points);
     s.set_dropped_points(s.dropped_points() + r.dropped_points);

@@ -1,17 +1,20 @@
-// Gait events through `process` (events.csv) against independent answers: the virtual lab's
-// exact contact instants (truth_events.csv) and a Plug-in Gait trial's own events (its C3D
-// EVENT group, placed in Vicon Nexus).
+// Gait events and strides through `process` (events.csv, steps.csv) against independent
+// answers: the virtual lab's exact contact instants (truth_events.csv), a Plug-in Gait trial's
+// own events (its C3D EVENT group, placed in Vicon Nexus), and the strides recomputed offline
+// from the whole take's events and clinical.sto.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "formats/c3d.h"
+#include "formats/opensim_files.h"
 #include "tests/shared_data.h"
 
 namespace myolive {
@@ -163,6 +166,82 @@ TEST(GaitEventsCli, PlugInGaitTrialPlateEventsAgreeWithTheFilesOwn) {
                                                                             : 1e9;  // kinematic strikes: reported
         EXPECT_LE(std::abs(o.time - r.time), frames * frame + 1e-9) << r.time << " " << r.side << " " << r.kind;
       }
+}
+
+// Rows of a CSV with a header, as maps from column name to text.
+std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream hs(line);
+  for (std::string n; std::getline(hs, n, ',');) names.push_back(n);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::map<std::string, std::string> row;
+    for (size_t i = 0; i < names.size(); ++i) std::getline(ss, row[names[i]], ',');
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+// Each stride of steps.csv recomputed from the whole take: its events in events.csv, its peaks
+// as the largest clinical.sto values over the stance's halves and the swing (times, not the
+// frame loop's per-stride buffers).
+TEST(GaitEventsCli, StridesAgreeWithAnOfflineComputationFromTheWholeTake) {
+  MYOLIVE_REQUIRE_SHARED_DATA(data, "c3d/btk");
+  const std::string dir = (fs::temp_directory_path() / "myolive_gait_strides_pig").string();
+  fs::remove_all(dir);
+  std::string log;
+  ASSERT_EQ(RunCli("process --markers " + data + "/PiG_Motion3_FF.c3d --static " + data +
+                       "/PiG_Calibration3_FF.c3d --protocol plug_in_gait_lower_body --out " + dir,
+                   &log),
+            0)
+      << log;
+  const std::vector<Event> events = ReadEvents(dir + "/events.csv");
+  const files::TimeSeries clinical = files::ReadStorageFile(dir + "/clinical.sto");
+  const auto steps = ReadCsv(dir + "/steps.csv");
+  ASSERT_GE(steps.size(), 3u);
+  auto peak = [&](const std::string& column, double t0, double t1) {
+    const int c = clinical.Column(column);
+    double m = NAN;
+    for (int i = 0; i < clinical.num_rows(); ++i)
+      if (clinical.time[i] >= t0 && clinical.time[i] <= t1 && std::isfinite(clinical.data(i, c)) &&
+          !(clinical.data(i, c) <= m))
+        m = clinical.data(i, c);
+    return m;
+  };
+  int kinetic = 0;
+  for (const auto& row : steps) {
+    const std::string side = row.at("side"), p = side == "Right" ? "R" : "L";
+    const double strike = std::stod(row.at("strike"));
+    // Its events: this strike, the next off and the next strike of the side.
+    double off = NAN, next = NAN;
+    std::string strike_source, off_source;
+    for (const Event& e : events) {
+      if (e.side != side) continue;
+      if (e.kind == "Foot Strike" && std::abs(e.time - strike) < 1e-3) strike_source = e.source;
+      if (e.kind == "Foot Off" && e.time > strike && std::isnan(off)) off = e.time, off_source = e.source;
+      if (e.kind == "Foot Strike" && e.time > strike + 1e-3 && std::isnan(next)) next = e.time;
+    }
+    ASSERT_FALSE(strike_source.empty()) << strike;
+    EXPECT_NEAR(std::stod(row.at("foot_off")), off, 1e-3);
+    EXPECT_NEAR(std::stod(row.at("next_strike")), next, 1e-3);
+    EXPECT_NEAR(std::stod(row.at("stride_time")), next - strike, 1e-3);
+    EXPECT_NEAR(std::stod(row.at("stance_pct")), 100 * (off - strike) / (next - strike), 0.02);
+    EXPECT_NEAR(std::stod(row.at("knee_flexion_swing")), peak(p + "KneeAngles_X", off, next), 0.01);
+    const bool measured = strike_source == "plate" && off_source == "plate";
+    EXPECT_EQ(row.at("kinetics_measured"), measured ? "1" : "0") << strike;
+    if (!measured) continue;
+    ++kinetic;
+    const double mid = strike + 0.5 * (off - strike);
+    EXPECT_NEAR(std::stod(row.at("kam_first")), peak(p + "KneeMoment_Y", strike, mid), 1e-3);
+    EXPECT_NEAR(std::stod(row.at("kam_second")), peak(p + "KneeMoment_Y", mid, off), 1e-3);
+    EXPECT_NEAR(std::stod(row.at("ankle_plantarflexor_moment")), peak(p + "AnkleMoment_X", strike, off), 1e-3);
+    EXPECT_NEAR(std::stod(row.at("ankle_power")), peak(p + "AnklePower_Z", strike, off), 1e-3);
+  }
+  EXPECT_GE(kinetic, 2);
 }
 
 }  // namespace

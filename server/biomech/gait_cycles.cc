@@ -1,0 +1,187 @@
+#include "server/biomech/gait_cycles.h"
+
+#include <algorithm>
+
+namespace myolive::biomech {
+
+void NormalizeCycle(const double* t, const double* y, int n, double t0, double t1, double* out) {
+  int j = 0;
+  for (int k = 0; k < kCyclePoints; ++k) {
+    const double at = t0 + (t1 - t0) * k / (kCyclePoints - 1);
+    while (j + 1 < n && t[j + 1] < at) ++j;
+    if (n < 2 || at < t[0] || at > t[n - 1]) {
+      out[k] = n == 1 && at == t[0] ? y[0] : NAN;
+      continue;
+    }
+    const double u = t[j + 1] > t[j] ? (at - t[j]) / (t[j + 1] - t[j]) : 0;
+    out[k] = y[j] + std::clamp(u, 0.0, 1.0) * (y[j + 1] - y[j]);
+  }
+}
+
+GaitCycles::GaitCycles() { Reset(); }
+
+void GaitCycles::Reset() {
+  for (Side& sd : side_) {
+    sd.in_stride = sd.in_stance = false;
+    sd.strike = sd.foot_off = sd.last_strike = NAN;
+    sd.n = sd.n_stance = 0;
+  }
+  for (Cycle& c : cycle_) c.valid = false;
+  count_ = completed_ = 0;
+  both_down_since_ = NAN;
+}
+
+void GaitCycles::Emit(const GaitStride& g) {
+  if (count_ < static_cast<int>(out_.size())) out_[count_++] = g;
+}
+
+namespace {
+
+// The largest finite value of row `row` over the samples at times in [t0, t1] (NaN: none).
+double MaxOver(const Eigen::MatrixXd& v, int row, const double* t, int n, double t0, double t1) {
+  double m = NAN;
+  for (int i = 0; i < n; ++i)
+    if (t[i] >= t0 && t[i] <= t1 && std::isfinite(v(row, i)) && !(v(row, i) <= m)) m = v(row, i);
+  return m;
+}
+
+}  // namespace
+
+void GaitCycles::StanceDone(int s, const CycleFrame& in, double foot_off, bool on_plate) {
+  Side& sd = side_[s];
+  sd.in_stance = false;
+  sd.foot_off = foot_off;
+  sd.off_on_plate = on_plate;
+  if (!sd.in_stride) return;
+  // A kinematic foot off comes after its time: the stance's samples are those up to it.
+  sd.n_stance = static_cast<int>(std::upper_bound(sd.t.begin(), sd.t.begin() + sd.n, foot_off) - sd.t.begin());
+  GaitStride& g = sd.stride;
+  g = GaitStride{};
+  g.side = s, g.strike = sd.strike, g.foot_off = foot_off;
+  g.stance_time = foot_off - sd.strike;
+  g.kinetics_measured = sd.strike_on_plate && on_plate;
+  const int n = sd.n_stance;
+  const double* t = sd.t.data();
+  const double mid = sd.strike + 0.5 * g.stance_time;
+  if (g.kinetics_measured && n >= 4) {
+    g.kam_first = MaxOver(sd.values, kKneeMoment + 1, t, n, sd.strike, mid);
+    g.kam_second = MaxOver(sd.values, kKneeMoment + 1, t, n, mid, foot_off);
+    g.knee_extensor_moment = MaxOver(sd.values, kKneeMoment, t, n, sd.strike, foot_off);
+    g.ankle_plantarflexor_moment = MaxOver(sd.values, kAnkleMoment, t, n, sd.strike, foot_off);
+    g.ankle_power = MaxOver(sd.values, kAnklePower, t, n, sd.strike, foot_off);
+    if (std::isfinite(in.body_weight) && in.body_weight > 0) {
+      double rate = NAN;
+      for (int i = 1; i < n && sd.t[i] <= sd.strike + 0.2 * g.stance_time; ++i)
+        if (sd.t[i - 1] >= sd.strike && sd.t[i] > sd.t[i - 1]) {
+          const double r = (sd.load[i] - sd.load[i - 1]) / (sd.t[i] - sd.t[i - 1]) / in.body_weight;
+          if (std::isfinite(r) && !(r <= rate)) rate = r;
+        }
+      g.loading_rate = rate;
+    }
+  }
+  double hip_min = NAN;
+  for (int i = 0; i < n; ++i)
+    if (t[i] >= mid && std::isfinite(sd.values(kHipAngles, i)) && !(sd.values(kHipAngles, i) >= hip_min))
+      hip_min = sd.values(kHipAngles, i);
+  g.hip_extension = -hip_min;
+  Emit(g);
+}
+
+void GaitCycles::StrideDone(int s, const CycleFrame& in, double next_strike, bool on_plate) {
+  Side& sd = side_[s];
+  const Side& other = side_[1 - s];
+  // Samples up to the strike belong to this stride (a kinematic strike comes after its time).
+  const int end = static_cast<int>(std::upper_bound(sd.t.begin(), sd.t.begin() + sd.n, next_strike) - sd.t.begin());
+  if (sd.in_stride && std::isfinite(sd.foot_off) && sd.foot_off > sd.strike && end >= 4) {
+    GaitStride& g = sd.stride;
+    g.complete = true;
+    g.next_strike = next_strike;
+    g.stride_time = next_strike - sd.strike;
+    g.stance_pct = 100 * (sd.foot_off - sd.strike) / g.stride_time;
+    g.swing_pct = 100 - g.stance_pct;
+    g.double_support_pct = 100 * sd.ds_time / g.stride_time;
+    if (std::isfinite(other.last_strike) && other.last_strike > sd.strike) {
+      g.step_time = next_strike - other.last_strike;
+      g.cadence = 60 / g.step_time;
+    }
+    const Eigen::Vector2d v = in.velocity.head<2>();
+    if (v.norm() > 0) {
+      const Eigen::Vector2d u = v.normalized(), across(-u.y(), u.x());
+      g.stride_length = (in.heel[s] - sd.heel_at_strike).head<2>().dot(u);
+      g.speed = g.stride_length / g.stride_time;
+      const Eigen::Vector2d apart = (in.heel[s] - in.heel[1 - s]).head<2>();
+      g.step_length = apart.dot(u);
+      g.step_width = std::abs(apart.dot(across));
+    }
+    g.knee_flexion_swing = MaxOver(sd.values, kKneeAngles, sd.t.data(), end, sd.foot_off, next_strike);
+    Emit(g);
+    // The cycle, normalised.
+    Cycle& c = cycle_[s];
+    for (int r = 0; r < kClinicalPerSide; ++r) {
+      double row[kMaxStrideFrames];
+      const int upto = std::min(end + 1, sd.n);  // one sample past the strike to interpolate to it
+      for (int i = 0; i < upto; ++i) row[i] = sd.values(r, i);
+      double out[kCyclePoints];
+      NormalizeCycle(sd.t.data(), row, upto, sd.strike, next_strike, out);
+      for (int k = 0; k < kCyclePoints; ++k) c.curves(r, k) = out[k];
+    }
+    c.stride = g;
+    c.valid = true;
+    ++completed_;
+  }
+  // The next stride.
+  const bool was_in_stride = sd.in_stride;
+  sd.in_stride = sd.in_stance = true;
+  sd.last_strike = sd.strike = next_strike;
+  sd.strike_on_plate = on_plate;
+  sd.foot_off = NAN;
+  sd.heel_at_strike = in.heel[s];
+  // The samples from the last one before the strike on start the new stride.
+  const int keep_from = std::max(0, end - 1);
+  const int kept = was_in_stride ? sd.n - keep_from : 0;
+  for (int i = 0; i < kept; ++i) {
+    sd.t[i] = sd.t[keep_from + i], sd.load[i] = sd.load[keep_from + i];
+    sd.values.col(i) = sd.values.col(keep_from + i);
+  }
+  sd.n = kept;
+  sd.n_stance = 0;
+  sd.ds_time = 0;
+}
+
+int GaitCycles::Step(const CycleFrame& in, const GaitEvent* events, int num_events) {
+  count_ = 0;
+  completed_ = 0;
+  for (int i = 0; i < num_events; ++i) {
+    const GaitEvent& e = events[i];
+    const int s = e.side;
+    const bool plate = e.source == GaitEventSource::kPlate;
+    if (e.kind == GaitEventKind::kFootStrike) {
+      StrideDone(s, in, e.time, plate);
+      if (side_[1 - s].in_stance) both_down_since_ = e.time;
+    } else {
+      if (std::isfinite(both_down_since_)) {
+        for (Side& sd : side_)
+          if (sd.in_stride) sd.ds_time += e.time - both_down_since_;
+        both_down_since_ = NAN;
+      }
+      StanceDone(s, in, e.time, plate);
+    }
+  }
+  // This frame's values into each running stride.
+  for (int s = 0; s < 2; ++s) {
+    Side& sd = side_[s];
+    if (!sd.in_stride) continue;
+    if (sd.n == kMaxStrideFrames) {  // too long: not a stride
+      sd.in_stride = false;
+      continue;
+    }
+    sd.t[sd.n] = in.time;
+    sd.load[sd.n] = in.vertical_load[s];
+    for (int r = 0; r < kClinicalPerSide; ++r)
+      sd.values(r, sd.n) = in.clinical ? (*in.clinical)[s * kClinicalPerSide + r] : NAN;
+    ++sd.n;
+  }
+  return count_;
+}
+
+}  // namespace myolive::biomech

@@ -1,0 +1,109 @@
+// Gait cycles from the gait events (gait_events.h) and the clinical variables (clinical.h): per
+// stride the temporal-spatial metrics, the stance's kinetic and kinematic peaks, and every
+// clinical variable normalised to 0–100 % of the cycle (foot strike to the next foot strike of
+// the same side).
+//
+// A stride of side s runs from its foot strike FS to the next one FS′, its stance to the foot off
+// FO between. Reported twice: at FO its stance part (the kinetic peaks, for per-step feedback),
+// at FS′ the whole stride. Definitions (per side s, o the other side):
+//   stride time FS′ − FS; step time FS′ − the last strike of o; cadence 60 / step time (steps/min);
+//   stance % (FO − FS) / stride, swing % the rest; double support % the time both feet are down
+//   within the stride; stride length the distance s's heel travelled from FS to FS′ along the
+//   direction of travel, step length s's heel ahead of o's at FS′, step width their distance
+//   across it; speed stride length / stride time.
+//   Stance peaks over the samples within it (N·m/kg, W/kg, deg; the clinical variables, moments in the distal
+//   segment's axes): the external knee adduction moment's (KneeMoment_Y) maxima in the first and
+//   the second half of the stance, the knee's internal extensor moment (KneeMoment_X: the external
+//   flexion moment) maximum, the ankle's plantarflexor moment (AnkleMoment_X) and power
+//   (AnklePower_Z) maxima, the vertical reaction's loading rate (its steepest rise in the first
+//   20 % of the stance, body weights per second), hip extension in the second half of the stance
+//   (−min HipAngles_X); in the swing the knee flexion maximum (KneeAngles_X).
+// Kinetic peaks need the whole stance on plates (plate-detected strike and off): NaN otherwise.
+// A stride longer than kMaxStrideFrames frames is dropped. Allocates nothing per frame.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+
+#include "server/biomech/clinical.h"
+#include "server/biomech/gait_events.h"
+
+namespace myolive::biomech {
+
+constexpr int kCyclePoints = 101;       // 0, 1, …, 100 % of the cycle
+constexpr int kMaxStrideFrames = 512;   // 5 s at 100 Hz
+
+struct GaitStride {
+  int side = 0;
+  bool complete = false;  // false: the stance part only (at foot off)
+  double strike = 0, foot_off = 0, next_strike = NAN;  // s
+  bool kinetics_measured = false;
+  // At foot off.
+  double stance_time = NAN;
+  double kam_first = NAN, kam_second = NAN, knee_extensor_moment = NAN, ankle_plantarflexor_moment = NAN,
+         ankle_power = NAN, loading_rate = NAN, hip_extension = NAN;
+  // At the next strike.
+  double stride_time = NAN, step_time = NAN, cadence = NAN, stance_pct = NAN, swing_pct = NAN,
+         double_support_pct = NAN, stride_length = NAN, step_length = NAN, step_width = NAN, speed = NAN,
+         knee_flexion_swing = NAN;
+};
+
+// One frame's input beyond the events.
+struct CycleFrame {
+  double time = 0;
+  const Eigen::VectorXd* clinical = nullptr;  // kClinicalCount values (NaN: none)
+  std::array<Eigen::Vector3d, 2> heel{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // the pelvis's (the direction of travel)
+  std::array<double, 2> vertical_load{NAN, NAN};       // N on each foot from the plates
+  double body_weight = NAN;                             // N
+};
+
+// Linear interpolation of samples (t[i], y[i]), i < n, t increasing, at kCyclePoints instants
+// from t0 to t1; NaN where the samples do not reach. Pure.
+void NormalizeCycle(const double* t, const double* y, int n, double t0, double t1, double* out);
+
+class GaitCycles {
+ public:
+  GaitCycles();
+  void Reset();
+  // The frame's events (from GaitEventDetector) and its values; returns how many strides are
+  // reported at this frame: strides()[0 … count).
+  int Step(const CycleFrame& in, const GaitEvent* events, int num_events);
+  const std::array<GaitStride, 4>& strides() const { return out_; }
+  // The last complete cycle of a side: its clinical variables of that side (kClinicalPerSide
+  // rows in ClinicalNames' order) over kCyclePoints columns, and its stride; valid() false before.
+  struct Cycle {
+    Eigen::MatrixXd curves = Eigen::MatrixXd::Constant(kClinicalPerSide, kCyclePoints, NAN);
+    GaitStride stride;
+    bool valid = false;
+  };
+  const Cycle& last_cycle(int side) const { return cycle_[side]; }
+  // Set by the Step that completed it.
+  int completed_cycles() const { return completed_; }
+
+ private:
+  struct Side {
+    bool in_stride = false, in_stance = false;
+    double strike = NAN, foot_off = NAN, last_strike = NAN;
+    bool strike_on_plate = false, off_on_plate = false;
+    Eigen::Vector3d heel_at_strike = Eigen::Vector3d::Zero();
+    int n = 0;      // samples of this stride
+    int n_stance = 0;  // of which in the stance
+    std::array<double, kMaxStrideFrames> t{}, load{};
+    Eigen::MatrixXd values = Eigen::MatrixXd::Zero(kClinicalPerSide, kMaxStrideFrames);
+    double ds_time = 0;  // both feet down within the stride, s
+    GaitStride stride;
+  };
+  void StanceDone(int s, const CycleFrame& in, double foot_off, bool on_plate);
+  void StrideDone(int s, const CycleFrame& in, double next_strike, bool on_plate);
+  void Emit(const GaitStride& g);
+
+  std::array<Side, 2> side_;
+  std::array<Cycle, 2> cycle_;
+  std::array<GaitStride, 4> out_{};
+  int count_ = 0, completed_ = 0;
+  double both_down_since_ = NAN;  // both feet on the ground since (NaN: not both)
+};
+
+}  // namespace myolive::biomech
