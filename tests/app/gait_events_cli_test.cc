@@ -129,13 +129,8 @@ TEST(GaitEventsCli, VirtualGaitPlateEventsAgreeWithTheTruthsContacts) {
   EXPECT_GT(m.kinematic, 60);
 }
 
-// The BTK Plug-in Gait walk against the events placed in Vicon Nexus: plate strikes within a
-// frame, plate offs within 3 (the acceptance wants 2: ours cross 20 N up to 2.3 frames after
-// Nexus's), kinematic offs within a frame; kinematic strikes (Zeni's heel maximum, 41–52 ms
-// early here) and the last off, two frames before the take ends, are reported.
-TEST(GaitEventsCli, PlugInGaitTrialPlateEventsAgreeWithTheFilesOwn) {
-  MYOLIVE_REQUIRE_SHARED_DATA(data, "c3d/btk");
-  const std::string dir = (fs::temp_directory_path() / "myolive_gait_events_pig").string();
+// The BTK Plug-in Gait walk with its static through `process` into the fresh folder `dir`.
+void ProcessPlugInGaitTrial(const std::string& data, const std::string& dir) {
   fs::remove_all(dir);
   std::string log;
   ASSERT_EQ(RunCli("process --markers " + data + "/PiG_Motion3_FF.c3d --static " + data +
@@ -143,6 +138,17 @@ TEST(GaitEventsCli, PlugInGaitTrialPlateEventsAgreeWithTheFilesOwn) {
                    &log),
             0)
       << log;
+}
+
+// The BTK Plug-in Gait walk against the events placed in Vicon Nexus: plate strikes within a
+// frame, plate offs within 3 (the acceptance wants 2: ours cross 20 N up to 2.3 frames after
+// Nexus's), kinematic offs within a frame; kinematic strikes (Zeni's heel maximum, 41–52 ms
+// early here) and the last off, two frames before the take ends, are reported.
+TEST(GaitEventsCli, PlugInGaitTrialPlateEventsAgreeWithTheFilesOwn) {
+  MYOLIVE_REQUIRE_SHARED_DATA(data, "c3d/btk");
+  const std::string dir = (fs::temp_directory_path() / "myolive_gait_events_pig").string();
+  ProcessPlugInGaitTrial(data, dir);
+  if (HasFatalFailure()) return;
   const files::C3dFile c3d = files::ReadC3dFile(data + "/PiG_Motion3_FF.c3d");
   std::vector<Event> theirs;
   for (const files::C3dEvent& e : c3d.events) theirs.push_back({e.time, e.context, e.label, ""});
@@ -192,13 +198,8 @@ std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path)
 TEST(GaitEventsCli, StridesAgreeWithAnOfflineComputationFromTheWholeTake) {
   MYOLIVE_REQUIRE_SHARED_DATA(data, "c3d/btk");
   const std::string dir = (fs::temp_directory_path() / "myolive_gait_strides_pig").string();
-  fs::remove_all(dir);
-  std::string log;
-  ASSERT_EQ(RunCli("process --markers " + data + "/PiG_Motion3_FF.c3d --static " + data +
-                       "/PiG_Calibration3_FF.c3d --protocol plug_in_gait_lower_body --out " + dir,
-                   &log),
-            0)
-      << log;
+  ProcessPlugInGaitTrial(data, dir);
+  if (HasFatalFailure()) return;
   const std::vector<Event> events = ReadEvents(dir + "/events.csv");
   const files::TimeSeries clinical = files::ReadStorageFile(dir + "/clinical.sto");
   const auto steps = ReadCsv(dir + "/steps.csv");
