@@ -6,7 +6,9 @@
 // controls; tablet viewports; decode+apply time per frame and render fps; the clinical
 // variables (the plot's and the gauge's choosers and defaults, knee flexion in the squat), the
 // muscles in the default view (their colours over the body, a tooltip naming the one under the
-// pointer), the arrival-to-paint latency (reported); the review's clinical plot and export.
+// pointer), the arrival-to-paint latency (reported); the gait cycles (the cycle plot's band and
+// mean after ≥ 2 cycles, its canvas pixel-checked; the per-step bar's bars); the review's
+// clinical plot and export.
 // Screenshots and a results.json go to build/web-e2e/.
 //
 // The two timing targets (decode+apply ≤ 2 ms per frame, render ≥ 50 fps) are measured and
@@ -199,7 +201,8 @@ async function openPage(context, url) {
   page.on("pageerror", (e) => check("no page errors", false, e.message));
   // /api/v1/session answers 404 until login exists (the page then assumes the demo's operator).
   // /api/v1/subjects answers 404 on a server without --db (the picker then says so).
-  page.on("response", (r) => { if (r.status() >= 400 && !/\/api\/v1\/(session|subjects)$/.test(r.url())) log(`HTTP ${r.status()} ${r.url()}`); });
+  // /reference-band.json is optional (without it the cycle plot's band is the page's own).
+  page.on("response", (r) => { if (r.status() >= 400 && !/\/api\/v1\/(session|subjects)$|\/reference-band\.json$/.test(r.url())) log(`HTTP ${r.status()} ${r.url()}`); });
   page.on("console", (m) => { if (m.type() === "error" && !m.text().startsWith("Failed to load resource")) log(`console error: ${m.text()}`); });
   await page.goto(url);
   await waitFor("the page to connect and receive frames", async () => {
@@ -407,6 +410,8 @@ async function liveChecks(context, base) {
   await page.screenshot({ path: join(outDir, "live-squat.png") });
   results.screenshots.push("live-squat.png");
 
+  await gaitChecks(page);
+
   await page.close();
 
   // Reviewer: no operator controls.
@@ -440,6 +445,69 @@ async function liveChecks(context, base) {
     await ctx.close();
   }
 
+}
+
+/** Counts of a plot screenshot's pixels: unlike the card's background, and near a curve's colour. */
+async function plotPixels(page, png, background, colour) {
+  return page.evaluate(async ({ b64, background, colour }) => {
+    const bmp = await createImageBitmap(await (await fetch(`data:image/png;base64,${b64}`)).blob());
+    const c = new OffscreenCanvas(bmp.width, bmp.height);
+    const g = c.getContext("2d");
+    g.drawImage(bmp, 0, 0);
+    const { data } = g.getImageData(0, 0, bmp.width, bmp.height);
+    const rgb = (hex) => [1, 3, 5].map((i) => parseInt(hex.slice(i, i + 2), 16));
+    const bg = rgb(background), fg = rgb(colour);
+    let nonBackground = 0, curve = 0;
+    for (let i = 0; i < data.length; i += 4) {
+      const d = (ref) => Math.abs(data[i] - ref[0]) + Math.abs(data[i + 1] - ref[1]) + Math.abs(data[i + 2] - ref[2]);
+      if (d(bg) > 24) nonBackground++;
+      if (d(fg) <= 60) curve++;
+    }
+    return { width: bmp.width, height: bmp.height, total: bmp.width * bmp.height, nonBackground, curve };
+  }, { b64: png.toString("base64"), background, colour });
+}
+
+/**
+ * Gait cycles on the live page (the demo walks 28 s of each 48-s loop): once ≥ 2 cycles of the
+ * right side completed, the cycle plot has its band (the page's own: no reference file here)
+ * and the last cycles' mean, its canvas shows them; the per-step bar has bars, the steps off the
+ * plates drawn as not measured.
+ */
+async function gaitChecks(page) {
+  const w0 = Date.now();
+  const gait = await waitFor("2 complete gait cycles", async () => {
+    const g = await page.evaluate(() => window.__myolive.gait);
+    return g.cycles >= 2 && g.band.points > 50 && g.mean.points > 50 && g.steps.bars >= 1 ? g : null;
+  }, 60000, 250).catch(() => null);
+  const waited = (Date.now() - w0) / 1000;
+  const g = gait ?? await page.evaluate(() => window.__myolive.gait);
+  const cardBg = await page.evaluate(() => {
+    const m = /(\d+), (\d+), (\d+)/.exec(getComputedStyle(document.querySelector("#gait-cycles")).backgroundColor);
+    return m ? `#${m.slice(1).map((x) => Number(x).toString(16).padStart(2, "0")).join("")}` : "#1b2027";
+  });
+  const shot = await page.locator("#cycle-plot canvas").first().screenshot();
+  writeFileSync(join(outDir, "live-gait-cycles.png"), shot);
+  results.screenshots.push("live-gait-cycles.png");
+  await page.locator("#gait-steps").screenshot({ path: join(outDir, "live-gait-steps.png") });
+  results.screenshots.push("live-gait-steps.png");
+  const px = await plotPixels(page, shot, cardBg, g.colours.sides[g.side]);
+  const dom = await page.evaluate(() => ({
+    bars: document.querySelectorAll("#step-bars .step-bar").length,
+    notMeasured: [...document.querySelectorAll("#step-bars .step-bar.not-measured")].filter((e) => e.getAttribute("aria-label") === "not measured" && !e.style.height).length,
+    title: document.querySelector("#cycle-title")?.textContent ?? "", band: document.querySelector("#cycle-band-label")?.textContent ?? "",
+    summary: document.querySelector("#step-summary")?.textContent ?? "",
+  }));
+  results.figures.gaitCycles = { waitedSeconds: waited, cycles: g.cycles, completed: g.completed, rejected: g.rejected, meanDuration: g.meanDuration,
+    band: g.band, steps: g.steps, pixels: px, cost: g.cost };
+  log(`gait cards' cost: a frame into the cycles ${(g.cost.ingestMs * 1000).toFixed(0)} µs (slowest ${(g.cost.maxIngestMs * 1000).toFixed(0)} µs), ` +
+    `a redraw ${g.cost.renderMs.toFixed(2)} ms (slowest ${g.cost.maxRenderMs.toFixed(2)} ms), at most 10 a second`);
+  check("gait cycles: band and mean after ≥ 2 cycles", !!gait && g.id === "RKneeAngles_X" && g.band.kind === "own" && /not normative/.test(dom.band) &&
+      px.nonBackground > 0.05 * px.total && px.curve > 100,
+    `${g.cycles} right cycles kept (${g.completed} complete, ${g.rejected} strides left out), mean ${Number(g.meanDuration).toFixed(2)} s; band ${g.band.points} points ` +
+    `("${dom.band}"), mean ${g.mean.points} points; canvas ${px.width}×${px.height}: ${((100 * px.nonBackground) / px.total).toFixed(1)} % drawn, ` +
+    `${px.curve} px of the mean's colour; waited ${waited.toFixed(1)} s; "${dom.title}"`);
+  check("per-step bar: knee adduction moment per step", g.steps.bars >= 1 && dom.bars === g.steps.bars && dom.notMeasured === g.steps.notMeasured,
+    `${g.steps.bars} bars (${g.steps.measured} measured, ${g.steps.notMeasured} drawn as not measured); "${dom.summary}"`);
 }
 
 /**

@@ -3,6 +3,8 @@
 import type { Session } from "../shared/session.js";
 import { PALETTE } from "../viewer/palette.js";
 import type { CameraPreset } from "../viewer/viewer.js";
+import type { GaitPanel } from "../workbench/gait-panel.js";
+import { CURRENT_COLOUR, SIDE_COLOURS } from "../plots/cycle-plot.js";
 import type { Workbench } from "../workbench/workbench.js";
 import type { WorkbenchUi } from "../workbench/workbench-ui.js";
 import { decodeServerMessage, type LiveConnection } from "./connection.js";
@@ -16,9 +18,10 @@ export interface LiveParts {
   ui: WorkbenchUi;
   status: LiveStatus;
   subject: SubjectPanel;
+  gait: GaitPanel;
 }
 
-export function exposeLiveHook({ session, stream, ui, status, subject }: LiveParts): void {
+export function exposeLiveHook({ session, stream, ui, status, subject, gait }: LiveParts): void {
   const { bench, muscles, follow } = ui;
   const { conn, latency } = stream;
   const names = () => stream.hello?.model?.muscleNames;
@@ -49,6 +52,14 @@ export function exposeLiveHook({ session, stream, ui, status, subject }: LivePar
     get events() { return stream.events.slice(); },
     get recording() { return status.server?.status?.recording ?? null; },
     get subject() { return subject.summary(); },
+    /** The cycle plot's last drawing (variable, cycles kept and left out, band, mean, current cycle) and the per-step bar's bars. */
+    get gait() {
+      return { ...gait.last, variable: gait.variable, side: gait.side, draws: gait.plot.draws, steps: { ...gait.steps.shown },
+        colours: { sides: [...SIDE_COLOURS], current: CURRENT_COLOUR }, reference: gait.reference ? gait.reference.source : null,
+        strides: gait.tracker?.verdicts.map((v) => ({ ...v })) ?? [], cost: { ...gait.cost } };
+    },
+    /** The cycle plot's variable (side-less, e.g. "KneeAngles_X") and side (0 right, 1 left). */
+    selectCycle: (variable: string, side = 0) => gait.select(variable, side),
     channels: () => bench.channels?.channels.map((c) => c.id) ?? [],
     selectPlot: (id: string) => bench.selectPlot(id),
     selectGauge: (id: string) => bench.selectGauge(id),

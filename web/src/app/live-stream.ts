@@ -13,6 +13,10 @@ const EVENTS_KEPT = 50;
 export interface StreamListener {
   event(e: Event): void;
   state(s: ConnectionState, detail: string): void;
+  /** After the workbench took the Hello (its model and clinical variables). */
+  hello?(h: Hello): void;
+  /** After the workbench took a frame. */
+  frame?(f: Frame): void;
 }
 
 export class LiveStream {
@@ -30,7 +34,7 @@ export class LiveStream {
   latestReceiveMs = 0;
   private lastReboots = -1;
 
-  constructor(private readonly bench: Workbench, on: StreamListener) {
+  constructor(private readonly bench: Workbench, private readonly on: StreamListener) {
     this.latency = new LatencyMonitor((t) => this.conn.ping(t));
     this.conn = new LiveConnection(liveUrl(), {
       hello: (hm) => this.onHello(hm),
@@ -70,6 +74,7 @@ export class LiveStream {
     this.hello = hm;
     if (hm.model) this.bench.setModel(hm.model, hm.cameraRate, hm.clinical);
     this.lastReboots = -1;
+    this.on.hello?.(hm);
   }
 
   private onFrame(f: Frame, at: number, decodeMs: number): void {
@@ -79,6 +84,7 @@ export class LiveStream {
     this.lastReboots = reboots;
     if (f.state !== PipelineState.TRACKING) this.lastNotTracking = Number(f.number);
     this.bench.ingest(f);
+    this.on.frame?.(f);
     this.latestReceiveMs = decodeMs + this.bench.lastIngestMs;
     this.latency.received(f, at);
   }
