@@ -11,13 +11,13 @@
 //   within the stride; stride length the distance s's heel travelled from FS to FS′ along the
 //   direction of travel, step length s's heel ahead of o's at FS′, step width their distance
 //   across it; speed stride length / stride time.
-//   Stance peaks over the samples within it (N·m/kg, W/kg, deg; the clinical variables, moments in the distal
-//   segment's axes): the external knee adduction moment's (KneeMoment_Y) maxima in the first and
-//   the second half of the stance, the knee's internal extensor moment (KneeMoment_X: the external
-//   flexion moment) maximum, the ankle's plantarflexor moment (AnkleMoment_X) and power
-//   (AnklePower_Z) maxima, the vertical reaction's loading rate (its steepest rise in the first
-//   20 % of the stance, body weights per second), hip extension in the second half of the stance
-//   (−min HipAngles_X); in the swing the knee flexion maximum (KneeAngles_X).
+//   Stance peaks over its samples (N·m/kg, W/kg, deg; the clinical variables, moments in the
+//   distal segment's axes): the external knee adduction moment's (KneeMoment_Y) maxima in the
+//   first and the second half of the stance, the knee's internal extensor moment (KneeMoment_X:
+//   the external flexion moment) maximum, the ankle's plantarflexor moment (AnkleMoment_X) and
+//   power (AnklePower_Z) maxima, the vertical reaction's loading rate (its steepest rise in the
+//   first 20 % of the stance, body weights per second), hip extension in the second half of the
+//   stance (−min HipAngles_X); in the swing the knee flexion maximum (KneeAngles_X).
 // Kinetic peaks need the whole stance on plates (plate-detected strike and off): NaN otherwise.
 // A stride longer than kMaxStrideFrames frames is dropped. Allocates nothing per frame.
 #pragma once
