@@ -180,7 +180,7 @@ void AddClinicalPoints(const ClinicalPoints& cp, files::C3dFile* c) {
 }  // namespace
 
 std::string TakeToC3d(const files::MarkerTable& m, const std::vector<ExportNames::Plate>& plates,
-                      const Eigen::MatrixXd& samples, const std::vector<std::pair<std::string, double>>& events,
+                      const Eigen::MatrixXd& samples, const std::vector<files::C3dEvent>& events,
                       const ClinicalPoints* clinical) {
   files::C3dFile c;
   c.point_rate = m.rate;
@@ -214,7 +214,7 @@ std::string TakeToC3d(const files::MarkerTable& m, const std::vector<ExportNames
       c.analog.block<1, 3>(i, 6 * p + 3) = (R.transpose() * samples.block<1, 3>(i, 6 * p + 3).transpose() * 1e3).transpose();
     }
   }
-  for (const auto& [label, time] : events) c.events.push_back({"", label, time});
+  c.events = events;
   if (clinical) AddClinicalPoints(*clinical, &c);
   return files::WriteC3d(c);
 }
@@ -267,8 +267,12 @@ std::string ExportTrial(Database& db, int64_t trial, const ExportNames& names, c
         ReadRawFrames(db, t->source_trial() ? t->source_trial() : trial, o.from, o.to, 100000000);
     const files::MarkerTable m = LabeledMarkers(*t, frames, raw, names);
     if (o.format == ExportFormat::kC3d) {
-      std::vector<std::pair<std::string, double>> events;
-      for (const v1::Event& e : t->events()) events.emplace_back(e.kind(), e.time());
+      std::vector<files::C3dEvent> events;
+      for (const v1::Event& e : t->events()) events.push_back({"", e.kind(), e.time()});
+      for (const v1::Frame& f : frames)
+        for (const v1::GaitEvent& g : f.gait_events())
+          events.push_back({g.side() == 0 ? "Right" : "Left",
+                            g.kind() == v1::GaitEvent::FOOT_STRIKE ? "Foot Strike" : "Foot Off", g.time()});
       ClinicalPoints cp{names.clinical, names.clinical_units, ClinicalValues(frames, names.clinical.size())};
       const bool has_clinical = std::any_of(frames.begin(), frames.end(), [](const v1::Frame& f) { return f.clinical_size() > 0; });
       return TakeToC3d(m, names.plates, PlateSamples(frames, raw, static_cast<int>(names.plates.size())), events,

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "formats/c3d.h"
 #include "storage/database.h"
 #include "formats/opensim_files.h"
 
@@ -55,13 +56,14 @@ struct ClinicalPoints {
 // A take as C3D (what `format=c3d` and `synth` write): markers (m, lab axes, NaN: unseen) in mm;
 // each plate a TYPE-2 platform described in its own z-down axes, the six channels (N, N·mm) the
 // reaction on the subject as C3D files carry it, from `plate_samples` (frames × 6 per plate:
-// force, moment about the plate's origin, lab axes); events. With `clinical`: after the
+// force, moment about the plate's origin, lab axes); events (context "Right"/"Left" for the gait
+// events, Vicon's "Foot Strike"/"Foot Off"; empty for the trial's own). With `clinical`: after the
 // markers, a point per output as Vicon's Plug-in Gait writes them (RKneeAngles in deg,
 // RKneeMoment in N·mm/kg, RKneePower in W/kg in Z), listed in POINT:ANGLES, MOMENTS and POWERS
 // with POINT:ANGLE_UNITS, MOMENT_UNITS and POWER_UNITS.
 std::string TakeToC3d(const files::MarkerTable& markers, const std::vector<ExportNames::Plate>& plates,
                       const Eigen::MatrixXd& plate_samples,
-                      const std::vector<std::pair<std::string, double>>& events = {},
+                      const std::vector<files::C3dEvent>& events = {},
                       const ClinicalPoints* clinical = nullptr);
 
 // The file's content. Throws std::invalid_argument (no such trial, a format that does not fit).

@@ -180,7 +180,10 @@ int RunSynth(const std::vector<std::string>& argv) {
     geometry.push_back({p.corners, p.origin, f.center_W, f.R_WP});
   }
   {
-    const std::string c3d = storage::TakeToC3d(take.markers, geometry, take.plates);
+    std::vector<files::C3dEvent> events;  // the feet's true contacts, as Vicon labels gait events
+    for (const vlab::ContactEvent& e : take.events)
+      events.push_back({e.side == 0 ? "Right" : "Left", e.strike ? "Foot Strike" : "Foot Off", e.time});
+    const std::string c3d = storage::TakeToC3d(take.markers, geometry, take.plates, events);
     std::ofstream(dir + "/markers.c3d", std::ios::binary).write(c3d.data(), static_cast<std::streamsize>(c3d.size()));
   }
 

@@ -52,6 +52,11 @@ struct RecordedTrial {
       for (int l : {1, -1, 0}) f->add_point_labels(l);
       auto* foot = f->add_feet();
       for (float v : {1.f, 2.f, 700.f}) foot->add_force(v);
+      if (n == 30) {  // a gait event found at frame 30, its time before it
+        v1::GaitEvent* g = f->add_gait_events();
+        g->set_side(1), g->set_kind(v1::GaitEvent::FOOT_OFF), g->set_source(v1::GaitEvent::KINEMATIC);
+        g->set_time(0.215);
+      }
       r.Push(raw, std::make_shared<const std::string>(m.SerializeAsString()));
     }
     r.Stop("{\"scaleFactors\":[1.05,0.97],\"subjectMass\":70,\"model\":\"m\",\"protocol\":\"p\"}");
@@ -145,10 +150,14 @@ TEST(Export, C3dRoundTripsThroughOurReaderInLabTerms) {
   const biomech::PlateReading e = biomech::CalcPlateReading(
       t.plates[0], {Eigen::Vector3d(27, -5, 717), Eigen::Vector3d(3, -40, 8.5)});
   EXPECT_LT((r.cop_W - e.cop_W).norm(), 1e-6);
+  // Events: the trial's own, and the frames' gait events in Vicon's labels and contexts.
   const files::C3dFile f = files::ReadC3d(bytes, "export.c3d");
-  ASSERT_EQ(f.events.size(), 1u);
+  ASSERT_EQ(f.events.size(), 2u);
   EXPECT_EQ(f.events[0].label, "foot strike");
   EXPECT_NEAR(f.events[0].time, 0.25, 1e-6);
+  EXPECT_EQ(f.events[1].context, "Left");
+  EXPECT_EQ(f.events[1].label, "Foot Off");
+  EXPECT_NEAR(f.events[1].time, 0.215, 1e-6);
 }
 
 }  // namespace
