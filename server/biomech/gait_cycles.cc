@@ -27,7 +27,7 @@ void GaitCycles::Reset() {
     sd.n = sd.n_stance = 0;
   }
   for (Cycle& c : cycle_) c.valid = false;
-  count_ = completed_ = 0;
+  count_ = 0;
   both_down_since_ = NAN;
 }
 
@@ -37,11 +37,11 @@ void GaitCycles::Emit(const GaitStride& g) {
 
 namespace {
 
-// The largest finite value of row `row` over the samples at times in [t0, t1] (NaN: none).
-double MaxOver(const Eigen::MatrixXd& v, int row, const double* t, int n, double t0, double t1) {
+// The largest finite value of variable `var` over the samples at times in [t0, t1] (NaN: none).
+double MaxOver(const Eigen::MatrixXd& v, int var, const double* t, int n, double t0, double t1) {
   double m = NAN;
   for (int i = 0; i < n; ++i)
-    if (t[i] >= t0 && t[i] <= t1 && std::isfinite(v(row, i)) && !(v(row, i) <= m)) m = v(row, i);
+    if (t[i] >= t0 && t[i] <= t1 && std::isfinite(v(i, var)) && !(v(i, var) <= m)) m = v(i, var);
   return m;
 }
 
@@ -81,8 +81,8 @@ void GaitCycles::StanceDone(int s, const CycleFrame& in, double foot_off, bool o
   }
   double hip_min = NAN;
   for (int i = 0; i < n; ++i)
-    if (t[i] >= mid && std::isfinite(sd.values(kHipAngles, i)) && !(sd.values(kHipAngles, i) >= hip_min))
-      hip_min = sd.values(kHipAngles, i);
+    if (t[i] >= mid && std::isfinite(sd.values(i, kHipAngles)) && !(sd.values(i, kHipAngles) >= hip_min))
+      hip_min = sd.values(i, kHipAngles);
   g.hip_extension = -hip_min;
   Emit(g);
 }
@@ -118,16 +118,13 @@ void GaitCycles::StrideDone(int s, const CycleFrame& in, double next_strike, boo
     // The cycle, normalised.
     Cycle& c = cycle_[s];
     for (int r = 0; r < kClinicalPerSide; ++r) {
-      double row[kMaxStrideFrames];
       const int upto = std::min(end + 1, sd.n);  // one sample past the strike to interpolate to it
-      for (int i = 0; i < upto; ++i) row[i] = sd.values(r, i);
       double out[kCyclePoints];
-      NormalizeCycle(sd.t.data(), row, upto, sd.strike, next_strike, out);
+      NormalizeCycle(sd.t.data(), sd.values.col(r).data(), upto, sd.strike, next_strike, out);
       for (int k = 0; k < kCyclePoints; ++k) c.curves(r, k) = out[k];
     }
     c.stride = g;
     c.valid = true;
-    ++completed_;
   }
   // The next stride.
   const bool was_in_stride = sd.in_stride;
@@ -141,7 +138,7 @@ void GaitCycles::StrideDone(int s, const CycleFrame& in, double next_strike, boo
   const int kept = was_in_stride ? sd.n - keep_from : 0;
   for (int i = 0; i < kept; ++i) {
     sd.t[i] = sd.t[keep_from + i], sd.load[i] = sd.load[keep_from + i];
-    sd.values.col(i) = sd.values.col(keep_from + i);
+    sd.values.row(i) = sd.values.row(keep_from + i);
   }
   sd.n = kept;
   sd.n_stance = 0;
@@ -150,7 +147,6 @@ void GaitCycles::StrideDone(int s, const CycleFrame& in, double next_strike, boo
 
 int GaitCycles::Step(const CycleFrame& in, const GaitEvent* events, int num_events) {
   count_ = 0;
-  completed_ = 0;
   for (int i = 0; i < num_events; ++i) {
     const GaitEvent& e = events[i];
     const int s = e.side;
@@ -178,7 +174,7 @@ int GaitCycles::Step(const CycleFrame& in, const GaitEvent* events, int num_even
     sd.t[sd.n] = in.time;
     sd.load[sd.n] = in.vertical_load[s];
     for (int r = 0; r < kClinicalPerSide; ++r)
-      sd.values(r, sd.n) = in.clinical ? (*in.clinical)[s * kClinicalPerSide + r] : NAN;
+      sd.values(sd.n, r) = in.clinical ? (*in.clinical)[s * kClinicalPerSide + r] : NAN;
     ++sd.n;
   }
   return count_;

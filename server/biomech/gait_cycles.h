@@ -79,8 +79,6 @@ class GaitCycles {
     bool valid = false;
   };
   const Cycle& last_cycle(int side) const { return cycle_[side]; }
-  // Set by the Step that completed it.
-  int completed_cycles() const { return completed_; }
 
  private:
   struct Side {
@@ -91,7 +89,8 @@ class GaitCycles {
     int n = 0;      // samples of this stride
     int n_stance = 0;  // of which in the stance
     std::array<double, kMaxStrideFrames> t{}, load{};
-    Eigen::MatrixXd values = Eigen::MatrixXd::Zero(kClinicalPerSide, kMaxStrideFrames);
+    // Per sample (row) the side's clinical variables (columns: each variable's samples contiguous).
+    Eigen::MatrixXd values = Eigen::MatrixXd::Zero(kMaxStrideFrames, kClinicalPerSide);
     double ds_time = 0;  // both feet down within the stride, s
     GaitStride stride;
   };
@@ -102,7 +101,7 @@ class GaitCycles {
   std::array<Side, 2> side_;
   std::array<Cycle, 2> cycle_;
   std::array<GaitStride, 4> out_{};
-  int count_ = 0, completed_ = 0;
+  int count_ = 0;
   double both_down_since_ = NAN;  // both feet on the ground since (NaN: not both)
 };
 

@@ -103,7 +103,7 @@ const FrameResult& FrameLoop::Step(uint64_t number, const SourceFrame& in, bool 
   result_.muscle_status = biomech::StaticOptimizationStatus::kConverged;
   result_.muscle_iterations = 0;
   result_.implausible = nullptr, result_.implausible_value = 0, result_.axial = {};
-  result_.num_events = result_.num_strides = result_.completed_cycles = 0;
+  result_.num_events = result_.num_strides = 0;
   if (!was_scaled && tracker_->scaled()) MakeClinicalModel();  // the subject just scaled
   if (result_.tracked) {
     Muscles();
@@ -196,7 +196,6 @@ void FrameLoop::GaitEvents(double time) {
   c.body_weight = biomech::TotalMass(m) * m.gravity.norm();
   result_.num_strides = cycles_.Step(c, result_.events.data(), result_.num_events);
   result_.strides = cycles_.strides();
-  result_.completed_cycles = cycles_.completed_cycles();
 }
 
 void FrameLoop::Encode(const SourceFrame& in, v1::Frame* f) {

@@ -51,10 +51,9 @@ struct FrameResult : TrackResult {
   // Gait events found at this frame (tracked frames): events[0 … num_events).
   std::array<biomech::GaitEvent, 8> events{};
   int num_events = 0;
-  // Strides reported at this frame, and the cycles completed (FrameLoop::cycles().last_cycle).
+  // Strides reported at this frame (a complete one's cycle: FrameLoop::cycles().last_cycle).
   std::array<biomech::GaitStride, 4> strides{};
   int num_strides = 0;
-  int completed_cycles = 0;
 };
 
 class FrameLoop {

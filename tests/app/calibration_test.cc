@@ -24,31 +24,15 @@
 #include "server/models/model_loader.h"
 #include "server/pipeline/calibration.h"
 #include "formats/opensim_files.h"
+#include "tests/app/run_cli.h"
 #include "tests/shared_data.h"
 
 namespace myolive {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string ReadAll(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-// Runs the CLI; returns its exit status, its output in *out.
-int RunCli(const std::string& args, std::string* out = nullptr) {
-  // One log per call: ctest runs the tests of this file in parallel processes.
-  static int calls = 0;
-  const std::string log = (fs::temp_directory_path() / ("myolive_cli_" + std::to_string(getpid()) + "_" +
-                                                        std::to_string(calls++) + ".log")).string();
-  const int rc = std::system((std::string(MYOLIVE_BIN) + " " + args + " > " + log + " 2>&1").c_str());
-  if (out) *out = ReadAll(log);
-  fs::remove(log);
-  return WEXITSTATUS(rc);
-}
+using testing::ReadAll;
+using testing::RunCli;
 
 // The truth's subject: the default model with the protocol and the take's scale factors.
 biomech::Model TruthModel(const std::string& dir, const std::string& protocol) {

@@ -15,22 +15,14 @@
 
 #include "formats/c3d.h"
 #include "formats/opensim_files.h"
+#include "tests/app/run_cli.h"
 #include "tests/shared_data.h"
 
 namespace myolive {
 namespace {
 
 namespace fs = std::filesystem;
-
-int RunCli(const std::string& args, std::string* log) {
-  const std::string path = (fs::temp_directory_path() / "myolive_gait_cli.log").string();
-  const int rc = std::system((std::string(MYOLIVE_BIN) + " " + args + " > " + path + " 2>&1").c_str());
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  *log = ss.str();
-  return WEXITSTATUS(rc);
-}
+using testing::RunCli;
 
 struct Event {
   double time = 0;
