@@ -11,6 +11,8 @@
 
 #include "formats/c3d.h"
 #include "formats/opensim_files.h"
+#include "server/biomech/gait_cycles.h"
+#include "storage/gait_tables.h"
 #include "storage/trials.h"
 
 namespace myolive::storage {
@@ -22,7 +24,10 @@ ExportWhat ParseExportWhat(const std::string& s) {
   if (s == "grf") return ExportWhat::kGrf;
   if (s == "muscles") return ExportWhat::kMuscles;
   if (s == "clinical") return ExportWhat::kClinical;
-  throw std::invalid_argument("what= takes markers, kinematics, torques, grf, muscles or clinical, not '" + s + "'");
+  if (s == "steps") return ExportWhat::kSteps;
+  if (s == "cycles") return ExportWhat::kCycles;
+  throw std::invalid_argument("what= takes markers, kinematics, torques, grf, muscles, clinical, steps or cycles, not '" +
+                              s + "'");
 }
 
 ExportFormat ParseExportFormat(const std::string& s) {
@@ -44,6 +49,8 @@ const char* WhatName(ExportWhat w) {
     case ExportWhat::kGrf: return "grf";
     case ExportWhat::kMuscles: return "muscles";
     case ExportWhat::kClinical: return "clinical";
+    case ExportWhat::kSteps: return "steps";
+    case ExportWhat::kCycles: return "cycles";
   }
   return "?";
 }
@@ -74,6 +81,15 @@ std::string Conventions(ExportWhat w, bool per_kg) {
              "dorsiflexion, anterior tilt, obliquity up +. Internal moments on the distal segment in its "
              "anatomical axes, N*m/kg (X extensor / plantarflexor +, Y abductor + = external adduction, Z "
              "external rotator +); powers W/kg, generation +; empty where the frame was not tracked";
+    case ExportWhat::kSteps:
+      return "one row per stride (foot strike to the next of the same side), times in s; step and stride "
+             "length, width in m along and across the direction of travel; stance peaks in the clinical "
+             "variables' units (N*m/kg, W/kg, deg), NaN unless the whole stance was on plates; "
+             "implausible: why the stride is no walking stride (empty: plausible)";
+    case ExportWhat::kCycles:
+      return "each plausible stride's clinical variables of its side (Plug-in Gait conventions, as the "
+             "clinical export) at 0..100 % of its cycle (foot strike to the next), linear interpolation; "
+             "stride: its row in the steps export";
   }
   return "";
 }
@@ -225,9 +241,58 @@ std::string ExportFileName(int64_t trial, const ExportOptions& o) {
          "." + ext[static_cast<int>(o.format)];
 }
 
+namespace {
+
+// The frames' complete strides (steps) or the plausible ones' normalised cycles of the clinical
+// variables of their side, from the frames' own values (cycles).
+void GaitTables(const std::vector<v1::Frame>& frames, const ExportNames& names, ExportWhat what, std::ostream& out) {
+  std::vector<v1::GaitStride> strides;
+  for (const v1::Frame& f : frames)
+    for (const v1::GaitStride& g : f.gait_strides())
+      if (g.complete()) strides.push_back(g);
+  if (what == ExportWhat::kSteps) return WriteStepsCsv(out, strides);
+  // Each side's variables: the ids with its letter ("RKneeAngles_X"), in Frame.clinical's order.
+  std::array<std::vector<int>, 2> columns;
+  std::vector<std::string> variables;
+  for (size_t c = 0; c < names.clinical.size(); ++c) {
+    const std::string& id = names.clinical[c];
+    if (id.empty() || (id[0] != 'R' && id[0] != 'L')) continue;
+    columns[id[0] == 'R' ? 0 : 1].push_back(static_cast<int>(c));
+    if (id[0] == 'R') variables.push_back(id.substr(1));
+  }
+  const Eigen::MatrixXd values = ClinicalValues(frames, names.clinical.size());
+  std::vector<double> t(frames.size());
+  for (size_t i = 0; i < frames.size(); ++i) t[i] = frames[i].time();
+  std::vector<CycleCurves> cycles;
+  std::vector<double> y;
+  for (size_t k = 0; k < strides.size(); ++k) {
+    const v1::GaitStride& g = strides[k];
+    if (!g.implausible().empty() || g.side() > 1 || columns[g.side()].size() != variables.size()) continue;
+    // The stride's frames, with one on either side to interpolate to its ends.
+    const size_t from = std::max<size_t>(std::lower_bound(t.begin(), t.end(), g.strike()) - t.begin(), 1) - 1;
+    const size_t to = std::min<size_t>(std::upper_bound(t.begin(), t.end(), g.next_strike()) - t.begin() + 1, t.size());
+    if (to <= from) continue;
+    CycleCurves c{static_cast<int>(g.side()), static_cast<int>(k + 1),
+                  Eigen::MatrixXd(variables.size(), biomech::kCyclePoints)};
+    for (size_t v = 0; v < variables.size(); ++v) {
+      y.clear();
+      for (size_t i = from; i < to; ++i) y.push_back(values(i, columns[g.side()][v]));
+      double row[biomech::kCyclePoints];
+      biomech::NormalizeCycle(t.data() + from, y.data(), static_cast<int>(to - from), g.strike(), g.next_strike(), row);
+      for (int p = 0; p < biomech::kCyclePoints; ++p) c.curves(v, p) = row[p];
+    }
+    cycles.push_back(std::move(c));
+  }
+  WriteCyclesCsv(out, variables, cycles);
+}
+
+}  // namespace
+
 std::string ExportTrial(Database& db, int64_t trial, const ExportNames& names, const ExportOptions& o) {
   const auto t = GetTrial(db, trial);
   if (!t) throw std::invalid_argument("no trial " + std::to_string(trial));
+  if ((o.what == ExportWhat::kSteps || o.what == ExportWhat::kCycles) && o.format != ExportFormat::kCsv)
+    throw std::invalid_argument(std::string(WhatName(o.what)) + " export as csv");
   if ((o.format == ExportFormat::kTrc) != (o.what == ExportWhat::kMarkers) && o.format != ExportFormat::kCsv &&
       o.format != ExportFormat::kC3d)
     throw std::invalid_argument(o.what == ExportWhat::kMarkers ? "markers export as trc or csv"
@@ -262,6 +327,11 @@ std::string ExportTrial(Database& db, int64_t trial, const ExportNames& names, c
   std::vector<double> time;
   for (const auto& f : frames) time.push_back(f.time());
   std::ostringstream out;
+  if (o.what == ExportWhat::kSteps || o.what == ExportWhat::kCycles) {
+    for (const auto& [key, v] : provenance) out << "# " << key << ": " << v << "\n";
+    GaitTables(frames, names, o.what, out);
+    return out.str();
+  }
   if (o.what == ExportWhat::kMarkers || o.format == ExportFormat::kC3d) {
     const std::vector<v1::RawFrame> raw =
         ReadRawFrames(db, t->source_trial() ? t->source_trial() : trial, o.from, o.to, 100000000);

@@ -1,5 +1,7 @@
 // Exports of a recorded trial (storage issue, section 5): markers as TRC or CSV; kinematics,
 // torques, ground reactions and muscle activations as MOT/STO (OpenSim's header rules) or CSV;
+// the gait tables as CSV (gait_tables.h): steps (the frames' complete strides) and cycles (each
+// plausible stride's clinical variables normalised to 0–100 % of its cycle, from the frames);
 // the whole take as C3D (labeled markers in mm, the plates as TYPE-2 analog channels at the
 // camera rate, the trial's events), which drivers/replay/c3d_trial.h reads back equal.
 // Every file states its conventions (frames, signs, units, normalisation) and its provenance
@@ -17,7 +19,7 @@
 
 namespace myolive::storage {
 
-enum class ExportWhat { kMarkers, kKinematics, kTorques, kGrf, kMuscles, kClinical };
+enum class ExportWhat { kMarkers, kKinematics, kTorques, kGrf, kMuscles, kClinical, kSteps, kCycles };
 enum class ExportFormat { kCsv, kTrc, kMot, kSto, kC3d };
 // Throw std::invalid_argument naming the accepted values.
 ExportWhat ParseExportWhat(const std::string& s);

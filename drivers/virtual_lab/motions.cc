@@ -36,16 +36,6 @@ void PoseDerivatives(const Motion& m, double t, VectorXd* z, VectorXd* zd, Vecto
   *zdd = (270 * (p[0] + q[0]) - 27 * (p[1] + q[1]) + 2 * (p[2] + q[2]) - 490 * *z) / (180 * h * h);
 }
 
-FootContact FootContactPoints(const Model& model, int foot) {
-  const Vector3d scale = biomech::BodyScale(model.bodies[foot], model.k);
-  FootContact c;
-  c.heel = {-0.05 * scale.x(), 0, -kSoleDepth * scale.z()};
-  c.ball = {0.1 * scale.x(), 0, -kSoleDepth * scale.z()};
-  for (int b = foot + 1; b < model.num_bodies(); ++b)
-    if (model.bodies[b].parent == foot) c.ball = model.bodies[b].p_PJ;
-  return c;
-}
-
 MotionKind ParseMotion(const std::string& name) {
   if (name == "squat") return MotionKind::kSquat;
   if (name == "gait") return MotionKind::kGait;

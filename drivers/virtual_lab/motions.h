@@ -32,8 +32,9 @@ class Motion {
 // `model` must be scaled (its geometry sets step lengths and leg reach). Holds a reference.
 std::unique_ptr<Motion> MakeMotion(MotionKind kind, const biomech::Model& model);
 
-// Height of the sole below the ankle in the reference model, m (scaled by the foot's z factor).
-constexpr double kSoleDepth = 0.075;
+using biomech::FootContact;
+using biomech::FootContactPoints;
+using biomech::kSoleDepth;
 // The reference pose is held for this long, then blended into the motion by this time.
 constexpr double kHoldEnd = 0.5, kBlendEnd = 1.5;
 
@@ -47,14 +48,6 @@ constexpr double kStencilHalfWidth = 3 * kStencilStep;
 // stays clear of knots). At rest while the reference pose is held at the start.
 void PoseDerivatives(const Motion& m, double t, Eigen::VectorXd* z, Eigen::VectorXd* zd,
                      Eigen::VectorXd* zdd);
-
-// A foot's contact points in its own frame (scaled model, origin at the ankle): the heel, under
-// and behind the ankle on the sole, and the ball — the toes' joint (0.1 of the foot's length
-// ahead, on the sole, for a foot without toes).
-struct FootContact {
-  Eigen::Vector3d heel, ball;
-};
-FootContact FootContactPoints(const biomech::Model& model, int foot);
 
 // Quintic smoothstep on [0, 1] (zero first and second derivatives at both ends), clamped.
 double SmoothStep(double u);

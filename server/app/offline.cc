@@ -8,6 +8,7 @@
 
 #include "server/biomech/body_parameters.h"
 #include "formats/opensim_files.h"
+#include "storage/gait_tables.h"
 
 
 namespace myolive::app {
@@ -61,39 +62,16 @@ void WriteEventsFile(const OfflineOutput& out, const std::string& dir) {
 
 void WriteGaitFiles(const OfflineOutput& out, const std::string& dir) {
   std::ofstream st(dir + "/steps.csv");
-  st << "side,strike,foot_off,next_strike,stride_time,step_time,cadence,stance_pct,swing_pct,"
-        "double_support_pct,stride_length,step_length,step_width,speed,kinetics_measured,kam_first,kam_second,"
-        "knee_extensor_moment,ankle_plantarflexor_moment,ankle_power,loading_rate,hip_extension,"
-        "knee_flexion_swing\n";
-  char line[512];
-  for (const biomech::GaitStride& g : out.strides) {
-    std::snprintf(line, sizeof line,
-                  "%s,%.4f,%.4f,%.4f,%.4f,%.4f,%.2f,%.2f,%.2f,%.2f,%.4f,%.4f,%.4f,%.4f,%d,%.4f,%.4f,%.4f,%.4f,%.4f,"
-                  "%.3f,%.2f,%.2f\n",
-                  g.side == 0 ? "Right" : "Left", g.strike, g.foot_off, g.next_strike, g.stride_time, g.step_time,
-                  g.cadence, g.stance_pct, g.swing_pct, g.double_support_pct, g.stride_length, g.step_length,
-                  g.step_width, g.speed, g.kinetics_measured ? 1 : 0, g.kam_first, g.kam_second,
-                  g.knee_extensor_moment, g.ankle_plantarflexor_moment, g.ankle_power, g.loading_rate,
-                  g.hip_extension, g.knee_flexion_swing);
-    st << line;
-  }
+  storage::WriteStepsCsv(st, out.strides);
   if (!st) throw std::runtime_error("cannot write " + dir + "/steps.csv");
-  std::ofstream cy(dir + "/cycles.csv");
+  std::vector<std::string> variables;
   const std::vector<std::string> names = biomech::ClinicalNames();
-  cy << "side,stride,percent";
-  for (int r = 0; r < biomech::kClinicalPerSide; ++r) cy << "," << names[r].substr(1);
-  cy << "\n";
-  for (size_t i = 0; i < out.cycles.size(); ++i) {
-    const biomech::GaitCycles::Cycle& c = out.cycles[i];
-    for (int k = 0; k < biomech::kCyclePoints; ++k) {
-      cy << (c.stride.side == 0 ? "Right" : "Left") << "," << i + 1 << "," << k;
-      for (int r = 0; r < biomech::kClinicalPerSide; ++r) {
-        std::snprintf(line, sizeof line, ",%.4f", c.curves(r, k));
-        cy << line;
-      }
-      cy << "\n";
-    }
-  }
+  for (int r = 0; r < biomech::kClinicalPerSide; ++r) variables.push_back(names[r].substr(1));
+  std::vector<storage::CycleCurves> cycles;
+  for (size_t i = 0; i < out.cycles.size(); ++i)
+    cycles.push_back({out.cycles[i].stride.side, out.cycle_stride[i] + 1, out.cycles[i].curves});
+  std::ofstream cy(dir + "/cycles.csv");
+  storage::WriteCyclesCsv(cy, variables, cycles);
   if (!cy) throw std::runtime_error("cannot write " + dir + "/cycles.csv");
 }
 

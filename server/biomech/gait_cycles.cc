@@ -18,13 +18,14 @@ void NormalizeCycle(const double* t, const double* y, int n, double t0, double t
   }
 }
 
-GaitCycles::GaitCycles() { Reset(); }
+GaitCycles::GaitCycles(const StrideCriteria& criteria) : criteria_(criteria) { Reset(); }
 
 void GaitCycles::Reset() {
   for (Side& sd : side_) {
     sd.in_stride = sd.in_stance = false;
     sd.strike = sd.foot_off = sd.last_strike = NAN;
     sd.n = sd.n_stance = 0;
+    sd.num_recent = 0;
   }
   for (Cycle& c : cycle_) c.valid = false;
   count_ = 0;
@@ -46,6 +47,23 @@ double MaxOver(const Eigen::MatrixXd& v, int var, const double* t, int n, double
 }
 
 }  // namespace
+
+const char* GaitCycles::Judge(Side& sd, const GaitStride& g) const {
+  const StrideCriteria& c = criteria_;
+  if (!g.complete) return g.stance_time < c.min_stance || g.stance_time > c.max_stance ? "stance" : nullptr;
+  if (g.stride_time < c.min_stride || g.stride_time > c.max_stride) return "duration";
+  if (g.stance_pct < c.min_stance_pct || g.stance_pct > c.max_stance_pct) return "stance";
+  const int n = std::min(sd.num_recent, static_cast<int>(sd.recent.size()));
+  if (n >= c.median_after) {
+    std::array<double, 5> d = sd.recent;
+    std::nth_element(d.begin(), d.begin() + n / 2, d.begin() + n);
+    double median = d[n / 2];
+    if (n % 2 == 0) median = 0.5 * (median + *std::max_element(d.begin(), d.begin() + n / 2));
+    if (std::abs(g.stride_time / median - 1) > c.median_tolerance) return "unlike the others";
+  }
+  sd.recent[sd.num_recent++ % sd.recent.size()] = g.stride_time;
+  return nullptr;
+}
 
 void GaitCycles::StanceDone(int s, const CycleFrame& in, double foot_off, bool on_plate) {
   Side& sd = side_[s];
@@ -84,6 +102,7 @@ void GaitCycles::StanceDone(int s, const CycleFrame& in, double foot_off, bool o
     if (t[i] >= mid && std::isfinite(sd.values(i, kHipAngles)) && !(sd.values(i, kHipAngles) >= hip_min))
       hip_min = sd.values(i, kHipAngles);
   g.hip_extension = -hip_min;
+  g.implausible = Judge(sd, g);
   Emit(g);
 }
 
@@ -92,7 +111,8 @@ void GaitCycles::StrideDone(int s, const CycleFrame& in, double next_strike, boo
   const Side& other = side_[1 - s];
   // Samples up to the strike belong to this stride (a kinematic strike comes after its time).
   const int end = static_cast<int>(std::upper_bound(sd.t.begin(), sd.t.begin() + sd.n, next_strike) - sd.t.begin());
-  if (sd.in_stride && std::isfinite(sd.foot_off) && sd.foot_off > sd.strike && end >= 4) {
+  const bool whole = sd.in_stride && std::isfinite(sd.foot_off) && sd.foot_off > sd.strike && end >= 4;
+  if (whole) {
     GaitStride& g = sd.stride;
     g.complete = true;
     g.next_strike = next_strike;
@@ -114,7 +134,10 @@ void GaitCycles::StrideDone(int s, const CycleFrame& in, double next_strike, boo
       g.step_width = std::abs(apart.dot(across));
     }
     g.knee_flexion_swing = MaxOver(sd.values, kKneeAngles, sd.t.data(), end, sd.foot_off, next_strike);
+    g.implausible = Judge(sd, g);
     Emit(g);
+  }
+  if (whole && !sd.stride.implausible) {
     // The cycle, normalised.
     Cycle& c = cycle_[s];
     for (int r = 0; r < kClinicalPerSide; ++r) {
@@ -123,7 +146,7 @@ void GaitCycles::StrideDone(int s, const CycleFrame& in, double next_strike, boo
       NormalizeCycle(sd.t.data(), sd.values.col(r).data(), upto, sd.strike, next_strike, out);
       for (int k = 0; k < kCyclePoints; ++k) c.curves(r, k) = out[k];
     }
-    c.stride = g;
+    c.stride = sd.stride;
     c.valid = true;
   }
   // The next stride.

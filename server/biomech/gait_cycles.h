@@ -20,6 +20,14 @@
 //   stance (−min HipAngles_X); in the swing the knee flexion maximum (KneeAngles_X).
 // Kinetic peaks need the whole stance on plates (plate-detected strike and off): NaN otherwise.
 // A stride longer than kMaxStrideFrames frames is dropped. Allocates nothing per frame.
+//
+// Each stride is judged plausible as a walking stride or not, and why (`implausible`): its
+// duration within [min_stride, max_stride], its stance within [min_stance_pct, max_stance_pct]
+// of it and, once `median_after` plausible strides of the side are known, its duration within
+// ±median_tolerance of their median (an event missed or spurious, a turn, a stop). At foot off
+// the stance part is judged by its stance time alone (within [min_stance, max_stance]). Every
+// stride is reported; the plausible ones make the cycle curves (last_cycle) and the means a
+// clinician reads.
 #pragma once
 
 #include <Eigen/Core>
@@ -47,6 +55,16 @@ struct GaitStride {
   double stride_time = NAN, step_time = NAN, cadence = NAN, stance_pct = NAN, swing_pct = NAN,
          double_support_pct = NAN, stride_length = NAN, step_length = NAN, step_width = NAN, speed = NAN,
          knee_flexion_swing = NAN;
+  // nullptr: plausible; else why not: "duration", "stance", "unlike the others".
+  const char* implausible = nullptr;
+};
+
+struct StrideCriteria {
+  double min_stride = 0.5, max_stride = 2.5;      // s
+  double min_stance_pct = 45, max_stance_pct = 80;
+  double min_stance = 0.25, max_stance = 2.0;     // s, for the stance part at foot off
+  int median_after = 3;                           // plausible strides of the side before the median test
+  double median_tolerance = 0.3;                  // relative
 };
 
 // One frame's input beyond the events.
@@ -65,13 +83,13 @@ void NormalizeCycle(const double* t, const double* y, int n, double t0, double t
 
 class GaitCycles {
  public:
-  GaitCycles();
+  explicit GaitCycles(const StrideCriteria& criteria = {});
   void Reset();
   // The frame's events (from GaitEventDetector) and its values; returns how many strides are
   // reported at this frame: strides()[0 … count).
   int Step(const CycleFrame& in, const GaitEvent* events, int num_events);
   const std::array<GaitStride, 4>& strides() const { return out_; }
-  // The last complete cycle of a side: its clinical variables of that side (kClinicalPerSide
+  // The last plausible complete cycle of a side: its clinical variables of that side (kClinicalPerSide
   // rows in ClinicalNames' order) over kCyclePoints columns, and its stride; valid() false before.
   struct Cycle {
     Eigen::MatrixXd curves = Eigen::MatrixXd::Constant(kClinicalPerSide, kCyclePoints, NAN);
@@ -93,11 +111,15 @@ class GaitCycles {
     Eigen::MatrixXd values = Eigen::MatrixXd::Zero(kMaxStrideFrames, kClinicalPerSide);
     double ds_time = 0;  // both feet down within the stride, s
     GaitStride stride;
+    std::array<double, 5> recent{};  // the last plausible strides' durations (a ring)
+    int num_recent = 0;
   };
+  const char* Judge(Side& sd, const GaitStride& g) const;
   void StanceDone(int s, const CycleFrame& in, double foot_off, bool on_plate);
   void StrideDone(int s, const CycleFrame& in, double next_strike, bool on_plate);
   void Emit(const GaitStride& g);
 
+  StrideCriteria criteria_;
   std::array<Side, 2> side_;
   std::array<Cycle, 2> cycle_;
   std::array<GaitStride, 4> out_{};

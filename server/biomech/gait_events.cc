@@ -84,7 +84,10 @@ void GaitEventDetector::KinematicCandidate(int s, const GaitFrame& in) {
     return;
   }
   if (!std::isfinite(sd.after_d)) sd.after_d = d;
-  if (sign * d > sign * sd.ext_d - opt_.hysteresis_m) return;
+  // The toe's minimum is behind once d has risen by the hysteresis or rises fast (the toe off
+  // and away: known a frame after it, as at the end of a take).
+  const bool rising = !sd.seek_max && (in.toe_velocity[s] - in.velocity).head<2>().dot(u) > opt_.off_rate;
+  if (sign * d > sign * sd.ext_d - opt_.hysteresis_m && !rising) return;
   // An extreme, unless it is where the search began (d only fell from there): its time refined
   // by the parabola through the samples about it. Then the other extreme, on the other point.
   const double a = sd.before_d, b = sd.ext_d, c = sd.after_d;
@@ -96,7 +99,52 @@ void GaitEventDetector::KinematicCandidate(int s, const GaitFrame& in) {
   sd.seek_max = !sd.seek_max;
   const int next = sd.seek_max ? 0 : 1;
   sd.ext_d = d_now[next], sd.ext_t = in.time, sd.before_d = prev[next], sd.after_d = NAN, sd.dt = in.time - prev_t;
-  if (!extreme || sd.loaded || std::abs(t - sd.last_plate_time[KindIndex(kind)]) < opt_.confirm_s) return;
+  if (!extreme || sd.loaded) return;
+  if (sd.refining) Refine(s, INFINITY);  // the last one's search is over in all but name
+  // Zeni's extreme; its time refined (strikes) in Refine.
+  sd.refining = true;
+  sd.zeni_kind = kind, sd.zeni_t = t;
+}
+
+// A strike's time: where the foot's speed ratio r (to the walking speed) falls below
+// rest_strike nearest Zeni's time — from the first sample at or after it, forwards while the
+// foot still moves, else backwards; Zeni's time where no ratio is known (walking backwards) or
+// the crossing is over max_shift_s from it. False while a forward search has not yet found it.
+bool GaitEventDetector::StrikeTime(const Side& sd, double* t) const {
+  const double level = opt_.rest_strike;
+  const int n = sd.hist_n;
+  auto at = [&](int k) { return (sd.hist_end - n + k + Side::kHistory) % Side::kHistory; };  // k-th oldest
+  auto rests = [&](int k) { return sd.hist_r[at(k)] < level; };
+  auto cross = [&](int k) {  // between samples k − 1 and k
+    const double r0 = sd.hist_r[at(k - 1)], r1 = sd.hist_r[at(k)], t0 = sd.hist_t[at(k - 1)], t1 = sd.hist_t[at(k)];
+    return r1 != r0 ? t0 + (t1 - t0) * std::clamp((level - r0) / (r1 - r0), 0.0, 1.0) : t1;
+  };
+  *t = sd.zeni_t;
+  if (sd.zeni_kind != GaitEventKind::kFootStrike) return true;
+  int j = 0;
+  while (j < n && sd.hist_t[at(j)] < sd.zeni_t) ++j;
+  if (j == n) return false;
+  if (!std::isfinite(sd.hist_r[at(j)])) return true;
+  if (!rests(j)) {
+    for (int k = j + 1; k < n; ++k) {
+      if (sd.hist_t[at(k)] > sd.zeni_t + opt_.max_shift_s || !std::isfinite(sd.hist_r[at(k)])) return true;
+      if (rests(k)) return *t = cross(k), true;
+    }
+    return false;
+  }
+  for (int k = j; k > 0 && sd.hist_t[at(k - 1)] >= sd.zeni_t - opt_.max_shift_s; --k)
+    if (!rests(k - 1) && std::isfinite(sd.hist_r[at(k - 1)])) return *t = cross(k), true;
+  return true;
+}
+
+void GaitEventDetector::Refine(int s, double now) {
+  Side& sd = side_[s];
+  if (!sd.refining) return;
+  double t;
+  if (!StrikeTime(sd, &t) && now < sd.zeni_t + opt_.max_shift_s) return;
+  sd.refining = false;
+  const GaitEventKind kind = sd.zeni_kind;
+  if (sd.loaded || std::abs(t - sd.last_plate_time[KindIndex(kind)]) < opt_.confirm_s) return;
   if (sd.pending) Emit(sd.candidate);  // the last one's window is over in all but name
   sd.pending = true;
   sd.candidate = {s, kind, GaitEventSource::kKinematic, t};
@@ -110,11 +158,31 @@ void GaitEventDetector::Confirm(int s, double now) {
   Emit(sd.candidate);
 }
 
-int GaitEventDetector::Step(const GaitFrame& in) {
+int GaitEventDetector::Flush() {
   count_ = 0;
   for (int s = 0; s < 2; ++s) {
+    Refine(s, INFINITY);
+    Confirm(s, INFINITY);
+  }
+  std::sort(out_.begin(), out_.begin() + count_, [](const GaitEvent& a, const GaitEvent& b) { return a.time < b.time; });
+  return count_;
+}
+
+int GaitEventDetector::Step(const GaitFrame& in) {
+  count_ = 0;
+  const Eigen::Vector2d v = in.velocity.head<2>();
+  const double speed = v.norm();
+  // Forwards: the pelvis faces the direction of travel.
+  const bool forwards = speed > 0 && in.facing.head<2>().dot(v) > 0;
+  for (int s = 0; s < 2; ++s) {
+    Side& sd = side_[s];
+    sd.hist_t[sd.hist_end] = in.time;
+    sd.hist_r[sd.hist_end] = forwards ? in.foot_speed[s] / speed : NAN;
+    sd.hist_end = (sd.hist_end + 1) % Side::kHistory;
+    sd.hist_n = std::min(sd.hist_n + 1, Side::kHistory);
     PlateEvents(s, in);
     KinematicCandidate(s, in);
+    Refine(s, in.time);
     Confirm(s, in.time);
   }
   std::sort(out_.begin(), out_.begin() + count_, [](const GaitEvent& a, const GaitEvent& b) { return a.time < b.time; });

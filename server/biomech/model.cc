@@ -36,6 +36,16 @@ Eigen::Vector3d BodyScale(const Body& b, const Eigen::VectorXd& k) {
   return {ScaleValue(b.scale[0], k), ScaleValue(b.scale[1], k), ScaleValue(b.scale[2], k)};
 }
 
+FootContact FootContactPoints(const Model& model, int foot) {
+  const Eigen::Vector3d scale = BodyScale(model.bodies[foot], model.k);
+  FootContact c;
+  c.heel = {-0.05 * scale.x(), 0, -kSoleDepth * scale.z()};
+  c.ball = {0.1 * scale.x(), 0, -kSoleDepth * scale.z()};
+  for (int b = foot + 1; b < model.num_bodies(); ++b)
+    if (model.bodies[b].parent == foot) c.ball = model.bodies[b].p_PJ;
+  return c;
+}
+
 void ApplyScaleFactors(const Eigen::VectorXd& k, Model* model) {
   model->k = k;
   for (Body& b : model->bodies) {

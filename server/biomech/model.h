@@ -155,6 +155,16 @@ double ScaleValue(const ScaleAxis& a, const Eigen::VectorXd& k);
 // diag(k_x, k_y, k_z) of body b as a vector.
 Eigen::Vector3d BodyScale(const Body& b, const Eigen::VectorXd& k);
 
+// A foot's points on the ground in its own frame (scaled model, origin at the ankle): the heel,
+// under and behind the ankle on the sole, and the ball — the toes' joint (0.1 of the foot's
+// length ahead, on the sole, for a foot without toes). The virtual lab's feet touch the ground
+// there; the gait events follow their speeds.
+constexpr double kSoleDepth = 0.075;  // m, the sole below the ankle in the reference model (× the foot's z factor)
+struct FootContact {
+  Eigen::Vector3d heel, ball;
+};
+FootContact FootContactPoints(const Model& model, int foot);
+
 // Scales joint, marker and muscle-point locations from their reference values (section 2.2.3):
 // p_PJ = diag(k_P) p_PJ_ref with the parent's factors, p_BM = diag(k_B) p_BM_ref (muscle points
 // alike, section 2.4).

@@ -176,6 +176,7 @@ void FrameLoop::GaitEvents(double time) {
   g.time = time;
   g.pelvis = kin.p_WB[0];
   g.velocity = kin.v_WBo[0];
+  g.facing = kin.R_WB[0].col(0);
   for (int s = 0; s < 2; ++s) {
     const int foot = m.feet[s];
     auto marker = [&](int i) -> Eigen::Vector3d {
@@ -183,6 +184,14 @@ void FrameLoop::GaitEvents(double time) {
     };
     g.heel[s] = marker(heel_marker_[s]);
     g.toe[s] = marker(toe_marker_[s]);
+    // The slowest of the foot's points on the ground, from the tracker's velocity state.
+    const biomech::FootContact sole = biomech::FootContactPoints(m, foot);
+    const Eigen::Vector3d levers[] = {kin.R_WB[foot] * sole.heel, kin.R_WB[foot] * sole.ball,
+                                      g.heel[s] - kin.p_WB[foot], g.toe[s] - kin.p_WB[foot]};
+    double slowest = INFINITY;
+    for (const Eigen::Vector3d& r : levers) slowest = std::min(slowest, (kin.v_WBo[foot] + kin.w_WB[foot].cross(r)).norm());
+    g.foot_speed[s] = slowest;
+    g.toe_velocity[s] = kin.v_WBo[foot] + kin.w_WB[foot].cross(levers[3]);
     if (!m.force_plates.empty()) g.plate_load[s] = tracker_->dynamics().external[foot].f_W.z();
   }
   result_.num_events = gait_.Step(g);
@@ -196,6 +205,11 @@ void FrameLoop::GaitEvents(double time) {
   c.body_weight = biomech::TotalMass(m) * m.gravity.norm();
   result_.num_strides = cycles_.Step(c, result_.events.data(), result_.num_events);
   result_.strides = cycles_.strides();
+}
+
+void FrameLoop::FlushGaitEvents(std::vector<biomech::GaitEvent>* out) {
+  const int n = gait_.Flush();
+  out->insert(out->end(), gait_.events().begin(), gait_.events().begin() + n);
 }
 
 void FrameLoop::Encode(const SourceFrame& in, v1::Frame* f) {
@@ -307,6 +321,7 @@ void FrameLoop::Encode(const SourceFrame& in, v1::Frame* f) {
     g->set_double_support_pct(fl(s.double_support_pct)), g->set_stride_length(fl(s.stride_length));
     g->set_step_length(fl(s.step_length)), g->set_step_width(fl(s.step_width)), g->set_speed(fl(s.speed));
     g->set_knee_flexion_swing(fl(s.knee_flexion_swing));
+    if (s.implausible) g->set_implausible(s.implausible);
   }
 }
 

@@ -68,6 +68,9 @@ class FrameLoop {
   // Allocates nothing once *out has been through a few frames (its fields keep their capacity).
   const FrameResult& Step(uint64_t number, const SourceFrame& in, bool labeled, v1::Frame* out);
 
+  // At the end of a take: the gait events still waiting for confirmation, appended to *out.
+  void FlushGaitEvents(std::vector<biomech::GaitEvent>* out);
+
   const Tracker& tracker() const { return *tracker_; }
   const biomech::MuscleAnalysis& muscles() const { return muscles_; }
   const biomech::GaitCycles& cycles() const { return cycles_; }

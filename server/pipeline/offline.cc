@@ -53,8 +53,11 @@ OfflineOutput RunOffline(const biomech::Model& reference, const TrackerOptions& 
     out.events.insert(out.events.end(), r.events.begin(), r.events.begin() + r.num_events);
     for (int k = 0; k < r.num_strides; ++k)
       if (r.strides[k].complete) {
-        out.strides.push_back(r.strides[k]);
-        out.cycles.push_back(loop.cycles().last_cycle(r.strides[k].side));
+        if (!r.strides[k].implausible) {
+          out.cycles.push_back(loop.cycles().last_cycle(r.strides[k].side));
+          out.cycle_stride.push_back(static_cast<int>(out.strides.size()));
+        }
+        out.strides.push_back(frame.gait_strides(k));
       }
     s.set_initializations(s.initializations() + r.initialized);
     s.set_unassigned_points(s.unassigned_points() + r.unassigned_points);
@@ -106,6 +109,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const TrackerOptions& 
       body_res2[b] += loop.body_residual_ss()[b], body_res_n[b] += loop.body_residual_count()[b];
     }
   }
+  loop.FlushGaitEvents(&out.events);  // the take ends: what waited for confirmation stands
   auto stack = [](const std::vector<Eigen::VectorXd>& v, int cols) {
     Eigen::MatrixXd m(v.size(), cols);
     for (size_t i = 0; i < v.size(); ++i) m.row(i) = v[i];

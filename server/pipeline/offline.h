@@ -21,8 +21,11 @@ struct OfflineOutput {
   Eigen::MatrixXd reactions;    // per tracked frame: force (3), moment (3) per reaction joint
   Eigen::MatrixXd clinical;     // per tracked frame: biomech::ClinicalNames (empty: no segments)
   std::vector<biomech::GaitEvent> events;  // in the order found
-  std::vector<biomech::GaitStride> strides;  // complete strides, in the order completed
-  std::vector<biomech::GaitCycles::Cycle> cycles;  // their normalised cycles, the same order
+  std::vector<v1::GaitStride> strides;  // complete strides as the frames carry them, in order
+  // The plausible ones' normalised cycles (GaitStride.implausible empty), with each one's index
+  // in `strides`.
+  std::vector<biomech::GaitCycles::Cycle> cycles;
+  std::vector<int> cycle_stride;
   v1::ProcessSummary summary;
   std::string failure;  // the last failed initialization's reason (tracker.last_failure())
 };

@@ -93,10 +93,12 @@ std::string List(const std::vector<Event>& v) {
 }
 
 // A minute of the virtual lab's gait with the 2025 paper's noise against the motion's exact
-// contact instants: the plate events within 20 ms. The kinematic ones are reported: the virtual
-// swing lands with zero velocity, so Zeni's heel maximum comes 60–120 ms before the strike
-// walking forwards, and after it walking backwards; the passes' first and last events (slower
-// than min_speed) are missed (the gait-cycle issue's acceptance wants 40 ms and none missed).
+// contact instants: the plate events within 20 ms. The kinematic ones are reported and held to
+// what they reach: the virtual swing lands softly (zero velocity and acceleration at the strike,
+// the foot within a millimetre of the floor for tens of ms before), so a forward strike found
+// where the foot has stopped comes 35–75 ms early and a backward foot off (that landing played
+// backwards) 65–90 ms late; the passes' first and last events (slower than min_speed) are
+// missed. The gait-cycle issue's acceptance wants 40 ms and none missed.
 TEST(GaitEventsCli, VirtualGaitPlateEventsAgreeWithTheTruthsContacts) {
   const std::string dir = (fs::temp_directory_path() / "myolive_gait_events").string();
   fs::remove_all(dir);
@@ -118,7 +120,10 @@ TEST(GaitEventsCli, VirtualGaitPlateEventsAgreeWithTheTruthsContacts) {
   std::printf("missed:%s\nextra:%s\n", List(m.missed).c_str(), List(m.extra).c_str());
   EXPECT_GT(m.plate, 30);
   EXPECT_LE(m.worst_plate, 0.020);
-  EXPECT_GT(m.kinematic, 60);
+  EXPECT_GT(m.kinematic, 75);
+  EXPECT_LE(m.worst_kinematic, 0.1);
+  EXPECT_LE(m.missed.size(), 26u);
+  EXPECT_LE(m.extra.size(), 3u);
 }
 
 // The BTK Plug-in Gait walk with its static through `process` into the fresh folder `dir`.
@@ -132,10 +137,11 @@ void ProcessPlugInGaitTrial(const std::string& data, const std::string& dir) {
       << log;
 }
 
-// The BTK Plug-in Gait walk against the events placed in Vicon Nexus: plate strikes within a
-// frame, plate offs within 3 (the acceptance wants 2: ours cross 20 N up to 2.3 frames after
-// Nexus's), kinematic offs within a frame; kinematic strikes (Zeni's heel maximum, 41–52 ms
-// early here) and the last off, two frames before the take ends, are reported.
+// The BTK Plug-in Gait walk against the events placed in Vicon Nexus, all twelve found, none
+// extra: plate strikes within a frame, kinematic events within two (the acceptance: 3), plate
+// offs within 3 (the acceptance wants 2: the file's right foot off at 9.02 s is where its plate
+// still reads 86 N — the plate falls through 20 N at 9.045 s at 1 kHz, ours at 9.043 s — while
+// its other plate events are within half a frame of the 20 N crossings).
 TEST(GaitEventsCli, PlugInGaitTrialPlateEventsAgreeWithTheFilesOwn) {
   MYOLIVE_REQUIRE_SHARED_DATA(data, "c3d/btk");
   const std::string dir = (fs::temp_directory_path() / "myolive_gait_events_pig").string();
@@ -154,14 +160,12 @@ TEST(GaitEventsCli, PlugInGaitTrialPlateEventsAgreeWithTheFilesOwn) {
               m.missed.size(), m.extra.size());
   std::printf("missed:%s\nextra:%s\n", List(m.missed).c_str(), List(m.extra).c_str());
   EXPECT_EQ(m.plate, 6);
-  EXPECT_LE(m.missed.size(), 1u);
+  EXPECT_TRUE(m.missed.empty()) << "missed:" << List(m.missed);
   EXPECT_TRUE(m.extra.empty()) << "extra:" << List(m.extra);
   for (const Event& r : theirs)
     for (const Event& o : ours)
       if (o.side == r.side && o.kind == r.kind && std::abs(o.time - r.time) < 0.2) {
-        const double frames = o.source == "plate" && r.kind == "Foot Off" ? 3
-                              : o.source == "plate" || r.kind == "Foot Off" ? 1
-                                                                            : 1e9;  // kinematic strikes: reported
+        const double frames = o.source == "kinematic" ? 2 : r.kind == "Foot Off" ? 3 : 1;
         EXPECT_LE(std::abs(o.time - r.time), frames * frame + 1e-9) << r.time << " " << r.side << " " << r.kind;
       }
 }

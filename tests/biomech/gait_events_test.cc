@@ -111,6 +111,58 @@ TEST(GaitEvents, PlateEventsSupersedeKinematicOnes) {
   EXPECT_NEAR(right[1].time, 0.815, 0.006);
 }
 
+// Zeni's extremes come where the foot moves as fast as the pelvis; a strike is where the
+// foot's speed falls below its fraction of the walking speed. A foot that rests through the
+// stance and swings with the velocity profile (D/T)(1 − cos 2πτ/T) over its swing of T s: its
+// speed is c at τ = T/2π · acos(1 − cT/D) before the swing ends (the strike); the foot off is
+// Zeni's, where the foot moves as fast as the pelvis (c = v) after the swing starts. Walking
+// backwards (the pelvis facing away from the travel) the strikes are Zeni's too.
+TEST(GaitEvents, KinematicStrikesWhereTheFootsSpeedFallsBelowItsThreshold) {
+  for (const bool backwards : {false, true}) {
+  GaitEventOptions o;
+  o.rest_strike = 0.2;
+  GaitEventDetector d(o);
+  const double v = 1.2, stride = 1.1, swing = 0.44, D = v * stride;  // m/s, s, s, m
+  auto foot = [&](double t, int s, double* x, double* xd) {  // foot s's position and velocity
+    const double begin = 0.3 + 0.5 * stride * s;               // its first swing's start
+    const double k = std::floor((t - begin) / stride), tau = t - begin - k * stride;
+    *x = D * k, *xd = 0;
+    if (tau < swing) {
+      *x += D / swing * (tau - swing / (2 * M_PI) * std::sin(2 * M_PI * tau / swing));
+      *xd = D / swing * (1 - std::cos(2 * M_PI * tau / swing));
+    } else {
+      *x += D;
+    }
+  };
+  const auto ev = Detect(&d, 0, 8, 100, [&](GaitFrame* f) {
+    f->velocity = Eigen::Vector3d(v, 0, 0);
+    f->facing = Eigen::Vector3d(backwards ? -1 : 1, 0, 0);
+    f->pelvis = Eigen::Vector3d(v * f->time, 0, 0.9);
+    for (int s = 0; s < 2; ++s) {
+      double x, xd;
+      foot(f->time, s, &x, &xd);
+      f->heel[s] = Eigen::Vector3d(x, 0.1 - 0.2 * s, 0.05), f->toe[s] = f->heel[s] + Eigen::Vector3d(0.2, 0, 0);
+      f->foot_speed[s] = std::abs(xd);
+    }
+  });
+  const double at = swing / (2 * M_PI) * std::acos(1 - 0.2 * v * swing / D);      // 28 ms
+  const double zeni = swing / (2 * M_PI) * std::acos(1 - v * swing / D);          // 65 ms
+  ASSERT_GT(zeni - at, 0.03);
+  int strikes = 0, offs = 0;
+  for (const GaitEvent& e : ev) {
+    EXPECT_EQ(e.source, GaitEventSource::kKinematic);
+    const double begin = 0.3 + 0.5 * stride * e.side;
+    const double tau = std::fmod(e.time - begin + 10 * stride, stride);  // in the stride
+    const double want = e.kind == GaitEventKind::kFootOff ? zeni : swing - (backwards ? zeni : at);
+    EXPECT_NEAR(tau, want, 1.5e-3) << e.time << (e.kind == GaitEventKind::kFootOff ? " off" : " strike")
+                                   << (backwards ? " backwards" : "");
+    (e.kind == GaitEventKind::kFootStrike ? strikes : offs)++;
+  }
+  EXPECT_GE(strikes, 12);
+  EXPECT_GE(offs, 12);
+  }
+}
+
 TEST(GaitEvents, NoKinematicEventsStandingStill) {
   GaitEventDetector d;
   const auto ev = Detect(&d, 0, 3, 100, [&](GaitFrame* f) {

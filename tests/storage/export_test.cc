@@ -119,6 +119,63 @@ TEST(Export, CsvStatesUnitsAndConventionsAndRejectsWhatDoesNotFit) {
   EXPECT_THROW(ParseExportWhat("'; DROP TABLE trials; --"), std::invalid_argument);
 }
 
+// The gait tables from a trial's frames: every complete stride in the steps, and each plausible
+// one's clinical variables of its side at 0–100 % of its cycle. The values are linear in time
+// (R: 100 t, L: −50 t), so each percent's value is known exactly.
+TEST(Export, StepsAndCyclesFromTheFramesStrides) {
+  const std::string file = testing::TempDb("export-gait.db");
+  int64_t trial = 0;
+  {
+    Recorder r(file);
+    trial = r.Start({"walk", "", "olga", 100});
+    for (uint64_t n = 0; n < 120; ++n) {
+      v1::RawFrame raw;
+      raw.set_number(n), raw.set_time(0.01 * n);
+      v1::ServerMessage m;
+      v1::Frame* f = m.mutable_frame();
+      f->set_number(n), f->set_time(0.01 * n);
+      f->add_clinical(static_cast<float>(n)), f->add_clinical(static_cast<float>(-0.5 * n));
+      auto stride = [&](int side, double strike, double next, const char* implausible) {
+        v1::GaitStride* g = f->add_gait_strides();
+        g->set_side(side), g->set_complete(true), g->set_strike(strike), g->set_foot_off(strike + 0.6 * (next - strike));
+        g->set_next_strike(next), g->set_stride_time(static_cast<float>(next - strike)), g->set_kam_first(0.31f);
+        g->set_implausible(implausible);
+      };
+      if (n == 60) stride(0, 0.05, 0.55, "");
+      if (n == 100) stride(1, 0.30, 0.95, "unlike the others");
+      if (n == 110) stride(1, 0.25, 1.05, "");
+      r.Push(raw, std::make_shared<const std::string>(m.SerializeAsString()));
+    }
+    r.Stop("{\"subjectMass\":70}");
+  }
+  Database db(file);
+  ExportNames names;
+  names.clinical = {"RKneeAngles_X", "LKneeAngles_X"};
+  const std::string steps = ExportTrial(db, trial, names, {ExportWhat::kSteps, ExportFormat::kCsv});
+  EXPECT_NE(steps.find("# conventions: one row per stride"), std::string::npos);
+  EXPECT_NE(steps.find("\nRight,0.0500,0.3500,0.5500,0.5000,"), std::string::npos) << steps;
+  EXPECT_NE(steps.find(",unlike the others\n"), std::string::npos) << steps;
+  const std::string cycles = ExportTrial(db, trial, names, {ExportWhat::kCycles, ExportFormat::kCsv});
+  std::istringstream in(cycles.substr(cycles.find("side,stride,percent")));
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "side,stride,percent,KneeAngles_X");
+  int rows = 0;
+  while (std::getline(in, line)) {
+    char side[8];
+    int stride = 0, k = 0;
+    double v = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%7[^,],%d,%d,%lf", side, &stride, &k, &v), 4) << line;
+    const bool right = std::string(side) == "Right";
+    EXPECT_EQ(stride, right ? 1 : 3) << line;  // the implausible second stride has no cycle
+    const double t = right ? 0.05 + 0.5 * k / 100 : 0.25 + 0.8 * k / 100;
+    EXPECT_NEAR(v, right ? 100 * t : -50 * t, 1e-3) << line;
+    ++rows;
+  }
+  EXPECT_EQ(rows, 2 * 101);
+  EXPECT_THROW(ExportTrial(db, trial, names, {ExportWhat::kSteps, ExportFormat::kSto}), std::invalid_argument);
+}
+
 TEST(Export, C3dRoundTripsThroughOurReaderInLabTerms) {
   RecordedTrial rt;
   Database db(rt.file);
