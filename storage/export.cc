@@ -243,8 +243,8 @@ std::string ExportFileName(int64_t trial, const ExportOptions& o) {
 
 namespace {
 
-// The frames' complete strides (steps) or the plausible ones' normalised cycles of the clinical
-// variables of their side, from the frames' own values (cycles).
+// The frames' complete strides (steps) or the normalised cycles of the clinical variables of
+// their side, from the frames' own values, of the plausible ones the frames cover (cycles).
 void GaitTables(const std::vector<v1::Frame>& frames, const ExportNames& names, ExportWhat what, std::ostream& out) {
   std::vector<v1::GaitStride> strides;
   for (const v1::Frame& f : frames)
@@ -268,6 +268,7 @@ void GaitTables(const std::vector<v1::Frame>& frames, const ExportNames& names, 
   for (size_t k = 0; k < strides.size(); ++k) {
     const v1::GaitStride& g = strides[k];
     if (!g.implausible().empty() || g.side() > 1 || columns[g.side()].size() != variables.size()) continue;
+    if (t.empty() || g.strike() < t.front() || g.next_strike() > t.back()) continue;  // not all in the frames
     // The stride's frames, with one on either side to interpolate to its ends.
     const size_t from = std::max<size_t>(std::lower_bound(t.begin(), t.end(), g.strike()) - t.begin(), 1) - 1;
     const size_t to = std::min<size_t>(std::upper_bound(t.begin(), t.end(), g.next_strike()) - t.begin() + 1, t.size());

@@ -78,7 +78,7 @@ commands:
   user add NAME --role admin|operator|reviewer --db FILE   (password on standard input)
   user list|remove NAME|token NAME [--days N] --db FILE
                                              users, roles and API tokens
-  export --db FILE --trial N [--what markers|kinematics|torques|grf|muscles|clinical]
+  export --db FILE --trial N [--what markers|kinematics|torques|grf|muscles|clinical|steps|cycles]
          [--format csv|trc|mot|sto|c3d] [--per-kg] --out FILE
                                              a recorded trial for OpenSim, Python, spreadsheets
   model info [FILE] [--protocol NAME|FILE]   JSON summary of a model file (default: the

@@ -24,6 +24,7 @@ GaitEventDetector::GaitEventDetector(const GaitEventOptions& options) : opt_(opt
 void GaitEventDetector::Reset() {
   side_ = {};
   count_ = 0;
+  travel_ = Eigen::Vector2d::Constant(NAN), last_time_ = NAN;
 }
 
 void GaitEventDetector::Emit(const GaitEvent& e) {
@@ -61,7 +62,7 @@ void GaitEventDetector::PlateEvents(int s, const GaitFrame& in) {
 
 void GaitEventDetector::KinematicCandidate(int s, const GaitFrame& in) {
   Side& sd = side_[s];
-  const Eigen::Vector2d v = in.velocity.head<2>();
+  const Eigen::Vector2d v = travel_;
   const double speed = v.norm();
   const double prev_t = sd.prev_t;
   sd.prev_t = in.time;
@@ -84,12 +85,16 @@ void GaitEventDetector::KinematicCandidate(int s, const GaitFrame& in) {
     return;
   }
   if (!std::isfinite(sd.after_d)) sd.after_d = d;
-  // The toe's minimum is behind once d has risen by the hysteresis or rises fast (the toe off
-  // and away: known a frame after it, as at the end of a take).
-  const bool rising = !sd.seek_max && (in.toe_velocity[s] - in.velocity).head<2>().dot(u) > opt_.off_rate;
-  if (sign * d > sign * sd.ext_d - opt_.hysteresis_m && !rising) return;
-  // An extreme, unless it is where the search began (d only fell from there): its time refined
-  // by the parabola through the samples about it. Then the other extreme, on the other point.
+  if (sign * d > sign * sd.ext_d - opt_.hysteresis_m) return;
+  Extreme(s, in.time, d_now, prev, prev_t);
+}
+
+// The extreme sought is behind: an event unless it is where the search began (d only fell
+// from there), its time refined by the parabola through the samples about it. Then the other
+// extreme, on the other point (d_now, prev: this and the last frame's d of heel and toe).
+void GaitEventDetector::Extreme(int s, double now, const double* d_now, const double* prev, double prev_t) {
+  Side& sd = side_[s];
+  const double sign = sd.seek_max ? 1.0 : -1.0;
   const double a = sd.before_d, b = sd.ext_d, c = sd.after_d;
   const bool extreme = std::isfinite(a) && sign * a < sign * b;
   double t = sd.ext_t;
@@ -98,7 +103,7 @@ void GaitEventDetector::KinematicCandidate(int s, const GaitFrame& in) {
   const GaitEventKind kind = sd.seek_max ? GaitEventKind::kFootStrike : GaitEventKind::kFootOff;
   sd.seek_max = !sd.seek_max;
   const int next = sd.seek_max ? 0 : 1;
-  sd.ext_d = d_now[next], sd.ext_t = in.time, sd.before_d = prev[next], sd.after_d = NAN, sd.dt = in.time - prev_t;
+  sd.ext_d = d_now[next], sd.ext_t = now, sd.before_d = prev[next], sd.after_d = NAN, sd.dt = now - prev_t;
   if (!extreme || sd.loaded) return;
   if (sd.refining) Refine(s, INFINITY);  // the last one's search is over in all but name
   // Zeni's extreme; its time refined (strikes) in Refine.
@@ -161,6 +166,12 @@ void GaitEventDetector::Confirm(int s, double now) {
 int GaitEventDetector::Flush() {
   count_ = 0;
   for (int s = 0; s < 2; ++s) {
+    // A toe's minimum the take ended too soon after to confirm: the toe rose from it by a
+    // quarter of the hysteresis (the last frame) — the foot off and away.
+    Side& sd = side_[s];
+    const double d[2] = {sd.prev_d[0], sd.prev_d[1]};
+    if (!sd.seek_max && std::isfinite(sd.ext_d) && d[1] > sd.ext_d + 0.25 * opt_.hysteresis_m)
+      Extreme(s, sd.prev_t, d, d, sd.prev_t);
     Refine(s, INFINITY);
     Confirm(s, INFINITY);
   }
@@ -172,6 +183,15 @@ int GaitEventDetector::Step(const GaitFrame& in) {
   count_ = 0;
   const Eigen::Vector2d v = in.velocity.head<2>();
   const double speed = v.norm();
+  // The direction of travel: the pelvis's velocity averaged over travel_tau_s (a slow walk's
+  // velocity turns with its noise).
+  if (!travel_.allFinite() || !(in.time > last_time_) || travel_.isZero()) {
+    travel_ = v;  // (a tracker's first frame has no velocity yet: exactly zero)
+  } else if (v.allFinite()) {
+    const double dt = in.time - last_time_;
+    travel_ += dt / (opt_.travel_tau_s + dt) * (v - travel_);
+  }
+  last_time_ = in.time;
   // Forwards: the pelvis faces the direction of travel.
   const bool forwards = speed > 0 && in.facing.head<2>().dot(v) > 0;
   for (int s = 0; s < 2; ++s) {

@@ -13,8 +13,8 @@
 // direction of travel, not the pelvis's facing — and on a treadmill in the belt's frame). The
 // extremes are found by a peak detector with hysteresis (a maximum is one once d has fallen
 // `hysteresis_m` below it; then the minimum alike), their times refined by a parabola through
-// the three samples about them; a foot off is at its time. The toe's minimum is known also
-// once the toe moves ahead relative to the pelvis faster than `off_rate` (a frame after it). When, for a strike walking forwards
+// the three samples about them; a foot off is at its time (at the end of a take, Flush, a
+// minimum the toe has risen from by a quarter of the hysteresis counts). When, for a strike walking forwards
 // (a speed threshold as Bruening & Ridge 2014's, on the foot as a whole): the heel lands after
 // Zeni's maximum, where the foot moves as fast as the pelvis — by 40–50 ms on a Plug-in Gait
 // walk, more where the swing slows before it lands — so the strike is where the foot's slowest
@@ -25,7 +25,8 @@
 // are the tracker's (its velocity state).
 // A kinematic event waits `confirm_s` after its time: a plate event of the same kind and side
 // within that window supersedes it, and none is emitted while a plate carries the foot.
-// Kinematic events need a walking speed ≥ min_speed.
+// Kinematic events need a walking speed ≥ min_speed; the direction of travel and that speed are
+// the pelvis's velocity averaged over travel_tau_s (a slow walk's velocity turns with its noise).
 //
 // Events alternate per side (strike, off, strike, …); one out of turn is dropped. Does not
 // allocate.
@@ -51,9 +52,9 @@ struct GaitEventOptions {
   double strike_n = 20;        // N (CLINICAL.md: 20 N is common; BTK 10, pyCGM2 25)
   double off_n = 10;           // N
   double hysteresis_m = 0.02;  // m, of d(t) around its extremes
-  double off_rate = 0.3;       // m/s, the toe's rate ahead of the pelvis past its minimum
   double confirm_s = 0.08;     // s a kinematic event waits for a plate event to supersede it
   double min_speed = 0.2;      // m/s, walking speed for kinematic events
+  double travel_tau_s = 0.3;   // s, the direction of travel's averaging time
   double rest_strike = 0.3;    // strike: the foot's slowest point below this × walking speed
   double max_shift_s = 0.15;   // s, the speed crossing's farthest from Zeni's maximum
 };
@@ -70,8 +71,6 @@ struct GaitFrame {
   // Per side the speed of the foot's slowest point on the ground (its heel and ball on the sole,
   // the heel and toe markers), m/s; NaN: unknown (then Zeni's times stand).
   std::array<double, 2> foot_speed{NAN, NAN};
-  // The toe marker's (or ankle's) velocity (NaN: unknown).
-  std::array<Eigen::Vector3d, 2> toe_velocity{Eigen::Vector3d::Constant(NAN), Eigen::Vector3d::Constant(NAN)};
   Eigen::Vector3d pelvis = Eigen::Vector3d::Zero();
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // the pelvis's (travel), same frame
   Eigen::Vector3d facing = Eigen::Vector3d::UnitX();   // the pelvis's forward axis
@@ -113,11 +112,14 @@ class GaitEventDetector {
   void Emit(const GaitEvent& e);
   void PlateEvents(int s, const GaitFrame& in);
   void KinematicCandidate(int s, const GaitFrame& in);
+  void Extreme(int s, double now, const double* d_now, const double* prev, double prev_t);
   bool StrikeTime(const Side& sd, double* t) const;
   void Refine(int s, double now);
   void Confirm(int s, double now);
 
   GaitEventOptions opt_;
+  Eigen::Vector2d travel_ = Eigen::Vector2d::Constant(NAN);  // the pelvis's velocity, averaged
+  double last_time_ = NAN;
   std::array<Side, 2> side_;
   std::array<GaitEvent, 8> out_{};
   int count_ = 0;

@@ -191,7 +191,6 @@ void FrameLoop::GaitEvents(double time) {
     double slowest = INFINITY;
     for (const Eigen::Vector3d& r : levers) slowest = std::min(slowest, (kin.v_WBo[foot] + kin.w_WB[foot].cross(r)).norm());
     g.foot_speed[s] = slowest;
-    g.toe_velocity[s] = kin.v_WBo[foot] + kin.w_WB[foot].cross(levers[3]);
     if (!m.force_plates.empty()) g.plate_load[s] = tracker_->dynamics().external[foot].f_W.z();
   }
   result_.num_events = gait_.Step(g);

@@ -52,11 +52,23 @@ TEST(Server, StreamsFramesAtTheCameraRateAndASlowClientDoesNotHurt) {
   uint64_t first = 0, last = 0;
   int frames = 0, tracked = 0;
   std::optional<v1::ModelDrawing> scaled;  // the Hello sent again once the subject is scaled
+  // Per step measured on the plates (the demo's walking part): the stance's peaks reach the
+  // client this long after its foot off — in the stream's time (the frame that reports it) and
+  // then from the frame's arrival at the pipeline to its receipt here.
+  std::vector<double> step_detect_ms, step_transport_ms;
   const auto t0 = std::chrono::steady_clock::now();
   while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30)) {
     const v1::ServerMessage m = fast.Read();
     if (m.has_hello()) scaled = m.hello().model();
     if (!m.has_frame()) continue;
+    for (const v1::GaitStride& g : m.frame().gait_strides())
+      if (!g.complete() && g.kinetics_measured()) {
+        step_detect_ms.push_back(1e3 * (m.frame().time() - g.foot_off()));
+        const auto received = std::chrono::steady_clock::now().time_since_epoch();
+        step_transport_ms.push_back(1e-6 * (std::chrono::duration_cast<std::chrono::nanoseconds>(received).count() -
+                                            static_cast<double>(m.frame().arrival_steady_ns())));
+        EXPECT_TRUE(std::isfinite(g.kam_first())) << g.foot_off();
+      }
     if (frames == 0) first = m.frame().number();
     last = m.frame().number();
     ++frames;
@@ -73,6 +85,11 @@ TEST(Server, StreamsFramesAtTheCameraRateAndASlowClientDoesNotHurt) {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   printf("fast client: %d frames in %.2f s (%.1f Hz), numbers %llu–%llu, %d tracked\n", frames,
          seconds, frames / seconds, (unsigned long long)first, (unsigned long long)last, tracked);
+  for (size_t i = 0; i < step_detect_ms.size(); ++i)
+    printf("step on the plates: its peaks reported %.1f ms after its foot off, received %.2f ms after that frame's "
+           "arrival\n", step_detect_ms[i], step_transport_ms[i]);
+  EXPECT_GE(step_detect_ms.size(), 2u);  // the walking part's steps on the two plates
+  for (double ms : step_detect_ms) EXPECT_LE(ms, 30);  // the frame after the load falls below 10 N
   EXPECT_GE(frames, 0.99 * (last - first + 1));  // none missing for the reading client
   ASSERT_TRUE(scaled) << "no Hello with the scaled model";
   const int thigh = 6;  // a body with a joint offset that scaling changes

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 namespace myolive::biomech {
@@ -85,6 +86,51 @@ TEST(GaitCycles, KnownCycleTimingGivesItsCurvesAndMetrics) {
     EXPECT_TRUE(g.kinetics_measured);
   }
   EXPECT_GE(stance.size(), complete.size());
+}
+
+// The verdicts: regular 1.1-s strides (stance 60 %) are plausible; a missed strike (2.2 s, once
+// three are known) is unlike the others, a spurious one (0.3 s) too short, a stance of 90 %
+// not a walking stride's; an implausible stride makes no cycle.
+TEST(GaitCycles, StridesThatAreNoWalkingStridesAreJudgedSo) {
+  GaitCycles cycles;
+  // Right strikes (the foot off at 60 % of each stride, or `stance` of it).
+  struct Stride { double strike, duration, stance; };
+  const std::vector<Stride> strides = {{0.3, 1.1, 0.6}, {1.4, 1.1, 0.6}, {2.5, 1.1, 0.6}, {3.6, 1.1, 0.6},
+                                       {4.7, 2.2, 0.6}, {6.9, 0.3, 0.6}, {7.2, 1.1, 0.9}, {8.3, 1.1, 0.6},
+                                       {9.4, 1.1, 0.6}};
+  std::vector<GaitEvent> all;
+  for (const Stride& st : strides) {
+    all.push_back({0, GaitEventKind::kFootStrike, GaitEventSource::kPlate, st.strike});
+    all.push_back({0, GaitEventKind::kFootOff, GaitEventSource::kPlate, st.strike + st.stance * st.duration});
+  }
+  all.push_back({0, GaitEventKind::kFootStrike, GaitEventSource::kPlate, 10.5});
+  Eigen::VectorXd clinical = Eigen::VectorXd::Zero(kClinicalCount);
+  std::vector<std::string> verdicts;
+  std::vector<bool> cycle_made;
+  double last_cycle_strike = NAN;
+  for (int i = 0; i < 1100; ++i) {
+    const double t = i / 100.0, tp = (i - 1) / 100.0;
+    std::vector<GaitEvent> events;
+    for (const GaitEvent& e : all)
+      if (e.time > tp && e.time <= t) events.push_back(e);
+    CycleFrame f;
+    f.time = t;
+    f.clinical = &clinical;
+    f.velocity = Eigen::Vector3d(1.2, 0, 0);
+    const int n = cycles.Step(f, events.data(), static_cast<int>(events.size()));
+    for (int j = 0; j < n; ++j)
+      if (cycles.strides()[j].complete) {
+        const GaitStride& g = cycles.strides()[j];
+        verdicts.push_back(g.implausible ? g.implausible : "");
+        cycle_made.push_back(cycles.last_cycle(0).valid && cycles.last_cycle(0).stride.strike == g.strike &&
+                             g.strike != last_cycle_strike);
+        if (cycle_made.back()) last_cycle_strike = g.strike;
+      }
+  }
+  const std::vector<std::string> want = {"", "", "", "", "unlike the others", "duration", "stance", "", ""};
+  EXPECT_EQ(verdicts, want);
+  for (size_t i = 0; i < verdicts.size() && i < cycle_made.size(); ++i)
+    EXPECT_EQ(cycle_made[i], verdicts[i].empty()) << "stride " << i;
 }
 
 }  // namespace

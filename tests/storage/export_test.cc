@@ -121,7 +121,8 @@ TEST(Export, CsvStatesUnitsAndConventionsAndRejectsWhatDoesNotFit) {
 
 // The gait tables from a trial's frames: every complete stride in the steps, and each plausible
 // one's clinical variables of its side at 0–100 % of its cycle. The values are linear in time
-// (R: 100 t, L: −50 t), so each percent's value is known exactly.
+// (R: 100 t, L: −50 t), so each percent's value is known exactly. A stride begun before the
+// trial's first frame has no cycle.
 TEST(Export, StepsAndCyclesFromTheFramesStrides) {
   const std::string file = testing::TempDb("export-gait.db");
   int64_t trial = 0;
@@ -141,6 +142,7 @@ TEST(Export, StepsAndCyclesFromTheFramesStrides) {
         g->set_next_strike(next), g->set_stride_time(static_cast<float>(next - strike)), g->set_kam_first(0.31f);
         g->set_implausible(implausible);
       };
+      if (n == 50) stride(0, -0.45, 0.05, "");  // begun before the trial: no cycle
       if (n == 60) stride(0, 0.05, 0.55, "");
       if (n == 100) stride(1, 0.30, 0.95, "unlike the others");
       if (n == 110) stride(1, 0.25, 1.05, "");
@@ -167,7 +169,7 @@ TEST(Export, StepsAndCyclesFromTheFramesStrides) {
     double v = 0;
     ASSERT_EQ(std::sscanf(line.c_str(), "%7[^,],%d,%d,%lf", side, &stride, &k, &v), 4) << line;
     const bool right = std::string(side) == "Right";
-    EXPECT_EQ(stride, right ? 1 : 3) << line;  // the implausible second stride has no cycle
+    EXPECT_EQ(stride, right ? 2 : 4) << line;  // the first begun before the frames, the third implausible
     const double t = right ? 0.05 + 0.5 * k / 100 : 0.25 + 0.8 * k / 100;
     EXPECT_NEAR(v, right ? 100 * t : -50 * t, 1e-3) << line;
     ++rows;

@@ -7,8 +7,9 @@
 // variables (the plot's and the gauge's choosers and defaults, knee flexion in the squat), the
 // muscles in the default view (their colours over the body, a tooltip naming the one under the
 // pointer), the arrival-to-paint latency (reported); the gait cycles (the cycle plot's band and
-// mean after ≥ 2 cycles, its canvas pixel-checked; the per-step bar's bars); the review's
-// clinical plot and export.
+// mean after ≥ 2 cycles, its canvas pixel-checked; the per-step bar's bars); the per-step
+// gauge (a baseline of 2 first-peak KAM steps, then a step's bar); the review's clinical plot,
+// its gait cycles and steps table (recorded while the demo walks), and exports.
 // Screenshots and a results.json go to build/web-e2e/.
 //
 // The two timing targets (decode+apply ≤ 2 ms per frame, render ≥ 50 fps) are measured and
@@ -34,6 +35,8 @@ const MIN_RENDER_FPS = Number(process.env.E2E_MIN_RENDER_FPS ?? 50);
 const MAX_DECODE_APPLY_MS = Number(process.env.E2E_MAX_DECODE_APPLY_MS ?? 2);
 const MIN_FRAME_RATE = Number(process.env.E2E_MIN_FRAME_RATE ?? 90);
 const STRICT_PERF = process.env.E2E_STRICT_PERF === "1";
+/** The operator's trial for the review (ms): long enough for a few strides of the demo's walk. */
+const REVIEW_TRIAL_MS = 8000;
 /** E2E_ONLY=review: only the login, recording and review part (while working on it). */
 const ONLY = process.env.E2E_ONLY ?? "";
 
@@ -393,6 +396,10 @@ async function liveChecks(context, base) {
   check("gauge: green inside, red outside", inside === "inside" && outside === "below", `band ±1e6 → ${inside}; band 1e6…2e6 → ${outside}`);
   const gaugeBg = await page.locator("#gauge").evaluate((el) => getComputedStyle(el).backgroundColor);
   log(`gauge card colour outside the band: ${gaugeBg}`);
+  // The per-step gauge from here on (checked after the gait cycles, its baseline filling meanwhile):
+  // first-peak KAM (the default), both sides, a baseline of 2 steps.
+  await page.selectOption("#gauge-mode", "step");
+  await page.fill("#step-baseline", "2");
 
   // The squat (28–38 s of the demo's loop; 3-s squats): the right knee flexes beyond 60°. Read
   // from 33 s of the loop over the last 4 s (all squatting), from the history the plot draws.
@@ -411,6 +418,7 @@ async function liveChecks(context, base) {
   results.screenshots.push("live-squat.png");
 
   await gaitChecks(page);
+  await stepGaugeChecks(page);
 
   await page.close();
 
@@ -508,6 +516,35 @@ async function gaitChecks(page) {
     `${px.curve} px of the mean's colour; waited ${waited.toFixed(1)} s; "${dom.title}"`);
   check("per-step bar: knee adduction moment per step", g.steps.bars >= 1 && dom.bars === g.steps.bars && dom.notMeasured === g.steps.notMeasured,
     `${g.steps.bars} bars (${g.steps.measured} measured, ${g.steps.notMeasured} drawn as not measured); "${dom.summary}"`);
+}
+
+/**
+ * The per-step gauge (switched to it after the gauge's colours: first-peak KAM, both sides, a
+ * baseline of 2 valid steps): once the baseline is set, a training step's value is drawn as a
+ * bar (the DOM's bar, read in the same moment as the logic's state) and the card takes its state.
+ */
+async function stepGaugeChecks(page) {
+  const w0 = Date.now();
+  const seen = await waitFor("a per-step gauge bar after a baseline of 2 steps", () => page.evaluate(() => {
+    const g = window.__myolive.gauge;
+    const bar = document.querySelector("#step-gauge-bar");
+    const width = Number(bar?.getAttribute("width") ?? 0);
+    return g.mode === "step" && Number.isFinite(g.step.baseline) && bar && bar.style.display !== "none" && width > 0
+      ? { ...g.step, barWidth: width, card: document.querySelector("#gauge").dataset.band, status: document.querySelector("#step-gauge-status")?.textContent ?? "",
+        value: document.querySelector("#step-gauge .gauge-value")?.textContent ?? "" }
+      : null;
+  }), 45000, 100).catch(() => null);
+  const waited = (Date.now() - w0) / 1000;
+  await page.locator("#gauge").screenshot({ path: join(outDir, "live-step-gauge.png") });
+  results.screenshots.push("live-step-gauge.png");
+  const s = seen ?? await page.evaluate(() => ({ ...window.__myolive.gauge.step, status: document.querySelector("#step-gauge-status")?.textContent ?? "" }));
+  results.figures.stepGauge = { waitedSeconds: waited, baseline: s.baseline, baselineCount: s.baselineCount, band: s.band, trained: s.trained, skipped: s.skipped, last: s.last, barWidth: s.barWidth ?? 0 };
+  check("per-step gauge: a baseline of 2 KAM steps, then a step's bar", !!seen && seen.metric === "kamFirst" && seen.baselineSteps === 2 && seen.baselineCount === 2 &&
+      !!seen.band && seen.trained >= 1 && seen.shown.bars >= 1 && ["inside", "below", "above"].includes(seen.card) && seen.card === seen.shown.state &&
+      Number(seen.value) === Number(seen.shown.value.toFixed(2)),
+    seen ? `baseline ${seen.baseline.toFixed(3)} N·m/kg over ${seen.baselineCount} steps (${seen.skipped} skipped), band ${seen.band.lo.toFixed(3)}…${seen.band.hi.toFixed(3)}; ` +
+      `step ${seen.shown.value.toFixed(3)} (${seen.shown.state}) drawn ${seen.barWidth.toFixed(1)} wide, card ${seen.card}; waited ${waited.toFixed(1)} s; "${seen.status}"`
+      : `no bar within 45 s: baseline ${s.baselineCount} of ${s.baselineSteps} steps, ${s.skipped} skipped; "${s.status}"`);
 }
 
 /**
@@ -615,7 +652,7 @@ async function reviewChecks(authBase) {
   }, 15000);
   const openMs = Date.now() - t0;
   const dur = opened.r.end - opened.r.start;
-  check("trial listed and opened", listed >= 1 && dur > 2 && dur < 6 && opened.f.bodies > 0,
+  check("trial listed and opened", listed >= 1 && dur > REVIEW_TRIAL_MS / 1000 - 1 && dur < REVIEW_TRIAL_MS / 1000 + 3 && opened.f.bodies > 0,
     `${listed} trial(s) listed; "e2e" #${opened.r.trialId}: ${dur.toFixed(2)} s, ${opened.r.chunks} chunks, first frame ${opened.f.number} ` +
     `with ${opened.f.bodies} bodies, ${opened.f.musclePoints} muscle points, drawn in ${openMs} ms`);
 
@@ -690,6 +727,8 @@ async function reviewChecks(authBase) {
   log(`frames fetched: ${fetched.requests} requests, ${fetched.frames} frames, ${(fetched.bytes / 1024).toFixed(0)} KiB, ` +
     `${(fetched.ms / Math.max(1, fetched.requests)).toFixed(0)} ms per request from sending to decoded (decoding ${(fetched.decodeMs / Math.max(1, fetched.requests)).toFixed(0)} ms), last ${fetched.lastFrames} frames ${(fetched.lastBytes / 1024).toFixed(0)} KiB in ${fetched.lastMs.toFixed(0)} ms`);
 
+  await reviewGaitChecks(rp);
+
   // Exports: downloads with the formats' headers.
   const download = async (what, format, perKg) => {
     if (perKg !== undefined) await rp.setChecked("#export-per-kg", perKg);
@@ -710,7 +749,73 @@ async function reviewChecks(authBase) {
     `${sto.name}: ${sto.text.length} bytes, first line "${stoLines[0]}", endheader at line ${stoLines.findIndex((l) => l.trim() === "endheader") + 1}`);
   check("export: markers as TRC", /\.trc$/.test(trc.name) && trc.text.startsWith("PathFileType"),
     `${trc.name}: ${trc.text.length} bytes, starts "${trc.text.split("\n")[0].slice(0, 40)}"`);
+  // The gait tables: the steps (one row per complete stride, after the "# " provenance lines).
+  const steps = await download("steps", "csv");
+  const stepLines = steps.text.split("\n").filter((l) => l && !l.startsWith("#"));
+  const shownRows = (await rp.evaluate(() => window.__myolive.gait)).strides;
+  check("export: gait steps as CSV", steps.name.endsWith("-steps.csv") && stepLines[0]?.startsWith("side,strike,foot_off") && stepLines.length - 1 === shownRows,
+    `${steps.name}: ${steps.text.length} bytes, header "${(stepLines[0] ?? "").slice(0, 60)}…", ${stepLines.length - 1} strides (the table: ${shownRows})`);
+  const cycles = await download("cycles", "csv");
+  const cycleLines = cycles.text.split("\n").filter((l) => l && !l.startsWith("#"));
+  check("export: gait cycles as CSV", cycles.name.endsWith("-cycles.csv") && /^side,stride,percent,.*KneeAngles_X/.test(cycleLines[0] ?? ""),
+    `${cycles.name}: ${cycles.text.length} bytes, ${cycleLines.length - 1} rows (${(cycleLines.length - 1) / 101} cycles), header "${(cycleLines[0] ?? "").slice(0, 50)}…"`);
   await ctx.close();
+}
+
+/**
+ * The review's gait (the trial recorded while the demo walks): the whole trial read, a steps
+ * table with ≥ 1 row whose row click seeks to its strike, the cycle plot's mean drawn (its canvas
+ * pixel-checked for the side's colour), the per-step bar's bars.
+ */
+async function reviewGaitChecks(rp) {
+  const w0 = Date.now();
+  const g0 = await waitFor("the trial's gait cycles read", async () => {
+    const g = await rp.evaluate(() => window.__myolive.gait);
+    return g.state === "done" || g.state === "failed" ? g : null;
+  }, 15000, 100).catch(() => null);
+  const readMs = Date.now() - w0;
+  // The side with cycles (right unless the trial has none of it).
+  const side = g0 && g0.kept[0] === 0 && g0.kept[1] > 0 ? 1 : 0;
+  if (side === 1) await rp.evaluate(() => window.__myolive.selectCycle("KneeAngles_X", 1));
+  const g = await waitFor("the cycle plot drawn", async () => {
+    const x = await rp.evaluate(() => window.__myolive.gait);
+    return x.mean.points > 50 ? x : null;
+  }, 3000, 100).catch(() => rp.evaluate(() => window.__myolive.gait));
+  const dom = await rp.evaluate(() => ({
+    rows: document.querySelectorAll("#steps-table tbody tr.stride-row").length,
+    foot: [...document.querySelectorAll("#steps-table tfoot tr")].map((r) => r.textContent),
+    title: document.querySelector("#cycle-title")?.textContent ?? "", status: document.querySelector("#gait-status")?.textContent ?? "",
+    bars: document.querySelectorAll("#step-bars .step-bar").length,
+  }));
+  await rp.locator("#gait-table").screenshot({ path: join(outDir, "review-gait-steps.png") });
+  await rp.locator("#gait-steps").screenshot({ path: join(outDir, "review-gait-bar.png") });
+  results.screenshots.push("review-gait-steps.png", "review-gait-bar.png");
+  const shot = await rp.locator("#cycle-plot canvas").first().screenshot();
+  writeFileSync(join(outDir, "review-gait-cycles.png"), shot);
+  results.screenshots.push("review-gait-cycles.png");
+  const cardBg = await rp.evaluate(() => {
+    const m = /(\d+), (\d+), (\d+)/.exec(getComputedStyle(document.querySelector("#gait-cycles")).backgroundColor);
+    return m ? `#${m.slice(1).map((x) => Number(x).toString(16).padStart(2, "0")).join("")}` : "#1b2027";
+  });
+  const px = await plotPixels(rp, shot, cardBg, g.colours.sides[g.side]);
+  results.figures.reviewGait = { readMs: g.readMs, frames: g.frames, strides: g.strides, kept: g.kept, side: g.side, rejected: g.rejected, mean: g.mean, steps: g.steps, pixels: px };
+  check("review: the trial's steps table", g.state === "done" && g.strides >= 1 && dom.rows === g.strides && dom.foot.length === 2,
+    `${g.strides} strides; the trial's ${g.frames} frames read in ${Number(g.readMs).toFixed(0)} ms (waited ${readMs} ms more): "${dom.status}"; ${dom.rows} rows; per side: ${dom.foot.map((t) => `"${t.slice(0, 60)}"`).join(", ")}`);
+  check("review: the trial's cycle plot drawn", g.mean.points > 50 && px.curve > 100,
+    `${g.side ? "left" : "right"} ${g.cycles} cycles (kept right ${g.kept[0]}, left ${g.kept[1]}; ${g.rejected} left out), mean ${g.mean.points} points; ` +
+    `canvas ${px.width}×${px.height}: ${px.curve} px of the mean's colour; "${dom.title}"`);
+  check("review: the per-step bar", g.steps.bars >= 1 && dom.bars === g.steps.bars, `${g.steps.bars} steps (${g.steps.measured} measured)`);
+  // A row's click seeks to its stride's strike (the first row inside the trial).
+  const span = await rp.evaluate(() => window.__myolive.review);
+  const row = Math.max(0, g.rows.findIndex((r) => r.strike > span.start && r.strike < span.end && Math.abs(r.strike - span.time) > 0.1));
+  if (g.rows.length) {
+    const r = g.rows[row];
+    await rp.locator(`#steps-table tr[data-row="${row}"]`).click();
+    const at = await rp.evaluate(() => window.__myolive.review);
+    const want = Math.min(at.end, Math.max(at.start, r.strike));
+    check("review: a steps-table row seeks to its strike", Math.abs(at.time - want) < 1e-6,
+      `row ${row}: ${r.side ? "left" : "right"} strike at ${(r.strike - at.start).toFixed(2)} s → position ${(at.time - at.start).toFixed(2)} s`);
+  }
 }
 
 async function main() {
@@ -773,7 +878,9 @@ async function main() {
           (await lp.evaluate(() => window.__myolive.events)).slice(n0).find((e) => e.kind === "recording_started" || e.kind === "command_failed") ?? null, 5000);
         // GET /api/v1/status (polled each second) says recording; the header shows REC.
         const badge = await waitFor("the REC badge", () => lp.locator("#recording").isVisible(), 4000).catch(() => false);
-        await lp.waitForTimeout(3000); // a ~3 s trial for the review below
+        // A ~8 s trial for the review below, while the demo walks (its first 28 s after the
+        // server started: this is some 5 s in), so that it has strides and gait cycles.
+        await lp.waitForTimeout(REVIEW_TRIAL_MS);
         await lp.click("#stop-recording");
         const stopped = await waitFor("recording_stopped", async () =>
           (await lp.evaluate(() => window.__myolive.events)).slice(n0).find((e) => e.kind === "recording_stopped" || (e.kind === "command_failed" && e !== started)) ?? null, 5000);

@@ -2,8 +2,10 @@
 // timing: variable 0 is the sine of the right cycle's phase, variable 1 the cosine of the left
 // one's, variable 2 a constant; strikes and foot offs fall between frames (as plate events,
 // interpolated) and are reported in the frame at or after them, some 80 ms late (as kinematic ones).
+// The server's complete strides come with the strikes that end them (as the server sends them:
+// one for each stride with a foot off, its verdict from a stand-in judge).
 import { describe, expect, it } from "vitest";
-import { CYCLE_POINTS, FOOT_OFF, FOOT_STRIKE, GaitCycleTracker, cycleStats, type CycleFrame, type GaitEventLike } from "../src/data/gait-cycles.js";
+import { CYCLE_POINTS, FOOT_OFF, FOOT_STRIKE, GaitCycleTracker, cycleStats, type CycleFrame, type GaitEventLike, type GaitStrideLike } from "../src/data/gait-cycles.js";
 import { bandFor, parseReferenceBand, resampleToPercent } from "../src/data/reference-band.js";
 import { stepScale } from "../src/plots/step-bars.js";
 
@@ -20,27 +22,61 @@ interface Timing {
 
 const phase = (t: number, t0: number, stride: number) => ((((t - t0) / stride) % 1) + 1) % 1;
 
-/** Frames from 0 to `seconds` with the events of a steady walk; `skip` drops events (side, strike index, kind). */
-function walk(seconds: number, { stride, t0, delay }: Timing, skip: (e: GaitEventLike, n: number) => boolean = () => false): CycleFrame[] {
-  const events: (GaitEventLike & { n: number })[] = [];
+/** A complete stride as the server reports it. */
+const complete = (side: number, strike: number, footOff: number, nextStrike: number, implausible = ""): GaitStrideLike =>
+  ({ side, complete: true, strike, footOff, nextStrike, kineticsMeasured: false, kamFirst: NaN, implausible });
+
+interface WalkChanges {
+  /** Drops events (side, strike index, kind). */
+  skip?: (e: GaitEventLike, n: number) => boolean;
+  /** Adds events. */
+  extra?: GaitEventLike[];
+  /** The server's verdict on a stride ("": plausible). */
+  judge?: (g: GaitStrideLike) => string;
+  /** The server reports this stride (default: all). */
+  reported?: (g: GaitStrideLike) => boolean;
+}
+
+/** Frames from 0 to `seconds` with the events of a steady walk and the server's complete strides. */
+function walk(seconds: number, { stride, t0, delay }: Timing, { skip = () => false, extra = [], judge = () => "", reported = () => true }: WalkChanges = {}): CycleFrame[] {
+  const events: GaitEventLike[] = [...extra];
   for (const [side, start] of [[0, t0], [1, t0 + stride / 2]] as const) {
     for (let n = 0; start + n * stride < seconds; n++) {
-      events.push({ side, kind: FOOT_STRIKE, time: start + n * stride, n });
-      events.push({ side, kind: FOOT_OFF, time: start + (n + STANCE) * stride, n });
+      for (const e of [{ side, kind: FOOT_STRIKE, time: start + n * stride }, { side, kind: FOOT_OFF, time: start + (n + STANCE) * stride }])
+        if (!skip(e, n)) events.push(e);
     }
   }
   events.sort((a, b) => a.time - b.time);
+  // The server: a stride (strike, foot off, strike) is reported at its second strike.
+  const last = [{ strike: NaN, off: NaN }, { strike: NaN, off: NaN }];
+  const strides = new Map<GaitEventLike, GaitStrideLike>();
+  for (const e of events) {
+    const l = last[e.side];
+    if (e.kind === FOOT_OFF) l.off = l.off > l.strike ? l.off : e.time;
+    else {
+      if (l.off > l.strike) {
+        const g = complete(e.side, l.strike, l.off, e.time);
+        g.implausible = judge(g);
+        if (reported(g)) strides.set(e, g);
+      }
+      l.strike = e.time;
+      l.off = NaN;
+    }
+  }
   const frames: CycleFrame[] = [];
   let e = 0;
   for (let i = 0; i <= seconds * RATE; i++) {
     const t = i / RATE;
     const gaitEvents: GaitEventLike[] = [];
+    const gaitStrides: GaitStrideLike[] = [];
     while (e < events.length && events[e].time + delay <= t + 1e-12) {
       const ev = events[e++];
-      if (!skip(ev, ev.n)) gaitEvents.push({ side: ev.side, kind: ev.kind, time: ev.time });
+      gaitEvents.push(ev);
+      const g = strides.get(ev);
+      if (g) gaitStrides.push(g);
     }
     const clinical = [Math.sin(2 * Math.PI * phase(t, t0, stride)), Math.cos(2 * Math.PI * phase(t, t0 + stride / 2, stride)), 7];
-    frames.push({ time: t, clinical, gaitEvents });
+    frames.push({ time: t, clinical, gaitEvents, gaitStrides });
   }
   return frames;
 }
@@ -106,44 +142,48 @@ describe("gait cycles", () => {
     expect(cycleStats([], 0)).toBeNull();
   });
 
-  it("rejects implausible strides: a missed foot off, a missed strike, a spurious strike", () => {
+  it("follows the server's verdict: a missed foot off, a missed strike, a spurious strike", () => {
     const timing = { stride: 1.1, t0: 0.25, delay: 0 };
     // Right: no foot off in stride 3, no strike 6 (strides 5–6 merge: 2.2 s, unlike the others).
     const skip = (e: GaitEventLike, n: number) => e.side === 0 && ((n === 3 && e.kind === FOOT_OFF) || (n === 6 && e.kind === FOOT_STRIKE));
-    const frames = walk(12, timing, skip);
-    // Left: a spurious strike in mid-stance of stride 4 (two short strides instead of one).
+    // Left: a spurious strike in mid-stance of stride 4 (0.5 s without a foot off, then 0.6 s with a stance of 30 %).
     const t4 = 0.25 + 0.55 + 4 * 1.1;
-    const at = frames.find((f) => f.time >= t4 + 0.55 - 1e-9)!;
-    at.gaitEvents = [{ side: 1, kind: FOOT_STRIKE, time: t4 + 0.5 }, ...(at.gaitEvents ?? [])];
+    const extra = [{ side: 1, kind: FOOT_STRIKE, time: t4 + 0.5 }];
+    // The server's judge (a stand-in for its criteria).
+    const judge = (g: GaitStrideLike) => {
+      const d = g.nextStrike - g.strike;
+      return d > 1.5 ? "unlike the others" : (g.footOff - g.strike) / d < 0.45 ? "stance" : "";
+    };
     const tr = new GaitCycleTracker(3);
-    feed(tr, frames);
+    feed(tr, walk(12, timing, { skip, extra, judge }));
     const r = tr.counts(0);
     expect(r.rejected).toBe(2);
     expect(r.completed).toBe(7); // of 10: stride 3, and strides 5 and 6 as one
+    expect(tr.verdicts.filter((v) => v.side === 0 && !v.kept).map((v) => v.reason)).toEqual(["no foot off", "unlike the others"]);
     for (const c of tr.cycles(0)) expect(c.duration).toBeCloseTo(1.1, 9);
     const l = tr.counts(1);
-    expect(l.rejected).toBe(2); // 0.5 s without a foot off, then 0.6 s with a stance of 30 %
+    expect(l).toMatchObject({ rejected: 2, lastReject: "stance" });
+    expect(tr.verdicts.filter((v) => v.side === 1 && !v.kept).map((v) => v.reason)).toEqual(["no foot off", "stance"]);
     for (const c of tr.cycles(1)) {
       expect(c.duration).toBeCloseTo(1.1, 9);
       for (let k = 0; k < CYCLE_POINTS; k++) expect(Math.abs(c.curves[CYCLE_POINTS + k] - Math.cos((2 * Math.PI * k) / 100))).toBeLessThan(1e-3);
     }
   });
 
-  it("rejects a stride unlike the side's median once it has a few", () => {
-    const tr = new GaitCycleTracker(1);
-    const strike = (t: number) => ({ time: t, clinical: [0], gaitEvents: [{ side: 0, kind: FOOT_STRIKE, time: t }] });
-    const off = (t: number) => ({ time: t, clinical: [0], gaitEvents: [{ side: 0, kind: FOOT_OFF, time: t }] });
-    const frames: CycleFrame[] = [];
-    let t = 0;
-    for (const d of [1, 1, 1, 1.5, 0.9, 0.6]) {
-      frames.push(strike(t));
-      for (let i = 1; i < d * RATE; i++) frames.push(i === Math.round(0.6 * d * RATE) ? off(t + i / RATE) : { time: t + i / RATE, clinical: [0] });
-      t += d;
-    }
-    frames.push(strike(t));
-    feed(tr, frames);
-    expect(tr.cycles(0).map((c) => Math.round(c.duration * 10) / 10)).toEqual([1, 1, 1, 0.9]);
-    expect(tr.counts(0)).toMatchObject({ rejected: 2, lastReject: "unlike the others" });
+  it("leaves out a stride the server calls implausible or did not report, however regular", () => {
+    const timing = { stride: 1.1, t0: 0.25, delay: 0.08 };
+    const n = (g: GaitStrideLike) => Math.round((g.strike - 0.25) / 1.1);
+    const judge = (g: GaitStrideLike) => (g.side === 0 && n(g) === 2 ? "unlike the others" : "");
+    const reported = (g: GaitStrideLike) => !(g.side === 0 && n(g) === 4);
+    const tr = new GaitCycleTracker(3);
+    feed(tr, walk(8, timing, { judge, reported }));
+    expect(tr.counts(0)).toMatchObject({ completed: 4, rejected: 2, lastReject: "not reported" });
+    expect(tr.cycles(0).map((c) => Math.round((c.strike - 0.25) / 1.1))).toEqual([0, 1, 3, 5]);
+    expect(tr.counts(1)).toMatchObject({ rejected: 0 });
+    // A stride without any server report: the page keeps none of it.
+    const bare = new GaitCycleTracker(3);
+    feed(bare, walk(5, timing).map((f) => ({ ...f, gaitStrides: [] })));
+    expect(bare.counts(0)).toMatchObject({ kept: 0, lastReject: "not reported" });
   });
 
   it("draws the current cycle as it happens, its percent from the mean duration", () => {
@@ -184,13 +224,17 @@ describe("gait cycles", () => {
 
   it("keeps the last steps' first knee adduction moment peaks; not measured is not zero", () => {
     const tr = new GaitCycleTracker(1, { steps: 3 });
-    const stride = (side: number, n: number, measured: boolean) => ({ side, complete: false, strike: n, footOff: n + 0.6, kineticsMeasured: measured, kamFirst: measured ? n / 10 : 0 });
+    const stride = (side: number, n: number, measured: boolean): GaitStrideLike =>
+      ({ side, complete: false, strike: n, footOff: n + 0.6, nextStrike: 0, kineticsMeasured: measured, kamFirst: measured ? n / 10 : 0, implausible: "" });
     tr.push({ time: 1, clinical: [0], gaitStrides: [stride(0, 1, true), { ...stride(1, 1, true), complete: true }] });
     tr.push({ time: 2, clinical: [0], gaitStrides: [stride(1, 2, false)] });
     tr.push({ time: 3, clinical: [0], gaitStrides: [stride(0, 3, true), stride(1, 4, true)] });
     expect(tr.steps.map((s) => [s.side, s.measured, s.kamFirst])).toEqual([[1, false, NaN], [0, true, 0.3], [1, true, 0.4]]);
     tr.push({ time: 4, clinical: [0], gaitStrides: [{ ...stride(0, 5, true), kamFirst: NaN }] });
     expect(tr.steps.at(-1)).toMatchObject({ measured: false });
+    // An implausible stance part (the server's "stance") is no step.
+    tr.push({ time: 5, clinical: [0], gaitStrides: [{ ...stride(1, 6, true), implausible: "stance" }] });
+    expect(tr.steps.at(-1)).toMatchObject({ strike: 5 });
   });
 });
 

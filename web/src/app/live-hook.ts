@@ -47,7 +47,7 @@ export function exposeLiveHook({ session, stream, ui, status, subject, gait }: L
         arrows: m?.arrows.shown ?? 0 } : null;
     },
     get plot() { return { channel: bench.channels?.channels[bench.plotChannel]?.id ?? "", points: bench.plot?.points ?? 0, generation: bench.plot?.generation ?? 0, lastValue: bench.plot?.lastValue ?? NaN, title: document.querySelector("#plot-title")?.textContent ?? "", units: bench.unitMode }; },
-    get gauge() { return { channel: bench.channels?.channels[bench.gaugeChannel]?.id ?? "", band: bench.band, state: bench.bandState }; },
+    get gauge() { return { channel: bench.channels?.channels[bench.gaugeChannel]?.id ?? "", band: bench.band, state: bench.bandState, mode: bench.gaugeMode, step: stepGauge(bench) }; },
     get problems() { return status.problems.textContent; },
     get events() { return stream.events.slice(); },
     get recording() { return status.server?.status?.recording ?? null; },
@@ -73,6 +73,15 @@ export function exposeLiveHook({ session, stream, ui, status, subject, gait }: L
     /** Decode + history + scene apply of the newest frame's bytes, n times: mean ms each. */
     bench: (n = 500) => decodeBenchmark(conn, bench, n),
   };
+}
+
+/** The per-step gauge: its settings, baseline, steps so far, blocks and what its view drew. */
+function stepGauge(bench: Workbench) {
+  const fb = bench.stepFeedback;
+  const o = fb.options;
+  return { metric: o.metric, sides: o.sides, baselineSteps: o.baselineSteps, baseline: fb.baseline, baselineCount: fb.baselineCount,
+    band: fb.band(), trained: fb.trained, skipped: fb.skipped, blocks: fb.blocks.map((b) => ({ ...b })),
+    last: fb.last ? { ...fb.last } : null, shown: { ...bench.stepGauge.view.shown } };
 }
 
 /** The in-page benchmark: the newest frame message decoded, sampled into a history row and applied to the scene, n times. */

@@ -5,11 +5,14 @@
 // from the side's mean cycle duration), and per step the stance's first peak of the knee
 // adduction moment from the server's GaitStride. Pure (no DOM; unit-tested).
 //
-// A cycle is kept when it is plausible as a walking stride: a foot off between its strikes, a
-// duration within [minStride, maxStride], its stance within [minStancePct, maxStancePct] of it,
-// and — once `medianAfter` cycles of the side are kept — its duration within ±medianTolerance
-// of the median of those. Others (an event missed, a spurious kinematic event, a jump) are
-// counted as rejected. The first `bandCycles` cycles kept also make the "own" band.
+// Whether a stride is plausible as a walking stride is the server's verdict: the complete
+// GaitStride it sends in the frame of the strike that ends the stride (`implausible` empty:
+// plausible; else its reason, "duration", "stance", "unlike the others"). The page judges no
+// stride itself: one the server did not report is left out ("no foot off" when the page saw
+// none, else "not reported"), and so is one the page's own samples do not cover ("no
+// samples"). Others are counted as rejected, with their reason. The first `bandCycles` cycles
+// kept also make the "own" band. Steps (the per-step bar) come from the stance parts the
+// server sends at foot off; an implausible one is left out.
 
 export const CYCLE_POINTS = 101;
 /** 0, 1, …, 100 (% of the gait cycle). */
@@ -30,8 +33,12 @@ export interface GaitStrideLike {
   complete: boolean;
   strike: number;
   footOff: number;
+  /** s, complete strides. */
+  nextStrike: number;
   kineticsMeasured: boolean;
   kamFirst: number;
+  /** Empty: plausible as a walking stride (or stance); else the server's reason. */
+  implausible: string;
 }
 
 /** What a frame brings (a decoded Frame has all of it). */
@@ -49,24 +56,18 @@ export interface CycleOptions {
   bandCycles: number;
   /** Steps kept for the per-step bar (both sides together). */
   steps: number;
-  minStride: number;
+  /** The longest stride the server takes for walking (s): the samples are kept that long (+ 0.5 s), and no current cycle runs longer. */
   maxStride: number;
-  minStancePct: number;
-  maxStancePct: number;
-  medianAfter: number;
-  medianTolerance: number;
+  /** The current cycle is drawn until the stride is this much (relative) longer than the side's mean. */
+  overrun: number;
 }
 
 export const DEFAULT_CYCLE_OPTIONS: CycleOptions = {
   keep: 10,
   bandCycles: 10,
   steps: 20,
-  minStride: 0.5,
   maxStride: 2.5,
-  minStancePct: 45,
-  maxStancePct: 80,
-  medianAfter: 3,
-  medianTolerance: 0.3,
+  overrun: 0.3,
 };
 
 export interface Cycle {
@@ -104,10 +105,12 @@ export interface StrideVerdict {
   nextStrike: number;
   footOff: number;
   kept: boolean;
-  reason: RejectReason | "";
+  /** "" (kept), the server's reason ("duration", "stance", "unlike the others"), or the page's: "no foot off", "not reported", "no samples". */
+  reason: string;
 }
 
-export type RejectReason = "no foot off" | "duration" | "stance" | "unlike the others" | "no samples";
+/** How far apart (s) the page's strike and the server's stride's may be and still be the same. */
+export const STRIDE_MATCH = 1e-3;
 
 interface SideState {
   strike: number;
@@ -116,16 +119,10 @@ interface SideState {
   band: Cycle[];
   completed: number;
   rejected: number;
-  lastReject: RejectReason | "";
+  lastReject: string;
 }
 
 const finite = (x: number) => Number.isFinite(x);
-
-function median(xs: readonly number[]): number {
-  const s = [...xs].sort((a, b) => a - b);
-  const m = s.length >> 1;
-  return s.length % 2 ? s[m] : 0.5 * (s[m - 1] + s[m]);
-}
 
 /** Mean ± SD per point over cycles, of one variable; null without cycles. */
 export function cycleStats(cycles: readonly Cycle[], variable: number): CycleStats | null {
@@ -292,18 +289,19 @@ export class GaitCycleTracker {
     this.lastTime = -Infinity;
   }
 
-  /** One frame: its sample, then its events (and its strides' steps). Returns the cycles kept in it. */
+  /** One frame: its sample, then its events (with the server's strides) and its steps. Returns the cycles kept in it. */
   push(f: CycleFrame): number {
     if (f.time < this.lastTime) this.restart();
     this.lastTime = f.time;
     this.buf.push(f.time, f.clinical);
     let kept = 0;
+    const strides = f.gaitStrides ?? [];
     for (const e of f.gaitEvents ?? []) {
       if (e.side !== 0 && e.side !== 1) continue;
-      if (e.kind === FOOT_STRIKE) kept += this.strike(e.side, e.time) ? 1 : 0;
+      if (e.kind === FOOT_STRIKE) kept += this.strike(e.side, e.time, strides) ? 1 : 0;
       else if (e.kind === FOOT_OFF) this.footOff(e.side, e.time);
     }
-    for (const g of f.gaitStrides ?? []) if (!g.complete) this.addStep(g);
+    for (const g of strides) if (!g.complete && !g.implausible) this.addStep(g);
     this.trim(f.time);
     return kept;
   }
@@ -343,7 +341,7 @@ export class GaitCycleTracker {
    * The current cycle of a side so far, on the 101-point grid (NaN beyond what has happened):
    * its percent is the time since the strike over the mean cycle duration, drawn up to 100 %.
    * Writes `out` and returns the percent reached (NaN: no cycle running, none for longer than
-   * the mean × (1 + medianTolerance), or no mean duration yet).
+   * the mean × (1 + overrun), or no mean duration yet).
    */
   current(side: number, variable: number, out: Float64Array): number {
     out.fill(NaN);
@@ -352,7 +350,7 @@ export class GaitCycleTracker {
     if (!s || !finite(s.strike) || !finite(mean) || this.buf.length === 0) return NaN;
     const elapsed = this.lastTime - s.strike;
     // A stride this much longer than the mean is no walking stride (standing, a missed strike): none shown.
-    if (elapsed < 0 || elapsed > Math.min(this.options.maxStride, (1 + this.options.medianTolerance) * mean)) return NaN;
+    if (elapsed < 0 || elapsed > Math.min(this.options.maxStride, (1 + this.options.overrun) * mean)) return NaN;
     const reached = Math.min(100, (100 * elapsed) / mean);
     const last = Math.floor(reached + 1e-9);
     // The samples from the last one at or before the strike on.
@@ -385,25 +383,27 @@ export class GaitCycleTracker {
     if (finite(s.strike) && t > s.strike) s.footOff = t;
   }
 
-  /** A foot strike: the stride since the last one ends (kept if plausible), the next begins. */
-  private strike(side: number, t: number): boolean {
+  /**
+   * A foot strike: the stride since the last one ends — kept if the server reported it (a
+   * complete stride of this frame with these strikes) as plausible and the samples cover it —
+   * and the next begins.
+   */
+  private strike(side: number, t: number, strides: readonly GaitStrideLike[]): boolean {
     const s = this.sides[side];
     let kept = false;
     if (finite(s.strike) && t > s.strike) {
       const o = this.options;
       const duration = t - s.strike;
-      const stancePct = finite(s.footOff) ? (100 * (s.footOff - s.strike)) / duration : NaN;
-      const reason: RejectReason | "" =
-        !finite(s.footOff) || s.footOff >= t ? "no foot off"
-        : duration < o.minStride || duration > o.maxStride ? "duration"
-        : stancePct < o.minStancePct || stancePct > o.maxStancePct ? "stance"
-        : s.kept.length >= o.medianAfter && Math.abs(duration / median(s.kept.map((c) => c.duration)) - 1) > o.medianTolerance ? "unlike the others"
-        : "";
+      const reported = strides.find((g) => g.complete && g.side === side &&
+        Math.abs(g.strike - s.strike) <= STRIDE_MATCH && Math.abs(g.nextStrike - t) <= STRIDE_MATCH);
+      const footOff = reported ? reported.footOff : s.footOff;
+      const reason = reported ? reported.implausible : finite(s.footOff) ? "not reported" : "no foot off";
+      const stancePct = (100 * (footOff - s.strike)) / duration;
       const curves = reason ? null : this.normalise(s.strike, t);
-      this.verdicts.push({ side, strike: s.strike, nextStrike: t, footOff: s.footOff, kept: !!curves, reason: curves ? "" : reason || "no samples" });
+      this.verdicts.push({ side, strike: s.strike, nextStrike: t, footOff, kept: !!curves, reason: curves ? "" : reason || "no samples" });
       if (this.verdicts.length > 40) this.verdicts.shift();
       if (curves) {
-        const c: Cycle = { side, strike: s.strike, nextStrike: t, footOff: s.footOff, duration, stancePct, curves };
+        const c: Cycle = { side, strike: s.strike, nextStrike: t, footOff, duration, stancePct, curves };
         s.kept.push(c);
         if (s.kept.length > o.keep) s.kept.shift();
         if (s.band.length < o.bandCycles) s.band.push(c);
@@ -454,7 +454,7 @@ export class GaitCycleTracker {
     this.generation++;
   }
 
-  /** Keeps the samples a stride may need: one longer than maxStride is rejected anyway. */
+  /** Keeps the samples a stride may need: the server rejects one longer than maxStride. */
   private trim(now: number): void {
     this.buf.dropBefore(now - this.options.maxStride - 0.5);
   }

@@ -50,6 +50,11 @@ export class GaugeView {
     this.el.append(this.band, this.word, this.needle, svg("circle", { cx: CX, cy: CY, r: 5, class: "gauge-hub" }), readout, this.minLabel, this.maxLabel);
   }
 
+  /** Draws everything anew at the next update (the card was another view's). */
+  invalidate(): void {
+    this.lastKey = "";
+  }
+
   update(value: number, band: Band | null, scale: { min: number; max: number }, state: BandState, unit: string): void {
     const digits = Math.abs(scale.max - scale.min) < 10 ? 2 : Math.abs(scale.max - scale.min) < 100 ? 1 : 0;
     const key = `${Number.isFinite(value) ? value.toFixed(digits) : "—"}|${band?.lo}|${band?.hi}|${scale.min.toFixed(3)}|${scale.max.toFixed(3)}|${state}|${unit}`;

@@ -60,12 +60,13 @@ export async function fetchFrames(id: bigint | string, from: number, to: number,
   return { frames, bytes: bytes.byteLength, decodeMs: performance.now() - t0 };
 }
 
-export type ExportWhat = "markers" | "kinematics" | "torques" | "grf" | "muscles" | "clinical";
+export type ExportWhat = "markers" | "kinematics" | "torques" | "grf" | "muscles" | "clinical" | "steps" | "cycles";
 export type ExportFormat = "trc" | "mot" | "sto" | "csv" | "c3d";
 
 /** The exports the storage offers: the clinical variables (Plug-in Gait's names) as CSV or STO,
  * markers as TRC or CSV (or the whole take — markers, plates, events, clinical variables as
- * Plug-in Gait points — as C3D), the others as MOT, STO or CSV. */
+ * Plug-in Gait points — as C3D), the others as MOT, STO or CSV; the gait tables (one row per
+ * complete stride; each plausible stride's clinical variables over 0–100 % of its cycle) as CSV. */
 export const EXPORTS: readonly { what: ExportWhat; label: string; formats: readonly ExportFormat[]; perKg?: boolean }[] = [
   { what: "clinical", label: "Clinical (Plug-in Gait)", formats: ["csv", "sto"] },
   { what: "markers", label: "Markers", formats: ["trc", "csv", "c3d"] },
@@ -73,6 +74,8 @@ export const EXPORTS: readonly { what: ExportWhat; label: string; formats: reado
   { what: "torques", label: "Joint moments", formats: ["sto", "mot", "csv"], perKg: true },
   { what: "grf", label: "Ground reactions", formats: ["mot", "sto", "csv"] },
   { what: "muscles", label: "Muscle activations", formats: ["sto", "mot", "csv"] },
+  { what: "steps", label: "Gait steps (per stride)", formats: ["csv"] },
+  { what: "cycles", label: "Gait cycles (0–100 %)", formats: ["csv"] },
 ];
 
 export function exportUrl(id: bigint | string, what: ExportWhat, format: ExportFormat, perKg = false): string {

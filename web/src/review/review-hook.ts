@@ -4,16 +4,19 @@ import type { Session } from "../shared/session.js";
 import { PALETTE } from "../viewer/palette.js";
 import type { CameraPreset } from "../viewer/viewer.js";
 import type { WorkbenchUi } from "../workbench/workbench-ui.js";
+import { SIDE_COLOURS } from "../plots/cycle-plot.js";
+import type { TrialGait } from "./trial-gait.js";
 import type { TrialPlayer } from "./trial-player.js";
 
 export interface ReviewParts {
   session: Session;
   ui: WorkbenchUi;
   player: TrialPlayer;
+  gait: TrialGait;
   openTrial(id: string): Promise<void>;
 }
 
-export function exposeReviewHook({ session, ui: { bench, follow }, player, openTrial }: ReviewParts): void {
+export function exposeReviewHook({ session, ui: { bench, follow }, player, gait, openTrial }: ReviewParts): void {
   (window as unknown as { __myolive: unknown }).__myolive = {
     palette: PALETTE,
     session,
@@ -32,6 +35,15 @@ export function exposeReviewHook({ session, ui: { bench, follow }, player, openT
         drawnBodies: md?.skeleton.visibleBodies ?? 0, musclePoints: f.musclePoints.length / 3, muscleSegments: md?.muscles.segments ?? 0 } : null;
     },
     get plot() { return { channel: bench.channels?.channels[bench.plotChannel]?.id ?? "", points: bench.plot?.points ?? 0, generation: bench.plot?.generation ?? 0, lastValue: bench.plot?.lastValue ?? NaN }; },
+    /** The trial's gait: the sweep's state, the steps table's rows, what the cycle plot and the per-step bar drew. */
+    get gait() {
+      const p = gait.panel;
+      return { state: gait.state, frames: gait.frames, readUntil: gait.readUntil, readMs: gait.readMs, error: gait.error, strides: gait.strideCount,
+        rows: gait.table.rows.map((r) => ({ ...r, values: [...r.values] })), status: gait.table.status.textContent ?? "",
+        ...p.last, variable: p.variable, side: p.side, draws: p.plot.draws, steps: { ...p.steps.shown }, colours: { sides: [...SIDE_COLOURS] },
+        reference: p.reference ? p.reference.source : null, kept: [0, 1].map((side) => p.tracker?.counts(side).kept ?? 0) };
+    },
+    selectCycle: (variable: string, side = 0) => gait.panel.select(variable, side),
     get clinical() { return bench.channels?.clinical.map((c) => c.id) ?? []; },
     /** Minimum and maximum of a plotted variable over the last `seconds` of history, in its display unit. */
     range: (id: string, seconds = 10) => bench.range(id, seconds),

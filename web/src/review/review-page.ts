@@ -1,7 +1,8 @@
 // Review of recorded takes: subjects, sessions and trials (with filters); open a trial and play,
 // pause, scrub and change speed; the same workbench (3-D view, plot, gauge) and status tiles as
 // the live page, fed from frames fetched over REST in chunks (FrameStore) at the position of a
-// playback clock (PlaybackClock); export links for the storage's formats. One
+// playback clock (PlaybackClock); the trial's gait cycles, per-step bar and steps table (TrialGait,
+// from the whole trial read once); export links for the storage's formats. One
 // requestAnimationFrame loop: advance the clock, append the frames passed to the history, draw.
 import type { TrialRecord } from "../gen/myolive/v1/live_pb.js";
 import { h, setText } from "../shared/dom.js";
@@ -13,12 +14,15 @@ import { ExportCard } from "./export-card.js";
 import { formatTime } from "./playback.js";
 import { exposeReviewHook } from "./review-hook.js";
 import { ReviewStatus } from "./review-status.js";
+import { TrialGait } from "./trial-gait.js";
 import { TrialList } from "./trial-list.js";
 import { TrialPlayer } from "./trial-player.js";
 import { Transport } from "./transport.js";
 
 /** The status card this often at most (ms). */
 const STATUS_EVERY_MS = 200;
+/** The gait cards this often at most (ms). */
+const GAIT_EVERY_MS = 100;
 
 export function mountReviewPage(root: HTMLElement, session: Session): void {
   const ui = buildWorkbench();
@@ -27,10 +31,12 @@ export function mountReviewPage(root: HTMLElement, session: Session): void {
   const trials = new TrialList((id) => void openTrial(id));
   const status = new ReviewStatus(player, ui);
   const exports = new ExportCard();
+  const gait = new TrialGait(ui.bench, (t) => player.seek(t));
   const info = h("div.server#trial-info", null, "");
 
   const header = pageHeader(session, "review", status.stateBadge);
-  const panel = h("aside.panel", null, trials.el, status.card, ui.plotCard, ui.gaugeCard, exports.el, info);
+  const panel = h("aside.panel", null, trials.el, status.card, ui.plotCard, ui.gaugeCard,
+    gait.panel.cycleCard, gait.panel.stepCard, gait.table.el, exports.el, info);
   root.replaceChildren(h("div.app", null, header, transport.el, h("main.live.review", null, ui.view, panel)));
   applyRole(root, session.role);
 
@@ -42,6 +48,7 @@ export function mountReviewPage(root: HTMLElement, session: Session): void {
       const t = await player.fetch(id);
       if (my !== opening) return;
       transport.opened(player.start(t, transport.chosenSpeed));
+      void gait.load(t, ui.bench.channels?.clinical ?? []);
       setText(transport.title, `${t.name || "trial"} · #${t.id} · ${t.subjectCode || "no subject"} · ${t.created.slice(0, 16).replace("T", " ")}`);
       trials.markActive(String(t.id));
       exports.setTrial(t);
@@ -55,13 +62,13 @@ export function mountReviewPage(root: HTMLElement, session: Session): void {
     }
   }
 
-  runLoop(player, transport, ui.bench, status);
+  runLoop(player, transport, ui.bench, status, gait);
   void (async () => {
     await trials.load();
     const id = new URLSearchParams(window.location.search).get("trial");
     if (id) await openTrial(id);
   })();
-  exposeReviewHook({ session, ui, player, openTrial });
+  exposeReviewHook({ session, ui, player, gait, openTrial });
 }
 
 /** "600 frames at 100 Hz, filter ekf-k · events: 0:01.20 recording started; …" */
@@ -70,9 +77,10 @@ function trialInfo(t: TrialRecord): string {
   return `${t.frames} frames at ${t.cameraRate.toFixed(0)} Hz, filter ${t.filter || "—"}` + (ev.length ? ` · events: ${ev.join("; ")}` : "");
 }
 
-/** One display frame: the position on and the transport showing it, the pose drawn, the status now and then. */
-function runLoop(player: TrialPlayer, transport: Transport, bench: Workbench, status: ReviewStatus): void {
+/** One display frame: the position on and the transport showing it, the pose drawn, the status and the gait cards now and then. */
+function runLoop(player: TrialPlayer, transport: Transport, bench: Workbench, status: ReviewStatus, gait: TrialGait): void {
   let lastStatus = 0;
+  let lastGait = 0;
   const step = (now: number) => {
     const clock = player.advance(now);
     if (clock) transport.show(clock, player.needRefill);
@@ -80,6 +88,9 @@ function runLoop(player: TrialPlayer, transport: Transport, bench: Workbench, st
     if (now - lastStatus > STATUS_EVERY_MS) {
       lastStatus = now;
       status.render();
+    } else if (now - lastGait > GAIT_EVERY_MS) {
+      lastGait = now;
+      gait.panel.render();
     }
     requestAnimationFrame(step);
   };

@@ -3,10 +3,12 @@
 // the knee adduction moment's first peak. Fed the frames (data/gait-cycles.ts keeps the
 // cycles); drawn a few times a second. The band is a reference file's (reference-band.json in
 // the web root, or ?band=URL; data/reference-band.ts) or else the virtual lab's own: the mean ±
-// SD of the first cycles seen, labelled as not normative.
+// SD of the first cycles seen, labelled as not normative. The "trial" scope (the review) keeps
+// every cycle and step of a recorded trial, draws no current cycle, and a band only from a
+// reference file.
 import type { ClinicalVariable, Frame } from "../gen/myolive/v1/live_pb.js";
 import { groupChannels, optionText } from "../data/channel-groups.js";
-import { GaitCycleTracker, type CycleStats } from "../data/gait-cycles.js";
+import { GaitCycleTracker, type CycleOptions, type CycleStats } from "../data/gait-cycles.js";
 import { bandFor, parseReferenceBand, type BandCurve, type ReferenceBand } from "../data/reference-band.js";
 import type { UnitMode } from "../data/units.js";
 import { BAND_FILL, CURRENT_COLOUR, CyclePlot, SIDE_COLOURS } from "../plots/cycle-plot.js";
@@ -22,6 +24,10 @@ const SIDES = ["Right", "Left"] as const;
 const LETTERS = ["R", "L"] as const;
 
 const capitalise = (s: string) => (s ? s[0].toUpperCase() + s.slice(1) : s);
+
+/** "live": the last cycles, the current one, the own band; "trial": every cycle and step of a recorded trial. */
+export type GaitScope = "live" | "trial";
+const TRIAL_OPTIONS: Partial<CycleOptions> = { keep: Infinity, steps: Infinity };
 
 /** Fetches and parses a band file; null when there is none (a 404, or the web root's page instead of JSON). */
 export async function loadReferenceBand(url: string): Promise<ReferenceBand | null> {
@@ -49,6 +55,10 @@ export class GaitPanel {
   private readonly varSelect: HTMLSelectElement;
   private readonly sideSelect: HTMLSelectElement;
   private readonly title: HTMLElement;
+  private readonly plotBox: HTMLElement;
+  private readonly legend: HTMLElement;
+  /** Shown instead of the plots when set (e.g. "no gait cycles in this trial"). */
+  private emptyText = "";
   private readonly bandLabel: HTMLElement;
   private readonly meanLabel: HTMLElement;
   private readonly currentLabel: HTMLElement;
@@ -62,31 +72,33 @@ export class GaitPanel {
   /** What the last render drew (the page's test hook reads it). */
   last = {
     id: "", cycles: 0, completed: 0, rejected: 0, lastReject: "", meanDuration: NaN,
-    band: { kind: "own" as "own" | "reference", label: "", cycles: 0, points: 0 },
+    band: { kind: "own" as "own" | "reference" | "none", label: "", cycles: 0, points: 0 },
     mean: { points: 0 }, current: { percent: NaN, points: 0 },
   };
 
-  constructor(private readonly bench: Workbench, bandUrl: string | null = new URLSearchParams(window.location.search).get("band")) {
+  constructor(private readonly bench: Workbench, readonly scope: GaitScope = "live",
+    bandUrl: string | null = new URLSearchParams(window.location.search).get("band")) {
+    const trial = scope === "trial";
     this.varSelect = h("select#cycle-var", { "aria-label": "gait cycle variable" });
     this.sideSelect = h("select#cycle-side", { "aria-label": "gait cycle side" },
       ...SIDES.map((s, i) => h("option", { value: String(i) }, s)));
-    this.title = h("div.plot-title#cycle-title", null, "waiting for gait cycles");
-    const plotBox = h("div.cycle-plot#cycle-plot");
+    this.title = h("div.plot-title#cycle-title", null, trial ? "reading the trial's gait cycles…" : "waiting for gait cycles");
+    const plotBox = this.plotBox = h("div.cycle-plot#cycle-plot");
     const swatch = (style: string) => h("i", { style });
     this.bandLabel = h("span.band-label#cycle-band-label", null, OWN_BAND_LABEL);
-    this.meanLabel = h("span", null, "mean ± SD of the last cycles");
+    this.meanLabel = h("span", null, trial ? "mean ± SD of the trial's cycles" : "mean ± SD of the last cycles");
     this.currentLabel = h("span", null, "current cycle");
-    const legend = h("div.cycle-legend", null,
+    const legend = this.legend = h("div.cycle-legend", null,
       h("span", null, swatch(`background:${BAND_FILL}; border-top:2px dashed rgba(205,212,220,0.85)`), this.bandLabel),
       h("span", null, swatch("background:var(--side-colour)"), this.meanLabel),
-      h("span", null, swatch(`background:${CURRENT_COLOUR}`), this.currentLabel));
+      trial ? null : h("span", null, swatch(`background:${CURRENT_COLOUR}`), this.currentLabel));
     this.cycleCard = h("section.card.cycle-card#gait-cycles", null,
       h("div.row", null, h("h2", null, "Gait cycles"), this.varSelect, this.sideSelect), this.title, plotBox, legend);
     this.plot = new CyclePlot(plotBox);
     this.steps = new StepBars();
     this.stepCard = h("section.card.step-card#gait-steps", null,
       h("div.row", null, h("h2", null, "Knee adduction per step")),
-      h("div.step-sub", null, "first peak of the external knee adduction moment (N·m/kg), the last 20 steps"),
+      h("div.step-sub", null, `first peak of the external knee adduction moment (N·m/kg), ${trial ? "every step of the trial" : "the last 20 steps"}`),
       h("div.step-sub", null,
         h("span.step-key", null, swatch(`background:${SIDE_COLOURS[0]}`), "right"),
         h("span.step-key", null, swatch(`background:${SIDE_COLOURS[1]}`), "left"),
@@ -114,13 +126,22 @@ export class GaitPanel {
    * The clinical variables the frames carry (the Hello's): a new list starts the cycles anew;
    * the same list (a Hello again, e.g. after scaling) keeps them.
    */
-  setClinical(clinical: readonly ClinicalVariable[]): void {
+  setClinical(clinical: readonly ClinicalVariable[], fresh = false): void {
     const ids = clinical.map((c) => c.id);
-    if (!this.tracker || ids.join(",") !== this.clinicalIds.join(",")) {
+    if (fresh || !this.tracker || ids.join(",") !== this.clinicalIds.join(",")) {
       this.clinicalIds = ids;
-      this.tracker = new GaitCycleTracker(ids.length);
+      this.tracker = new GaitCycleTracker(ids.length, this.scope === "trial" ? TRIAL_OPTIONS : {});
+      this.stepGeneration = -1;
     }
     this.fillChooser();
+    this.drawnKey = "";
+  }
+
+  /** A note instead of the plots ("no gait cycles in this trial"); "" shows the plots again. */
+  showEmpty(text: string): void {
+    this.emptyText = text;
+    for (const el of [this.plotBox, this.legend, this.steps.el, this.steps.summary]) el.style.display = text ? "none" : "";
+    if (text) setText(this.title, text);
     this.drawnKey = "";
   }
 
@@ -190,11 +211,15 @@ export class GaitPanel {
   }
 
   /** The band to draw: the reference file's for this variable, else the own one. */
-  private band(index: number, id: string): { curve: BandCurve | CycleStats | null; kind: "own" | "reference"; label: string; cycles: number } {
+  private band(index: number, id: string): { curve: BandCurve | CycleStats | null; kind: "own" | "reference" | "none"; label: string; cycles: number } {
     const ref = bandFor(this.reference, id);
     if (ref && this.reference) {
       const src = this.reference.source || "reference band";
       return { curve: ref, kind: "reference", label: `reference: ${src}${this.reference.licence ? ` (${this.reference.licence})` : ""}`, cycles: 0 };
+    }
+    if (this.scope === "trial") {
+      const why = this.reference ? `the reference has no ${id}` : this.referenceProblem ? `reference not loaded (${this.referenceProblem})` : `no ${REFERENCE_BAND_PATH}`;
+      return { curve: null, kind: "none", label: `no reference band (${why})`, cycles: 0 };
     }
     const own = this.tracker!.ownBand(this.side, index);
     const n = own?.n ?? 0;
@@ -208,7 +233,7 @@ export class GaitPanel {
   render(): void {
     const tr = this.tracker;
     const ch = this.bench.channels;
-    if (!tr || !ch) return;
+    if (!tr || !ch || this.emptyText) return;
     this.relabel();
     if (tr.generation !== this.stepGeneration) {
       this.steps.update(tr.steps);
@@ -217,7 +242,7 @@ export class GaitPanel {
     const id = LETTERS[this.side] + this.variable;
     const index = this.clinicalIds.indexOf(id);
     if (index < 0) return;
-    const percent = tr.current(this.side, index, this.currentValues);
+    const percent = this.scope === "trial" ? NaN : tr.current(this.side, index, this.currentValues);
     const key = `${id}|${tr.generation}|${this.bench.unitMode}|${Number.isFinite(percent) ? percent.toFixed(1) : "-"}`;
     if (key === this.drawnKey) return;
     this.drawnKey = key;
@@ -236,13 +261,14 @@ export class GaitPanel {
     setText(this.title, `${c?.label ?? id}${tags ? ` [${tags}]` : ""} · ` + (counts.kept
       ? `${counts.kept} cycle${counts.kept > 1 ? "s" : ""}, ${meanDuration.toFixed(2)} s mean` +
         (counts.rejected ? ` · ${counts.rejected} stride${counts.rejected > 1 ? "s" : ""} left out (last: ${counts.lastReject})` : "")
-      : `no complete cycle yet${counts.rejected ? ` (${counts.rejected} left out, last: ${counts.lastReject})` : ""}`));
+      : `${this.scope === "trial" ? "no plausible cycle of this side" : "no complete cycle yet"}${counts.rejected ? ` (${counts.rejected} left out, last: ${counts.lastReject})` : ""}`));
     setText(this.bandLabel, band.label);
     this.bandLabel.title = band.kind === "reference" && this.reference
       ? `from ${REFERENCE_BAND_PATH} or ?band=; licence: ${this.reference.licence || "not stated"}` +
         (this.reference.problems.length ? `; left out: ${this.reference.problems.join("; ")}` : "")
+      : band.kind === "none" ? `a reference file: ${REFERENCE_BAND_PATH} in the web root, or ?band=URL`
       : "mean ± SD of the first cycles this page saw";
-    setText(this.meanLabel, `mean ± SD of the last ${counts.kept || ""} cycles`.replace("  ", " "));
+    setText(this.meanLabel, (this.scope === "trial" ? `mean ± SD of the trial's ${counts.kept || ""} cycles` : `mean ± SD of the last ${counts.kept || ""} cycles`).replace("  ", " "));
     setText(this.currentLabel, Number.isFinite(percent) ? `current cycle, ${percent.toFixed(0)} %` : "current cycle");
     this.last = {
       id, cycles: counts.kept, completed: counts.completed, rejected: counts.rejected, lastReject: counts.lastReject, meanDuration,

@@ -53,18 +53,23 @@ export function buildWorkbench(): WorkbenchUi {
   const plotCard = h("section.card.plot-card", null,
     h("div.row", null, h("h2", null, "Plot"), plotSelect, units), plotTitle, plotBox);
 
-  const gaugeSelect = h("select#gauge-var", { "aria-label": "gauge variable" });
+  const gaugeMode = h("select#gauge-mode", { "aria-label": "gauge mode", title: "a variable continuously, or a metric once per step" },
+    h("option", { value: "variable" }, "continuous"), h("option", { value: "step" }, "per step"));
+  const gaugeSelect = h("select#gauge-var", { "aria-label": "gauge variable", class: "variable-only" });
   const bandLo = h("input#band-lo", { type: "number", step: "any", "aria-label": "band low" });
   const bandHi = h("input#band-hi", { type: "number", step: "any", "aria-label": "band high" });
   const bandAuto = h("button#band-auto", { type: "button", title: "the middle half of the last 3 s" }, "auto");
   const tone = h("input#tone", { type: "checkbox" });
   const gaugeBox = h("div.gauge");
-  const gaugeCard = h("section.card.gauge-card#gauge", { "data-band": "unknown" },
-    h("div.row", null, h("h2", null, "Biofeedback"), gaugeSelect),
-    h("div.row", null, h("label", null, "target ", bandLo), h("label", null, "to ", bandHi), bandAuto, h("label", null, tone, "tone")),
+  const stepBox = h("div.step-only");
+  const gaugeCard = h("section.card.gauge-card#gauge", { "data-band": "unknown", "data-mode": "variable" },
+    h("div.row", null, h("h2", null, "Biofeedback"), gaugeMode, gaugeSelect),
+    stepBox,
+    h("div.row", null, h("label.variable-only", null, "target ", bandLo), h("label.variable-only", null, "to ", bandHi), h("span.variable-only", null, bandAuto),
+      h("label", null, tone, "tone")),
     gaugeBox);
 
-  const el: WorkbenchElements = { canvas, plotBox, plotSelect, plotTitle, units, gaugeCard, gaugeBox, gaugeSelect, bandLo, bandHi, bandAuto, tone };
+  const el: WorkbenchElements = { canvas, plotBox, plotSelect, plotTitle, units, gaugeCard, gaugeBox, gaugeMode, gaugeSelect, stepBox, bandLo, bandHi, bandAuto, tone };
   const bench = new Workbench(el);
   const muscles = new MusclePanel(canvas, bench.viewer,
     () => ({ model: bench.model, activations: bench.drawn?.muscleActivations ?? [] }),

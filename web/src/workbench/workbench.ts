@@ -2,18 +2,22 @@
 // source: the live page feeds it from the WebSocket; the review page feeds it from a recorded
 // trial (REST) with the same calls (and resetHistory when the reviewer jumps). Plot and gauge
 // choose among the clinical variables first (defaults: right knee flexion, the right knee's
-// adduction moment); forces and moments follow the unit mode (N, per kg, body weight).
+// adduction moment); forces and moments follow the unit mode (N, per kg, body weight). The
+// gauge shows a variable continuously or, in per-step mode, a metric of the server's GaitStride
+// once per step against the subject's baseline (gauge/step-feedback.ts).
 import type { ClinicalVariable, Frame, ModelDrawing } from "../gen/myolive/v1/live_pb.js";
 import { ChannelSet } from "../data/channels.js";
 import { SampleRing } from "../data/ring.js";
 import { alternateMode, formatValue, type UnitMode } from "../data/units.js";
 import { bandFromRange, classify, gaugeScale, makeBand, type Band, type BandState } from "../gauge/gauge-logic.js";
 import { GaugeView } from "../gauge/gauge-view.js";
+import { StepFeedback } from "../gauge/step-feedback.js";
 import { Tone } from "../gauge/tone.js";
 import { TimePlot } from "../plots/time-plot.js";
 import { ENVELOPE_SCENE, Viewer } from "../viewer/viewer.js";
 import { setText } from "../shared/dom.js";
 import { ChannelChooser } from "./channel-chooser.js";
+import { StepGaugePanel } from "./step-gauge-panel.js";
 
 export const HISTORY_SECONDS = 10;
 export const PLOT_SECONDS = 5;
@@ -30,7 +34,11 @@ export interface WorkbenchElements {
   units: HTMLSelectElement;
   gaugeCard: HTMLElement;
   gaugeBox: HTMLElement;
+  /** "variable" (continuous) or "step" (per step). */
+  gaugeMode: HTMLSelectElement;
   gaugeSelect: HTMLSelectElement;
+  /** Where the per-step controls go. */
+  stepBox: HTMLElement;
   bandLo: HTMLInputElement;
   bandHi: HTMLInputElement;
   bandAuto: HTMLButtonElement;
@@ -41,6 +49,10 @@ export class Workbench {
   readonly viewer: Viewer;
   readonly gauge: GaugeView;
   readonly tone = new Tone();
+  /** The per-step gauge's logic (fed every frame's strides, in either mode) and its controls and view. */
+  readonly stepFeedback = new StepFeedback();
+  readonly stepGauge: StepGaugePanel;
+  gaugeMode: "variable" | "step" = "variable";
   model: ModelDrawing | null = null;
   channels: ChannelSet | null = null;
   ring: SampleRing | null = null;
@@ -69,6 +81,8 @@ export class Workbench {
   private ingestTotal = 0;
   private ingestCount = 0;
   private lastTime = -Infinity;
+  /** The newest frame whose strides went into the per-step feedback: each step counts once (a review's jump back refills the history, not the steps). */
+  private stepsUpTo = -Infinity;
   private readonly plotChooser: ChannelChooser;
   private readonly gaugeChooser: ChannelChooser;
 
@@ -83,7 +97,11 @@ export class Workbench {
       ...(q.get("bones") === "envelopes" ? { look: ENVELOPE_SCENE } : {}),
     });
     this.gauge = new GaugeView(el.gaugeCard);
-    el.gaugeBox.append(this.gauge.el);
+    this.stepGauge = new StepGaugePanel(this.stepFeedback, el.gaugeCard);
+    el.stepBox.append(this.stepGauge.controls);
+    el.gaugeBox.append(this.gauge.el, this.stepGauge.view.el);
+    el.gaugeMode.addEventListener("change", () => this.setGaugeMode(el.gaugeMode.value === "step" ? "step" : "variable"));
+    this.setGaugeMode("variable");
     this.plotChooser = new ChannelChooser(el.plotSelect);
     this.gaugeChooser = new ChannelChooser(el.gaugeSelect);
     el.plotSelect.addEventListener("change", () => this.selectPlot(el.plotSelect.value));
@@ -164,10 +182,18 @@ export class Workbench {
     const ch = this.channels;
     if (!ring || !ch) return;
     const t0 = performance.now();
-    if (f.time < this.lastTime) ring.clear(); // the source restarted its clock
+    if (f.time < this.lastTime) {
+      // The source restarted its clock.
+      ring.clear();
+      this.stepsUpTo = -Infinity;
+    }
     this.lastTime = f.time;
     ch.sample(f, ring.row());
     ring.commit(f.time);
+    if (f.time > this.stepsUpTo) {
+      this.stepFeedback.push(f);
+      this.stepsUpTo = f.time;
+    }
     this.latest = f;
     this.lastIngestMs = performance.now() - t0;
     this.ingestTotal += this.lastIngestMs;
@@ -175,10 +201,22 @@ export class Workbench {
     this.ingestMs = this.ingestTotal / this.ingestCount;
   }
 
-  /** Empties the history (review: after a jump in time); the drawn pose stays. */
+  /** Empties the history (review: after a jump in time); the drawn pose and the per-step feedback stay. */
   resetHistory(): void {
     this.ring?.clear();
     this.lastTime = -Infinity;
+  }
+
+  /** The gauge on a variable, continuously, or on a per-step metric. */
+  setGaugeMode(mode: "variable" | "step"): void {
+    this.gaugeMode = mode;
+    this.el.gaugeMode.value = mode;
+    this.el.gaugeCard.dataset.mode = mode;
+    this.gauge.el.style.display = mode === "step" ? "none" : "";
+    this.stepGauge.view.el.style.display = mode === "step" ? "" : "none";
+    this.bandState = "unknown";
+    this.gauge.invalidate();
+    this.stepGauge.view.invalidate();
   }
 
   /**
@@ -207,7 +245,10 @@ export class Workbench {
       this.plot.update(ring, this.plotChannel, s.factor);
       setText(this.el.plotTitle, this.plotTitle(ch, s.unit, this.plot.lastValue, mode, mass));
     }
-    if (this.gaugeChannel >= 0) {
+    if (this.gaugeMode === "step") {
+      this.bandState = this.stepGauge.view.update(this.stepFeedback, this.latest?.time ?? NaN);
+      this.tone.update(this.bandState);
+    } else if (this.gaugeChannel >= 0) {
       // No band yet (the variable was chosen before any history): start from the first second.
       if (Number.isNaN(this.gaugeSince) && ring.length > 0) this.gaugeSince = ring.lastTime;
       if (!this.band && !this.bandTouched && ring.lastTime - this.gaugeSince >= 1) this.autoBand();
