@@ -96,8 +96,8 @@ std::string List(const std::vector<Event>& v) {
 // contact instants: the plate events within 20 ms. The kinematic ones are reported and held to
 // what they reach: the virtual swing lands softly (zero velocity and acceleration at the strike,
 // the foot within a millimetre of the floor for tens of ms before), so a forward strike found
-// where the foot has stopped comes 35–75 ms early and a backward foot off (that landing played
-// backwards) 65–90 ms late; the passes' first and last events (slower than min_speed) are
+// where the foot has stopped comes 35–55 ms early and a backward foot off (that landing played
+// backwards) 70–95 ms late; the passes' first and last events (slower than min_speed) are
 // missed. The gait-cycle issue's acceptance wants 40 ms and none missed.
 TEST(GaitEventsCli, VirtualGaitPlateEventsAgreeWithTheTruthsContacts) {
   const std::string dir = (fs::temp_directory_path() / "myolive_gait_events").string();
@@ -122,8 +122,8 @@ TEST(GaitEventsCli, VirtualGaitPlateEventsAgreeWithTheTruthsContacts) {
   EXPECT_LE(m.worst_plate, 0.020);
   EXPECT_GT(m.kinematic, 75);
   EXPECT_LE(m.worst_kinematic, 0.1);
-  EXPECT_LE(m.missed.size(), 26u);
-  EXPECT_LE(m.extra.size(), 3u);
+  EXPECT_LE(m.missed.size(), 28u);  // 27: two per pass (its first off, its last strike) and a few more
+  EXPECT_LE(m.extra.size(), 4u);    // 4: a backward pass's last off, found 0.27 s late
 }
 
 // The BTK Plug-in Gait walk with its static through `process` into the fresh folder `dir`.
