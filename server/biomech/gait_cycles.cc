@@ -124,14 +124,23 @@ void GaitCycles::StrideDone(int s, const CycleFrame& in, double next_strike, boo
       g.step_time = next_strike - other.last_strike;
       g.cadence = 60 / g.step_time;
     }
-    const Eigen::Vector2d v = in.velocity.head<2>();
-    if (v.norm() > 0) {
+    // Along the stride's mean direction of travel: the heel's rest positions (this stride's
+    // first and the next), the other heel's rest position in its stance between; the speed the
+    // pelvis's mean over the stride (no event timing in it).
+    Eigen::Vector2d v = Eigen::Vector2d::Zero();
+    int nv = 0;
+    for (int i = 0; i < end; ++i)
+      if (sd.t[i] >= sd.strike && sd.velocity[i].allFinite()) v += sd.velocity[i], ++nv;
+    if (nv > 0 && v.norm() > 0) {
+      v /= nv;
       const Eigen::Vector2d u = v.normalized(), across(-u.y(), u.x());
       g.stride_length = (in.heel[s] - sd.heel_at_strike).head<2>().dot(u);
-      g.speed = g.stride_length / g.stride_time;
-      const Eigen::Vector2d apart = (in.heel[s] - in.heel[1 - s]).head<2>();
-      g.step_length = apart.dot(u);
-      g.step_width = std::abs(apart.dot(across));
+      g.speed = v.norm();
+      if (std::isfinite(other.last_strike) && other.last_strike > sd.strike) {
+        const Eigen::Vector2d apart = (in.heel[s] - other.heel_at_strike).head<2>();
+        g.step_length = apart.dot(u);
+        g.step_width = std::abs(apart.dot(across));
+      }
     }
     g.knee_flexion_swing = MaxOver(sd.values, kKneeAngles, sd.t.data(), end, sd.foot_off, next_strike);
     g.implausible = Judge(sd, g);
@@ -160,7 +169,7 @@ void GaitCycles::StrideDone(int s, const CycleFrame& in, double next_strike, boo
   const int keep_from = std::max(0, end - 1);
   const int kept = was_in_stride ? sd.n - keep_from : 0;
   for (int i = 0; i < kept; ++i) {
-    sd.t[i] = sd.t[keep_from + i], sd.load[i] = sd.load[keep_from + i];
+    sd.t[i] = sd.t[keep_from + i], sd.load[i] = sd.load[keep_from + i], sd.velocity[i] = sd.velocity[keep_from + i];
     sd.values.row(i) = sd.values.row(keep_from + i);
   }
   sd.n = kept;
@@ -196,6 +205,7 @@ int GaitCycles::Step(const CycleFrame& in, const GaitEvent* events, int num_even
     }
     sd.t[sd.n] = in.time;
     sd.load[sd.n] = in.vertical_load[s];
+    sd.velocity[sd.n] = in.velocity.head<2>();
     for (int r = 0; r < kClinicalPerSide; ++r)
       sd.values(sd.n, r) = in.clinical ? (*in.clinical)[s * kClinicalPerSide + r] : NAN;
     ++sd.n;

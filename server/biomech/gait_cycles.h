@@ -8,9 +8,11 @@
 // at FS′ the whole stride. Definitions (per side s, o the other side):
 //   stride time FS′ − FS; step time FS′ − the last strike of o; cadence 60 / step time (steps/min);
 //   stance % (FO − FS) / stride, swing % the rest; double support % the time both feet are down
-//   within the stride; stride length the distance s's heel travelled from FS to FS′ along the
-//   direction of travel, step length s's heel ahead of o's at FS′, step width their distance
-//   across it; speed stride length / stride time.
+//   within the stride; along the stride's mean direction of travel (the pelvis's mean velocity
+//   over it), stride length the distance s's heel travelled from its rest at FS to its rest at
+//   FS′ (`heel`: a point at rest in early stance, sampled when the strike is reported), step
+//   length s's heel at FS′ ahead of o's at o's last strike, step width their distance across it;
+//   speed the pelvis's mean horizontal speed over the stride.
 //   Stance peaks over its samples (N·m/kg, W/kg, deg; the clinical variables, moments in the
 //   distal segment's axes): the external knee adduction moment's (KneeMoment_Y) maxima in the
 //   first and the second half of the stance, the knee's internal extensor moment (KneeMoment_X:
@@ -71,6 +73,7 @@ struct StrideCriteria {
 struct CycleFrame {
   double time = 0;
   const Eigen::VectorXd* clinical = nullptr;  // kClinicalCount values (NaN: none)
+  // Per side a foot point at rest in early stance (the sole's heel), the same frame as velocity.
   std::array<Eigen::Vector3d, 2> heel{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // the pelvis's (the direction of travel)
   std::array<double, 2> vertical_load{NAN, NAN};       // N on each foot from the plates
@@ -107,6 +110,7 @@ class GaitCycles {
     int n = 0;      // samples of this stride
     int n_stance = 0;  // of which in the stance
     std::array<double, kMaxStrideFrames> t{}, load{};
+    std::array<Eigen::Vector2d, kMaxStrideFrames> velocity{};  // the pelvis's, horizontal
     // Per sample (row) the side's clinical variables (columns: each variable's samples contiguous).
     Eigen::MatrixXd values = Eigen::MatrixXd::Zero(kMaxStrideFrames, kClinicalPerSide);
     double ds_time = 0;  // both feet down within the stride, s

@@ -198,7 +198,10 @@ void FrameLoop::GaitEvents(double time) {
   biomech::CycleFrame c;
   c.time = time;
   c.clinical = clinical_model_ ? &clinical_ : nullptr;
-  c.heel = g.heel;
+  for (int s = 0; s < 2; ++s) {
+    const int foot = m.feet[s];
+    c.heel[s] = kin.p_WB[foot] + kin.R_WB[foot] * biomech::FootContactPoints(m, foot).heel;
+  }
   c.velocity = g.velocity;
   c.vertical_load = g.plate_load;
   c.body_weight = biomech::TotalMass(m) * m.gravity.norm();

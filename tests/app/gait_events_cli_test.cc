@@ -4,6 +4,7 @@
 // from the whole take's events and clinical.sto.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -92,6 +93,24 @@ std::string List(const std::vector<Event>& v) {
   return s;
 }
 
+// Rows of a CSV with a header, as maps from column name to text.
+std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  std::stringstream hs(line);
+  for (std::string n; std::getline(hs, n, ',');) names.push_back(n);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::map<std::string, std::string> row;
+    for (size_t i = 0; i < names.size(); ++i) std::getline(ss, row[names[i]], ',');
+    rows.push_back(row);
+  }
+  return rows;
+}
+
 // A minute of the virtual lab's gait with the 2025 paper's noise against the motion's exact
 // contact instants: the plate events within 20 ms. The kinematic ones are reported and held to
 // what they reach: the virtual swing lands softly (zero velocity and acceleration at the strike,
@@ -124,6 +143,36 @@ TEST(GaitEventsCli, VirtualGaitPlateEventsAgreeWithTheTruthsContacts) {
   EXPECT_LE(m.worst_kinematic, 0.1);
   EXPECT_LE(m.missed.size(), 28u);  // 27: two per pass (its first off, its last strike) and a few more
   EXPECT_LE(m.extra.size(), 4u);    // 4: a backward pass's last off, found 0.27 s late
+  // Walking speed per plausible stride against the truth's: the pelvis's displacement over the
+  // true stride (its strike to the side's next true strike) over its duration.
+  const files::TimeSeries truth_sto = files::ReadStorageFile(dir + "/truth.sto");
+  const int px = truth_sto.Column("pelvis_tx");
+  auto pelvis_x = [&](double t) {
+    const auto it = std::lower_bound(truth_sto.time.begin(), truth_sto.time.end(), t);
+    const size_t i = std::clamp<size_t>(it - truth_sto.time.begin(), 1, truth_sto.time.size() - 1);
+    const double u = (t - truth_sto.time[i - 1]) / (truth_sto.time[i] - truth_sto.time[i - 1]);
+    return truth_sto.data(i - 1, px) + u * (truth_sto.data(i, px) - truth_sto.data(i - 1, px));
+  };
+  std::vector<double> errors;
+  for (const auto& row : ReadCsv(dir + "/steps.csv")) {
+    if (!row.at("implausible").empty()) continue;
+    const double a = std::stod(row.at("strike")), b = std::stod(row.at("next_strike"));
+    std::vector<double> strikes;
+    for (const Event& e : truth)
+      if (e.side == row.at("side") && e.kind == "Foot Strike") strikes.push_back(e.time);
+    for (size_t i = 0; i + 1 < strikes.size(); ++i)
+      if (std::abs(strikes[i] - a) < 0.2 && std::abs(strikes[i + 1] - b) < 0.2) {
+        const double v = std::abs(pelvis_x(strikes[i + 1]) - pelvis_x(strikes[i])) / (strikes[i + 1] - strikes[i]);
+        errors.push_back(std::abs(std::stod(row.at("speed")) / v - 1));
+      }
+  }
+  ASSERT_GE(errors.size(), 30u);
+  std::sort(errors.begin(), errors.end());
+  const size_t within = std::lower_bound(errors.begin(), errors.end(), 0.02) - errors.begin();
+  std::printf("speed per stride: %zu strides, median error %.1f %%, %zu within 2 %%, worst %.1f %%\n", errors.size(),
+              100 * errors[errors.size() / 2], within, 100 * errors.back());
+  EXPECT_LT(errors[errors.size() / 2], 0.02);
+  EXPECT_LT(errors.back(), 0.05);
 }
 
 // The BTK Plug-in Gait walk with its static through `process` into the fresh folder `dir`.
@@ -168,24 +217,6 @@ TEST(GaitEventsCli, PlugInGaitTrialPlateEventsAgreeWithTheFilesOwn) {
         const double frames = o.source == "kinematic" ? 2 : r.kind == "Foot Off" ? 3 : 1;
         EXPECT_LE(std::abs(o.time - r.time), frames * frame + 1e-9) << r.time << " " << r.side << " " << r.kind;
       }
-}
-
-// Rows of a CSV with a header, as maps from column name to text.
-std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path) {
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> names;
-  std::stringstream hs(line);
-  for (std::string n; std::getline(hs, n, ',');) names.push_back(n);
-  std::vector<std::map<std::string, std::string>> rows;
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::map<std::string, std::string> row;
-    for (size_t i = 0; i < names.size(); ++i) std::getline(ss, row[names[i]], ',');
-    rows.push_back(row);
-  }
-  return rows;
 }
 
 // Each stride of steps.csv recomputed from the whole take: its events in events.csv, its peaks
