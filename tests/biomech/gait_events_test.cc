@@ -172,5 +172,64 @@ TEST(GaitEvents, NoKinematicEventsStandingStill) {
   EXPECT_TRUE(ev.empty());
 }
 
+// Walking slowly (0.3 m/s) with a velocity whose direction turns with noise (±0.15 m/s across
+// it, frame to frame) and the feet still beside the pelvis: along the raw direction
+// (travel_tau_s 0) d(t) swings by the feet's offsets and extremes are found; along the averaged
+// direction of travel none.
+TEST(GaitEvents, ANoisyDirectionOfTravelMakesNoEvents) {
+  for (const double tau : {0.0, GaitEventOptions().travel_tau_s}) {
+    GaitEventOptions o;
+    o.travel_tau_s = tau;
+    GaitEventDetector d(o);
+    unsigned state = 12345;
+    auto noise = [&] {  // uniform in [−1, 1], deterministic
+      state = state * 1103515245u + 12345u;
+      return ((state >> 8) & 0xffff) / 32767.5 - 1;
+    };
+    const auto ev = Detect(&d, 0, 10, 100, [&](GaitFrame* f) {
+      f->velocity = Eigen::Vector3d(0.3, 0.15 * noise(), 0);
+      f->pelvis = Eigen::Vector3d(0.3 * f->time, 0, 0.9);
+      for (int s = 0; s < 2; ++s) {  // 10 cm to either side of the pelvis, the toes 20 cm ahead
+        f->heel[s] = f->pelvis + Eigen::Vector3d(0, s == 0 ? -0.1 : 0.1, -0.85);
+        f->toe[s] = f->heel[s] + Eigen::Vector3d(0.2, 0, 0);
+      }
+    });
+    if (tau == 0) {
+      EXPECT_GT(ev.size(), 10u) << "the raw direction";
+    } else {
+      EXPECT_TRUE(ev.empty()) << ev.size() << " events";
+    }
+  }
+}
+
+// A take that ends four frames after the toe's minimum (d has risen 8 mm, too little for the
+// hysteresis): Flush gives that foot off, at the minimum; a strike still waiting for its
+// confirmation window too.
+TEST(GaitEvents, FlushGivesTheEventsATakeEndedTooSoonToConfirm) {
+  GaitEventDetector d;
+  const double w = 2 * M_PI / 1.1;
+  auto dx = [&](double t) { return 0.3 * std::sin(w * t); };  // maxima at 0.275 + k·1.1, minima at 0.825 + k·1.1
+  auto fill = [&](GaitFrame* f) {
+    const double x = 1.2 * f->time;
+    f->pelvis = Eigen::Vector3d(x, 0, 0.9);
+    f->heel[0] = f->toe[0] = Eigen::Vector3d(x + dx(f->time), 0.1, 0.05);
+    f->heel[1] = f->toe[1] = Eigen::Vector3d(x + 1.0, -0.1, 0.05);  // the left foot: no extremes
+  };
+  std::vector<GaitEvent> ev = Detect(&d, 0, 1.965, 100, fill);  // the minimum at 1.925 s
+  for (const GaitEvent& e : ev) EXPECT_LT(e.time, 1.9);
+  const int n = d.Flush();
+  ASSERT_EQ(n, 1);
+  EXPECT_EQ(d.events()[0].kind, GaitEventKind::kFootOff);
+  EXPECT_EQ(d.events()[0].side, 0);
+  EXPECT_NEAR(d.events()[0].time, 1.925, 0.003);
+  // A strike 70 ms before the end: found, still in its 80-ms confirmation window; Flush gives it.
+  GaitEventDetector d2;
+  ev = Detect(&d2, 0, 1.445, 100, fill);  // the maximum at 1.375 s, confirmed by d at 1.44 s
+  for (const GaitEvent& e : ev) EXPECT_LT(e.time, 1.3);
+  ASSERT_EQ(d2.Flush(), 1);
+  EXPECT_EQ(d2.events()[0].kind, GaitEventKind::kFootStrike);
+  EXPECT_NEAR(d2.events()[0].time, 1.375, 0.003);
+}
+
 }  // namespace
 }  // namespace myolive::biomech
