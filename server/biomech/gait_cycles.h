@@ -118,6 +118,7 @@ class GaitCycles {
     std::array<double, 5> recent{};  // the last plausible strides' durations (a ring)
     int num_recent = 0;
   };
+  // The stride's verdict (nullptr: plausible); a plausible complete one joins sd.recent.
   const char* Judge(Side& sd, const GaitStride& g) const;
   void StanceDone(int s, const CycleFrame& in, double foot_off, bool on_plate);
   void StrideDone(int s, const CycleFrame& in, double next_strike, bool on_plate);

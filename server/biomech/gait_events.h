@@ -14,15 +14,15 @@
 // extremes are found by a peak detector with hysteresis (a maximum is one once d has fallen
 // `hysteresis_m` below it; then the minimum alike), their times refined by a parabola through
 // the three samples about them; a foot off is at its time (at the end of a take, Flush, a
-// minimum the toe has risen from by a quarter of the hysteresis counts). When, for a strike walking forwards
-// (a speed threshold as Bruening & Ridge 2014's, on the foot as a whole): the heel lands after
-// Zeni's maximum, where the foot moves as fast as the pelvis — by 40–50 ms on a Plug-in Gait
-// walk, more where the swing slows before it lands — so the strike is where the foot's slowest
-// point on the ground (FootContactPoints' heel and ball, the heel and toe markers) falls below
-// `rest_strike` × the walking speed (the pelvis's horizontal speed), searched from Zeni's time
-// forwards (or backwards if the foot has stopped already), at most `max_shift_s` from it (else
-// Zeni's time stands). Walking backwards the toes land first and Zeni's time stands. The speeds
-// are the tracker's (its velocity state).
+// minimum the toe has risen from by a quarter of the hysteresis counts). When, for a strike
+// walking forwards (a speed threshold as Bruening & Ridge 2014's, on the foot as a whole): the
+// heel lands after Zeni's maximum, where the foot moves as fast as the pelvis — by 40–50 ms on a
+// Plug-in Gait walk, more where the swing slows before it lands — so the strike is where the
+// foot's slowest point on the ground (FootContactPoints' heel and ball, the heel and toe
+// markers) falls below `rest_strike` × the walking speed (the pelvis's horizontal speed),
+// searched from Zeni's time forwards (or backwards if the foot has stopped already), at most
+// `max_shift_s` from it (else Zeni's time stands). Walking backwards the toes land first and
+// Zeni's time stands. The speeds are the tracker's (its velocity state).
 // A kinematic event waits `confirm_s` after its time: a plate event of the same kind and side
 // within that window supersedes it, and none is emitted while a plate carries the foot.
 // Kinematic events need a walking speed ≥ min_speed; the direction of travel and that speed are

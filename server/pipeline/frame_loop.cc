@@ -177,6 +177,7 @@ void FrameLoop::GaitEvents(double time) {
   g.pelvis = kin.p_WB[0];
   g.velocity = kin.v_WBo[0];
   g.facing = kin.R_WB[0].col(0);
+  std::array<Eigen::Vector3d, 2> sole_heel;
   for (int s = 0; s < 2; ++s) {
     const int foot = m.feet[s];
     auto marker = [&](int i) -> Eigen::Vector3d {
@@ -184,10 +185,12 @@ void FrameLoop::GaitEvents(double time) {
     };
     g.heel[s] = marker(heel_marker_[s]);
     g.toe[s] = marker(toe_marker_[s]);
-    // The slowest of the foot's points on the ground, from the tracker's velocity state.
+    // The slowest of the foot's points on the ground, from the tracker's velocity state; the
+    // sole's heel (at rest in early stance) is also where the strides are measured.
     const biomech::FootContact sole = biomech::FootContactPoints(m, foot);
     const Eigen::Vector3d levers[] = {kin.R_WB[foot] * sole.heel, kin.R_WB[foot] * sole.ball,
                                       g.heel[s] - kin.p_WB[foot], g.toe[s] - kin.p_WB[foot]};
+    sole_heel[s] = kin.p_WB[foot] + levers[0];
     double slowest = INFINITY;
     for (const Eigen::Vector3d& r : levers) slowest = std::min(slowest, (kin.v_WBo[foot] + kin.w_WB[foot].cross(r)).norm());
     g.foot_speed[s] = slowest;
@@ -198,10 +201,7 @@ void FrameLoop::GaitEvents(double time) {
   biomech::CycleFrame c;
   c.time = time;
   c.clinical = clinical_model_ ? &clinical_ : nullptr;
-  for (int s = 0; s < 2; ++s) {
-    const int foot = m.feet[s];
-    c.heel[s] = kin.p_WB[foot] + kin.R_WB[foot] * biomech::FootContactPoints(m, foot).heel;
-  }
+  c.heel = sole_heel;
   c.velocity = g.velocity;
   c.vertical_load = g.plate_load;
   c.body_weight = biomech::TotalMass(m) * m.gravity.norm();

@@ -57,7 +57,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const TrackerOptions& 
           out.cycles.push_back(loop.cycles().last_cycle(r.strides[k].side));
           out.cycle_stride.push_back(static_cast<int>(out.strides.size()));
         }
-        out.strides.push_back(frame.gait_strides(k));
+        out.strides.push_back(frame.gait_strides(k));  // the frame carries r.strides in order
       }
     s.set_initializations(s.initializations() + r.initialized);
     s.set_unassigned_points(s.unassigned_points() + r.unassigned_points);
