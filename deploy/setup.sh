@@ -10,6 +10,7 @@ packages=(
   libboost-dev                       # Boost.Beast/Asio 1.74: HTTP and WebSocket server
   libpugixml-dev                     # XML: importing OpenSim .osim muscle data
   libsqlite3-dev                     # storage: sessions, trials, frames, users
+  libpq-dev                          # the PostgreSQL archive's client (libpq)
   libsodium-dev                      # Argon2id password hashing, random tokens
   libssl-dev                         # TLS (HTTPS/WSS) through Boost.Asio
   nodejs $(command -v npm >/dev/null || echo npm)  # web client build (NodeSource's nodejs carries npm)
@@ -20,6 +21,7 @@ test_packages=(
   libsimbody-dev                     # independent cross-check of inverse dynamics
   clang libclang-rt-14-dev           # libFuzzer targets for the parsers (deploy/fuzz.sh)
   chromium                           # the web client's end-to-end test (headless, software GL)
+  postgresql                         # a real archive server that the storage tests start (initdb, pg_ctl)
 )
 [[ "${1:-}" == "--tests" ]] && packages+=("${test_packages[@]}")
 

@@ -29,8 +29,31 @@ void ExpandFromStorage(v1::Frame* f) {
   f->clear_muscle_activations_u16();
 }
 
+namespace {
+// A trial's totals from its frames, and state 'done' (a finished or interrupted recording).
+void Close(Database& db, int64_t trial, const std::string& settings_json) {
+  Statement s = db.Prepare(
+      "UPDATE trials SET frames = (SELECT count(*) FROM result_frames WHERE trial_id = ?1), "
+      "started = (SELECT min(time) FROM raw_frames WHERE trial_id = ?1), "
+      "ended = (SELECT max(time) FROM raw_frames WHERE trial_id = ?1), state = 'done', "
+      "settings = CASE WHEN ?2 = '' THEN settings ELSE ?2 END WHERE id = ?1");
+  s.Bind(1, trial).Bind(2, settings_json).Step();
+}
+}  // namespace
+
 Recorder::Recorder(const std::string& path, size_t memory_budget, int batch_ms)
-    : db_(path), budget_(memory_budget), batch_ms_(batch_ms), thread_([this] { Loop(); }) {}
+    : db_(path), budget_(memory_budget), batch_ms_(batch_ms) {
+  // Recordings a crash interrupted: closed with what reached the disk, and said so.
+  std::vector<int64_t> open;
+  Statement s = db_.Prepare("SELECT id FROM trials WHERE state = 'recording'");
+  while (s.Step()) open.push_back(s.Int(0));
+  for (int64_t t : open) {
+    Close(db_, t, "");
+    Statement e = db_.Prepare("INSERT INTO events (trial_id, kind, message) VALUES (?, 'interrupted', ?)");
+    e.Bind(1, t).Bind(2, std::string_view("the server stopped while recording; the trial ends with its last stored frame")).Step();
+  }
+  thread_ = std::thread([this] { Loop(); });
+}
 
 Recorder::~Recorder() {
   Stop();
@@ -58,8 +81,8 @@ int64_t Recorder::Start(const TrialSpec& spec) {
     ses.Bind(2, spec.operator_name).Step();
     const int64_t session = db_.LastInsertId();
     Statement t = db_.Prepare(
-        "INSERT INTO trials (session_id, name, camera_rate, filter, settings, model_hash) "
-        "VALUES (?, ?, ?, ?, ?, ?)");
+        "INSERT INTO trials (session_id, name, camera_rate, filter, settings, model_hash, state) "
+        "VALUES (?, ?, ?, ?, ?, ?, 'recording')");
     t.Bind(1, session).Bind(2, spec.name).Bind(3, spec.camera_rate).Bind(4, spec.filter)
         .Bind(5, spec.settings).Bind(6, spec.model_hash).Step();
     trial = db_.LastInsertId();
@@ -77,12 +100,7 @@ void Recorder::Stop(const std::string& settings_json) {
   cv_.notify_all();
   flushed_.wait(lock, [&] { return !flush_; });
   lock.unlock();
-  Statement s = db_.Prepare(
-      "UPDATE trials SET frames = (SELECT count(*) FROM result_frames WHERE trial_id = ?1), "
-      "started = (SELECT min(time) FROM raw_frames WHERE trial_id = ?1), "
-      "ended = (SELECT max(time) FROM raw_frames WHERE trial_id = ?1), "
-      "settings = CASE WHEN ?2 = '' THEN settings ELSE ?2 END WHERE id = ?1");
-  s.Bind(1, trial).Bind(2, settings_json).Step();
+  Close(db_, trial, settings_json);
 }
 
 RecorderStats Recorder::stats() const {

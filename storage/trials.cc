@@ -45,7 +45,7 @@ v1::SubjectList ListSubjects(Database& db, const std::string& code) {
   v1::SubjectList out;
   Statement s = db.Prepare(
       "SELECT id, code, coalesce(mass, 0), coalesce(height, 0), notes, created FROM subjects "
-      "WHERE code LIKE ? ESCAPE '\\' ORDER BY code");
+      "WHERE lower(code) LIKE lower(?) ESCAPE '\\' ORDER BY code");
   s.Bind(1, Like(code));
   while (s.Step()) {
     v1::SubjectRecord* r = out.add_subjects();
@@ -125,7 +125,7 @@ v1::SessionList ListSessions(Database& db, const std::string& subject_code) {
 v1::TrialList ListTrials(Database& db, const TrialFilter& f) {
   v1::TrialList out;
   Statement s = db.Prepare(std::string(kTrialColumns) +
-                           "WHERE (?1 = 0 OR trials.session_id = ?1) AND trials.name LIKE ?2 ESCAPE '\\' "
+                           "WHERE (?1 = 0 OR trials.session_id = ?1) AND lower(trials.name) LIKE lower(?2) ESCAPE '\\' "
                            "AND (?3 = '' OR subjects.code = ?3) ORDER BY trials.id DESC LIMIT ?4");
   s.Bind(1, f.session_id).Bind(2, Like(f.name)).Bind(3, f.subject_code).Bind(4, static_cast<int64_t>(f.limit));
   while (s.Step()) FillTrial(s, out.add_trials());

@@ -136,7 +136,7 @@ void RevokeToken(Database& db, const std::string& token) {
 }
 
 void Audit(Database& db, const std::string& user, const std::string& action, const std::string& detail) {
-  Statement s = db.Prepare("INSERT INTO audit_log (user, action, detail) VALUES (?, ?, ?)");
+  Statement s = db.Prepare("INSERT INTO audit_log (\"user\", action, detail) VALUES (?, ?, ?)");
   s.Bind(1, user).Bind(2, action).Bind(3, detail).Step();
 }
 

@@ -37,7 +37,8 @@ int64_t Reprocessor::Start(int64_t source, const ReprocessOptions& o, const std:
     db.Transaction([&] {
       storage::Statement s = db.Prepare(
           "INSERT INTO trials (session_id, name, camera_rate, filter, settings, model_hash, source_trial, state) "
-          "SELECT session_id, name || ' (reprocessed, ' || ? || ')', camera_rate, ?, settings, model_hash, ?, "
+          "SELECT session_id, name || ' (reprocessed, ' || CAST(? AS TEXT) || ')', camera_rate, CAST(? AS TEXT), "
+          "settings, model_hash, CAST(? AS BIGINT), "
           "'processing' FROM trials WHERE id = ?");
       s.Bind(1, o.filter).Bind(2, o.filter).Bind(3, raw_trial).Bind(4, source).Step();
       target = db.LastInsertId();

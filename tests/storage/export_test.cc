@@ -11,18 +11,16 @@
 #include "formats/c3d.h"
 #include "formats/opensim_files.h"
 #include "storage/recorder.h"
-#include "tests/storage/temp_db.h"
+#include "tests/storage/stores.h"
 
 namespace myolive::storage {
 namespace {
 
 struct RecordedTrial {
-  // One file per test: ctest runs the tests of this file in parallel processes.
-  std::string file = testing::TempDb(std::string("export-") +
-                                     ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".db");
+  std::string file;  // a fresh store of the test's engine
   int64_t trial = 0;
   ExportNames names;
-  RecordedTrial() {
+  explicit RecordedTrial(std::string where) : file(std::move(where)) {
     names.coordinates = {"q0", "q1"};
     names.efforts = {"e0", "e1"};
     names.muscles = {"m0"};
@@ -63,10 +61,14 @@ struct RecordedTrial {
   }
 };
 
+class Export : public ::testing::TestWithParam<Engine> {};
+INSTANTIATE_TEST_SUITE_P(Engines, Export, ::testing::Values(Engine::kSqlite, Engine::kPostgres), testing::EngineName);
+
 std::string Header(const std::string& s) { return s.substr(0, s.find("endheader")); }
 
-TEST(Export, TimeSeriesRoundTripThroughTheStorageReader) {
-  RecordedTrial rt;
+TEST_P(Export, TimeSeriesRoundTripThroughTheStorageReader) {
+  MYOLIVE_FRESH_STORE(where);
+  RecordedTrial rt(where);
   Database db(rt.file);
   for (auto format : {ExportFormat::kSto, ExportFormat::kMot}) {
     const std::string s = ExportTrial(db, rt.trial, rt.names, {ExportWhat::kTorques, format, true});
@@ -87,8 +89,9 @@ TEST(Export, TimeSeriesRoundTripThroughTheStorageReader) {
   EXPECT_NEAR(t.data(20, 1), -0.2, 1e-6);
 }
 
-TEST(Export, MarkersAreTheLabeledMeasuredPointsInTrc) {
-  RecordedTrial rt;
+TEST_P(Export, MarkersAreTheLabeledMeasuredPointsInTrc) {
+  MYOLIVE_FRESH_STORE(where);
+  RecordedTrial rt(where);
   Database db(rt.file);
   const std::string s = ExportTrial(db, rt.trial, rt.names, {ExportWhat::kMarkers, ExportFormat::kTrc});
   std::istringstream in(s);
@@ -103,8 +106,9 @@ TEST(Export, MarkersAreTheLabeledMeasuredPointsInTrc) {
   EXPECT_TRUE(std::isnan(m.xyz(10, 6)));
 }
 
-TEST(Export, CsvStatesUnitsAndConventionsAndRejectsWhatDoesNotFit) {
-  RecordedTrial rt;
+TEST_P(Export, CsvStatesUnitsAndConventionsAndRejectsWhatDoesNotFit) {
+  MYOLIVE_FRESH_STORE(where);
+  RecordedTrial rt(where);
   Database db(rt.file);
   const std::string s = ExportTrial(db, rt.trial, rt.names, {ExportWhat::kGrf, ExportFormat::kCsv});
   EXPECT_NE(s.find("# conventions: ground reaction force"), std::string::npos);
@@ -123,8 +127,8 @@ TEST(Export, CsvStatesUnitsAndConventionsAndRejectsWhatDoesNotFit) {
 // one's clinical variables of its side at 0–100 % of its cycle. The values are linear in time
 // (R: 100 t, L: −50 t), so each percent's value is known exactly. A stride begun before the
 // trial's first frame has no cycle.
-TEST(Export, StepsAndCyclesFromTheFramesStrides) {
-  const std::string file = testing::TempDb("export-gait.db");
+TEST_P(Export, StepsAndCyclesFromTheFramesStrides) {
+  MYOLIVE_FRESH_STORE(file);
   int64_t trial = 0;
   {
     Recorder r(file);
@@ -178,8 +182,9 @@ TEST(Export, StepsAndCyclesFromTheFramesStrides) {
   EXPECT_THROW(ExportTrial(db, trial, names, {ExportWhat::kSteps, ExportFormat::kSto}), std::invalid_argument);
 }
 
-TEST(Export, C3dRoundTripsThroughOurReaderInLabTerms) {
-  RecordedTrial rt;
+TEST_P(Export, C3dRoundTripsThroughOurReaderInLabTerms) {
+  MYOLIVE_FRESH_STORE(where);
+  RecordedTrial rt(where);
   Database db(rt.file);
   db.Exec("INSERT INTO events (trial_id, time, kind, message) VALUES (" + std::to_string(rt.trial) +
           ", 0.25, 'foot strike', 'right')");

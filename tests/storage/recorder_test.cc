@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "tests/storage/temp_db.h"
+#include "tests/storage/stores.h"
 #include "tests/wait_until.h"
 #include <signal.h>
 #include <sys/wait.h>
@@ -43,8 +43,11 @@ std::string One(Database& db, const std::string& sql) {
   return s.Step() ? s.Text(0) : "";
 }
 
-TEST(Recorder, RecordsEveryFrameCompactlyAndClosesTheTrial) {
-  const std::string f = TempDb("rec.db");
+class RecorderOn : public ::testing::TestWithParam<Engine> {};
+INSTANTIATE_TEST_SUITE_P(Engines, RecorderOn, ::testing::Values(Engine::kSqlite, Engine::kPostgres), testing::EngineName);
+
+TEST_P(RecorderOn, RecordsEveryFrameCompactlyAndClosesTheTrial) {
+  MYOLIVE_FRESH_STORE(f);
   int64_t trial = 0;
   {
     Recorder r(f);
