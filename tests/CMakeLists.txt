@@ -60,7 +60,8 @@ add_executable(formats_tests formats/opensim_files_test.cc formats/c3d_test.cc)
 target_link_libraries(formats_tests PRIVATE myolive_formats GTest::gtest_main myolive_warnings)
 gtest_discover_tests(formats_tests DISCOVERY_TIMEOUT 60)
 
-add_executable(storage_tests storage/database_test.cc storage/recorder_test.cc storage/export_test.cc)
+add_executable(storage_tests storage/database_test.cc storage/recorder_test.cc storage/export_test.cc
+  storage/archive_test.cc)
 # The C3D export is read back in lab terms by the drivers' C3D trial.
 target_link_libraries(storage_tests PRIVATE myolive_store myolive_drivers GTest::gtest_main
                       myolive_warnings)
