@@ -80,7 +80,7 @@ target_link_libraries(pipeline_tests PRIVATE myolive_pipeline myolive_drivers my
 gtest_discover_tests(pipeline_tests DISCOVERY_TIMEOUT 60)
 
 # The offline runner's file writers (server/app/offline.cc) for the test of clinical.sto.
-add_executable(api_tests api/server_test.cc api/request_work_test.cc api/frame_paths_test.cc
+add_executable(api_tests api/server_test.cc api/request_work_test.cc api/frame_paths_test.cc api/review_server_test.cc
                ${PROJECT_SOURCE_DIR}/server/app/offline.cc)
 find_package(OpenSSL REQUIRED)
 target_link_libraries(api_tests PRIVATE myolive_api myolive_drivers myolive_models OpenSSL::SSL

@@ -66,7 +66,12 @@ Reply Session(Call& c) {
 
 Reply Status(Call& c) { return JsonOk(c, c.st.Status()); }
 
+Reply NoLiveStream(Call& c) {
+  return Fail(c, http::status::not_found, "a review server has no live stream: it serves the archive's trials");
+}
+
 Reply ModelOf(Call& c) {
+  if (!c.st.runtime) return JsonOk(c, pipeline::MakeDrawing(c.st.model()));
   v1::ServerMessage m;
   m.ParseFromString(*c.st.runtime->hello());
   return JsonOk(c, m.hello().model());
@@ -75,6 +80,11 @@ Reply ModelOf(Call& c) {
 // The latest frame, with the names of the clinical variables the frames carry (the Hello's:
 // named also while no frame is tracked, for the review page).
 Reply LiveFrame(Call& c) {
+  if (!c.st.runtime) {  // a review server: no frame, only the names
+    v1::Frame f;
+    if (pipeline::HasClinicalSegments(c.st.model())) *f.mutable_clinical_variables() = pipeline::ClinicalVariablesMessage();
+    return JsonOk(c, f);
+  }
   v1::Frame f = c.st.runtime->latest_frame();
   v1::ServerMessage hello;
   hello.ParseFromString(*c.st.runtime->hello());
@@ -83,6 +93,7 @@ Reply LiveFrame(Call& c) {
 }
 
 Reply LiveCommand(Call& c) {
+  if (!c.st.runtime) return NoLiveStream(c);
   v1::Command cmd;
   if (!google::protobuf::util::JsonStringToMessage(c.req.body(), &cmd).ok())
     return Fail(c, http::status::bad_request, "expected the JSON of myolive.v1.Command, e.g. {\"reinitialize\":{}}");
@@ -222,7 +233,7 @@ Reply Frames(Call& c) {
                 "limit takes 0 to " + std::to_string(kMaxFramesPerRequest) + " frames; ask for later frames with from");
   const bool protobuf = c.query.Get("format") == "protobuf";
   Response head = Ok(c.req, protobuf ? "application/x-protobuf" : "application/json", "");
-  return Reply{std::move(head), std::make_shared<TrialFrames>(c.st.runtime->reference(), *t, c.query.Double("from", -1e300),
+  return Reply{std::move(head), std::make_shared<TrialFrames>(c.st.model(), *t, c.query.Double("from", -1e300),
                                                               c.query.Double("to", 1e300), limit, protobuf)};
 }
 
@@ -237,7 +248,7 @@ Reply Export(Call& c) {
   eo.max_frames = kMaxExportFrames;
   std::string body;
   try {
-    body = storage::ExportTrial(*c.db, c.id, ExportNamesOf(c.st.runtime->reference()), eo);
+    body = storage::ExportTrial(*c.db, c.id, ExportNamesOf(c.st.model()), eo);
   } catch (const std::length_error& e) {
     return Fail(c, http::status::payload_too_large, e.what());
   }

@@ -33,7 +33,10 @@ class CalibrationTimer {
 };
 
 Server::Server(pipeline::Runtime* runtime, const ServerOptions& options)
-    : state_(std::make_shared<SharedState>(runtime, options)) {}
+    : state_(std::make_shared<SharedState>(runtime, options)) {
+  if (!runtime && (!options.review_model || !options.db))
+    throw std::invalid_argument("a review server needs a model and a database");
+}
 
 Server::~Server() { Stop(); }
 
@@ -55,8 +58,8 @@ uint16_t Server::Start() {
   listener_ = std::make_shared<Listener>(state_, net::ip::tcp::endpoint(net::ip::make_address(o.bind), o.port));
   listener_->Run();
   state_->workers = std::make_unique<WorkerPool>(o.workers, o.max_waiting_requests, o.db);
-  if (o.db) state_->reprocessor = std::make_unique<Reprocessor>(o.db->path(), state_->runtime->reference());
-  if (o.db) calibrations_ = std::make_unique<CalibrationTimer>(state_);  // nothing to store without one
+  if (o.db) state_->reprocessor = std::make_unique<Reprocessor>(o.db->path(), state_->model());
+  if (o.db && state_->runtime) calibrations_ = std::make_unique<CalibrationTimer>(state_);  // nothing to store without one
   for (int i = 0; i < std::max(1, o.threads); ++i)
     state_->threads.emplace_back([s = state_] {
       pipeline::RaiseToRealtime(10);  // below the pipeline: frames leave as soon as they exist

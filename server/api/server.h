@@ -13,6 +13,7 @@
 
 #include "server/api/login_limiter.h"
 #include "server/pipeline/runtime.h"
+#include "storage/archive.h"
 #include "storage/export.h"
 #include "storage/recorder.h"
 #include "storage/users.h"
@@ -43,6 +44,11 @@ struct ServerOptions {
   std::string tls_certificate, tls_private_key;
   // Recording (start/stop commands); none: the commands answer 409.
   storage::Recorder* recorder = nullptr;
+  // The background pushes to the archive, for the status; none: no archive configured.
+  const storage::Archiver* archiver = nullptr;
+  // A review server (serve --review): no runtime, no live stream; the model its trials are
+  // played and exported with.
+  const biomech::Model* review_model = nullptr;
 };
 
 struct SharedState;
@@ -50,6 +56,7 @@ class Listener;
 
 class Server {
  public:
+  // `runtime` null: a review server (options.review_model and options.db are then required).
   Server(pipeline::Runtime* runtime, const ServerOptions& options);
   ~Server();
   // Binds and starts the network threads and the workers; returns the bound port. Throws on

@@ -36,7 +36,15 @@ void SharedState::AddLatency(float us) {
 }
 
 v1::Status SharedState::Status() {
-  v1::Status s = runtime->status();
+  v1::Status s;
+  if (runtime) {
+    s = runtime->status();
+  } else {
+    s.set_server_version("myolive 0.1.0");
+    s.set_review(true);
+    s.set_source("none: a review server");
+  }
+  if (const storage::Archiver* a = options.archiver) *s.mutable_archive() = a->status();
   {
     std::lock_guard<std::mutex> lock(mu_);
     s.set_clients(sessions_.size());

@@ -35,7 +35,9 @@ class LiveClient {
 struct SharedState {
   SharedState(pipeline::Runtime* runtime, const ServerOptions& options);
 
-  pipeline::Runtime* const runtime;
+  pipeline::Runtime* const runtime;  // null: a review server
+  // The model trials are played and exported with: the runtime's, or the review server's.
+  const biomech::Model& model() const { return runtime ? runtime->reference() : *options.review_model; }
   const ServerOptions options;
   boost::asio::io_context ioc;
   std::vector<std::thread> threads;

@@ -74,10 +74,15 @@ commands:
                                              the server on a virtual-lab subject (loopback,
                                              no login): WebSocket /ws/live, REST /api/v1
   serve --config FILE | --demo --db FILE [--port N] [--bind ADDRESS]
-                                             the same with users and login (see deploy/)
+                                             the same with users and login (see deploy/);
+                                             with archive.postgres in the config, completed
+                                             trials are pushed to that PostgreSQL archive
+  serve --review --config FILE               a review server on the archive (archive.postgres):
+                                             review pages, trials, exports; no capture source
   user add NAME --role admin|operator|reviewer --db FILE   (password on standard input)
   user list|remove NAME|token NAME [--days N] --db FILE
-                                             users, roles and API tokens
+                                             users, roles and API tokens (--db: a SQLite
+                                             file or the archive's PostgreSQL connection)
   export --db FILE --trial N [--what markers|kinematics|torques|grf|muscles|clinical|steps|cycles]
          [--format csv|trc|mot|sto|c3d] [--per-kg] --out FILE
                                              a recorded trial for OpenSim, Python, spreadsheets

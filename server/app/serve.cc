@@ -1,5 +1,7 @@
 // `myolive serve --demo [--port N] [--bind ADDRESS] [--web-root DIR] [--db FILE] [--filter ekf-k|ekf-d]` and
-// `myolive serve --config FILE` (myolive.v1.ServerConfig JSON; deploy/myolive.example.json).
+// `myolive serve --config FILE` (myolive.v1.ServerConfig JSON; deploy/myolive.example.json), and
+// `myolive serve --review --config FILE`: a review server on the archive (archive.postgres), no
+// capture source; several may serve one archive side by side (their sessions are in it).
 #include <google/protobuf/util/json_util.h>
 
 #include <algorithm>
@@ -68,7 +70,7 @@ std::vector<amti::PlateConfig> AmtiPlates(const v1::AmtiConfig& c) {
 }  // namespace
 
 int RunServe(const std::vector<std::string>& argv) {
-  const Args a(argv, {"--port", "--bind", "--config", "--db", "--web-root", "--filter"}, {"--demo"});
+  const Args a(argv, {"--port", "--bind", "--config", "--db", "--web-root", "--filter"}, {"--demo", "--review"});
   if (!a.positional.empty()) throw UsageError("unexpected argument '" + a.positional[0] + "'");
   v1::ServerConfig cfg;
   if (a.has("--config")) cfg = LoadConfig(a.get("--config"));
@@ -88,7 +90,14 @@ int RunServe(const std::vector<std::string>& argv) {
   if (cfg.port() == 0 && !a.has("--port")) cfg.set_port(8080);
   if (cfg.port() > 65535) throw UsageError("port " + std::to_string(cfg.port()) + " is out of range");
   const int sources = cfg.demo() + cfg.has_natnet() + cfg.has_replay();
-  if (sources != 1)
+  const bool review = a.has("--review");
+  if (review) {
+    if (sources) throw UsageError("a review server (--review) has no camera source: remove demo, natnet and replay");
+    if (cfg.has_amti()) throw UsageError("a review server (--review) reads no force plates: remove amti");
+    if (!cfg.archive().postgres().empty()) cfg.set_database(cfg.archive().postgres());
+    if (cfg.database().empty())
+      throw UsageError("a review server needs its archive: archive.postgres (a PostgreSQL connection string) in --config");
+  } else if (sources != 1)
     throw UsageError(sources == 0 ? "no camera source: use --demo, or give natnet or replay in --config"
                                   : "more than one camera source (demo, natnet, replay): choose one");
   if (cfg.database().empty() && !Loopback(cfg.bind()))
@@ -110,18 +119,45 @@ int RunServe(const std::vector<std::string>& argv) {
   }
   std::unique_ptr<storage::Database> db;
   std::unique_ptr<storage::Recorder> recorder;
+  std::unique_ptr<storage::Archiver> archiver;
+  if (!cfg.archive().postgres().empty() && !review && cfg.database().empty())
+    throw UsageError("archive: a lab server pushes its recorded trials from its database: give --db / database too");
+  if (!cfg.archive().postgres().empty() && !review && !storage::Database::IsPostgres(cfg.archive().postgres()))
+    throw UsageError("archive.postgres: not a PostgreSQL connection string (postgresql://… or host=… dbname=…)");
   if (!cfg.database().empty()) {
     db = std::make_unique<storage::Database>(cfg.database());
-    recorder = std::make_unique<storage::Recorder>(cfg.database());
-    so.recorder = recorder.get();
+    const std::string where = db->redacted();
     if (storage::ListUsers(*db).empty())
-      std::cerr << "serve: " << cfg.database() << " has no users yet: add one with "
-                << "`myolive user add NAME --role admin --db " << cfg.database() << "`\n";
+      std::cerr << "serve: " << where << " has no users yet: add one with "
+                << "`myolive user add NAME --role admin --db '" << where << "'`\n";
     so.db = db.get();
+    if (!review) {
+      recorder = std::make_unique<storage::Recorder>(cfg.database());
+      so.recorder = recorder.get();
+    }
+    if (!review && !cfg.archive().postgres().empty()) {  // before the source: pushes start at once
+      archiver = std::make_unique<storage::Archiver>(cfg.database(), cfg.archive().postgres());
+      so.archiver = archiver.get();
+      std::cerr << "serve: completed trials are pushed to the archive " << storage::Database::Redact(cfg.archive().postgres()) << "\n";
+    }
   }
   const v1::ModelSpec spec =
       cfg.model().empty() ? models::DefaultModelSpec() : models::LoadModelSpecFile(cfg.model());
   biomech::Model reference = models::BuildModelWithProtocolArg(spec, cfg.protocol());
+  if (review) {
+    so.review_model = &reference;
+    api::Server server(nullptr, so);
+    const uint16_t port = server.Start();
+    std::cerr << "serve: review server on " << db->redacted() << ", login required, on "
+              << (so.tls_certificate.empty() ? "http" : "https") << "://" << so.bind << ":" << port
+              << "/. Ctrl-C stops.\n";
+    std::signal(SIGINT, OnSignal);
+    std::signal(SIGTERM, OnSignal);
+    while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    std::cerr << "serve: stopping\n";
+    server.Stop();
+    return 0;
+  }
   std::unique_ptr<pipeline::FrameSource> source;
   if (cfg.has_natnet()) {
     natnet::ClientOptions no;

@@ -21,9 +21,6 @@ bool RaiseToRealtime(int priority) {
   return pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0;
 }
 
-namespace {
-// The model has the pelvis, thighs, shanks and feet the clinical library needs (its variables
-// are in the frames once the subject is calibrated).
 bool HasClinicalSegments(const biomech::Model& m) {
   try {
     biomech::MakeClinicalModel(m);
@@ -32,7 +29,6 @@ bool HasClinicalSegments(const biomech::Model& m) {
     return false;
   }
 }
-}  // namespace
 
 google::protobuf::RepeatedPtrField<v1::ClinicalVariable> ClinicalVariablesMessage() {
   google::protobuf::RepeatedPtrField<v1::ClinicalVariable> out;

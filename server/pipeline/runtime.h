@@ -114,6 +114,9 @@ class Runtime {
 
 // The scaled model as the client draws it.
 v1::ModelDrawing MakeDrawing(const biomech::Model& model);
+// The model has the pelvis, thighs, shanks and feet the clinical library needs (its variables
+// are in the frames once the subject is calibrated).
+bool HasClinicalSegments(const biomech::Model& m);
 // The clinical library's variables (biomech::ClinicalVariables) as Hello.clinical carries them.
 google::protobuf::RepeatedPtrField<v1::ClinicalVariable> ClinicalVariablesMessage();
 
