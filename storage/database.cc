@@ -103,6 +103,7 @@ ALTER TABLE trials ADD COLUMN origin TEXT;
 CREATE UNIQUE INDEX trials_origin ON trials(origin);
 ALTER TABLE calibrations ADD COLUMN origin TEXT;
 CREATE UNIQUE INDEX calibrations_origin ON calibrations(origin);
+CREATE INDEX result_frames_time ON result_frames(trial_id, time);  -- review: a range's first frame
 CREATE TABLE archive_pushes (
   trial_id INTEGER PRIMARY KEY REFERENCES trials(id) ON DELETE CASCADE,
   archive_trial INTEGER NOT NULL,

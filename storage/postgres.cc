@@ -108,6 +108,7 @@ INSERT INTO meta (key, value) VALUES ('origin', replace(gen_random_uuid()::text,
 ALTER TABLE sessions ADD COLUMN origin TEXT UNIQUE;
 ALTER TABLE trials ADD COLUMN origin TEXT UNIQUE;
 ALTER TABLE calibrations ADD COLUMN origin TEXT UNIQUE;
+CREATE INDEX result_frames_time ON result_frames(trial_id, time);
 CREATE TABLE archive_pushes (
   trial_id BIGINT PRIMARY KEY REFERENCES trials(id) ON DELETE CASCADE,
   archive_trial BIGINT NOT NULL,

@@ -1,5 +1,7 @@
 #include "storage/trials.h"
 
+#include <algorithm>
+
 #include "storage/recorder.h"
 
 #include <stdexcept>
@@ -152,6 +154,13 @@ template <class Message>
 std::vector<Message> ReadFrames(Database& db, const char* table, int64_t trial, double from, double to,
                                 int limit, int64_t after) {
   std::vector<Message> out;
+  if (from > -1e300) {  // start at the range's first frame (time index), not the trial's first
+    Statement first = db.Prepare(std::string("SELECT number FROM ") + table +
+                                 " WHERE trial_id = ? AND time >= ? ORDER BY time LIMIT 1");
+    first.Bind(1, trial).Bind(2, from);
+    if (!first.Step()) return out;
+    after = std::max(after, first.Int(0) - 1);
+  }
   Statement s = db.Prepare(std::string("SELECT data FROM ") + table +
                            " WHERE trial_id = ? AND number > ? AND time >= ? AND time <= ? ORDER BY number LIMIT ?");
   s.Bind(1, trial).Bind(2, after).Bind(3, from).Bind(4, to).Bind(5, static_cast<int64_t>(limit));

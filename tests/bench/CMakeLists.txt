@@ -15,3 +15,7 @@ target_link_libraries(myolive_storage_bench PRIVATE myolive_store benchmark::ben
 # The live stream while other clients fetch frames, download exports and guess passwords.
 add_executable(myolive_server_contention server_contention.cc)
 target_link_libraries(myolive_server_contention PRIVATE myolive_api myolive_drivers myolive_models)
+
+# 20 clients fetching 2-s chunks of a pushed trial from a review server on a PostgreSQL archive.
+add_executable(myolive_review_throughput review_throughput.cc)
+target_link_libraries(myolive_review_throughput PRIVATE myolive_api myolive_drivers myolive_models)

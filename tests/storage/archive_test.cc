@@ -9,6 +9,7 @@
 #include "storage/trials.h"
 #include "storage/users.h"
 #include "tests/storage/stores.h"
+#include "tests/storage/synthetic_trial.h"
 #include "tests/wait_until.h"
 
 namespace myolive::storage {
@@ -23,23 +24,7 @@ using namespace std::chrono_literals;
     GTEST_SKIP() << ::myolive::testing::PostgresServer::missing();                       \
   }
 
-// A recorded trial of `frames` frames (with a subject when `subject` is given).
-int64_t Record(const std::string& lab, const std::string& name, int frames, const std::string& subject = "") {
-  Recorder r(lab);
-  const int64_t t = r.Start({name, subject, "olga", 100});
-  for (int n = 0; n < frames; ++n) {
-    v1::RawFrame raw;
-    raw.set_number(n), raw.set_time(0.01 * n);
-    for (int i = 0; i < 120; ++i) raw.add_points(0.001f * i + n);
-    v1::ServerMessage m;
-    v1::Frame* f = m.mutable_frame();
-    f->set_number(n), f->set_time(0.01 * n);
-    for (int i = 0; i < 40; ++i) f->add_coordinates(0.01f * i + n), f->add_efforts(i - n);
-    r.Push(raw, std::make_shared<const std::string>(m.SerializeAsString()));
-  }
-  r.Stop("{\"subjectMass\":61}");
-  return t;
-}
+using testing::RecordSyntheticTrial;
 
 std::vector<std::string> Rows(Database& db, const std::string& table, int64_t trial) {
   std::vector<std::string> out;
@@ -86,7 +71,7 @@ TEST(Archive, PushesATrialWhole_OnceHoweverOften) {
     c.set_model("m"), c.add_scale_factors(1.04);
     StoreCalibration(lab, "S07", c);
   }
-  const int64_t t1 = Record(lab_file, "walk 1", 640, "S07"), t2 = Record(lab_file, "static", 30);
+  const int64_t t1 = RecordSyntheticTrial(lab_file, "walk 1", 640, "S07"), t2 = RecordSyntheticTrial(lab_file, "static", 30);
   Database lab(lab_file);
   lab.Exec("INSERT INTO annotations (trial_id, time, text, author) VALUES (" + std::to_string(t1) + ", 1.5, 'limps', 'rita')");
   lab.Exec("INSERT INTO events (trial_id, time, kind, message) VALUES (" + std::to_string(t1) + ", 0.3, 'mark', 'here')");
@@ -113,7 +98,7 @@ TEST(Archive, PushesATrialWhole_OnceHoweverOften) {
 TEST(Archive, AnAbandonedPushLeavesNothingAndARecordingInProgressWaits) {
   MYOLIVE_NEED_POSTGRES(pg);
   const std::string lab_file = testing::TempDb("archive-abandon.db");
-  const int64_t t = Record(lab_file, "walk", 2500);
+  const int64_t t = RecordSyntheticTrial(lab_file, "walk", 2500);
   Database lab(lab_file), archive(pg->NewDatabase());
   const std::atomic<bool> stop{true};
   EXPECT_THROW(PushTrial(lab, archive, t, &stop), DatabaseError);
@@ -139,7 +124,7 @@ TEST(Archive, TwoLabsShareASubjectByCode) {
       Database lab(f);
       AddSubject(lab, [] { v1::SubjectRecord r; r.set_code("P1"); return r; }());
     }
-    const int64_t t = Record(f, std::string("walk in ") + name, 50, "P1");
+    const int64_t t = RecordSyntheticTrial(f, std::string("walk in ") + name, 50, "P1");
     Database lab(f);
     origins.push_back(StoreOrigin(lab));
     PushTrial(lab, archive, t);
@@ -153,7 +138,7 @@ TEST(Archiver, ShowsWhatIsPendingWhileTheArchiveIsDownThenPushesIt) {
   MYOLIVE_NEED_POSTGRES(pg);
   const std::string archive_at = pg->NewDatabase();
   const std::string lab_file = testing::TempDb("archiver-lab.db");
-  const int64_t t1 = Record(lab_file, "a", 300), t2 = Record(lab_file, "b", 300);
+  const int64_t t1 = RecordSyntheticTrial(lab_file, "a", 300), t2 = RecordSyntheticTrial(lab_file, "b", 300);
   pg->Stop();
   std::vector<std::string> lines;
   std::mutex mu;
