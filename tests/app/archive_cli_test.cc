@@ -1,7 +1,9 @@
-// The archive issue's crash test: a lab server (`myolive serve --demo` with a database and an
-// archive) is killed with SIGKILL in the middle of a push, 20 times, then left to finish. The
-// archive (a real PostgreSQL server) ends with every completed trial exactly once, each
-// identical to the lab's copy: its row, events and every raw and result frame's bytes.
+// The archive through the CLI (archive issue). The crash test: a lab server (`myolive serve
+// --demo` with a database and an archive) is killed with SIGKILL in the middle of a push, 20
+// times, then left to finish; the archive (a real PostgreSQL server) ends with every completed
+// trial exactly once, each identical to the lab's copy: its row, events and every raw and result
+// frame's bytes. Users and roles managed on the archive with `myolive user`; `serve` refusing
+// what cannot work.
 #include <gtest/gtest.h>
 #include <fcntl.h>
 #include <poll.h>
@@ -18,6 +20,8 @@
 #include "storage/archive.h"
 #include "storage/trials.h"
 #include "tests/storage/stores.h"
+#include "storage/users.h"
+#include "tests/app/run_cli.h"
 #include "tests/storage/synthetic_trial.h"
 
 namespace myolive {
@@ -203,6 +207,41 @@ TEST(ArchiveKill, TwentySigkillsInTheMiddleOfPushesLeaveEveryTrialExactlyOnce) {
   int64_t expected = 0;
   for (int i = 0; i < kTrials; ++i) expected += 4000 + 100 * i;
   EXPECT_EQ(frames.Int(0), expected);
+}
+
+TEST(ArchiveCli, UsersAndRolesAreManagedOnTheArchiveAndServeRefusesWhatCannotWork) {
+  testing::PostgresServer* pg = testing::PostgresServer::Get();
+  if (!pg) {
+    if (testing::InCi()) FAIL() << testing::PostgresServer::missing();
+    GTEST_SKIP() << testing::PostgresServer::missing();
+  }
+  const std::string archive_at = pg->NewDatabase();
+  const std::string pw = testing::TempDb("archive-cli-password.txt");
+  std::ofstream(pw) << "reviewer-password\n";
+  std::string out;
+  ASSERT_EQ(testing::RunCli("user add rita --role reviewer --db '" + archive_at + "' < " + pw, &out), 0) << out;
+  ASSERT_EQ(testing::RunCli("user list --db '" + archive_at + "'", &out), 0) << out;
+  EXPECT_NE(out.find("rita\treviewer"), std::string::npos) << out;
+  {
+    storage::Database a(archive_at);
+    EXPECT_TRUE(storage::CheckPassword(a, "rita", "reviewer-password"));
+    storage::Statement s = a.Prepare("SELECT count(*) FROM audit_log WHERE action = 'user_add'");
+    s.Step();
+    EXPECT_EQ(s.Int(0), 1);  // audited in the archive
+  }
+  // A lab server's archive needs the lab's database; a review server needs an archive and no source.
+  const std::string cfg = testing::TempDb("archive-cli.json");
+  std::ofstream(cfg) << "{\"demo\": true, \"archive\": {\"postgres\": \"" << archive_at << "\"}}";
+  EXPECT_EQ(testing::RunCli("serve --config " + cfg + " --port 0", &out), 2) << out;
+  EXPECT_NE(out.find("give --db"), std::string::npos) << out;
+  EXPECT_EQ(testing::RunCli("serve --review --config " + cfg + " --port 0", &out), 2) << out;
+  EXPECT_NE(out.find("no camera source"), std::string::npos) << out;
+  std::ofstream(cfg) << "{}";
+  EXPECT_EQ(testing::RunCli("serve --review --config " + cfg + " --port 0", &out), 2) << out;
+  EXPECT_NE(out.find("needs its archive"), std::string::npos) << out;
+  std::ofstream(cfg) << "{\"demo\": true, \"database\": \"" << testing::TempDb("x.db") << "\", \"archive\": {\"postgres\": \"/tmp/x.db\"}}";
+  EXPECT_EQ(testing::RunCli("serve --config " + cfg + " --port 0", &out), 2) << out;
+  EXPECT_NE(out.find("not a PostgreSQL connection string"), std::string::npos) << out;
 }
 
 }  // namespace
