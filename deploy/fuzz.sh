@@ -24,8 +24,9 @@ clang++ "${flags[@]}" tests/fuzz/fuzz_natnet.cc drivers/natnet/natnet.cc -o "$ou
 clang++ "${flags[@]}" tests/fuzz/fuzz_ground_loads.cc drivers/replay/forces_file.cc formats/opensim_files.cc \
   server/biomech/force_plates.cc server/biomech/model.cc server/biomech/kinematics.cc server/biomech/inverse_dynamics.cc \
   -lpugixml -o "$out/fuzz_ground_loads"
-clang++ "${flags[@]}" tests/fuzz/fuzz_rest.cc server/api/http_util.cc storage/users.cc storage/database.cc \
-  -lprotobuf -lsqlite3 -lsodium -o "$out/fuzz_rest"
+clang++ "${flags[@]}" -I/usr/include/postgresql tests/fuzz/fuzz_rest.cc server/api/http_util.cc storage/users.cc \
+  storage/database.cc storage/postgres.cc \
+  -lprotobuf -lsqlite3 -lpq -lsodium -o "$out/fuzz_rest"
 # Seeds: small valid files written by the project itself.
 mkdir -p "$out/seeds_trc" "$out/seeds_sto" "$out/seeds_model" "$out/seeds_loads" "$out/seeds_rest"
 printf '/api/v1/trials/12/frames?from=1.5&to=2e1&limit=600&format=protobuf\nmyolive_session=abc; x=1\nhttp://127.0.0.1:8080\n127.0.0.1:8080\n' > "$out/seeds_rest/frames"

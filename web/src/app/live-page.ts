@@ -11,7 +11,7 @@ import { exposeLiveHook } from "./live-hook.js";
 import { LiveStatus } from "./live-status.js";
 import { LiveStream } from "./live-stream.js";
 import { OperatorControls } from "./operator-controls.js";
-import { ServerStatusPoller } from "./server-status.js";
+import { ServerStatusPoller, type ServerInfo } from "../shared/server-status.js";
 import { SubjectPanel } from "./subject-panel.js";
 
 /** Status at a glance this often at most (ms). */

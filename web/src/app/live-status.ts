@@ -8,7 +8,7 @@ import { assessLive, type Level, type Problem } from "../shared/status-logic.js"
 import { StatusTiles } from "../shared/status-tiles.js";
 import type { WorkbenchUi } from "../workbench/workbench-ui.js";
 import type { LiveStream } from "./live-stream.js";
-import type { ServerStatusView } from "./server-status.js";
+import type { ServerStatusView } from "../shared/server-status.js";
 import type { SubjectPanel } from "./subject-panel.js";
 
 export class LiveStatus {

@@ -1,11 +1,14 @@
-// What frames both pages: the header (brand, badges, Live/Review navigation, who is logged in,
-// Log out), the pipeline-state badge, and the role applied to the page's controls.
-import { PipelineState, type Frame } from "../gen/myolive/v1/live_pb.js";
+// What frames both pages: the header (brand, a review server's badge, the page's badges,
+// Live/Review navigation, who is logged in, Log out), the pipeline-state and archive badges, and
+// the role applied to the page's controls.
+import { PipelineState, type Frame, type Status } from "../gen/myolive/v1/live_pb.js";
 import { h, setLevel, setText } from "./dom.js";
+import { archiveSummary, REVIEW_SERVER_TEXT, type PageName } from "./server-logic.js";
+import type { ServerInfo } from "./server-status.js";
 import { logOut, mayOperate, type Role, type Session } from "./session.js";
 import { STATE_TEXT } from "./status-logic.js";
 
-export type PageName = "live" | "review";
+export type { PageName } from "./server-logic.js";
 
 export function logoutButton(): HTMLButtonElement {
   const b = h("button#logout", { type: "button" }, "Log out");
@@ -16,11 +19,19 @@ export function logoutButton(): HTMLButtonElement {
   return b;
 }
 
-/** The top bar: brand, the page's badges, navigation (this page marked), the user, Log out. */
-export function pageHeader(session: Session, page: PageName, ...badges: HTMLElement[]): HTMLElement {
+/**
+ * The top bar: brand, on a review server its badge, the page's badges, navigation (this page
+ * marked; no Live on a review server: it has no live stream), the user, Log out.
+ */
+export function pageHeader(session: Session, page: PageName, server: ServerInfo, ...badges: HTMLElement[]): HTMLElement {
+  const reviewBadge = server.review
+    ? h("span.badge.review-server#review-server", { title: server.status?.source || "a review server: the archive's trials, no capture source" }, REVIEW_SERVER_TEXT)
+    : null;
   return h("header.topbar", null,
-    h("span.brand", null, "myolive"), ...badges,
-    h("nav", null, h(page === "live" ? "a.active" : "a", { href: "/" }, "Live"), h(page === "review" ? "a.active" : "a", { href: "/review" }, "Review")),
+    h("span.brand", null, "myolive"), reviewBadge, ...badges,
+    h("nav", null,
+      server.review ? null : h(page === "live" ? "a.active" : "a", { href: "/" }, "Live"),
+      h(page === "review" ? "a.active" : "a", { href: "/review" }, "Review")),
     h("span.user#user", null, session.demo ? `demo · ${session.role} (no login)` : `${session.name} · ${session.role}`),
     session.demo ? null : logoutButton());
 }
@@ -33,6 +44,21 @@ export function pipelineStateBadge(): HTMLElement {
 export function showPipelineState(badge: HTMLElement, f: Frame | null): void {
   setText(badge, f ? STATE_TEXT[f.state] ?? "—" : "—");
   setLevel(badge, !f ? "idle" : f.state === PipelineState.TRACKING ? "ok" : f.state === PipelineState.REBOOTING ? "error" : "warn");
+}
+
+/** The archive's badge: hidden until a status with an archive is shown on it. */
+export function archiveBadge(): HTMLElement {
+  return h("span.badge.archive#archive", { hidden: true, role: "status" }, "");
+}
+
+/** The archive's state in words on its badge (hidden when the server has no archive). */
+export function showArchive(badge: HTMLElement, status: Status | null): void {
+  const a = archiveSummary(status?.archive);
+  badge.hidden = !a;
+  if (!a) return;
+  setText(badge, a.text);
+  setLevel(badge, a.level);
+  if (badge.title !== a.detail) badge.title = a.detail;
 }
 
 /** Hides every element marked data-role="operator" unless the role may operate. */

@@ -1,4 +1,6 @@
-// GET /api/v1/status every second: server-level figures (input drops, clients, recording).
+// GET /api/v1/status: once when the page starts (what kind of server: a review server, an
+// archive), and every second on the live page (input drops, clients, recording, the archive's
+// pushes); the review page polls it only when the server has an archive.
 import { fromJson } from "@bufbuild/protobuf";
 import { StatusSchema, type Status } from "../gen/myolive/v1/live_pb.js";
 
@@ -8,6 +10,30 @@ export interface ServerStatusView {
   /** Input frames the pipeline dropped since the previous poll. */
   newDrops: number;
   newClientDrops: number;
+}
+
+/** What the page knows of its server when it starts. */
+export interface ServerInfo {
+  /** A review server (Status.review): no live stream, no live page. */
+  review: boolean;
+  /** The first GET /api/v1/status (null: it failed, e.g. an older server). */
+  status: Status | null;
+}
+
+async function getStatus(url = "/api/v1/status"): Promise<Status> {
+  const r = await fetch(url, { headers: { Accept: "application/json" }, cache: "no-store" });
+  if (!r.ok) throw new Error(`status ${r.status}`);
+  return fromJson(StatusSchema, await r.json(), { ignoreUnknownFields: true });
+}
+
+/** The server's status once (after the session: a server with login answers it only then). */
+export async function loadServerInfo(): Promise<ServerInfo> {
+  try {
+    const status = await getStatus();
+    return { review: status.review, status };
+  } catch {
+    return { review: false, status: null };
+  }
 }
 
 export class ServerStatusPoller {
@@ -30,9 +56,7 @@ export class ServerStatusPoller {
     if (this.inFlight) return;
     this.inFlight = true;
     try {
-      const r = await fetch(this.url, { headers: { Accept: "application/json" }, cache: "no-store" });
-      if (!r.ok) throw new Error(`status ${r.status}`);
-      const s = fromJson(StatusSchema, await r.json(), { ignoreUnknownFields: true });
+      const s = await getStatus(this.url);
       const prev = this.view.status;
       this.view.newDrops = prev ? Number(s.framesDropped - prev.framesDropped) : 0;
       this.view.newClientDrops = prev ? Number(s.clientFramesDropped - prev.clientFramesDropped) : 0;
