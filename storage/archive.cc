@@ -68,6 +68,23 @@ int64_t PushSubject(Database& lab, Database& archive, int64_t lab_subject, const
   return id;
 }
 
+// The rows of `table` (columns of `kinds`) that belong to lab trial `trial`, as archive trial
+// `target`'s.
+void PushChildRows(Database& lab, Database& archive, const std::string& table, const std::string& columns,
+                   std::string_view kinds, int64_t trial, int64_t target) {
+  Statement read = lab.Prepare("SELECT " + columns + " FROM " + table + " WHERE trial_id = ? ORDER BY id");
+  read.Bind(1, trial);
+  std::string params;
+  for (size_t i = 0; i <= kinds.size(); ++i) params += i ? ", ?" : "?";
+  Statement put = archive.Prepare("INSERT INTO " + table + " (" + columns + ", trial_id) VALUES (" + params + ")");
+  const int last = static_cast<int>(kinds.size()) + 1;
+  while (read.Step()) {
+    CopyRow(read, kinds, put);
+    put.Bind(last, target).Step();
+    put.Reset();
+  }
+}
+
 constexpr int kFrameRows = 100;  // rows per INSERT
 
 void PushFrames(Database& lab, Database& archive, const char* table, int64_t trial, int64_t target,
@@ -168,22 +185,8 @@ int64_t PushTrial(Database& lab, Database& archive, int64_t trial, const std::at
     }
     add.Bind(13, origin).Step();
     target = *IdByOrigin(archive, "trials", origin);
-    Statement ev = lab.Prepare("SELECT time, kind, message, created FROM events WHERE trial_id = ? ORDER BY id");
-    ev.Bind(1, trial);
-    Statement put_ev = archive.Prepare("INSERT INTO events (time, kind, message, created, trial_id) VALUES (?, ?, ?, ?, ?)");
-    while (ev.Step()) {
-      CopyRow(ev, "dttt", put_ev);
-      put_ev.Bind(5, target).Step();
-      put_ev.Reset();
-    }
-    Statement an = lab.Prepare("SELECT time, text, author FROM annotations WHERE trial_id = ? ORDER BY id");
-    an.Bind(1, trial);
-    Statement put_an = archive.Prepare("INSERT INTO annotations (time, text, author, trial_id) VALUES (?, ?, ?, ?)");
-    while (an.Step()) {
-      CopyRow(an, "dtt", put_an);
-      put_an.Bind(4, target).Step();
-      put_an.Reset();
-    }
+    PushChildRows(lab, archive, "events", "time, kind, message, created", "dttt", trial, target);
+    PushChildRows(lab, archive, "annotations", "time, text, author", "dtt", trial, target);
     PushFrames(lab, archive, "raw_frames", trial, target, abandon);
     PushFrames(lab, archive, "result_frames", trial, target, abandon);
   });

@@ -27,6 +27,14 @@ namespace {
 std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int) { g_stop = true; }
 
+// Until SIGINT or SIGTERM.
+void WaitForStop() {
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  std::cerr << "serve: stopping\n";
+}
+
 bool Loopback(const std::string& bind) { return bind == "127.0.0.1" || bind == "::1"; }
 
 v1::ServerConfig LoadConfig(const std::string& path) {
@@ -151,10 +159,7 @@ int RunServe(const std::vector<std::string>& argv) {
     std::cerr << "serve: review server on " << db->redacted() << ", login required, on "
               << (so.tls_certificate.empty() ? "http" : "https") << "://" << so.bind << ":" << port
               << "/. Ctrl-C stops.\n";
-    std::signal(SIGINT, OnSignal);
-    std::signal(SIGTERM, OnSignal);
-    while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    std::cerr << "serve: stopping\n";
+    WaitForStop();
     server.Stop();
     return 0;
   }
@@ -219,10 +224,7 @@ int RunServe(const std::vector<std::string>& argv) {
     std::cerr << "serve: no --db — serving WITHOUT login on " << scheme << "://" << so.bind << ":" << port
               << "/ (loopback only); live frames at " << (so.tls_certificate.empty() ? "ws" : "wss") << "://" << so.bind << ":" << port
               << "/ws/live. Ctrl-C stops.\n";
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
-  while (!g_stop) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  std::cerr << "serve: stopping\n";
+  WaitForStop();
   runtime.Stop();
   server.Stop();
   if (recorder && recorder->recording()) {

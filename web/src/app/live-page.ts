@@ -1,4 +1,5 @@
-// The live page: the stream from the WebSocket, status at a glance, server status, the
+// The live page (not on a review server: main.ts sends `/` to the review there): the stream
+// from the WebSocket, status at a glance, server status (the archive's pushes too), the
 // workbench (3-D view, plot, gauge) and the operator's controls. One requestAnimationFrame loop
 // draws the latest frame; messages are decoded and appended to the history as they arrive.
 import { h, setText } from "../shared/dom.js";
@@ -19,7 +20,7 @@ const STATUS_EVERY_MS = 200;
 /** The gait cards this often at most (ms): the current cycle moves on smoothly enough. */
 const GAIT_EVERY_MS = 100;
 
-export function mountLivePage(root: HTMLElement, session: Session): void {
+export function mountLivePage(root: HTMLElement, session: Session, server: ServerInfo): void {
   const ui = buildWorkbench();
   const operator = new OperatorControls((c) => stream.send(c));
   const subject = new SubjectPanel(operator.subjects);
@@ -43,7 +44,7 @@ export function mountLivePage(root: HTMLElement, session: Session): void {
   });
   const status = new LiveStatus(stream, ui, subject);
 
-  const header = pageHeader(session, "live", status.stateBadge, status.connBadge, status.recBadge);
+  const header = pageHeader(session, "live", server, status.stateBadge, status.connBadge, status.recBadge, status.archiveBadge);
   const panel = h("aside.panel", null, status.card, ui.gaugeCard, ui.plotCard, gait.cycleCard, gait.stepCard, operator.el, status.serverLine);
   root.replaceChildren(h("div.app", null, header, status.problems, h("main.live", null, ui.view, panel)));
   applyRole(root, session.role);

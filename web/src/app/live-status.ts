@@ -1,9 +1,9 @@
 // The live page's status at a glance, redrawn a few times a second (DOM text is not free): the
 // tiles (status-logic's assessment and the arrival → paint latency), the chosen subject, the
-// header's badges, the banner naming every problem, the server line from GET /api/v1/status and
+// header's badges (the archive's among them), the banner naming every problem, the server line from GET /api/v1/status and
 // the view's info text.
 import { h, setLevel, setText } from "../shared/dom.js";
-import { pipelineStateBadge, showPipelineState } from "../shared/page-chrome.js";
+import { archiveBadge, pipelineStateBadge, showArchive, showPipelineState } from "../shared/page-chrome.js";
 import { assessLive, type Level, type Problem } from "../shared/status-logic.js";
 import { StatusTiles } from "../shared/status-tiles.js";
 import type { WorkbenchUi } from "../workbench/workbench-ui.js";
@@ -15,6 +15,8 @@ export class LiveStatus {
   readonly stateBadge = pipelineStateBadge();
   readonly recBadge = h("span.badge.rec#recording", { hidden: true }, "● REC");
   readonly connBadge = h("span.badge#connection", null, "—");
+  /** The archive's pushes (a lab server with an archive; hidden otherwise). */
+  readonly archiveBadge = archiveBadge();
   readonly problems = h("div.problems#problems", { role: "status", "aria-live": "polite" });
   readonly serverLine = h("div.server#server-status", null, "server: …");
   readonly card: HTMLElement;
@@ -74,6 +76,7 @@ export class LiveStatus {
       `${s.clientFramesDropped} frames dropped for slow clients · ${s.recording ? "RECORDING" : "not recording"}`);
     setLevel(this.serverLine, v.newDrops > 0 ? "error" : v.newClientDrops > 0 ? "warn" : "ok");
     this.recBadge.hidden = !s.recording;
+    showArchive(this.archiveBadge, s);
   }
 }
 

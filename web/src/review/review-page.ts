@@ -1,4 +1,5 @@
-// Review of recorded takes: subjects, sessions and trials (with filters); open a trial and play,
+// Review of recorded takes (on a lab server, or all of a review server's: `serve --review`):
+// subjects, sessions and trials (with filters); open a trial and play,
 // pause, scrub and change speed; the same workbench (3-D view, plot, gauge) and status tiles as
 // the live page, fed from frames fetched over REST in chunks (FrameStore) at the position of a
 // playback clock (PlaybackClock); the trial's gait cycles, per-step bar and steps table (TrialGait,
@@ -6,7 +7,8 @@
 // requestAnimationFrame loop: advance the clock, append the frames passed to the history, draw.
 import type { TrialRecord } from "../gen/myolive/v1/live_pb.js";
 import { h, setText } from "../shared/dom.js";
-import { applyRole, pageHeader } from "../shared/page-chrome.js";
+import { applyRole, archiveBadge, pageHeader, showArchive } from "../shared/page-chrome.js";
+import { ServerStatusPoller, type ServerInfo } from "../shared/server-status.js";
 import { reloadIfUnauthorized, type Session } from "../shared/session.js";
 import type { Workbench } from "../workbench/workbench.js";
 import { buildWorkbench } from "../workbench/workbench-ui.js";
@@ -24,7 +26,7 @@ const STATUS_EVERY_MS = 200;
 /** The gait cards this often at most (ms). */
 const GAIT_EVERY_MS = 100;
 
-export function mountReviewPage(root: HTMLElement, session: Session): void {
+export function mountReviewPage(root: HTMLElement, session: Session, server: ServerInfo): void {
   const ui = buildWorkbench();
   const player = new TrialPlayer(ui.bench);
   const transport = new Transport(() => player.clock, (t) => player.seek(t));
@@ -34,7 +36,8 @@ export function mountReviewPage(root: HTMLElement, session: Session): void {
   const gait = new TrialGait(ui.bench, (t) => player.seek(t));
   const info = h("div.server#trial-info", null, "");
 
-  const header = pageHeader(session, "review", status.stateBadge);
+  const archive = archiveBadge();
+  const header = pageHeader(session, "review", server, status.stateBadge, archive);
   const panel = h("aside.panel", null, trials.el, status.card, ui.plotCard, ui.gaugeCard,
     gait.panel.cycleCard, gait.panel.stepCard, gait.table.el, exports.el, info);
   root.replaceChildren(h("div.app", null, header, transport.el, h("main.live.review", null, ui.view, panel)));
@@ -61,6 +64,10 @@ export function mountReviewPage(root: HTMLElement, session: Session): void {
       if (my === opening) setText(transport.title, `trial ${id}: ${e instanceof Error ? e.message : e}`);
     }
   }
+
+  // A lab server's archive: its pushes in the header (a review server has none to show).
+  showArchive(archive, server.status);
+  if (server.status?.archive) new ServerStatusPoller((v) => { if (v.status) showArchive(archive, v.status); }).start(2000);
 
   runLoop(player, transport, ui.bench, status, gait);
   void (async () => {
