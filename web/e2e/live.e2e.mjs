@@ -100,8 +100,13 @@ async function findBinary() {
 
 /** Starts `myolive serve --demo` (plus args) on a free port; resolves to the port. */
 function startServer(args = []) {
+  return spawnServer(["serve", "--demo", "--port", "0", "--web-root", join(web, "dist"), ...args]).then((s) => s.port);
+}
+
+/** Starts `myolive <args>` (a server on --port 0); resolves to its port (from its stderr) and process. */
+function spawnServer(args) {
   return new Promise((resolvePort, reject) => {
-    const p = spawn(bin, ["serve", "--demo", "--port", "0", "--web-root", join(web, "dist"), ...args], { stdio: ["ignore", "ignore", "pipe"] });
+    const p = spawn(bin, args, { stdio: ["ignore", "ignore", "pipe"] });
     servers.push(p);
     let err = "";
     const timer = setTimeout(() => reject(new Error(`server did not start in 60 s:\n${err}`)), 60000);
@@ -110,7 +115,7 @@ function startServer(args = []) {
       const m = /http:\/\/127\.0\.0\.1:(\d+)\//.exec(err);
       if (m) {
         clearTimeout(timer);
-        resolvePort(Number(m[1]));
+        resolvePort({ port: Number(m[1]), process: p });
       }
     });
     p.on("exit", (code, signal) => {
@@ -818,6 +823,102 @@ async function reviewGaitChecks(rp) {
   }
 }
 
+/**
+ * A review server (`serve --review --config` with {"database": the lab server's SQLite file}):
+ * the reviewer logs in at `/`, lands on /review (the header names the review server, no Live
+ * link), finds the trial the operator recorded, plays it (a screenshot pixel-checked for the
+ * skeleton), and the page never tried the live stream (no WebSocket, no live error). Stopped
+ * at the end.
+ */
+async function reviewServerChecks(dir, db) {
+  const config = join(dir, "review-server.json");
+  writeFileSync(config, JSON.stringify({ database: db }));
+  const srv = await spawnServer(["serve", "--review", "--config", config, "--port", "0", "--web-root", join(web, "dist")]);
+  const rsBase = `http://127.0.0.1:${srv.port}`;
+  log(`review server on ${rsBase} (${db})`);
+  const ctx = await browser.newContext({ viewport: { width: 1280, height: 800 }, deviceScaleFactor: 1 });
+  const rp = await ctx.newPage();
+  const sockets = [];
+  const liveRequests = [];
+  rp.on("websocket", (ws) => sockets.push(ws.url()));
+  rp.on("request", (r) => { if (/\/ws\/live/.test(r.url())) liveRequests.push(r.url()); });
+  rp.on("pageerror", (e) => check("no page errors (review server)", false, e.message));
+  rp.on("response", (r) => { if (r.status() >= 400 && !r.url().endsWith("/api/v1/session")) log(`HTTP ${r.status()} ${r.url()} (review server)`); });
+  await rp.goto(`${rsBase}/`);
+  await rp.waitForSelector("#login-name", { timeout: 10000 });
+  await rp.fill("#login-name", "rev");
+  await rp.fill("#login-password", "rev-password-1");
+  await rp.click("#login-submit");
+  await rp.waitForSelector("#trial-list", { timeout: 15000 });
+  const landed = await rp.evaluate(async () => ({
+    path: location.pathname,
+    badge: document.querySelector("#review-server")?.textContent ?? "",
+    nav: [...document.querySelectorAll(".topbar nav a")].map((a) => a.textContent),
+    user: document.querySelector("#user")?.textContent ?? "",
+    liveParts: ["#connection", "#controls", "#reinitialize", "#server-status"].filter((sel) => document.querySelector(sel)),
+    status: await (await fetch("/api/v1/status", { cache: "no-store" })).json(),
+  }));
+  check("review server: / lands on /review, named in the header, no Live link", landed.path === "/review" && /^Review server/.test(landed.badge) &&
+      !landed.nav.includes("Live") && landed.nav.includes("Review") && landed.user.includes("rev · reviewer") && landed.liveParts.length === 0 &&
+      landed.status.review === true,
+    `path ${landed.path}; badge "${landed.badge}"; nav ${landed.nav.join(", ")}; header "${landed.user}"; live parts ${landed.liveParts.join(", ") || "none"}; ` +
+    `status review ${landed.status.review}, source "${landed.status.source}"`);
+
+  // The trial the operator recorded on the lab server, listed here and played.
+  const item = rp.locator("button.trial", { hasText: "e2e" }).first();
+  const listed = await item.waitFor({ timeout: 10000 }).then(() => true, () => false);
+  const count = await rp.locator("button.trial").count();
+  let opened = null;
+  if (listed) {
+    await item.click();
+    opened = await waitFor("the trial's first frames (review server)", async () => {
+      const s = await rp.evaluate(() => ({ r: window.__myolive.review, f: window.__myolive.frame }));
+      return s.r && !s.r.loading && s.f && s.f.bodies > 0 ? s : null;
+    }, 15000).catch(() => null);
+  }
+  check("review server: the recorded trial listed and opened", listed && !!opened,
+    opened ? `${count} trial(s) listed; "e2e" #${opened.r.trialId}: ${(opened.r.end - opened.r.start).toFixed(2)} s, first frame ${opened.f.number} with ${opened.f.bodies} bodies`
+      : `${count} trial(s) listed, "e2e" ${listed ? "listed but not opened" : "not listed"}`);
+  if (opened) {
+    await rp.evaluate(() => window.__myolive.setPreset("front"));
+    const t0 = await rp.evaluate(() => window.__myolive.review.time);
+    await rp.click("#play");
+    await rp.waitForTimeout(1000);
+    const playing = await rp.evaluate(() => ({ ...window.__myolive.review, f: window.__myolive.frame }));
+    const box = await rp.evaluate(() => window.__myolive.bodyScreenBox());
+    await rp.evaluate((sel) => document.querySelectorAll(sel).forEach((e) => { e.style.visibility = "hidden"; }), OVERLAYS);
+    const shot = await rp.locator("#view3d").screenshot();
+    await rp.evaluate((sel) => document.querySelectorAll(sel).forEach((e) => { e.style.visibility = ""; }), OVERLAYS);
+    writeFileSync(join(outDir, "review-server-3d.png"), shot);
+    await rp.screenshot({ path: join(outDir, "review-server-page.png") });
+    results.screenshots.push("review-server-3d.png", "review-server-page.png");
+    const px = await analyse(rp, shot, box, await rp.evaluate(() => window.__myolive.palette));
+    const skel = px.inBox.bone + px.inBox.joint;
+    results.figures.reviewServerPixels = px;
+    check("review server: playing the trial draws the skeleton", playing.time > t0 && px.nonBackground > 0.02 * px.total && !!box && skel > 300 && skel > 0.03 * px.inBox.area,
+      `${(playing.time - t0).toFixed(2)} s played, frame ${playing.f.number}; ${((100 * px.nonBackground) / px.total).toFixed(1)} % drawn; ` +
+      `${skel} skeleton pixels in the body's ${px.inBox.area} px box`);
+  }
+  const shown = await rp.evaluate(() => ({
+    problems: document.querySelector("#problems")?.textContent ?? "",
+    overlay: document.querySelector(".view-info")?.textContent ?? "",
+  }));
+  const liveError = /connect|disconnected|\/ws\/live|closed/i.test(`${shown.problems} ${shown.overlay}`);
+  check("review server: no live stream tried, no live error", sockets.length === 0 && liveRequests.length === 0 && !liveError,
+    `WebSockets opened: ${sockets.length ? sockets.join(", ") : "none"}; /ws/live requests: ${liveRequests.length}; ` +
+    `problems "${shown.problems}"; view "${shown.overlay}"`);
+  await ctx.close();
+
+  // Stopped like the others (SIGINT), here already: the lab server goes on.
+  const code = await new Promise((res) => {
+    if (srv.process.exitCode !== null || srv.process.signalCode !== null) return res(srv.process.exitCode ?? srv.process.signalCode);
+    const timer = setTimeout(() => res("still running after 10 s"), 10000);
+    srv.process.once("exit", (c, sig) => { clearTimeout(timer); res(sig ?? c); });
+    srv.process.kill("SIGINT");
+  });
+  log(`review server stopped (${code})`);
+}
+
 async function main() {
   mkdirSync(outDir, { recursive: true });
   if (!existsSync(browserPath)) fail(`no Chromium at ${browserPath} (Debian package chromium; deploy/setup.sh --tests)`);
@@ -837,7 +938,8 @@ async function main() {
   // a reviewer gets the live view without operator controls, an operator with them.
   const tmp = mkdtempSync(join(tmpdir(), "myolive-e2e-"));
   try {
-    const authBase = `http://127.0.0.1:${await startServer(["--db", makeUsers(tmp)])}`;
+    const labDb = makeUsers(tmp);
+    const authBase = `http://127.0.0.1:${await startServer(["--db", labDb])}`;
     const loginAs = async (name, password) => {
       const ctx = await browser.newContext({ viewport: { width: 1024, height: 768 } });
       const lp = await ctx.newPage();
@@ -909,6 +1011,8 @@ async function main() {
       await ctx.close();
     }
     await reviewChecks(authBase);
+    // A review server on the same SQLite file (shared safely: WAL), the lab server still running.
+    await reviewServerChecks(tmp, labDb);
   } finally {
     rmSync(tmp, { recursive: true, force: true });
   }

@@ -57,6 +57,11 @@ describe("the archive in words", () => {
     expect(a?.detail).toMatch(/2 trials pending · last error: connection refused$/);
   });
 
+  it("a multi-line error on one line", () => {
+    const a = archiveSummary(archive({ connected: false, lastError: "connection refused\n\tIs the server running?" }));
+    expect(a?.text).toBe("Archive unreachable: connection refused Is the server running?");
+  });
+
   it("connecting before the first connection (no error yet)", () => {
     expect(archiveSummary(archive({ connected: false }))).toMatchObject({ text: "Archive: connecting…", level: "idle" });
   });

@@ -41,19 +41,20 @@ const trials = (n: number) => `${n} trial${n === 1 ? "" : "s"}`;
  */
 export function archiveSummary(a: ArchiveStatus | null | undefined): ArchiveSummary | null {
   if (!a) return null;
+  const error = a.lastError.replace(/\s+/g, " ").trim(); // libpq's are multi-line
   const pending = Number(a.pending);
   const pushing = Number(a.pushingTrial);
   const detail = [a.archive || "archive", `${trials(Number(a.pushed))} pushed since the server started`,
-    `${trials(pending)} pending`, a.lastError ? `last error: ${a.lastError}` : ""].filter(Boolean).join(" · ");
-  if (!a.connected && a.lastError) return { text: `Archive unreachable: ${a.lastError}`, level: "warn", detail };
+    `${trials(pending)} pending`, error ? `last error: ${error}` : ""].filter(Boolean).join(" · ");
+  if (!a.connected && error) return { text: `Archive unreachable: ${error}`, level: "warn", detail };
   if (!a.connected) return { text: "Archive: connecting…", level: "idle", detail };
   if (pushing > 0) {
     const more = pending - 1; // the pending count includes the trial being pushed
     return { text: `Archive: pushing trial ${pushing}${more > 0 ? ` (${more} more pending)` : ""}`, level: "ok", detail };
   }
   if (pending > 0) {
-    return a.lastError
-      ? { text: `Archive: ${trials(pending)} pending, last push failed: ${a.lastError}`, level: "warn", detail }
+    return error
+      ? { text: `Archive: ${trials(pending)} pending, last push failed: ${error}`, level: "warn", detail }
       : { text: `Archive: ${trials(pending)} pending`, level: "idle", detail };
   }
   return { text: "Archive: all pushed", level: "ok", detail };
