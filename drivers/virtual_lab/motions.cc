@@ -40,7 +40,8 @@ MotionKind ParseMotion(const std::string& name) {
   if (name == "squat") return MotionKind::kSquat;
   if (name == "gait") return MotionKind::kGait;
   if (name == "jump") return MotionKind::kJump;
-  throw std::invalid_argument("unknown motion '" + name + "' (squat, gait, jump, pendulum)");
+  if (name == "treadmill") return MotionKind::kTreadmill;
+  throw std::invalid_argument("unknown motion '" + name + "' (squat, gait, treadmill, jump, pendulum)");
 }
 
 namespace {
@@ -328,7 +329,7 @@ class Jump : public MotionBase {
   double z_s_, z2_, t2_, t3_, t4_, t5_, flight_;
 };
 
-// Walking across the plates and back: a pause standing, a pass of kSteps steps (right foot
+// Walking across the plates and back: a pause standing, a pass of kPassSteps steps (right foot
 // first; step 3 lands on plate 1 and step 4 on plate 2), then pause and pass played backwards
 // in time (walking backwards over the same footprints). Each stance rolls the foot: heel strike
 // with the toes up, rotating about the heel to flat; flat; the heel rising about the
@@ -339,11 +340,23 @@ class Jump : public MotionBase {
 // (hip–ankle at most kReach of the leg's length), smoothed (so mostly lower: the stance knee
 // 16–44° flexed, the pelvis lowest in double support). Load sharing in double support: a
 // smoothstep from the trailing foot to the leading one over the double-support time.
+//
+// The treadmill (treadmill = true): the same walking, forward only and without end, on the two
+// plates side by side as split belts (right foot on plate 1, y < 0; left on plate 2). Solved in
+// the belts' frame over three cycles of kCycleSteps steps from standing; the middle cycle then
+// repeats (its ends are 6.6 s from the solution's boundaries, where their influence has decayed
+// to roundoff) translated by a cycle's length. In the lab everything moves back with the belts
+// by their displacement: the centre of mass's progress averaged over a stride (so the belt speed
+// is the walking speed, constant once walking, and the subject stays over the plates). Each
+// cycle has two cross-steps: the right foot's 5th step lands on the left belt and the left
+// foot's 10th on the right one (kCrossStep laterally), each sharing that belt with the other
+// foot in double support; the swing foot's path is then a quintic in y too.
 class Gait : public MotionBase {
  public:
-  explicit Gait(const Model& m) : MotionBase(m), kin_(m) {
+  explicit Gait(const Model& m, bool treadmill = false)
+      : MotionBase(m), kin_(m), treadmill_(treadmill), steps_(treadmill ? 3 * kCycleSteps : kPassSteps) {
     step_ = 0.40 * (g_.L1[0] + g_.L2[0]) / 0.749;  // 0.40 m for the reference leg
-    x0_ = kPlateFootprint - (kFirstPlateStep - 0.5) * step_;
+    x0_ = treadmill ? 0 : kPlateFootprint - (kFirstPlateStep - 0.5) * step_;
     foot_scale_ = biomech::BodyScale(m.bodies[g_.foot[0]], m.k).x();
     for (int s = 0; s < 2; ++s) {
       const FootContact c = FootContactPoints(m, g_.foot[s]);
@@ -360,6 +373,20 @@ class Gait : public MotionBase {
       SolveHeight();
       if (round + 1 < kCopRounds) ShiftCenterOfPressure();
     }
+    if (treadmill_) {  // the belts centre the walking subject's centre of mass on the plates
+      double sum = 0;
+      int n = 0;
+      for (double tau = Cycle(); tau < 2 * Cycle(); tau += kGrid, ++n)
+        sum += Smoothed(com_x_, tau) - BeltTravel(tau);
+      belt_offset_ = sum / n - kTreadmillCenter;
+    }
+    solving_ = false;
+  }
+
+  Eigen::Vector3d GroundVelocity(double t) const override {
+    if (!treadmill_ || t < kBlendEnd) return Eigen::Vector3d::Zero();
+    constexpr double h = 1e-4;
+    return Eigen::Vector3d(-(BeltDisplacement(t + h) - BeltDisplacement(t - h)) / (2 * h), 0, 0);
   }
 
   Contact ContactAt(double t) const override {
@@ -371,13 +398,17 @@ class Gait : public MotionBase {
   }
 
  protected:
-  static constexpr int kSteps = 8;
+  static constexpr int kPassSteps = 8;
+  static constexpr int kCycleSteps = 12;            // treadmill: steps per repeating cycle (even)
+  static constexpr double kCrossStep = 0.13;        // m, a cross-step's lateral displacement
+  static constexpr double kTreadmillCenter = -0.05; // m, the walking centre of mass's mean x there
   static constexpr int kFirstPlateStep = 3;
   static constexpr double kPlateFootprint = -0.26;  // ankle x of step 3 (on plate 1)
   static constexpr double kT = 0.55;                // s per step
   static constexpr double kDS = 0.2;                // double support, fraction of a step
   static constexpr double kPause = 1.0;             // s standing between passes
-  static constexpr double kPass = (kSteps + 2) * kT;
+  double Pass() const { return pass_; }
+  double Cycle() const { return kCycleSteps * kT; }
   static constexpr double kReach = 0.99;         // hip–ankle distance / leg length, at most
   static constexpr double kStrikePitch = -0.5;   // rad, toes up at heel strike
   static constexpr double kLoading = 0.12;       // s from heel strike to foot flat
@@ -397,6 +428,7 @@ class Gait : public MotionBase {
     std::array<double, 2> pitch{};        // stance: foot pitch of the roll (< 0 heel, > 0 toe)
     std::array<double, 2> lift{}, strike{};  // swing: its times
     std::array<double, 2> from{}, to{};   // swing footprints, x
+    std::array<double, 2> from_y{}, to_y{};  // and y
     double w_right = 0.5;
   };
 
@@ -405,19 +437,53 @@ class Gait : public MotionBase {
   double FootprintAfter(int s, int j) const {
     if (j == 0) return x0_;
     const int k = s == 0 ? 2 * j - 1 : 2 * j;
-    return x0_ + (std::min(k, kSteps - 1) - 0.5) * step_;
+    return x0_ + (std::min(k, steps_ - 1) - 0.5) * step_;
+  }
+  // Its y: beside the hip, but for the treadmill's cross-steps.
+  double FootprintY(int s, int j) const {
+    const int k = s == 0 ? 2 * j - 1 : 2 * j;
+    const int in_cycle = k % kCycleSteps;
+    const double cross = !treadmill_ || k <= 0 || k >= steps_ - 1 ? 0
+                         : s == 0 && in_cycle == 5            ? kCrossStep
+                         : s == 1 && in_cycle == 10           ? -kCrossStep
+                                                              : 0;
+    return g_.hip[s].y() + cross;
   }
 
-  Phase PhaseAt(double t) const {
-    const double cycle = 2 * (kPass + kPause);
+  // The time in the pass (the treadmill: in its solution, with `cycles` repeats of the middle
+  // cycle before it).
+  double TauOf(double t, int* cycles = nullptr) const {
+    if (cycles) *cycles = 0;
+    if (treadmill_) {
+      const double tau = std::max(0.0, t - kBlendEnd) - kPause;
+      if (solving_ || tau < 2 * Cycle()) return tau;
+      const int c = static_cast<int>(std::floor((tau - Cycle()) / Cycle()));
+      if (cycles) *cycles = c;
+      return tau - c * Cycle();
+    }
+    const double cycle = 2 * (Pass() + kPause);
     const double tc = std::fmod(std::max(0.0, t - kBlendEnd), cycle);
-    Phase ph;
     // Forward: pause then the pass; backward: the same played in reverse.
-    ph.tau = tc < kPass + kPause ? tc - kPause : kPass - (tc - kPass - kPause);
-    const double tau = ph.tau;
+    return tc < Pass() + kPause ? tc - kPause : Pass() - (tc - Pass() - kPause);
+  }
+
+  // The treadmill's belts' displacement (m, lab x, backwards positive) by time t.
+  double BeltDisplacement(double t) const {
+    int c = 0;
+    const double tau = TauOf(t, &c);
+    return BeltTravel(tau) + c * kCycleSteps * step_ + belt_offset_;
+  }
+  // Within the solution: the centre of mass's progress averaged over a stride.
+  double BeltTravel(double tau) const { return Smoothed(com_x_, tau, 2 * kT) - com_x_.front(); }
+
+  Phase PhaseAt(double t) const { return PhaseAtTau(TauOf(t)); }
+
+  Phase PhaseAtTau(double tau) const {
+    Phase ph;
+    ph.tau = tau;
     for (int s = 0; s < 2; ++s) {
       int done = 0;
-      for (int k = s + 1; k <= kSteps; k += 2) {
+      for (int k = s + 1; k <= steps_; k += 2) {
         const double strike = k * kT, lift = strike - (1 - kDS) * kT;
         if (tau >= strike) {
           ++done;
@@ -431,6 +497,8 @@ class Gait : public MotionBase {
       }
       ph.from[s] = FootprintAfter(s, done);
       ph.to[s] = FootprintAfter(s, done + 1);
+      ph.from_y[s] = FootprintY(s, done);
+      ph.to_y[s] = FootprintY(s, done + 1);
     }
     // Right foot's share of the load: ramps in sequence, each starting where the last ended.
     double w = 0.5;
@@ -439,8 +507,8 @@ class Gait : public MotionBase {
     };
     // (As the centre-of-pressure reference moves: CopReference.)
     ramp(0, kDS * kT, 0.5, 0.0);  // unload the right foot before its first swing
-    for (int k = 1; k < kSteps; ++k) ramp(k * kT, kDS * kT, k % 2 ? 0.0 : 1.0, k % 2 ? 1.0 : 0.0);
-    ramp(kSteps * kT, 3 * kDS * kT, (kSteps - 1) % 2 ? 1.0 : 0.0, 0.5);  // the feet side by side
+    for (int k = 1; k < steps_; ++k) ramp(k * kT, kDS * kT, k % 2 ? 0.0 : 1.0, k % 2 ? 1.0 : 0.0);
+    ramp(steps_ * kT, 3 * kDS * kT, (steps_ - 1) % 2 ? 1.0 : 0.0, 0.5);  // the feet side by side
     ph.w_right = w;
     return ph;
   }
@@ -453,7 +521,7 @@ class Gait : public MotionBase {
   // Ankle of foot s pitched by β on the footprint at x: rolling about the heel (β < 0) or about
   // the metatarsophalangeal joint (β > 0), that point staying where it is with the foot flat.
   // With the pitch rate and acceleration, also the ankle's velocity and acceleration.
-  Vector3d RolledAnkle(int s, double x, double beta, double rate = 0, double accel = 0,
+  Vector3d RolledAnkle(int s, double x, double y, double beta, double rate = 0, double accel = 0,
                        Vector3d* v = nullptr, Vector3d* a = nullptr) const {
     const Vector3d& p = beta < 0 ? heel_[s] : mtp_[s];
     const double c = std::cos(beta), sn = std::sin(beta);
@@ -461,12 +529,12 @@ class Gait : public MotionBase {
     const Vector3d dRp(-p.x() * sn + p.z() * c, 0, -p.x() * c - p.z() * sn);  // ∂(R p)/∂β
     if (v) *v = -dRp * rate;
     if (a) *a = Vector3d(Rp.x(), 0, Rp.z()) * rate * rate - dRp * accel;
-    return Footprint(s, x) + p - Rp;
+    return Vector3d(x, y, g_.sole[s]) + p - Rp;
   }
 
   // 0 standing, 1 walking: the gait's oscillations fade in and out.
-  static double Activity(double tau) {
-    return SmoothStep((tau + 0.2) / 0.5) * (1 - SmoothStep((tau - (kSteps + kDS) * kT) / 0.6));
+  double Activity(double tau) const {
+    return SmoothStep((tau + 0.2) / 0.5) * (1 - SmoothStep((tau - walk_end_) / 0.6));
   }
 
   // The posture but the pelvis position's x and z.
@@ -478,7 +546,7 @@ class Gait : public MotionBase {
                     0.08 * active * std::cos(phase)};
     for (int s = 0; s < 2; ++s) {
       if (ph.swing[s] < 0) {
-        p.ankle[s] = RolledAnkle(s, ph.from[s], ph.pitch[s]);
+        p.ankle[s] = RolledAnkle(s, ph.from[s], ph.from_y[s], ph.pitch[s]);
         p.foot_pitch[s] = ph.pitch[s];
         p.toe_flexion[s] = -std::max(0.0, ph.pitch[s]);  // the toes flat on the floor
       } else {
@@ -486,11 +554,12 @@ class Gait : public MotionBase {
         // at rest, each coordinate a quintic; the toes flatten back onto the foot.
         const double t0 = ph.lift[s], t1 = ph.strike[s], u = ph.swing[s];
         Vector3d v0, a0;
-        const Vector3d p0 = RolledAnkle(s, ph.from[s], kToeOffPitch, kToeOffRate, 0, &v0, &a0),
-                       p1 = RolledAnkle(s, ph.to[s], kStrikePitch);
+        const Vector3d p0 = RolledAnkle(s, ph.from[s], ph.from_y[s], kToeOffPitch, kToeOffRate, 0, &v0, &a0),
+                       p1 = RolledAnkle(s, ph.to[s], ph.to_y[s], kStrikePitch);
         for (int k : {0, 2})
           p.ankle[s][k] = Quintic(t0, p0[k], v0[k], a0[k], t1, p1[k], 0, 0)(ph.tau);
-        p.ankle[s].y() = p0.y();
+        // y: at rest at both ends (the roll is in the sagittal plane); a cross-step's moves.
+        p.ankle[s].y() = p0.y() == p1.y() ? p0.y() : Quintic(t0, p0.y(), 0, 0, t1, p1.y(), 0, 0)(ph.tau);
         const double w = u * (1 - u) * (1 - u);  // u³(1 − u)⁵ / its peak: a C2 lift, early
         p.ankle[s].z() += kClearance * u * w * w * (1 - u) / 0.0050291419;
         p.foot_pitch[s] = Quintic(t0, kToeOffPitch, kToeOffRate, 0, t1, kStrikePitch, 0, 0)(ph.tau);
@@ -532,10 +601,16 @@ class Gait : public MotionBase {
   }
 
   Posture PostureAt(double t) const override {
-    const Phase ph = PhaseAt(t);
+    int cycles = 0;
+    const Phase ph = PhaseAtTau(TauOf(t, &cycles));
     Posture p = Shape(ph);
     p.pelvis_pos.z() = Smoothed(height_, ph.tau, kHeightSmoothing);
     PlacePelvis(ph.tau, &p);
+    if (treadmill_ && !solving_) {  // from the belts' frame to the lab's
+      const double shift = cycles * kCycleSteps * step_ - BeltDisplacement(t);
+      p.pelvis_pos.x() += shift;
+      for (Vector3d& a : p.ankle) a.x() += shift;
+    }
     return p;
   }
 
@@ -583,36 +658,37 @@ class Gait : public MotionBase {
   // a smoothstep from one foot to the next in double support, between the mid-feet standing.
   Eigen::Vector2d CopReference(double tau) const {
     const double heel = -0.02 * foot_scale_, toe = 0.16 * foot_scale_, mid = 0.05 * foot_scale_;
-    auto on = [&](int s, double x) { return Eigen::Vector2d(x, g_.hip[s].y()); };
-    auto between = [&](double x) -> Eigen::Vector2d { return 0.5 * (on(0, x) + on(1, x)); };
+    auto between = [&](double x) -> Eigen::Vector2d { return Eigen::Vector2d(x, 0.5 * (g_.hip[0].y() + g_.hip[1].y())); };
     struct Support {
       int side;
-      double x;  // footprint
+      double x, y;  // footprint
     };
     auto support = [&](int i) {   // the support foot of single support i (1-based)
       const int s = i % 2 ? 1 : 0;  // step i swings the right foot when i is odd
-      return Support{s, FootprintAfter(s, s == 0 ? i / 2 : (i - 1) / 2)};
+      const int j = s == 0 ? i / 2 : (i - 1) / 2;
+      return Support{s, FootprintAfter(s, j), FootprintY(s, j)};
     };
+    auto on = [&](const Support& f, double x) { return Eigen::Vector2d(x, f.y); };
     const double ds = kDS * kT;
-    const Eigen::Vector2d end = between(FootprintAfter(0, kSteps) + mid);
+    const Eigen::Vector2d end = between(FootprintAfter(0, steps_) + mid);
     if (tau < 0) return between(x0_ + mid);
     if (tau < ds) {
       const Support f = support(1);
       const double u = SmoothStep(tau / ds);
-      return (1 - u) * between(x0_ + mid) + u * on(f.side, f.x + heel);
+      return (1 - u) * between(x0_ + mid) + u * on(f, f.x + heel);
     }
     // Single support i from a = (i − 1 + kDS)·kT to b = i·kT, then double support to the next a.
-    const int i = std::clamp(static_cast<int>(std::floor((tau - ds) / kT)) + 1, 1, kSteps);
+    const int i = std::clamp(static_cast<int>(std::floor((tau - ds) / kT)) + 1, 1, steps_);
     const double a = (i - 1) * kT + ds, b = i * kT;
     const Support f = support(i);
-    if (tau < b) return on(f.side, f.x + heel + (toe - heel) * std::max(0.0, tau - a) / (b - a));
-    if (i == kSteps) {
+    if (tau < b) return on(f, f.x + heel + (toe - heel) * std::max(0.0, tau - a) / (b - a));
+    if (i == steps_) {
       const double u = SmoothStep((tau - b) / (3 * ds));
-      return (1 - u) * on(f.side, f.x + toe) + u * end;
+      return (1 - u) * on(f, f.x + toe) + u * end;
     }
     const Support next = support(i + 1);
     const double u = SmoothStep((tau - b) / ds);
-    return (1 - u) * on(f.side, f.x + toe) + u * on(next.side, next.x + heel);
+    return (1 - u) * on(f, f.x + toe) + u * on(next, next.x + heel);
   }
 
   // The centre of mass as an inverted pendulum over the centre of pressure p, in x and y:
@@ -621,7 +697,7 @@ class Gait : public MotionBase {
   // boundary-value problem over the pass (standing at both ends), on a 5 ms grid.
   void SolveCenterOfMass() {
     t_min_ = -kPause;
-    const double t_max = kPass;
+    const double t_max = Pass();
     const int n = static_cast<int>(std::round((t_max - t_min_) / kGrid)) + 1;
     cop_shift_.resize(n, Eigen::Vector2d::Zero());
     std::vector<Eigen::Vector2d> p(n), x(n), d(n);
@@ -699,6 +775,13 @@ class Gait : public MotionBase {
  private:
   static constexpr double kGrid = 0.005;
   mutable biomech::KinematicsWorkspace kin_;  // Pose() is not thread-safe
+  const bool treadmill_;
+  const int steps_;
+  // Of the steps' count, stored (not fused into later arithmetic: the overground gait's
+  // roundings as when the count was a compile-time constant): the pass's length, walking's end.
+  const double pass_ = (steps_ + 2) * kT, walk_end_ = (steps_ + kDS) * kT;
+  bool solving_ = true;    // in the constructor: the belts' frame, no repeats
+  double belt_offset_ = 0;  // m: centres the treadmill's subject
   double step_, x0_, foot_scale_, t_min_ = 0;
   Vector3d mtp_[2], heel_[2];  // foot frame
   std::vector<double> com_x_, com_y_, height_;
@@ -711,6 +794,7 @@ std::unique_ptr<Motion> MakeMotion(MotionKind kind, const Model& model) {
   switch (kind) {
     case MotionKind::kSquat: return std::make_unique<Squat>(model);
     case MotionKind::kGait: return std::make_unique<Gait>(model);
+    case MotionKind::kTreadmill: return std::make_unique<Gait>(model, true);
     case MotionKind::kJump: return std::make_unique<Jump>(model);
   }
   return nullptr;

@@ -12,7 +12,7 @@
 
 namespace myolive::vlab {
 
-enum class MotionKind { kSquat, kGait, kJump };
+enum class MotionKind { kSquat, kGait, kJump, kTreadmill };
 MotionKind ParseMotion(const std::string& name);  // throws std::invalid_argument
 
 // Which feet touch the ground and how the ground reaction is shared (model.feet order: the
@@ -27,6 +27,8 @@ class Motion {
   virtual ~Motion() = default;
   virtual void Pose(double t, Eigen::VectorXd* z) const = 0;
   virtual Contact ContactAt(double t) const = 0;
+  // The velocity of the ground under the feet (lab): a treadmill's belts; zero on the floor.
+  virtual Eigen::Vector3d GroundVelocity(double /*t*/) const { return Eigen::Vector3d::Zero(); }
 };
 
 // `model` must be scaled (its geometry sets step lengths and leg reach). Holds a reference.

@@ -163,6 +163,7 @@ Take GenerateTake(const biomech::Model& reference, const SynthOptions& o) {
   take.z.resize(n, nz), take.zd.resize(n, nz), take.zdd.resize(n, nz), take.T.resize(n, nz);
   take.feet.resize(n);
   take.plates_true = Eigen::MatrixXd::Zero(n, 6 * np);
+  take.ground_velocity.resize(n, 3);
   Eigen::MatrixXd m_true(n, 3 * nm);
 
   biomech::KinematicsWorkspace kin(model);
@@ -174,6 +175,7 @@ Take GenerateTake(const biomech::Model& reference, const SynthOptions& o) {
     CalcFrameTruth(model, *motion, t, &kin, &dyn, &ft);
     take.z.row(f) = ft.z, take.zd.row(f) = ft.zd, take.zdd.row(f) = ft.zdd, take.T.row(f) = ft.T;
     take.feet[f] = ft.feet;
+    take.ground_velocity.row(f) = motion->GroundVelocity(t).transpose();
     biomech::CalcMarkerPositions(model, &kin);
     m_true.row(f) = kin.m;
     for (int s = 0; s < 2; ++s) {

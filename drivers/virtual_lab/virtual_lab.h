@@ -66,6 +66,8 @@ struct Take {
   files::MarkerTable markers;                   // what the cameras saw
   std::vector<std::vector<std::string>> labels;  // unlabeled: true marker, "ghost" or ""
   std::vector<ContactEvent> events;             // the feet's contacts changing, in time order
+  // frames × 3: the ground's velocity under the feet (a treadmill's belts; zero on the floor).
+  Eigen::MatrixXd ground_velocity;
   int num_frames() const { return static_cast<int>(time.size()); }
 };
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <iostream>
+
 #include "drivers/virtual_lab/motions.h"
 #include "server/biomech/body_parameters.h"
 #include "server/biomech/equations_of_motion.h"
@@ -206,8 +208,9 @@ TEST(VirtualLab, BadOptionsAreRejected) {
 // d/dt (kinetic + potential energy), the derivative by central differences of the energy.
 TEST(VirtualLab, PowerBalance) {
   biomech::Model model = testing::DefaultModel();
-  for (const char* name : {"squat", "gait", "jump"}) {
+  for (const char* name : {"squat", "gait", "jump", "treadmill"}) {
     const auto motion = MakeMotion(ParseMotion(name), model);
+    const bool treadmill = std::string(name) == "treadmill";
     biomech::KinematicsWorkspace kin(model);
     biomech::DynamicsWorkspace dyn(model);
     biomech::EquationsOfMotion eom(model);
@@ -216,7 +219,18 @@ TEST(VirtualLab, PowerBalance) {
       CalcFrameTruth(model, *motion, t, &kin, &dyn, &ft);
       return testing::MechanicalEnergy(model, kin);
     };
-    for (double t = 1.7; t < 6; t += 0.37) {
+    // (The treadmill also where its middle cycle repeats, from 15.7 s, and across the seam.)
+    for (double t = 1.7; t < (treadmill ? 24 : 6); t += 0.37) {
+      // Not within the pose stencil's reach of a strike or a lift (where z⃛ jumps: the stencil's
+      // O(h·Δz⃛), which the feet's reaction absorbs, would be in P).
+      // Nor at the end of a heel strike's loading (0.12 s after it).
+      bool knot = false;
+      for (double back : {0.0, 0.12}) {
+        const Contact c = motion->ContactAt(t - back);
+        for (double d : {-0.005, 0.005})
+          for (int s = 0; s < 2; ++s) knot |= motion->ContactAt(t - back + d).on_ground[s] != c.on_ground[s];
+      }
+      if (knot) continue;
       CalcFrameTruth(model, *motion, t, &kin, &dyn, &ft);
       biomech::CalcEquationsOfMotion(model, kin, ft.zd, dyn.external, &eom);
       double P = ft.T.dot(eom.B * ft.zd);
@@ -231,10 +245,59 @@ TEST(VirtualLab, PowerBalance) {
           (12 * h);
       // The gait's centre-of-mass target is a kernel-smoothed grid whose high derivatives
       // limit this finite-difference check to ~3e-7 of the power scale m·g·(1 m/s).
-      const double scale = std::string(name) == "gait" ? biomech::TotalMass(model) * 9.81 : 10;
+      const double scale = std::string(name) == "gait" || treadmill ? biomech::TotalMass(model) * 9.81 : 10;
       EXPECT_NEAR(P, dE, 1e-6 * (scale + std::abs(dE))) << name << " t = " << t;
     }
   }
+}
+
+// The treadmill: walking in place on the two plates as split belts at the walking speed, the
+// stance foot carried by its belt, every loaded foot over a belt, two cross-steps per cycle
+// (a foot on the other belt, sharing it with the other foot in double support).
+TEST(VirtualLab, TreadmillWalksInPlaceOnTheBeltsWithCrossSteps) {
+  SynthOptions o = Clean("treadmill", 40);
+  const Take take = GenerateTake(testing::DefaultModel(), o);
+  const biomech::Model& m = take.model;
+  double v_min = INFINITY, v_max = -INFINITY, x_min = INFINITY, x_max = -INFINITY;
+  int shared_frames = 0, episodes = 0, carried = 0, stance = 0;
+  bool was_shared = false;
+  biomech::KinematicsWorkspace kin(m);
+  for (int f = 0; f < take.num_frames(); ++f) {
+    const double t = take.time[f];
+    const auto& feet = take.feet[f];
+    for (int s = 0; s < 2; ++s) {
+      if (feet[s].force.z() > 1) EXPECT_GE(feet[s].plate, 0) << "t = " << t << " side " << s << ": off the belts";
+    }
+    const bool shared = feet[0].force.z() > 1 && feet[1].force.z() > 1 && feet[0].plate == feet[1].plate;
+    shared_frames += shared;
+    episodes += shared && !was_shared;
+    was_shared = shared;
+    if (t < 6) continue;  // walking from here
+    const double v = take.ground_velocity(f, 0);
+    v_min = std::min(v_min, v), v_max = std::max(v_max, v);
+    x_min = std::min(x_min, take.z(f, 0)), x_max = std::max(x_max, take.z(f, 0));
+    // A foot flat on its belt moves with it.
+    biomech::CalcBodyPoses(m, take.z.row(f).transpose(), &kin);
+    biomech::CalcBodyVelocities(m, take.zd.row(f).transpose(), &kin);
+    for (int s = 0; s < 2; ++s) {
+      const int b = m.feet[s];
+      if (feet[s].force.z() < 300 || std::abs(kin.R_WB[b](2, 0)) > 1e-3) continue;
+      ++stance;
+      carried += std::abs(kin.v_WBo[b].x() - v) < 0.01 && std::abs(kin.v_WBo[b].z()) < 0.01;
+    }
+  }
+  EXPECT_LT(v_max, -0.5);                       // the belts run backwards at a walking speed
+  EXPECT_LT(v_max - v_min, 0.01 * -v_min) << v_min << " … " << v_max;  // and steadily
+  EXPECT_GT(x_min, -0.45);  // the pelvis stays over the plates
+  EXPECT_LT(x_max, 0.45);
+  EXPECT_GT(stance, 100);
+  EXPECT_EQ(carried, stance);
+  // Cross-steps: 2 per 6.6-s cycle once walking (5 cycles and a half in 36.5 s), each sharing
+  // a belt twice: as it lands beside the other foot, and as the other foot lands back beside it.
+  EXPECT_GE(episodes, 20);
+  EXPECT_LE(episodes, 24);
+  std::cout << episodes << " shared-belt episodes (" << shared_frames << " frames); belt " << v_min << " … " << v_max
+            << " m/s; pelvis x " << x_min << " … " << x_max << " m\n";
 }
 
 }  // namespace
