@@ -85,7 +85,9 @@ std::string Conventions(ExportWhat w, bool per_kg) {
       return "one row per stride (foot strike to the next of the same side), times in s; step and stride "
              "length, width in m along and across the direction of travel; stance peaks in the clinical "
              "variables' units (N*m/kg, W/kg, deg), NaN unless the whole stance was on plates; "
-             "implausible: why the stride is no walking stride (empty: plausible)";
+             "implausible: why the stride is no walking stride (empty: plausible); not_attributable: 1 where a "
+             "plate under the foot carried the other foot too during the stance (a treadmill's cross-step: "
+             "no kinetics)";
     case ExportWhat::kCycles:
       return "each plausible stride's clinical variables of its side (Plug-in Gait conventions, as the "
              "clinical export) at 0..100 % of its cycle (foot strike to the next), linear interpolation; "

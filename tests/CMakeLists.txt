@@ -88,7 +88,8 @@ target_link_libraries(api_tests PRIVATE myolive_api myolive_drivers myolive_mode
 gtest_discover_tests(api_tests DISCOVERY_TIMEOUT 60)
 
 add_executable(app_tests app/synth_id_test.cc app/process_c3d_test.cc app/calibration_test.cc
-               app/gait_events_cli_test.cc app/archive_cli_test.cc)
+               app/gait_events_cli_test.cc app/archive_cli_test.cc
+               app/treadmill_test.cc)
 target_compile_definitions(app_tests PRIVATE MYOLIVE_BIN="$<TARGET_FILE:myolive>")
 target_link_libraries(app_tests PRIVATE myolive_drivers myolive_pipeline myolive_models myolive_store GTest::gtest_main myolive_warnings)
 add_dependencies(app_tests myolive)

@@ -4,7 +4,7 @@
 
 namespace myolive::vlab {
 
-DemoMotions DefaultDemoMotions() { return {{"gait", 28.0}, {"squat", 10.0}, {"jump", 10.0}}; }
+DemoMotions DefaultDemoMotions() { return {{"gait", 28.0}, {"squat", 10.0}, {"jump", 10.0}, {"treadmill", 20.0}}; }
 
 LiveSource::LiveSource(const biomech::Model& reference, uint64_t seed, const DemoMotions& motions) {
   double t0 = 0;
@@ -27,6 +27,7 @@ LiveSource::LiveSource(const biomech::Model& reference, uint64_t seed, const Dem
       for (int c = 0; c < sf.points.cols(); ++c)
         sf.points.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
       sf.plates = PlateSamples(take.plates, f);
+      sf.ground_velocity = take.ground_velocity.row(f).transpose();
       frames_.push_back(std::move(sf));
     }
     t0 = frames_.back().time + 1.0 / rate_;

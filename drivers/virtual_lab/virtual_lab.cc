@@ -23,18 +23,6 @@ void Check(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument(what);
 }
 
-// Is the point (lab) over the plate's surface rectangle?
-bool OverPlate(const biomech::ForcePlate& p, const Vector3d& x) {
-  const biomech::PlateFrame f = biomech::CalcPlateFrame(p);
-  const Vector3d l = f.R_WP.transpose() * (x - f.center_W);
-  double hx = 0, hy = 0;
-  for (const Vector3d& c : p.corners) {
-    const Vector3d lc = f.R_WP.transpose() * (c - f.center_W);
-    hx = std::max(hx, std::abs(lc.x())), hy = std::max(hy, std::abs(lc.y()));
-  }
-  return std::abs(l.x()) <= hx && std::abs(l.y()) <= hy;
-}
-
 }  // namespace
 
 Eigen::MatrixXd SkinArtefact(int n, int cols, double rate, double cutoff, double sigma,
@@ -109,7 +97,7 @@ void CalcFrameTruth(const biomech::Model& model, const Motion& motion, double t,
       foot.cop = nominal[s] + (cop - mean);
       foot.free_moment = c.weight[s] * tau;
       for (int j = 0; j < static_cast<int>(model.force_plates.size()); ++j)
-        if (OverPlate(model.force_plates[j], nominal[s])) foot.plate = j;
+        if (biomech::OverPlate(model.force_plates[j], nominal[s])) foot.plate = j;
     }
   }
   for (int s = 0; s < 2; ++s) {

@@ -88,7 +88,7 @@ commands:
                                              a recorded trial for OpenSim, Python, spreadsheets
   model info [FILE] [--protocol NAME|FILE]   JSON summary of a model file (default: the
                                              built-in full-body model) with a protocol
-  synth --motion squat|gait|jump|pendulum --duration S --seed N --out DIR
+  synth --motion squat|gait|treadmill|jump|pendulum --duration S --seed N --out DIR
         [--mass KG] [--height M] [--protocol NAME|FILE] [--rate HZ] [--occlusion FRACTION]
         [--occlusion-burst S] [--occlusion-burst-at S] [--ghosts N] [--unlabeled] [--no-noise]
         [--camera-noise MM] [--skin-noise MM] [--plate-noise N] [--wand-offset MM] [--start S]
@@ -100,7 +100,8 @@ commands:
                                              inverse dynamics: torques.sto
   process --markers FILE.trc|.c3d [--forces FILE [--external-loads FILE.xml]] [--static FILE]
           [--mass KG|plates] [--protocol NAME|FILE] [--filter ekf-k|reference|ekf-d] [--unlabeled]
-          [--subject FILE] [--moment-frame distal|proximal|global|jcs] [--up y|z] --out DIR
+          [--subject FILE] [--moment-frame distal|proximal|global|jcs] [--up y|z]
+          [--belt-velocity VX,VY[,VZ]] --out DIR
                                              the causal pipeline over a recording:
                                              kinematics.mot, torques.sto, grf.sto, clinical.sto,
                                              summary.json

@@ -1,9 +1,12 @@
 // `myolive process --markers FILE [--forces FILE] [--static FILE] [--mass KG]
-//   [--protocol NAME|FILE] [--filter ekf-k|reference|ekf-d] [--unlabeled] [--subject FILE] --out DIR`
+//   [--protocol NAME|FILE] [--filter ekf-k|reference|ekf-d] [--unlabeled] [--subject FILE]
+//   [--belt-velocity VX,VY[,VZ]] --out DIR
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <random>
+#include <sstream>
+#include <cmath>
 
 #include "drivers/replay/c3d_trial.h"
 #include "drivers/replay/forces_file.h"
@@ -30,6 +33,27 @@ constexpr double kWalkJointPrior = 0.2;
 
 // Frames from a TRC: labeled (columns matched to the protocol by name) or unlabeled (every
 // column a point, order shuffled per frame so that nothing depends on it).
+// "VX,VY[,VZ]" (m/s, lab axes: the belts' surface, e.g. -1.2,0 for belts running back along x).
+Eigen::Vector3d BeltVelocity(const std::string& text) {
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  std::stringstream ss(text);
+  std::string part;
+  int i = 0;
+  while (std::getline(ss, part, ',')) {
+    size_t used = 0;
+    double x = NAN;
+    try {
+      x = std::stod(part, &used);
+    } catch (const std::exception&) {
+    }
+    if (i == 3 || used != part.size() || !std::isfinite(x) || std::abs(x) > 10)
+      throw UsageError("--belt-velocity takes VX,VY[,VZ] in m/s (|v| ≤ 10), not '" + text + "'");
+    v[i++] = x;
+  }
+  if (i < 2) throw UsageError("--belt-velocity takes VX,VY[,VZ] in m/s, not '" + text + "'");
+  return v;
+}
+
 std::vector<InputFrame> FramesFromTrc(const files::MarkerTable& t, const biomech::Model& model,
                                       bool unlabeled, uint64_t seed, const std::string& source) {
   std::vector<InputFrame> frames(t.num_frames());
@@ -186,7 +210,8 @@ void ApplyReference(const biomech::Model& model, const std::vector<InputFrame>& 
 int RunProcess(const std::vector<std::string>& argv) {
   const Args a(argv,
                {"--markers", "--forces", "--static", "--mass", "--protocol", "--filter", "--out",
-                "--subject", "--model", "--seed", "--up", "--forces-up", "--external-loads", "--moment-frame"},
+                "--subject", "--model", "--seed", "--up", "--forces-up", "--external-loads", "--moment-frame",
+                "--belt-velocity"},
                {"--unlabeled"});
   if (!a.positional.empty()) throw UsageError("unexpected argument '" + a.positional[0] + "'");
   if (!a.has("--markers") || !a.has("--out")) throw UsageError("process needs --markers and --out");
@@ -311,6 +336,10 @@ int RunProcess(const std::vector<std::string>& argv) {
     for (size_t f = 0; f < frames.size(); ++f) frames[f].plates = c3d.samples[f];
   if (forces)
     for (InputFrame& f : frames) forces->At(f.time, &f.plates);
+  if (a.has("--belt-velocity")) {  // a treadmill: the gait measured in its belts' frame
+    const Eigen::Vector3d v = BeltVelocity(a.get("--belt-velocity"));
+    for (InputFrame& f : frames) f.ground_velocity = v;
+  }
   OfflineOutput out = RunOffline(reference, opt, frames, !unlabeled, calibrated ? &*calibrated : nullptr);
   if (mass_source.empty() && (forces || c3d_plates) && out.summary.tracked_frames() > 0) {
     // No mass given or stored: estimated from the plates, then the take run again with it.

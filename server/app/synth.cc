@@ -1,4 +1,4 @@
-// `myolive synth --motion squat|gait|jump|pendulum --duration S --seed N [options] --out DIR`
+// `myolive synth --motion squat|gait|treadmill|jump|pendulum --duration S --seed N [options] --out DIR`
 #include <array>
 #include <cmath>
 #include <cstdio>

@@ -17,6 +17,17 @@ PlateFrame CalcPlateFrame(const ForcePlate& p) {
   return f;
 }
 
+bool OverPlate(const ForcePlate& p, const Eigen::Vector3d& x) {
+  const PlateFrame f = CalcPlateFrame(p);
+  const Eigen::Vector3d l = f.R_WP.transpose() * (x - f.center_W);
+  double hx = 0, hy = 0;
+  for (const Eigen::Vector3d& c : p.corners) {
+    const Eigen::Vector3d lc = f.R_WP.transpose() * (c - f.center_W);
+    hx = std::max(hx, std::abs(lc.x())), hy = std::max(hy, std::abs(lc.y()));
+  }
+  return std::abs(l.x()) <= hx && std::abs(l.y()) <= hy;
+}
+
 ForcePlate FacingUp(ForcePlate p) {
   if (CalcPlateFrame(p).R_WP(2, 2) < 0) std::reverse(p.corners.begin(), p.corners.end());
   return p;

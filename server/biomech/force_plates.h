@@ -28,6 +28,9 @@ struct PlateFrame {
 };
 PlateFrame CalcPlateFrame(const ForcePlate& plate);
 
+// Is the point (lab) over the plate's surface rectangle (its projection along the plate's ẑ)?
+bool OverPlate(const ForcePlate& plate, const Eigen::Vector3d& point);
+
 // The plate with its corners in reverse order when its ẑ points down (AMTI's own axes), so that
 // the model's plate faces up (normal force positive under load); the surface is unchanged.
 ForcePlate FacingUp(ForcePlate plate);

@@ -77,7 +77,8 @@ void GaitCycles::StanceDone(int s, const CycleFrame& in, double foot_off, bool o
   g = GaitStride{};
   g.side = s, g.strike = sd.strike, g.foot_off = foot_off;
   g.stance_time = foot_off - sd.strike;
-  g.kinetics_measured = sd.strike_on_plate && on_plate;
+  g.kinetics_measured = sd.strike_on_plate && on_plate && !sd.load_shared;
+  g.not_attributable = sd.load_shared;
   const int n = sd.n_stance;
   const double* t = sd.t.data();
   const double mid = sd.strike + 0.5 * g.stance_time;
@@ -163,6 +164,7 @@ void GaitCycles::StrideDone(int s, const CycleFrame& in, double next_strike, boo
   sd.in_stride = sd.in_stance = true;
   sd.last_strike = sd.strike = next_strike;
   sd.strike_on_plate = on_plate;
+  sd.load_shared = false;
   sd.foot_off = NAN;
   sd.heel_at_strike = in.heel[s];
   // The samples from the last one before the strike on start the new stride.
@@ -205,6 +207,7 @@ int GaitCycles::Step(const CycleFrame& in, const GaitEvent* events, int num_even
     }
     sd.t[sd.n] = in.time;
     sd.load[sd.n] = in.vertical_load[s];
+    if (sd.in_stance && in.load_shared[s]) sd.load_shared = true;
     sd.velocity[sd.n] = in.velocity.head<2>();
     for (int r = 0; r < kClinicalPerSide; ++r)
       sd.values(sd.n, r) = in.clinical ? (*in.clinical)[s * kClinicalPerSide + r] : NAN;

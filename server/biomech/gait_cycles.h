@@ -59,6 +59,8 @@ struct GaitStride {
          knee_flexion_swing = NAN;
   // nullptr: plausible; else why not: "duration", "stance", "unlike the others".
   const char* implausible = nullptr;
+  // A plate under the foot carried the other foot too during the stance (CycleFrame::load_shared).
+  bool not_attributable = false;
 };
 
 struct StrideCriteria {
@@ -77,6 +79,7 @@ struct CycleFrame {
   std::array<Eigen::Vector3d, 2> heel{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // the pelvis's (the direction of travel)
   std::array<double, 2> vertical_load{NAN, NAN};       // N on each foot from the plates
+  std::array<bool, 2> load_shared{};                    // a plate under the foot carries both
   double body_weight = NAN;                             // N
 };
 
@@ -106,6 +109,7 @@ class GaitCycles {
     bool in_stride = false, in_stance = false;
     double strike = NAN, foot_off = NAN, last_strike = NAN;
     bool strike_on_plate = false, off_on_plate = false;
+    bool load_shared = false;  // in this stance
     Eigen::Vector3d heel_at_strike = Eigen::Vector3d::Zero();
     int n = 0;      // samples of this stride
     int n_stance = 0;  // of which in the stance

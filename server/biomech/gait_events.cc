@@ -41,7 +41,14 @@ void GaitEventDetector::PlateEvents(int s, const GaitFrame& in) {
   const double load = in.plate_load[s];
   const double last = sd.last_load, t0 = sd.prev_t;
   sd.last_load = load;
-  if (!std::isfinite(load)) return;
+  if (!std::isfinite(load)) {  // not measured (now): the kinematic events take over
+    sd.loaded = false;
+    return;
+  }
+  if (!std::isfinite(last)) {  // the first measured frame: a state, no crossing seen
+    sd.loaded = load > opt_.strike_n;
+    return;
+  }
   GaitEvent e;
   e.side = s, e.source = GaitEventSource::kPlate;
   if (!sd.loaded && load > opt_.strike_n) {

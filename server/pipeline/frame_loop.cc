@@ -45,6 +45,8 @@ void EncodeRawFrame(uint64_t number, const SourceFrame& in, v1::RawFrame* raw) {
     for (int i = 0; i < 3; ++i) raw->add_plates(static_cast<float>(p.f_W[i]));
     for (int i = 0; i < 3; ++i) raw->add_plates(static_cast<float>(p.n_WO[i]));
   }
+  if (!in.ground_velocity.isZero())
+    for (int i = 0; i < 3; ++i) raw->add_ground_velocity(static_cast<float>(in.ground_velocity[i]));
 }
 
 void DecodeRawFrame(const v1::RawFrame& raw, SourceFrame* in) {
@@ -56,6 +58,9 @@ void DecodeRawFrame(const v1::RawFrame& raw, SourceFrame* in) {
   for (size_t p = 0; p < in->plates.size(); ++p)
     for (int i = 0; i < 3; ++i)
       in->plates[p].f_W[i] = raw.plates(6 * p + i), in->plates[p].n_WO[i] = raw.plates(6 * p + 3 + i);
+  in->ground_velocity.setZero();
+  if (raw.ground_velocity_size() == 3)
+    for (int i = 0; i < 3; ++i) in->ground_velocity[i] = raw.ground_velocity(i);
 }
 
 FrameLoop::FrameLoop(const biomech::Model& reference, const TrackerOptions& options,
@@ -98,6 +103,10 @@ void FrameLoop::MakeClinicalModel() {
 }
 
 const FrameResult& FrameLoop::Step(uint64_t number, const SourceFrame& in, bool labeled, v1::Frame* out) {
+  // The ground's displacement since the take began (a treadmill's belts; trapezoidal).
+  const double dt = in.time - last_time_;
+  if (dt > 0 && dt < 1) ground_travel_ += 0.5 * (ground_velocity_ + in.ground_velocity) * dt;
+  last_time_ = in.time, ground_velocity_ = in.ground_velocity;
   const bool was_scaled = tracker_->scaled();
   static_cast<TrackResult&>(result_) = tracker_->Step(in.time, in.points, labeled, in.plates);
   result_.muscle_status = biomech::StaticOptimizationStatus::kConverged;
@@ -172,29 +181,49 @@ void FrameLoop::GaitEvents(double time) {
   const biomech::Model& m = tracker_->model();
   if (m.feet.size() < 2) return;
   const biomech::KinematicsWorkspace& kin = tracker_->kinematics();
+  // In the ground's frame (a treadmill's belts: positions less their travel, velocities less
+  // theirs); on the floor the lab's.
+  const Eigen::Vector3d& vg = ground_velocity_;
   biomech::GaitFrame g;
   g.time = time;
-  g.pelvis = kin.p_WB[0];
-  g.velocity = kin.v_WBo[0];
+  g.pelvis = kin.p_WB[0] - ground_travel_;
+  g.velocity = kin.v_WBo[0] - vg;
   g.facing = kin.R_WB[0].col(0);
   std::array<Eigen::Vector3d, 2> sole_heel;
+  std::array<std::array<Eigen::Vector3d, 2>, 2> sole_points;  // per side: heel, ball (lab)
+  std::array<double, 2> sole_speed{};                         // their slowest, ground frame
   for (int s = 0; s < 2; ++s) {
     const int foot = m.feet[s];
     auto marker = [&](int i) -> Eigen::Vector3d {
       return i < 0 ? kin.p_WB[foot] : Eigen::Vector3d(kin.p_WB[foot] + kin.R_WB[foot] * m.markers[i].p_BM);
     };
-    g.heel[s] = marker(heel_marker_[s]);
-    g.toe[s] = marker(toe_marker_[s]);
+    const Eigen::Vector3d heel = marker(heel_marker_[s]), toe = marker(toe_marker_[s]);
+    g.heel[s] = heel - ground_travel_;
+    g.toe[s] = toe - ground_travel_;
     // The slowest of the foot's points on the ground, from the tracker's velocity state; the
     // sole's heel (at rest in early stance) is also where the strides are measured.
     const biomech::FootContact sole = biomech::FootContactPoints(m, foot);
     const Eigen::Vector3d levers[] = {kin.R_WB[foot] * sole.heel, kin.R_WB[foot] * sole.ball,
-                                      g.heel[s] - kin.p_WB[foot], g.toe[s] - kin.p_WB[foot]};
-    sole_heel[s] = kin.p_WB[foot] + levers[0];
+                                      heel - kin.p_WB[foot], toe - kin.p_WB[foot]};
+    sole_points[s] = {kin.p_WB[foot] + levers[0], kin.p_WB[foot] + levers[1]};
+    sole_heel[s] = sole_points[s][0] - ground_travel_;
     double slowest = INFINITY;
-    for (const Eigen::Vector3d& r : levers) slowest = std::min(slowest, (kin.v_WBo[foot] + kin.w_WB[foot].cross(r)).norm());
+    for (const Eigen::Vector3d& r : levers)
+      slowest = std::min(slowest, (kin.v_WBo[foot] + kin.w_WB[foot].cross(r) - vg).norm());
     g.foot_speed[s] = slowest;
+    sole_speed[s] = std::min((kin.v_WBo[foot] + kin.w_WB[foot].cross(levers[0]) - vg).norm(),
+                             (kin.v_WBo[foot] + kin.w_WB[foot].cross(levers[1]) - vg).norm());
     if (!m.force_plates.empty()) g.plate_load[s] = tracker_->dynamics().external[foot].f_W.z();
+  }
+  // A loaded plate under both feet (a treadmill's cross-step): its load is not attributable. The
+  // plate events give way to the kinematic ones, and the joint moments and powers of both legs
+  // are left out of this frame.
+  const bool shared = SharedPlate(sole_points, sole_speed);
+  if (shared) {
+    g.plate_load = {NAN, NAN};
+    for (int s = 0; s < 2; ++s)
+      clinical_.segment(s * biomech::kClinicalPerSide + biomech::kHipMoment,
+                        biomech::kClinicalPerSide - biomech::kHipMoment).setConstant(NAN);
   }
   result_.num_events = gait_.Step(g);
   result_.events = gait_.events();
@@ -204,9 +233,29 @@ void FrameLoop::GaitEvents(double time) {
   c.heel = sole_heel;
   c.velocity = g.velocity;
   c.vertical_load = g.plate_load;
+  c.load_shared = {shared, shared};
   c.body_weight = biomech::TotalMass(m) * m.gravity.norm();
   result_.num_strides = cycles_.Step(c, result_.events.data(), result_.num_events);
   result_.strides = cycles_.strides();
+}
+
+bool FrameLoop::SharedPlate(const std::array<std::array<Eigen::Vector3d, 2>, 2>& sole,
+                            const std::array<double, 2>& sole_speed) const {
+  const biomech::Model& m = tracker_->model();
+  const biomech::PlateAssignment& a = tracker_->plate_assignment();
+  for (int p = 0; p < a.num_plates; ++p) {
+    if (!(a.reading[p].normal_force > gait_.options().strike_n) || m.force_plates[p].foot >= 0) continue;
+    const double surface = biomech::CalcPlateFrame(m.force_plates[p]).center_W.z();
+    int on = 0;
+    for (int s = 0; s < 2; ++s) {
+      bool over = false;
+      for (const Eigen::Vector3d& x : sole[s])
+        over |= biomech::OverPlate(m.force_plates[p], x) && x.z() - surface < kOnPlateHeight;
+      on += over && sole_speed[s] < kOnPlateSpeed;
+    }
+    if (on == 2) return true;
+  }
+  return false;
 }
 
 void FrameLoop::FlushGaitEvents(std::vector<biomech::GaitEvent>* out) {
@@ -324,6 +373,7 @@ void FrameLoop::Encode(const SourceFrame& in, v1::Frame* f) {
     g->set_step_length(fl(s.step_length)), g->set_step_width(fl(s.step_width)), g->set_speed(fl(s.speed));
     g->set_knee_flexion_swing(fl(s.knee_flexion_swing));
     if (s.implausible) g->set_implausible(s.implausible);
+    g->set_not_attributable(s.not_attributable);
   }
 }
 

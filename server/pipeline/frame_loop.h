@@ -88,6 +88,12 @@ class FrameLoop {
   void Muscles();
   void Clinical();
   void GaitEvents(double time);
+  // A loaded plate with both feet on it: each foot's sole heel or ball over it, within
+  // kOnPlateHeight of its surface, the foot slower than kOnPlateSpeed over the ground.
+  bool SharedPlate(const std::array<std::array<Eigen::Vector3d, 2>, 2>& sole,
+                   const std::array<double, 2>& sole_speed) const;
+  static constexpr double kOnPlateHeight = 0.06;  // m
+  static constexpr double kOnPlateSpeed = 0.5;    // m/s
   void MakeClinicalModel();
   void Encode(const SourceFrame& in, v1::Frame* f);
   const biomech::Model& reference_;
@@ -101,6 +107,9 @@ class FrameLoop {
   // Per side the heel and toe markers the kinematic events follow (-1: the ankle).
   std::array<int, 2> heel_marker_{-1, -1}, toe_marker_{-1, -1};
   FrameResult result_;
+  // The ground under the feet: its velocity at the last frame and its travel since the start.
+  Eigen::Vector3d ground_velocity_ = Eigen::Vector3d::Zero(), ground_travel_ = Eigen::Vector3d::Zero();
+  double last_time_ = NAN;
   biomech::KinematicsWorkspace kin_;
   biomech::MuscleWorkspace mus_;
   std::vector<double> body_ss_;

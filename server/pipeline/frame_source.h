@@ -17,6 +17,8 @@ struct SourceFrame {
   std::chrono::steady_clock::time_point arrival;
   Eigen::Matrix3Xd points;
   std::vector<biomech::PlateSample> plates;
+  // The ground's velocity under the feet (m/s, lab axes): a treadmill's belts; zero: the floor.
+  Eigen::Vector3d ground_velocity = Eigen::Vector3d::Zero();
 };
 
 // What a source reports of itself (thread-safe to read while it runs).

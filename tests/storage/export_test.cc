@@ -160,7 +160,7 @@ TEST_P(Export, StepsAndCyclesFromTheFramesStrides) {
   const std::string steps = ExportTrial(db, trial, names, {ExportWhat::kSteps, ExportFormat::kCsv});
   EXPECT_NE(steps.find("# conventions: one row per stride"), std::string::npos);
   EXPECT_NE(steps.find("\nRight,0.0500,0.3500,0.5500,0.5000,"), std::string::npos) << steps;
-  EXPECT_NE(steps.find(",unlike the others\n"), std::string::npos) << steps;
+  EXPECT_NE(steps.find(",unlike the others,0\n"), std::string::npos) << steps;
   const std::string cycles = ExportTrial(db, trial, names, {ExportWhat::kCycles, ExportFormat::kCsv});
   std::istringstream in(cycles.substr(cycles.find("side,stride,percent")));
   std::string line;

@@ -193,9 +193,9 @@ async function pauseWhenTracking(page) {
   }, 30000, 0);
 }
 
-/** The demo loops walking 28 s, squatting 10 s, jumping 10 s (drivers/virtual_lab/live_source.cc). */
-const DEMO_LOOP_S = 48;
-const demoPhase = (t) => { const p = ((t % DEMO_LOOP_S) + DEMO_LOOP_S) % DEMO_LOOP_S; return { p, motion: p < 28 ? "walk" : p < 38 ? "squat" : "jump" }; };
+/** The demo loops walking 28 s, squatting 10 s, jumping 10 s, the treadmill 20 s (drivers/virtual_lab/live_source.cc). */
+const DEMO_LOOP_S = 68;
+const demoPhase = (t) => { const p = ((t % DEMO_LOOP_S) + DEMO_LOOP_S) % DEMO_LOOP_S; return { p, motion: p < 28 ? "walk" : p < 38 ? "squat" : p < 48 ? "jump" : "treadmill" }; };
 /** What the pixel check must not see: the view's tools, legends and overlays (the muscle list's bars are muscle-coloured). */
 const OVERLAYS = ".view-tools, .legend, .view-info, .view-overlay";
 
