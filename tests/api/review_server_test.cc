@@ -39,11 +39,7 @@ struct ReviewServer {
 };
 
 TEST(ReviewServer, TwoOnOneArchiveListPlayAndExportWhatALabPushed) {
-  myolive::testing::PostgresServer* pg = myolive::testing::PostgresServer::Get();
-  if (!pg) {
-    if (myolive::testing::InCi()) FAIL() << myolive::testing::PostgresServer::missing();
-    GTEST_SKIP() << myolive::testing::PostgresServer::missing();
-  }
+  MYOLIVE_NEED_POSTGRES(pg);
   const std::string archive_at = pg->NewDatabase(), other_at = pg->NewDatabase();
   for (const std::string& a : {archive_at, other_at}) {  // the archive's users (and another archive's)
     storage::Database db(a);

@@ -113,11 +113,7 @@ std::vector<std::string> Rows(storage::Database& db, const std::string& table, i
 }
 
 TEST(ArchiveKill, TwentySigkillsInTheMiddleOfPushesLeaveEveryTrialExactlyOnce) {
-  testing::PostgresServer* pg = testing::PostgresServer::Get();
-  if (!pg) {
-    if (testing::InCi()) FAIL() << testing::PostgresServer::missing();
-    GTEST_SKIP() << testing::PostgresServer::missing();
-  }
+  MYOLIVE_NEED_POSTGRES(pg);
   const std::string archive_at = pg->NewDatabase();
   const std::string lab = testing::TempDb("archive-kill-lab.db");
   constexpr int kTrials = 14;
@@ -210,11 +206,7 @@ TEST(ArchiveKill, TwentySigkillsInTheMiddleOfPushesLeaveEveryTrialExactlyOnce) {
 }
 
 TEST(ArchiveCli, UsersAndRolesAreManagedOnTheArchiveAndServeRefusesWhatCannotWork) {
-  testing::PostgresServer* pg = testing::PostgresServer::Get();
-  if (!pg) {
-    if (testing::InCi()) FAIL() << testing::PostgresServer::missing();
-    GTEST_SKIP() << testing::PostgresServer::missing();
-  }
+  MYOLIVE_NEED_POSTGRES(pg);
   const std::string archive_at = pg->NewDatabase();
   const std::string pw = testing::TempDb("archive-cli-password.txt");
   std::ofstream(pw) << "reviewer-password\n";

@@ -17,13 +17,6 @@ namespace {
 
 using namespace std::chrono_literals;
 
-#define MYOLIVE_NEED_POSTGRES(pg)                                                        \
-  ::myolive::testing::PostgresServer* pg = ::myolive::testing::PostgresServer::Get();    \
-  if (!pg) {                                                                             \
-    if (::myolive::testing::InCi()) FAIL() << ::myolive::testing::PostgresServer::missing(); \
-    GTEST_SKIP() << ::myolive::testing::PostgresServer::missing();                       \
-  }
-
 using testing::RecordSyntheticTrial;
 
 std::vector<std::string> Rows(Database& db, const std::string& table, int64_t trial) {

@@ -133,11 +133,7 @@ TEST_P(Store, ParametersAndColumnsKeepTheirValues) {
 }
 
 TEST(Postgres, NotANumberAndAWrongAddressAreClear) {
-  testing::PostgresServer* pg = testing::PostgresServer::Get();
-  if (!pg) {
-    if (testing::InCi()) FAIL() << testing::PostgresServer::missing();
-    GTEST_SKIP() << testing::PostgresServer::missing();
-  }
+  MYOLIVE_NEED_POSTGRES(pg);
   Database db(pg->NewDatabase());
   Statement s = db.Prepare("SELECT CAST(? AS DOUBLE PRECISION), CAST(? AS DOUBLE PRECISION)");
   s.Bind(1, double(NAN)).Bind(2, 1e308).Step();

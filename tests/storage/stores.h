@@ -36,6 +36,14 @@ inline bool InCi() {
 
 }  // namespace myolive::testing
 
+// Declares `pg`, the test's PostgreSQL server; skips (fails where CI=true) without one.
+#define MYOLIVE_NEED_POSTGRES(pg)                                                           \
+  ::myolive::testing::PostgresServer* pg = ::myolive::testing::PostgresServer::Get();       \
+  if (!pg) {                                                                                \
+    if (::myolive::testing::InCi()) FAIL() << ::myolive::testing::PostgresServer::missing(); \
+    GTEST_SKIP() << ::myolive::testing::PostgresServer::missing();                          \
+  }
+
 // Declares `var`, a fresh store of the test's engine parameter; skips (fails where CI=true)
 // when PostgreSQL is not installed.
 #define MYOLIVE_FRESH_STORE(var, ...)                                                    \
