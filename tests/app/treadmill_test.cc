@@ -31,6 +31,7 @@ struct Figures {
   int plate_events = 0, kinematic_events = 0, startup_events = 0, strides = 0, shared = 0, flagged = 0,
       wrong_flags = 0, compared = 0, speeds = 0;
   double worst_plate = 0, worst_startup = 0, worst_kam = 0, median_kam = 0, worst_speed = 0, belt = 0;
+  double kinematic_min = INFINITY, kinematic_max = -INFINITY;  // s, ours − truth
 };
 
 // Walking from here (s): the take's reference pose, the blend and a second from standing.
@@ -90,8 +91,9 @@ Figures RunTreadmill(const vlab::SynthOptions& o) {
     double err = INFINITY;
     for (const vlab::ContactEvent& c : take.events)
       if (c.side == e.side && c.strike == strike && std::abs(c.time - e.time) < std::abs(err)) err = e.time - c.time;
-    if (e.source != biomech::GaitEventSource::kPlate) {
+    if (e.source != biomech::GaitEventSource::kPlate) {  // a shared belt's: reported
       ++r.kinematic_events;
+      r.kinematic_min = std::min(r.kinematic_min, err), r.kinematic_max = std::max(r.kinematic_max, err);
     } else if (e.time < kWalking) {
       ++r.startup_events, r.worst_startup = std::max(r.worst_startup, std::abs(err));
     } else {
@@ -132,10 +134,10 @@ Figures RunTreadmill(const vlab::SynthOptions& o) {
   r.compared = static_cast<int>(kam_errors.size());
   if (r.compared) r.worst_kam = kam_errors.back(), r.median_kam = kam_errors[kam_errors.size() / 2];
   std::printf("treadmill %.0f s, skin %.0f mm: %d belt events (worst %.1f ms; %d from standing, worst %.1f ms), %d "
-              "kinematic; %d strides, %d shared stances, %d flagged (%d wrongly); first-peak KAM of %d strides, "
+              "kinematic (%+.0f…%+.0f ms); %d strides, %d shared stances, %d flagged (%d wrongly); first-peak KAM of %d strides, "
               "median %.1f %%, worst %.1f %%; speed of %d strides (belts %.3f m/s) vs the truth's, worst %.1f %%\n",
               o.duration, o.noise ? 1e3 * o.skin_noise : 0.0, r.plate_events, 1e3 * r.worst_plate, r.startup_events,
-              1e3 * r.worst_startup, r.kinematic_events, r.strides, r.shared, r.flagged, r.wrong_flags, r.compared,
+              1e3 * r.worst_startup, r.kinematic_events, 1e3 * r.kinematic_min, 1e3 * r.kinematic_max, r.strides, r.shared, r.flagged, r.wrong_flags, r.compared,
               100 * r.median_kam, 100 * r.worst_kam, r.speeds, r.belt, 100 * r.worst_speed);
   return r;
 }
