@@ -28,7 +28,7 @@ struct TrueStance {
 };
 
 struct Figures {
-  int plate_events = 0, kinematic_events = 0, startup_events = 0, strides = 0, shared = 0, flagged = 0,
+  int missed = 0, plate_events = 0, kinematic_events = 0, startup_events = 0, strides = 0, shared = 0, flagged = 0,
       wrong_flags = 0, compared = 0, speeds = 0;
   double worst_plate = 0, worst_startup = 0, worst_kam = 0, median_kam = 0, worst_speed = 0, belt = 0;
   double kinematic_min = INFINITY, kinematic_max = -INFINITY;  // s, ours − truth
@@ -101,6 +101,12 @@ Figures RunTreadmill(const vlab::SynthOptions& o) {
       EXPECT_LT(std::abs(err), 0.020) << (strike ? "strike" : "off") << " side " << e.side << " at " << e.time;
     }
   }
+  for (const vlab::ContactEvent& c : take.events) {  // a true contact without an event of ours
+    bool found = false;
+    for (const biomech::GaitEvent& e : out.events)
+      found |= e.side == c.side && (e.kind == biomech::GaitEventKind::kFootStrike) == c.strike && std::abs(e.time - c.time) < 0.1;
+    r.missed += !found;
+  }
   r.belt = -take.ground_velocity.bottomRows(n / 2).col(0).mean();
   // The truth's walking speed over [a, b]: the pelvis's displacement in the belts' frame (its
   // lab displacement plus the belts' travel) over the time.
@@ -133,10 +139,10 @@ Figures RunTreadmill(const vlab::SynthOptions& o) {
   std::sort(kam_errors.begin(), kam_errors.end());
   r.compared = static_cast<int>(kam_errors.size());
   if (r.compared) r.worst_kam = kam_errors.back(), r.median_kam = kam_errors[kam_errors.size() / 2];
-  std::printf("treadmill %.0f s, skin %.0f mm: %d belt events (worst %.1f ms; %d from standing, worst %.1f ms), %d "
+  std::printf("treadmill %.0f s, skin %.0f mm: %zu true contacts, %zu events, %d missed; %d belt events (worst %.1f ms; %d from standing, worst %.1f ms), %d "
               "kinematic (%+.0f…%+.0f ms); %d strides, %d shared stances, %d flagged (%d wrongly); first-peak KAM of %d strides, "
               "median %.1f %%, worst %.1f %%; speed of %d strides (belts %.3f m/s) vs the truth's, worst %.1f %%\n",
-              o.duration, o.noise ? 1e3 * o.skin_noise : 0.0, r.plate_events, 1e3 * r.worst_plate, r.startup_events,
+              o.duration, o.noise ? 1e3 * o.skin_noise : 0.0, take.events.size(), out.events.size(), r.missed, r.plate_events, 1e3 * r.worst_plate, r.startup_events,
               1e3 * r.worst_startup, r.kinematic_events, 1e3 * r.kinematic_min, 1e3 * r.kinematic_max, r.strides, r.shared, r.flagged, r.wrong_flags, r.compared,
               100 * r.median_kam, 100 * r.worst_kam, r.speeds, r.belt, 100 * r.worst_speed);
   return r;
@@ -150,6 +156,7 @@ TEST(Treadmill, BeltEventsCrossStepsFlaggedAndPerStepKneeAdductionMomentAgainstT
   const Figures clean = RunTreadmill(o);
   EXPECT_GE(clean.shared, 40);  // 6 per 6.6-s cycle: the crossing stance and the two it meets
   EXPECT_EQ(clean.wrong_flags, 0);
+  EXPECT_EQ(clean.missed, 0);
   EXPECT_GE(clean.compared, 40);
   EXPECT_LT(clean.worst_kam, 0.05);
   EXPECT_GT(clean.plate_events, 100);
@@ -159,6 +166,7 @@ TEST(Treadmill, BeltEventsCrossStepsFlaggedAndPerStepKneeAdductionMomentAgainstT
   o.skin_noise = vlab::SynthOptions().skin_noise;
   const Figures paper = RunTreadmill(o);
   EXPECT_EQ(paper.wrong_flags, 0);
+  EXPECT_EQ(paper.missed, 0);
   EXPECT_GT(paper.plate_events, 100);
   EXPECT_LT(paper.worst_speed, 0.05);
 }
