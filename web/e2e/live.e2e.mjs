@@ -9,7 +9,9 @@
 // pointer), the arrival-to-paint latency (reported); the gait cycles (the cycle plot's band and
 // mean after ≥ 2 cycles, its canvas pixel-checked; the per-step bar's bars); the per-step
 // gauge (a baseline of 2 first-peak KAM steps, then a step's bar); the review's clinical plot,
-// its gait cycles and steps table (recorded while the demo walks), and exports.
+// its gait cycles and steps table (recorded while the demo walks), and exports; the demo's
+// treadmill (strides on a shared belt received, drawn as such in the per-step bar, left out of
+// the per-step gauge and of the cycle plot's kinetics; the steps CSV read back by the page's parser).
 // Screenshots and a results.json go to build/web-e2e/.
 //
 // The two timing targets (decode+apply ≤ 2 ms per frame, render ≥ 50 fps) are measured and
@@ -424,6 +426,7 @@ async function liveChecks(context, base) {
 
   await gaitChecks(page);
   await stepGaugeChecks(page);
+  await treadmillChecks(page);
 
   await page.close();
 
@@ -550,6 +553,73 @@ async function stepGaugeChecks(page) {
     seen ? `baseline ${seen.baseline.toFixed(3)} N·m/kg over ${seen.baselineCount} steps (${seen.skipped} skipped), band ${seen.band.lo.toFixed(3)}…${seen.band.hi.toFixed(3)}; ` +
       `step ${seen.shown.value.toFixed(3)} (${seen.shown.state}) drawn ${seen.barWidth.toFixed(1)} wide, card ${seen.card}; waited ${waited.toFixed(1)} s; "${seen.status}"`
       : `no bar within 45 s: baseline ${s.baselineCount} of ${s.baselineSteps} steps, ${s.skipped} skipped; "${s.status}"`);
+}
+
+/**
+ * The demo's treadmill (48–68 s of its loop: walking in place on the two plates as split belts,
+ * two cross-steps per 6.6 s), right after the per-step gauge (then at ~48 s of the loop): the
+ * page receives stance parts and complete strides flagged notAttributable; the per-step bar draws
+ * their steps as "shared belt" stubs (never a value; as many as the bar's logic counts), a
+ * screenshot of it saved; the per-step gauge (first-peak KAM) counts them apart, shows one as
+ * "SHARED BELT" with no value and no band state (the tone follows that state: silent), its
+ * baseline unchanged; the cycle plot, switched to the knee adduction moment, names the cycles
+ * whose kinetics it left out. Waits up to 40 s.
+ */
+async function treadmillChecks(page) {
+  const w0 = Date.now();
+  const startPhase = demoPhase((await state(page)).frame?.time ?? 0);
+  const baselineBefore = (await page.evaluate(() => window.__myolive.gauge.step)).baseline;
+  await page.evaluate(() => window.__myolive.selectCycle("KneeMoment_Y", 0));
+  let gaugeSeen = null;
+  const poll = () => page.evaluate(() => {
+    const m = window.__myolive;
+    const card = document.querySelector("#gauge");
+    const bars = [...document.querySelectorAll("#step-bars .step-bar.shared-belt")];
+    return {
+      time: m.frame?.time ?? NaN, gait: m.gait, step: m.gauge.step, gaugeState: m.gauge.state,
+      card: { step: card.dataset.step ?? "", band: card.dataset.band ?? "", word: document.querySelector("#step-gauge .gauge-word")?.textContent ?? "",
+        value: document.querySelector("#step-gauge .gauge-value")?.textContent ?? "", barShown: document.querySelector("#step-gauge-bar")?.style.display !== "none" },
+      status: document.querySelector("#step-gauge-status")?.textContent ?? "",
+      bars: bars.map((b) => ({ label: b.getAttribute("aria-label"), title: b.title, height: b.style.height, classes: b.className, px: b.getBoundingClientRect().height })),
+      notMeasuredPx: document.querySelector("#step-bars .step-bar.not-measured")?.getBoundingClientRect().height ?? null,
+      summary: document.querySelector("#step-summary")?.textContent ?? "", title: document.querySelector("#cycle-title")?.textContent ?? "",
+    };
+  });
+  const seen = await waitFor("strides on a shared belt in the demo's treadmill", async () => {
+    const s = await poll();
+    if (!gaugeSeen && s.card.step === "shared-belt") gaugeSeen = { ...s.card, gaugeState: s.gaugeState, time: s.time };
+    const r = s.gait.received.sharedBelt;
+    return r.stances >= 1 && r.strides >= 1 && s.gait.steps.sharedBelt >= 1 && s.bars.length >= 1 && gaugeSeen && s.gait.sharedBelt >= 1 ? s : null;
+  }, 40000, 100).catch(() => null);
+  const waited = (Date.now() - w0) / 1000;
+  const s = seen ?? await poll();
+  const ph = demoPhase(s.time);
+  await page.locator("#gait-steps").screenshot({ path: join(outDir, "live-gait-steps-treadmill.png") });
+  await page.locator("#gait-cycles").screenshot({ path: join(outDir, "live-gait-cycles-treadmill.png") });
+  results.screenshots.push("live-gait-steps-treadmill.png", "live-gait-cycles-treadmill.png");
+  results.figures.treadmill = { waitedSeconds: waited, from: startPhase, at: ph, received: s.gait.received.sharedBelt, steps: s.gait.steps,
+    gauge: { sharedBelt: s.step.sharedBelt, skipped: s.step.skipped, shown: s.step.shown, seen: gaugeSeen }, cyclesSharedBelt: s.gait.sharedBelt };
+  const r = s.gait.received.sharedBelt;
+  check("treadmill: strides on a shared belt received (notAttributable)", !!seen && ph.motion === "treadmill" && r.stances >= 1 && r.strides >= 1,
+    `${r.stances} stance parts and ${r.strides} complete strides flagged by ${ph.p.toFixed(1)} s of the loop (${ph.motion}; from ${startPhase.p.toFixed(1)} s, waited ${waited.toFixed(1)} s)`);
+  const valueLike = s.bars.filter((b) => b.height || /(^|\s)(measured|not-measured)(\s|$)/.test(b.classes));
+  check("treadmill: the per-step bar draws shared-belt steps distinctly", s.bars.length >= 1 && s.bars.length === s.gait.steps.sharedBelt && valueLike.length === 0 &&
+      s.bars.every((b) => b.label === "shared belt" && /not attributable/.test(b.title)) && /on a shared belt/.test(s.summary) &&
+      (s.notMeasuredPx === null || s.bars.every((b) => b.px > s.notMeasuredPx + 4)),
+    `${s.bars.length} shared-belt stubs (${s.gait.steps.measured} measured bars, ${s.gait.steps.notMeasured} not measured), ${s.bars[0] ? `${s.bars[0].px.toFixed(0)} px tall vs ${s.notMeasuredPx ?? "no"} px not measured, "${s.bars[0].title}"` : "none"}; ` +
+      `${valueLike.length} drawn as a value; "${s.summary}"`);
+  const g = gaugeSeen;
+  check("treadmill: the per-step gauge leaves shared-belt steps out (no value, no band state, no tone)",
+    !!g && g.band === "unknown" && g.gaugeState === "unknown" && g.word === "SHARED BELT" && g.value === "—" && !g.barShown &&
+      s.step.sharedBelt >= 1 && s.step.shown.sharedBelt >= 1 && s.step.shown.sharedBeltWithState === 0 && s.step.baselineCount === 2 &&
+      s.step.baseline === baselineBefore && /on a shared belt/.test(s.status),
+    `${g ? `shown at ${g.time.toFixed(2)} s: "${g.word}", value "${g.value}", card ${g.band}, gauge state ${g.gaugeState}` : "never shown"}; ` +
+      `${s.step.sharedBelt} shared-belt steps counted (${s.step.shown.sharedBelt} shown, ${s.step.shown.sharedBeltWithState} with a band state), ${s.step.skipped} skipped, ` +
+      `baseline ${Number(s.step.baseline).toFixed(3)} of ${s.step.baselineCount} steps (before ${Number(baselineBefore).toFixed(3)}); "${s.status}"`);
+  check("treadmill: the cycle plot leaves a shared-belt stride's kinetics out", s.gait.id === "RKneeMoment_Y" && s.gait.kinetic && s.gait.sharedBelt >= 1 &&
+      /on a shared belt: kinetics left out/.test(s.title) && s.gait.mean.points > 50,
+    `${s.gait.id}: ${s.gait.cycles} cycles, ${s.gait.sharedBelt} of them on a shared belt; mean ${s.gait.mean.points} points; "${s.title}"`);
+  await page.evaluate(() => window.__myolive.selectCycle("KneeAngles_X", 0));
 }
 
 /**
@@ -760,6 +830,16 @@ async function reviewChecks(authBase) {
   const shownRows = (await rp.evaluate(() => window.__myolive.gait)).strides;
   check("export: gait steps as CSV", steps.name.endsWith("-steps.csv") && stepLines[0]?.startsWith("side,strike,foot_off") && stepLines.length - 1 === shownRows,
     `${steps.name}: ${steps.text.length} bytes, header "${(stepLines[0] ?? "").slice(0, 60)}…", ${stepLines.length - 1} strides (the table: ${shownRows})`);
+  // Read back by the page's parser (data/gait-steps.ts): the same strides as the table, its not_attributable flags too.
+  const back = await rp.evaluate((text) => {
+    const parsed = window.__myolive.parseStepsCsv(text);
+    const rows = window.__myolive.gait.rows;
+    const unmatched = parsed.filter((p) => !rows.some((r) => r.side === p.side && Math.abs(r.strike - p.strike) < 1e-3 && r.notAttributable === p.notAttributable));
+    return { n: parsed.length, rows: rows.length, unmatched: unmatched.length, shared: parsed.filter((p) => p.notAttributable).length };
+  }, steps.text).catch((e) => ({ error: String(e) }));
+  const hasColumn = (stepLines[0] ?? "").split(",").includes("not_attributable");
+  check("export: the steps CSV read back (not_attributable column) agrees with the table", !back.error && hasColumn && back.n === back.rows && back.unmatched === 0,
+    back.error ?? `${back.n} strides parsed (the table: ${back.rows}), ${back.unmatched} unlike the table's rows, ${back.shared} on a shared belt; not_attributable column: ${hasColumn}`);
   const cycles = await download("cycles", "csv");
   const cycleLines = cycles.text.split("\n").filter((l) => l && !l.startsWith("#"));
   check("export: gait cycles as CSV", cycles.name.endsWith("-cycles.csv") && /^side,stride,percent,.*KneeAngles_X/.test(cycleLines[0] ?? ""),

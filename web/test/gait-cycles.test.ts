@@ -5,7 +5,7 @@
 // The server's complete strides come with the strikes that end them (as the server sends them:
 // one for each stride with a foot off, its verdict from a stand-in judge).
 import { describe, expect, it } from "vitest";
-import { CYCLE_POINTS, FOOT_OFF, FOOT_STRIKE, GaitCycleTracker, cycleStats, type CycleFrame, type GaitEventLike, type GaitStrideLike } from "../src/data/gait-cycles.js";
+import { CYCLE_POINTS, FOOT_OFF, FOOT_STRIKE, GaitCycleTracker, cycleStats, isKineticVariable, kineticVariables, type CycleFrame, type GaitEventLike, type GaitStrideLike } from "../src/data/gait-cycles.js";
 import { bandFor, parseReferenceBand, resampleToPercent } from "../src/data/reference-band.js";
 import { stepScale } from "../src/plots/step-bars.js";
 
@@ -35,10 +35,12 @@ interface WalkChanges {
   judge?: (g: GaitStrideLike) => string;
   /** The server reports this stride (default: all). */
   reported?: (g: GaitStrideLike) => boolean;
+  /** The server flags this stride not attributable (a shared belt). */
+  shared?: (g: GaitStrideLike) => boolean;
 }
 
 /** Frames from 0 to `seconds` with the events of a steady walk and the server's complete strides. */
-function walk(seconds: number, { stride, t0, delay }: Timing, { skip = () => false, extra = [], judge = () => "", reported = () => true }: WalkChanges = {}): CycleFrame[] {
+function walk(seconds: number, { stride, t0, delay }: Timing, { skip = () => false, extra = [], judge = () => "", reported = () => true, shared = () => false }: WalkChanges = {}): CycleFrame[] {
   const events: GaitEventLike[] = [...extra];
   for (const [side, start] of [[0, t0], [1, t0 + stride / 2]] as const) {
     for (let n = 0; start + n * stride < seconds; n++) {
@@ -57,6 +59,7 @@ function walk(seconds: number, { stride, t0, delay }: Timing, { skip = () => fal
       if (l.off > l.strike) {
         const g = complete(e.side, l.strike, l.off, e.time);
         g.implausible = judge(g);
+        g.notAttributable = shared(g);
         if (reported(g)) strides.set(e, g);
       }
       l.strike = e.time;
@@ -220,6 +223,64 @@ describe("gait cycles", () => {
     feed(tr, walk(3, { stride: 1.1, t0: 0.2, delay: 0 }));
     expect(tr.counts(0).rejected).toBe(0);
     expect(tr.cycles(0).length).toBe(kept + 2);
+  });
+
+  it("a stride on a shared belt: its kinetic variables left out of the mean ± SD, its kinematic ones kept", () => {
+    // Variable 2 is kinetic (a moment): 7 where attributable; inside the right strides 2 and 4 (on
+    // a shared belt) it reads 100 (as a whole load put on one foot would).
+    const timing = { stride: 1.1, t0: 0.3, delay: 0 };
+    const n = (g: GaitStrideLike) => Math.round((g.strike - 0.3) / 1.1);
+    const shared = (g: GaitStrideLike) => g.side === 0 && (n(g) === 2 || n(g) === 4);
+    const frames = walk(14, timing, { shared }).map((f) => {
+      const x = (f.time - 0.3) / 1.1;
+      const k = Math.floor(x);
+      return (k === 2 || k === 4) && x - k > 0.1 && x - k < 0.9 ? { ...f, clinical: [f.clinical[0], f.clinical[1], 100] } : f;
+    });
+    const tr = new GaitCycleTracker(3, { kinetic: [2] });
+    feed(tr, frames);
+    expect(tr.counts(0)).toMatchObject({ kept: 10, sharedBelt: 2, rejected: 0 });
+    const cycles = tr.cycles(0);
+    expect(cycles.filter((c) => c.notAttributable).map((c) => n(c as unknown as GaitStrideLike))).toEqual([2, 4]);
+    for (const c of cycles) {
+      const kinetic = Array.from(c.curves.subarray(2 * CYCLE_POINTS, 3 * CYCLE_POINTS));
+      expect(c.notAttributable ? kinetic.every(Number.isNaN) : kinetic.every((v) => v === 7)).toBe(true);
+    }
+    // The moment's mean ± SD: the 8 attributable cycles (7 ± 0); the sine's: all 10.
+    const kin = tr.stats(0, 2)!;
+    expect(kin.n).toBe(8);
+    expect(Array.from(kin.mean).every((v) => v === 7)).toBe(true);
+    expect(maxAbs(kin.sd)).toBe(0);
+    expect(tr.stats(0, 0)!.n).toBe(10);
+    expect(tr.ownBand(0, 2)!.n).toBe(8);
+    // The left side (none on a shared belt) keeps everything; without kinetic variables nothing is left out.
+    expect(tr.counts(1).sharedBelt).toBe(0);
+    const plain = new GaitCycleTracker(3);
+    feed(plain, frames);
+    expect(plain.stats(0, 2)!.n).toBe(10);
+    expect(plain.stats(0, 2)!.mean[50]).toBeCloseTo((8 * 7 + 2 * 100) / 10, 4);
+  });
+
+  it("the kinetic variables: moments and powers, by kind or by name", () => {
+    expect(kineticVariables([
+      { id: "RKneeAngles_X", kind: "angle" }, { id: "RKneeMoment_Y", kind: "moment" }, { id: "LAnklePower_Z", kind: "power" },
+      { id: "LHipMoment_X" }, { id: "LHipAngles_X" },
+    ])).toEqual([1, 2, 3]);
+    expect(isKineticVariable({ id: "RKneeMoment_Y" })).toBe(true);
+    expect(isKineticVariable({ id: "RFootProgressAngles_Z", kind: "" })).toBe(false);
+  });
+
+  it("a step on a shared belt is one, neither measured nor a value; the flagged messages are counted", () => {
+    const tr = new GaitCycleTracker(1);
+    const part = (side: number, n: number, shared: boolean): GaitStrideLike =>
+      ({ side, complete: false, strike: n, footOff: n + 0.6, nextStrike: 0, kineticsMeasured: !shared, kamFirst: shared ? NaN : 0.4, implausible: "", notAttributable: shared });
+    tr.push({ time: 1, clinical: [0], gaitStrides: [part(0, 1, true)] });
+    tr.push({ time: 2, clinical: [0], gaitStrides: [part(1, 2, false), { ...part(0, 1, true), complete: true }] });
+    // Even with kinetics said measured and a value (it never comes so): not a value.
+    tr.push({ time: 3, clinical: [0], gaitStrides: [{ ...part(0, 3, true), kineticsMeasured: true, kamFirst: 0.8 }] });
+    // An implausible one is no step, shared or not.
+    tr.push({ time: 4, clinical: [0], gaitStrides: [{ ...part(1, 4, true), implausible: "stance" }] });
+    expect(tr.steps.map((s) => [s.side, s.measured, s.notAttributable, s.kamFirst])).toEqual([[0, false, true, NaN], [1, true, false, 0.4], [0, false, true, NaN]]);
+    expect(tr.sharedBelt).toEqual({ stances: 3, strides: 1 });
   });
 
   it("keeps the last steps' first knee adduction moment peaks; not measured is not zero", () => {

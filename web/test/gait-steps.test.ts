@@ -3,7 +3,7 @@
 // NaN where not measured, and per side the mean ± SD of the plausible strides, worked out by
 // hand in the comments.
 import { describe, expect, it } from "vitest";
-import { sideSummary, STEP_COLUMNS, stepRows, type StrideFields } from "../src/data/gait-steps.js";
+import { parseStepsCsv, sideSummary, STEP_COLUMNS, stepRows, type StrideFields } from "../src/data/gait-steps.js";
 
 const col = (key: string) => STEP_COLUMNS.findIndex((c) => c.key === key);
 
@@ -84,5 +84,78 @@ describe("steps table rows", () => {
     expect(none.strides).toBe(0);
     expect(none.n.every((n) => n === 0)).toBe(true);
     expect(none.mean.every((x) => Number.isNaN(x))).toBe(true);
+  });
+});
+
+describe("strides on a shared belt (treadmill)", () => {
+  it("their kinetic peaks are NaN and out of the mean ± SD; their other values count; the flag is kept", () => {
+    // S: plausible, on a shared belt (the server: kinetics not measured, NaN peaks; a value here must not count anyway).
+    const S = stride(0, 7.2, { strideTime: 1.3, kineticsMeasured: false, notAttributable: true, kamFirst: 0.9, kamSecond: 0.9 });
+    const rows = stepRows([R1, R4, S, L1]);
+    const r = rows.find((x) => x.strike === 7.2)!;
+    expect(r.notAttributable).toBe(true);
+    expect(r.values[col("kamFirst")]).toBeNaN();
+    expect(r.values[col("strideTime")]).toBe(1.3);
+    expect(rows.filter((x) => x.notAttributable).length).toBe(1);
+    // Even a shared stride said measured: no kinetics.
+    expect(stepRows([{ ...S, kineticsMeasured: true }])[0].values[col("kamSecond")]).toBeNaN();
+    // Right: R1, R4, S plausible. Stride 1.0, 1.2, 1.3 → 3 values; KAM: R1 0.40, R4 0.50 only → 0.45.
+    const sum = sideSummary(rows, 0);
+    expect(sum.strides).toBe(3);
+    expect(sum.n[col("strideTime")]).toBe(3);
+    expect(sum.n[col("kamFirst")]).toBe(2);
+    expect(sum.mean[col("kamFirst")]).toBeCloseTo(0.45, 12);
+    // A stride without the field (an older server): not on a shared belt.
+    expect(stepRows([R1])[0].notAttributable).toBe(false);
+  });
+});
+
+// The steps export as the server writes it (storage/gait_tables.cc): "# " provenance lines, the header, a row per stride.
+const HEADER = "side,strike,foot_off,next_strike,stride_time,step_time,cadence,stance_pct,swing_pct,double_support_pct,stride_length,step_length,step_width,speed," +
+  "kinetics_measured,kam_first,kam_second,knee_extensor_moment,ankle_plantarflexor_moment,ankle_power,loading_rate,hip_extension,knee_flexion_swing,implausible";
+const OLD_ROWS = [
+  "Left,3.5554,4.2781,4.7159,1.1605,0.5501,109.07,62.28,37.72,9.68,0.7761,0.3841,0.2008,0.6864,0,nan,nan,nan,nan,nan,nan,7.42,57.78,",
+  "Right,4.1658,4.7949,5.2098,1.0441,0.4940,121.47,60.26,39.74,18.33,0.7839,0.3910,0.1916,0.7195,1,0.4556,0.4432,0.4590,1.4834,1.6408,17.153,-8.95,64.08,",
+  "Right,5.2098,5.8000,8.1000,2.8902,0.5000,41.50,20.40,79.60,5.00,0.7000,0.3500,0.1900,0.3000,1,0.4000,0.3000,0.4000,1.4000,1.6000,17.000,-8.00,60.00,unlike the others",
+];
+
+describe("steps export (CSV)", () => {
+  it("reads a file from before the not_attributable column: no stride on a shared belt", () => {
+    const text = ["# conventions: one row per stride", "# trial: 1 e2e", HEADER, ...OLD_ROWS, ""].join("\n");
+    const g = parseStepsCsv(text);
+    expect(g.length).toBe(3);
+    expect(g[0]).toMatchObject({ side: 1, complete: true, strike: 3.5554, footOff: 4.2781, nextStrike: 4.7159, strideTime: 1.1605, cadence: 109.07,
+      stancePct: 62.28, doubleSupportPct: 9.68, stepLength: 0.3841, speed: 0.6864, kineticsMeasured: false, implausible: "", notAttributable: false });
+    expect(g[0].kamFirst).toBeNaN();
+    expect(g[1]).toMatchObject({ side: 0, kineticsMeasured: true, kamFirst: 0.4556, kamSecond: 0.4432, notAttributable: false });
+    expect(g[2].implausible).toBe("unlike the others");
+    // Into the table's rows as the frames' strides would go.
+    const rows = stepRows(g);
+    expect(rows.map((r) => [r.side, r.strike])).toEqual([[1, 3.5554], [0, 4.1658], [0, 5.2098]]);
+    expect(rows.every((r) => !r.notAttributable)).toBe(true);
+    expect(rows[1].values[col("kamFirst")]).toBe(0.4556);
+  });
+
+  it("reads the not_attributable column (0/1), wherever it stands, CRLF too", () => {
+    const rows = [
+      `${OLD_ROWS[1]},0`,
+      "Left,4.7159,5.3445,5.7653,1.0494,0.5554,108.02,59.90,40.10,20.36,0.7682,0.3693,0.1869,0.6854,0,nan,nan,nan,nan,nan,nan,-5.92,61.30,,1",
+    ];
+    const g = parseStepsCsv([`${HEADER},not_attributable`, ...rows].join("\r\n"));
+    expect(g.map((x) => x.notAttributable)).toEqual([false, true]);
+    expect(g[1]).toMatchObject({ side: 1, kineticsMeasured: false, implausible: "", speed: 0.6854 });
+    const r = stepRows(g);
+    expect(r.map((x) => x.notAttributable)).toEqual([false, true]);
+    expect(r[1].values[col("kamFirst")]).toBeNaN();
+    // Columns in another order: by name.
+    const swapped = parseStepsCsv("not_attributable,side,strike,foot_off,next_strike,stride_time,cadence,stance_pct,double_support_pct,step_length,speed,kinetics_measured,kam_first,kam_second,implausible\n" +
+      "1,Right,1,1.6,2,1,120,60,10,0.7,1.2,0,nan,nan,\n0,Left,1.5,2.1,2.5,1,120,60,10,0.7,1.2,1,0.3,0.2,");
+    expect(swapped.map((x) => [x.side, x.notAttributable, x.kamFirst])).toEqual([[0, true, NaN], [1, false, 0.3]]);
+  });
+
+  it("refuses a file without the header or a column it needs; no rows is none", () => {
+    expect(() => parseStepsCsv("# only comments\n")).toThrow(/no header/);
+    expect(() => parseStepsCsv("side,strike\nRight,1")).toThrow(/foot_off|kinetics_measured|implausible/);
+    expect(parseStepsCsv(`${HEADER},not_attributable\n`)).toEqual([]);
   });
 });

@@ -12,6 +12,8 @@ interface Stance {
   /** Knee extensor moment (N·m/kg), hip extension (deg). */
   kem?: number;
   hip?: number;
+  /** On a shared belt (treadmill): the server sends it not attributable, kinetics not measured, its peaks NaN. */
+  shared?: boolean;
 }
 
 /** A stance part (foot off) and, 0.5 s later, its complete stride (next strike), as two frames. */
@@ -22,8 +24,8 @@ class Walk {
 
   step(side: number, s: Stance, whole: { speed?: number; stancePct?: number; implausible?: string } = {}) {
     const strike = (this.strike += 0.55);
-    const part: StepStride = { side, complete: false, strike, kineticsMeasured: s.measured ?? true, implausible: s.implausible ?? "",
-      kamFirst: s.kam, kneeExtensorMoment: s.kem ?? NaN, hipExtension: s.hip ?? NaN, stanceTime: 0.65 };
+    const part: StepStride = { side, complete: false, strike, kineticsMeasured: s.shared ? false : s.measured ?? true, implausible: s.implausible ?? "",
+      notAttributable: !!s.shared, kamFirst: s.shared ? NaN : s.kam, kneeExtensorMoment: s.shared ? NaN : s.kem ?? NaN, hipExtension: s.hip ?? NaN, stanceTime: 0.65 };
     const atOff = this.fb.push({ time: (this.t += 0.3), gaitStrides: [part] });
     const done: StepStride = { ...part, complete: true, implausible: whole.implausible ?? part.implausible, speed: whole.speed ?? NaN, stancePct: whole.stancePct ?? NaN };
     const atStrike = this.fb.push({ time: (this.t += 0.25), gaitStrides: [done] });
@@ -93,7 +95,7 @@ describe("per-step feedback", () => {
     expect(states).toEqual(["inside", "below", "above", "inside"]);
     expect(fb.blocks.length).toBe(1);
     // Mean (0.41 + 0.30 + 0.45 + 0.38) / 4 = 0.385: −23 % of 0.5; 2 of 4 in the band.
-    expect(fb.blocks[0]).toEqual({ block: 0, steps: 4, mean: expect.closeTo(0.385, 12), changePct: expect.closeTo(-23, 9), withinPct: 50, feedbackSteps: 4 });
+    expect(fb.blocks[0]).toEqual({ block: 0, steps: 4, mean: expect.closeTo(0.385, 12), changePct: expect.closeTo(-23, 9), withinPct: 50, feedbackSteps: 4, sharedBelt: 0 });
     // Side effects: knee extensor 1.0, 1.2, 1.1 → 1.1 then 1.21 (+10 %); hip 10, 12, 14 → 12 then 15.6 (+30 %);
     // speed 1.2, 1.4, 1.3 → 1.3 then 1.17 (−10 %); stance 60, 62, 64 → 62 then 63 (+1.6129 %).
     const effects = fb.blockSideEffects(0);
@@ -111,13 +113,72 @@ describe("per-step feedback", () => {
     }
     expect(shown).toEqual([NaN, 0.4, NaN, 0.39]);
     // Mean 1.69 / 4 = 0.4225: −15.5 %; 3 of 4 in the band (0.50 above); 2 with feedback.
-    expect(fb.blocks[1]).toEqual({ block: 1, steps: 4, mean: expect.closeTo(0.4225, 12), changePct: expect.closeTo(-15.5, 9), withinPct: 75, feedbackSteps: 2 });
+    expect(fb.blocks[1]).toEqual({ block: 1, steps: 4, mean: expect.closeTo(0.4225, 12), changePct: expect.closeTo(-15.5, 9), withinPct: 75, feedbackSteps: 2, sharedBelt: 0 });
     expect(fb.trained).toBe(8);
     // The side-effect window: the last 4 training steps (knee extensor 1.32: +20 %; hip none in them).
     const now = fb.sideEffects();
     expect(now[0].changePct).toBeCloseTo(20, 9);
     expect(now[1]).toMatchObject({ n: 0, mean: NaN, changePct: NaN, baseline: 12 });
     expect(now[2].changePct).toBeCloseTo(0, 9);
+  });
+
+  it("a kinetic metric is not attributable on a shared belt, a kinematic one still is", () => {
+    const kam = STEP_METRICS.find((x) => x.key === "kamFirst")!;
+    const hip = STEP_METRICS.find((x) => x.key === "hipExtension")!;
+    const speed = STEP_METRICS.find((x) => x.key === "speed")!;
+    const g: StepStride = { side: 0, complete: false, strike: 1, kineticsMeasured: true, implausible: "", notAttributable: true, kamFirst: 0.4, hipExtension: 12, speed: 1.2 };
+    // (the server sends such a stance with kinetics_measured false and NaN peaks; a value is not taken even if it came)
+    expect(strideValue(g, kam)).toBeNaN();
+    expect(strideValue(g, hip)).toBe(12);
+    expect(strideValue({ ...g, complete: true }, speed)).toBe(1.2);
+    expect(strideValue({ ...g, notAttributable: undefined }, kam)).toBe(0.4); // older servers: no such field
+  });
+
+  it("steps on a shared belt: no baseline, schedule, band or block; no value shown, no tone; counted apart", () => {
+    const fb = new StepFeedback({ baselineSteps: 2, targetPct: -20, tolerancePct: 5, blockSteps: 2, schedule: [2], holdSeconds: 2 });
+    const w = new Walk(fb);
+    // During the baseline: not one of its steps, not "skipped".
+    const first = w.step(0, { kam: 0.9, shared: true, kem: 9, hip: 99 }, { speed: 1.0 }).atOff!;
+    expect(first).toMatchObject({ phase: "invalid", sharedBelt: true, state: "unknown", feedback: false });
+    expect(fb.display(w.t)).toEqual({ value: NaN, state: "unknown" }); // no baseline yet: nothing to say
+    expect([fb.baselineCount, fb.skipped, fb.sharedBelt]).toEqual([0, 0, 1]);
+    // An off-plate step is skipped as before, apart from the shared-belt ones.
+    expect(w.step(1, { kam: 0.9, measured: false }).atOff).toMatchObject({ phase: "invalid", sharedBelt: false });
+    // Implausible and on a shared belt: implausible first (skipped).
+    expect(w.step(1, { kam: 0.9, shared: true, implausible: "stance" }).atOff).toMatchObject({ phase: "invalid", sharedBelt: false });
+    expect([fb.skipped, fb.sharedBelt]).toEqual([2, 1]);
+    // Baseline 0.5, 0.5 (knee extensor 1.0, hip 10): the shared step's 0.9 / 9 / 99 are in none of it.
+    w.step(0, { kam: 0.5, kem: 1.0, hip: 10 }, { speed: 1.2 });
+    w.step(1, { kam: 0.5, kem: 1.0, hip: 10 }, { speed: 1.2 });
+    expect(fb.baseline).toBeCloseTo(0.5, 12);
+    expect(fb.band()!.lo).toBeCloseTo(0.375, 12);
+    expect(fb.sideEffects().map((e) => e.baseline)).toEqual([1.0, 10, 1.2, NaN].map((x) => (Number.isNaN(x) ? NaN : expect.closeTo(x, 12))));
+    // Training, feedback on every 2nd step: 0.40 (1st, none), a shared step (does not advance the schedule), 0.40 (2nd: feedback).
+    const a = w.step(0, { kam: 0.4, kem: 1.1, hip: 11 }).atOff!;
+    expect(a).toMatchObject({ phase: "training", index: 0, feedback: false, state: "inside" });
+    const shared = w.step(1, { kam: 0.9, shared: true, kem: 9, hip: 99 }).atOff!;
+    expect(shared).toMatchObject({ phase: "invalid", sharedBelt: true, state: "unknown", feedback: false, block: -1, index: -1 });
+    // Shown as a shared-belt step: no value, no state (the tone follows the state: silent), for the hold at most.
+    expect(fb.display(w.t)).toEqual({ value: NaN, state: "unknown", sharedBelt: true });
+    expect(fb.display(w.t + 2.01)).toEqual({ value: NaN, state: "unknown" });
+    expect(fb.blockProgress).toBe(1);
+    const b = w.step(0, { kam: 0.4, kem: 1.1, hip: 11 }).atOff!;
+    expect(b).toMatchObject({ phase: "training", index: 1, feedback: true, state: "inside" });
+    expect(fb.display(w.t)).toEqual({ value: 0.4, state: "inside" });
+    // The block: its two steps only; the shared one counted beside them.
+    expect(fb.trained).toBe(2);
+    expect(fb.blocks).toEqual([{ block: 0, steps: 2, mean: expect.closeTo(0.4, 12), changePct: expect.closeTo(-20, 9), withinPct: 100, feedbackSteps: 1, sharedBelt: 1 }]);
+    // Side effects over the block's steps: knee extensor 1.1 (+10 %), hip 11 (+10 %): the shared step's 9 and 99 not in them.
+    const fx = fb.blockSideEffects(0);
+    expect(fx[0]).toMatchObject({ n: 2, mean: expect.closeTo(1.1, 12), changePct: expect.closeTo(10, 9) });
+    expect(fx[1]).toMatchObject({ n: 2, mean: expect.closeTo(11, 12), changePct: expect.closeTo(10, 9) });
+    expect(fb.sharedBelt).toBe(2);
+    // The next block starts its count anew; reset forgets them.
+    w.step(1, { kam: 0.4 });
+    w.step(1, { kam: 0.4 });
+    expect(fb.blocks[1].sharedBelt).toBe(0);
+    fb.reset();
+    expect([fb.skipped, fb.sharedBelt]).toEqual([0, 0]);
   });
 
   it("a whole-stride metric is fed back at the strike, one side only, and not longer than the hold", () => {

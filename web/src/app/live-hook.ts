@@ -56,7 +56,8 @@ export function exposeLiveHook({ session, stream, ui, status, subject, gait }: L
     get gait() {
       return { ...gait.last, variable: gait.variable, side: gait.side, draws: gait.plot.draws, steps: { ...gait.steps.shown },
         colours: { sides: [...SIDE_COLOURS], current: CURRENT_COLOUR }, reference: gait.reference ? gait.reference.source : null,
-        strides: gait.tracker?.verdicts.map((v) => ({ ...v })) ?? [], cost: { ...gait.cost } };
+        strides: gait.tracker?.verdicts.map((v) => ({ ...v })) ?? [], cost: { ...gait.cost },
+        received: { sharedBelt: { ...(gait.tracker?.sharedBelt ?? { stances: 0, strides: 0 }) } } };
     },
     /** The cycle plot's variable (side-less, e.g. "KneeAngles_X") and side (0 right, 1 left). */
     selectCycle: (variable: string, side = 0) => gait.select(variable, side),
@@ -80,7 +81,7 @@ function stepGauge(bench: Workbench) {
   const fb = bench.stepFeedback;
   const o = fb.options;
   return { metric: o.metric, sides: o.sides, baselineSteps: o.baselineSteps, baseline: fb.baseline, baselineCount: fb.baselineCount,
-    band: fb.band(), trained: fb.trained, skipped: fb.skipped, blocks: fb.blocks.map((b) => ({ ...b })),
+    band: fb.band(), trained: fb.trained, skipped: fb.skipped, sharedBelt: fb.sharedBelt, blocks: fb.blocks.map((b) => ({ ...b })),
     last: fb.last ? { ...fb.last } : null, shown: { ...bench.stepGauge.view.shown } };
 }
 

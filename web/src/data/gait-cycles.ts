@@ -13,6 +13,12 @@
 // samples"). Others are counted as rejected, with their reason. The first `bandCycles` cycles
 // kept also make the "own" band. Steps (the per-step bar) come from the stance parts the
 // server sends at foot off; an implausible one is left out.
+//
+// On an instrumented treadmill a stance during which a belt under the foot also carried the
+// other foot (the server's `notAttributable`: a cross-step, both feet on one belt) has no load
+// of its own: its step is a "shared belt" one (no value, never "not measured"), and its stride,
+// kept as a cycle if plausible, has its kinetic variables (moments, powers: `kinetic`) left out
+// (NaN) so that they do not enter any mean ± SD; its kinematic ones stay.
 
 export const CYCLE_POINTS = 101;
 /** 0, 1, …, 100 (% of the gait cycle). */
@@ -39,6 +45,8 @@ export interface GaitStrideLike {
   kamFirst: number;
   /** Empty: plausible as a walking stride (or stance); else the server's reason. */
   implausible: string;
+  /** A belt under the foot carried the other foot too during the stance (treadmill): no kinetics attributable. */
+  notAttributable?: boolean;
 }
 
 /** What a frame brings (a decoded Frame has all of it). */
@@ -60,6 +68,8 @@ export interface CycleOptions {
   maxStride: number;
   /** The current cycle is drawn until the stride is this much (relative) longer than the side's mean. */
   overrun: number;
+  /** The kinetic variables (indices: moments and powers), left out of a not-attributable stride's cycle. */
+  kinetic: readonly number[];
 }
 
 export const DEFAULT_CYCLE_OPTIONS: CycleOptions = {
@@ -68,7 +78,18 @@ export const DEFAULT_CYCLE_OPTIONS: CycleOptions = {
   steps: 20,
   maxStride: 2.5,
   overrun: 0.3,
+  kinetic: [],
 };
+
+/** Whether a clinical variable is kinetic (a moment or a power): by its `kind`, else by its Plug-in Gait name. */
+export function isKineticVariable(c: { id: string; kind?: string }): boolean {
+  return c.kind ? c.kind === "moment" || c.kind === "power" : /(Moment|Power)_[XYZ]$/.test(c.id);
+}
+
+/** The indices of the kinetic variables among clinical variables. */
+export function kineticVariables(clinical: readonly { id: string; kind?: string }[]): number[] {
+  return clinical.flatMap((c, i) => (isKineticVariable(c) ? [i] : []));
+}
 
 export interface Cycle {
   side: number;
@@ -77,24 +98,28 @@ export interface Cycle {
   footOff: number;
   duration: number;
   stancePct: number;
+  /** The server's notAttributable: the kinetic variables' curves are NaN. */
+  notAttributable: boolean;
   /** Every variable's normalised curve: variable v at point k is curves[v * CYCLE_POINTS + k] (NaN: no data). */
   curves: Float32Array;
 }
 
 export interface CycleStats {
-  /** Cycles that went into it. */
+  /** Cycles that went into it (with any value of the variable). */
   n: number;
   mean: Float64Array;
   /** Sample SD (n − 1); NaN with fewer than 2 cycles. */
   sd: Float64Array;
 }
 
-/** One step for the per-step bar: the stance's first knee adduction moment peak (N·m/kg), NaN when not measured. */
+/** One step for the per-step bar: the stance's first knee adduction moment peak (N·m/kg), NaN when not measured or on a shared belt. */
 export interface Step {
   side: number;
   strike: number;
   footOff: number;
   measured: boolean;
+  /** On a shared belt (treadmill): loads not attributable; then not measured either. */
+  notAttributable: boolean;
   kamFirst: number;
 }
 
@@ -130,6 +155,15 @@ export function cycleStats(cycles: readonly Cycle[], variable: number): CycleSta
   const mean = new Float64Array(CYCLE_POINTS);
   const sd = new Float64Array(CYCLE_POINTS);
   const o = variable * CYCLE_POINTS;
+  let used = 0;
+  for (const c of cycles) {
+    for (let k = 0; k < CYCLE_POINTS; k++) {
+      if (finite(c.curves[o + k])) {
+        used++;
+        break;
+      }
+    }
+  }
   for (let k = 0; k < CYCLE_POINTS; k++) {
     let n = 0;
     let sum = 0;
@@ -149,7 +183,7 @@ export function cycleStats(cycles: readonly Cycle[], variable: number): CycleSta
     mean[k] = m;
     sd[k] = n > 1 ? Math.sqrt(ss / (n - 1)) : NaN;
   }
-  return { n: cycles.length, mean, sd };
+  return { n: used, mean, sd };
 }
 
 /** How far (s) an instant may lie beyond the samples and still take the nearest one (rounding of event times). */
@@ -271,6 +305,8 @@ export class GaitCycleTracker {
   private lastTime = -Infinity;
   /** Increments whenever a cycle is kept or a step added (redraw cues). */
   generation = 0;
+  /** The server's messages flagged notAttributable so far: stance parts (at foot off) and complete strides. */
+  readonly sharedBelt = { stances: 0, strides: 0 };
   private readonly wj = new Int32Array(CYCLE_POINTS);
   private readonly wu = new Float64Array(CYCLE_POINTS);
   private readonly tScratch: number[] = [];
@@ -301,7 +337,11 @@ export class GaitCycleTracker {
       if (e.kind === FOOT_STRIKE) kept += this.strike(e.side, e.time, strides) ? 1 : 0;
       else if (e.kind === FOOT_OFF) this.footOff(e.side, e.time);
     }
-    for (const g of strides) if (!g.complete && !g.implausible) this.addStep(g);
+    for (const g of strides) {
+      if (g.notAttributable && g.complete) this.sharedBelt.strides++;
+      else if (g.notAttributable) this.sharedBelt.stances++;
+      if (!g.complete && !g.implausible) this.addStep(g);
+    }
     this.trim(f.time);
     return kept;
   }
@@ -326,9 +366,10 @@ export class GaitCycleTracker {
     return cycleStats(this.bandCycles(side), variable);
   }
 
-  counts(side: number): { kept: number; completed: number; rejected: number; lastReject: string } {
+  /** Per side: cycles kept (and of them on a shared belt: kinetics left out), completed, rejected and the last reason. */
+  counts(side: number): { kept: number; sharedBelt: number; completed: number; rejected: number; lastReject: string } {
     const s = this.sides[side];
-    return { kept: s.kept.length, completed: s.completed, rejected: s.rejected, lastReject: s.lastReject };
+    return { kept: s.kept.length, sharedBelt: s.kept.filter((c) => c.notAttributable).length, completed: s.completed, rejected: s.rejected, lastReject: s.lastReject };
   }
 
   /** Mean duration of the side's last cycles (s); NaN without any. */
@@ -400,10 +441,12 @@ export class GaitCycleTracker {
       const reason = reported ? reported.implausible : finite(s.footOff) ? "not reported" : "no foot off";
       const stancePct = (100 * (footOff - s.strike)) / duration;
       const curves = reason ? null : this.normalise(s.strike, t);
+      const notAttributable = !!reported?.notAttributable;
+      if (curves && notAttributable) for (const v of o.kinetic) if (v >= 0 && v < this.nVars) curves.fill(NaN, v * CYCLE_POINTS, (v + 1) * CYCLE_POINTS);
       this.verdicts.push({ side, strike: s.strike, nextStrike: t, footOff, kept: !!curves, reason: curves ? "" : reason || "no samples" });
       if (this.verdicts.length > 40) this.verdicts.shift();
       if (curves) {
-        const c: Cycle = { side, strike: s.strike, nextStrike: t, footOff, duration, stancePct, curves };
+        const c: Cycle = { side, strike: s.strike, nextStrike: t, footOff, duration, stancePct, notAttributable, curves };
         s.kept.push(c);
         if (s.kept.length > o.keep) s.kept.shift();
         if (s.band.length < o.bandCycles) s.band.push(c);
@@ -448,8 +491,9 @@ export class GaitCycleTracker {
 
   private addStep(g: GaitStrideLike): void {
     if (g.side !== 0 && g.side !== 1) return;
-    const measured = g.kineticsMeasured && finite(g.kamFirst);
-    this.steps_.push({ side: g.side, strike: g.strike, footOff: g.footOff, measured, kamFirst: measured ? g.kamFirst : NaN });
+    const notAttributable = !!g.notAttributable;
+    const measured = g.kineticsMeasured && !notAttributable && finite(g.kamFirst);
+    this.steps_.push({ side: g.side, strike: g.strike, footOff: g.footOff, measured, notAttributable, kamFirst: measured ? g.kamFirst : NaN });
     if (this.steps_.length > this.options.steps) this.steps_.shift();
     this.generation++;
   }

@@ -6,6 +6,9 @@
 // complete stride at the next strike (whole-stride metrics). It is valid when the message that
 // brings it is plausible (`implausible` empty) and, for a kinetic metric, its stance was wholly
 // on force plates (`kineticsMeasured`); an invalid step is skipped (no feedback, not counted).
+// A kinetic metric's step on a shared belt (`notAttributable`: on an instrumented treadmill a
+// belt under the foot carried the other foot too, so its load cannot be split between the feet)
+// is invalid the same way, but counted apart (`sharedBelt`, per block too), never as `skipped`.
 //
 // - Baseline: the mean of the first `baselineSteps` valid steps (no feedback while measured).
 // - Target: baseline + |baseline| × targetPct / 100; the band: target ± |baseline| ×
@@ -14,7 +17,7 @@
 //   feedback: block b (0, 1, …) gives feedback on every p-th step of it (the p-th, 2p-th, …),
 //   p = schedule[min(b, schedule.length − 1)]; the other steps show nothing but are recorded.
 // - Knowledge of results: at each block's end, its mean, change vs baseline and % of its steps
-//   in the band (all its steps, with feedback or not).
+//   in the band (all its steps, with feedback or not), and the steps on a shared belt meanwhile.
 // - Side effects: other metrics of the same steps (each valid by the same rules) as their
 //   change vs their own baseline, the mean over the baseline steps.
 import { classify, makeBand, type Band, type BandState } from "./gauge-logic.js";
@@ -70,6 +73,8 @@ export type StepStride = {
   strike: number;
   kineticsMeasured: boolean;
   implausible: string;
+  /** A belt under the foot carried the other foot too (treadmill): no kinetics attributable to it. */
+  notAttributable?: boolean;
 } & Partial<Record<StepMetricKey, number>>;
 
 export type StepSides = "right" | "left" | "both";
@@ -130,8 +135,10 @@ export interface StepResult {
   at: number;
   /** The metric's value (its unit); NaN for an invalid step. */
   value: number;
-  /** invalid: skipped (not plausible, or a kinetic metric off the plates). */
+  /** invalid: skipped (not plausible, or a kinetic metric off the plates or on a shared belt). */
   phase: "baseline" | "training" | "invalid";
+  /** Invalid because the step was on a shared belt (a kinetic metric, the step otherwise plausible). */
+  sharedBelt: boolean;
   /** Training: the value against the band. */
   state: BandState;
   /** Training: whether the schedule gave feedback on it. */
@@ -155,6 +162,8 @@ export interface BlockSummary {
   withinPct: number;
   /** Steps with feedback. */
   feedbackSteps: number;
+  /** Steps on a shared belt while the block ran (not among its steps). */
+  sharedBelt: number;
 }
 
 /** A side-effect metric: its baseline, its mean over some steps, the change (%); NaN where it has no valid value. */
@@ -171,6 +180,8 @@ export interface SideEffect {
 export interface StepDisplay {
   value: number;
   state: BandState;
+  /** The last step was on a shared belt (no value, no state): said so, in training. */
+  sharedBelt?: true;
 }
 
 const finite = (x: number) => Number.isFinite(x);
@@ -202,9 +213,9 @@ export function feedbackOn(schedule: readonly number[], block: number, index: nu
   return (index + 1) % p === 0;
 }
 
-/** A metric's valid value in a stride message: NaN if not plausible, a kinetic one off the plates, or absent. */
+/** A metric's valid value in a stride message: NaN if not plausible, a kinetic one off the plates or on a shared belt, or absent. */
 export function strideValue(g: StepStride, metric: StepMetric): number {
-  if (g.implausible || metric.whole !== g.complete || (metric.kinetic && !g.kineticsMeasured)) return NaN;
+  if (g.implausible || metric.whole !== g.complete || (metric.kinetic && (!g.kineticsMeasured || g.notAttributable))) return NaN;
   const v = g[metric.key];
   return typeof v === "number" && finite(v) ? v : NaN;
 }
@@ -229,8 +240,12 @@ export class StepFeedback {
   last: StepResult | null = null;
   /** Training steps so far (all blocks). */
   trained = 0;
-  /** Invalid steps skipped. */
+  /** Invalid steps skipped (implausible, a kinetic metric off the plates), those on a shared belt apart. */
   skipped = 0;
+  /** A kinetic metric's steps on a shared belt (invalid, not counted in `skipped`). */
+  sharedBelt = 0;
+  /** Of them, those since the current block began (training). */
+  private blockShared = 0;
   /** Increments on every step of the trained metric and on every change of settings. */
   generation = 0;
   private lastTime = -Infinity;
@@ -289,7 +304,7 @@ export class StepFeedback {
     this.window = [];
     this.blocks.length = 0;
     this.blockSets.length = 0;
-    this.trained = this.skipped = 0;
+    this.trained = this.skipped = this.sharedBelt = this.blockShared = 0;
     this.restart();
   }
 
@@ -313,6 +328,7 @@ export class StepFeedback {
   /** What the gauge shows at time `now` (the frames' clock): the last step's value if it had feedback, and not for longer than holdSeconds. */
   display(now: number): StepDisplay {
     const s = this.last;
+    if (s && s.sharedBelt && Number.isFinite(this.baseline) && now - s.at <= this.options.holdSeconds) return { value: NaN, state: "unknown", sharedBelt: true };
     if (!s || s.phase !== "training" || !s.feedback || !(now - s.at <= this.options.holdSeconds)) return { value: NaN, state: "unknown" };
     return { value: s.value, state: s.state };
   }
@@ -347,8 +363,12 @@ export class StepFeedback {
     const metric = this.metric;
     if (metric.whole !== g.complete) return null;
     const value = rec.values[metric.key] ?? NaN;
-    const base: StepResult = { side: g.side, strike: g.strike, at, value, phase: "invalid", state: "unknown", feedback: false, changePct: NaN, block: -1, index: -1 };
-    if (!finite(value)) {
+    const base: StepResult = { side: g.side, strike: g.strike, at, value, phase: "invalid", sharedBelt: false, state: "unknown", feedback: false, changePct: NaN, block: -1, index: -1 };
+    if (!finite(value) && metric.kinetic && g.notAttributable && !g.implausible) {
+      base.sharedBelt = true;
+      this.sharedBelt++;
+      if (this.baselineSteps.length >= this.options.baselineSteps) this.blockShared++;
+    } else if (!finite(value)) {
       this.skipped++;
     } else if (this.baselineSteps.length < this.options.baselineSteps) {
       this.baselineSteps.push(rec);
@@ -387,7 +407,9 @@ export class StepFeedback {
       changePct: changePct(mean, this.baseline),
       withinPct: (100 * steps.filter((s) => s.state === "inside").length) / steps.length,
       feedbackSteps: steps.filter((s) => s.feedback).length,
+      sharedBelt: this.blockShared,
     });
+    this.blockShared = 0;
     this.blockSets.push(this.blockRecords);
     this.block = [];
     this.blockRecords = [];

@@ -1,8 +1,10 @@
 // The per-step gauge (step-feedback.ts decides what it shows): the step's value as a bar on a
 // scale with the baseline (dashed), the target (solid) and its band (green), the value in large
 // digits and the state in words; the card turns green inside the band and red outside, and is
-// neutral on a step without feedback. Under it the operator's lines: the baseline's progress or
-// the block's, the knowledge of results of the last blocks, the side-effect table.
+// neutral on a step without feedback. A step on a shared belt (treadmill: its load not
+// attributable to the foot) shows no value, the words "SHARED BELT", a neutral card and no tone.
+// Under it the operator's lines: the baseline's progress or the block's (with the steps on a
+// shared belt left out), the knowledge of results of the last blocks, the side-effect table.
 import type { BandState } from "./gauge-logic.js";
 import { metricOf, type StepFeedback } from "./step-feedback.js";
 import { h, setText } from "../shared/dom.js";
@@ -31,6 +33,9 @@ export function stepGaugeScale(baseline: number, band: { lo: number; hi: number 
   return { min: min < 0 ? min - 0.05 * span : min, max: max + 0.05 * span };
 }
 
+/** "3 steps on a shared belt" ("" for none). */
+export const sharedText = (n: number) => (n > 0 ? `${n} step${n > 1 ? "s" : ""} on a shared belt` : "");
+
 export class StepGaugeView {
   readonly el: HTMLElement;
   private readonly svg: SVGSVGElement;
@@ -48,8 +53,9 @@ export class StepGaugeView {
   private readonly effects: HTMLTableSectionElement;
   private readonly effectsHead: HTMLElement;
   private lastKey = "";
-  /** What is drawn (the e2e reads it): the bar's value (NaN: none) and width in the view box, bars drawn so far. */
-  shown = { value: NaN, width: 0, bars: 0, state: "unknown" as BandState };
+  private lastShared: unknown = null;
+  /** What is drawn (the e2e reads it): the bar's value (NaN: none) and width in the view box, bars drawn so far; shared-belt steps shown, and of them any with a state (a tone). */
+  shown = { value: NaN, width: 0, bars: 0, state: "unknown" as BandState, sharedBelt: 0, sharedBeltWithState: 0 };
 
   constructor(private readonly card: HTMLElement) {
     this.svg = svg("svg", { viewBox: "0 0 200 128", class: "gauge-svg step-gauge-svg", role: "img", "aria-label": "per-step biofeedback" });
@@ -83,7 +89,7 @@ export class StepGaugeView {
   /** Redraws what changed at time `now` (the frames' clock); returns the state shown. */
   update(fb: StepFeedback, now: number): BandState {
     const d = fb.display(now);
-    const key = `${fb.generation}|${d.value}|${d.state}`;
+    const key = `${fb.generation}|${d.value}|${d.state}|${d.sharedBelt ? 1 : 0}`;
     if (key === this.lastKey) return d.state;
     this.lastKey = key;
     const o = fb.options;
@@ -121,22 +127,30 @@ export class StepGaugeView {
     this.value.textContent = Number.isFinite(d.value) ? d.value.toFixed(digits) : "—";
     this.unit.textContent = metric.unit;
     this.word.textContent = d.state === "inside" ? "IN BAND" : d.state === "below" ? "BELOW" : d.state === "above" ? "ABOVE"
-      : Number.isFinite(baseline) ? "" : `BASELINE ${fb.baselineCount}/${o.baselineSteps}`;
+      : d.sharedBelt ? "SHARED BELT" : Number.isFinite(baseline) ? "" : `BASELINE ${fb.baselineCount}/${o.baselineSteps}`;
+    this.word.classList.toggle("shared-belt", !!d.sharedBelt);
     this.card.dataset.band = d.state;
+    if (d.sharedBelt) this.card.dataset.step = "shared-belt";
+    else delete this.card.dataset.step;
     if (Number.isFinite(d.value) && !(this.shown.value === d.value && this.shown.state === d.state)) this.shown.bars++;
-    this.shown = { ...this.shown, value: d.value, width, state: d.state };
+    const newShared = d.sharedBelt && !(this.lastShared === fb.last);
+    if (newShared) this.lastShared = fb.last;
+    this.shown = { ...this.shown, value: d.value, width, state: d.state,
+      sharedBelt: this.shown.sharedBelt + (newShared ? 1 : 0), sharedBeltWithState: this.shown.sharedBeltWithState + (newShared && d.state !== "unknown" ? 1 : 0) };
 
     const sides = o.sides === "both" ? "both sides" : `${o.sides} side`;
     const last = fb.last;
-    const lastText = !last ? "" : last.phase === "invalid" ? ` · last step skipped (${metric.kinetic ? "off the plates or " : ""}implausible)`
+    const lastText = !last ? "" : last.sharedBelt ? " · last step on a shared belt (both feet on one belt: loads not attributable)"
+      : last.phase === "invalid" ? ` · last step skipped (${metric.kinetic ? "off the plates or " : ""}implausible)`
       : last.phase === "training" && !last.feedback ? " · no feedback on this step" : "";
+    const shared = sharedText(fb.sharedBelt);
     setText(this.status, !Number.isFinite(baseline)
-      ? `measuring the baseline: ${fb.baselineCount} of ${o.baselineSteps} valid steps (${sides})${fb.skipped ? `, ${fb.skipped} skipped` : ""}${lastText}`
+      ? `measuring the baseline: ${fb.baselineCount} of ${o.baselineSteps} valid steps (${sides})${fb.skipped ? `, ${fb.skipped} skipped` : ""}${shared ? `, ${shared}` : ""}${lastText}`
       : `baseline ${fmt(baseline, digits)} ${metric.unit} (${o.baselineSteps} steps, ${sides}) · target ${pct(o.targetPct)} ± ${o.tolerancePct} % · ` +
-        `block ${fb.blocks.length + 1}, step ${fb.blockProgress} of ${o.blockSteps}${lastText}`);
+        `block ${fb.blocks.length + 1}, step ${fb.blockProgress} of ${o.blockSteps}${shared ? ` · ${shared} so far, left out` : ""}${lastText}`);
     this.results.replaceChildren(...fb.blocks.slice(-3).map((b) =>
       h("div", { "data-block": b.block }, `Block ${b.block + 1}: mean ${fmt(b.mean, digits)} ${metric.unit}, ${pct(b.changePct)} vs baseline, ` +
-        `${b.withinPct.toFixed(0)} % of ${b.steps} steps in the band (feedback on ${b.feedbackSteps})`)));
+        `${b.withinPct.toFixed(0)} % of ${b.steps} steps in the band (feedback on ${b.feedbackSteps})${b.sharedBelt ? `; ${sharedText(b.sharedBelt)} left out` : ""}`)));
     setText(this.effectsHead, fb.trained ? `side effects: the last ${Math.min(fb.trained, o.blockSteps)} steps vs the baseline steps` : "side effects (from the first training steps on)");
     this.effects.replaceChildren(...fb.sideEffects().map((e) => {
       const em = metricOf(e.key);

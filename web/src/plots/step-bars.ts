@@ -1,6 +1,8 @@
 // The per-step bar: one bar per step (the last ~20, oldest left) of the stance's first peak of
 // the external knee adduction moment (N·m/kg), in the side's colour; a step whose stance was
-// not wholly on force plates is drawn as "not measured" (an outlined stub), never as zero.
+// not wholly on force plates is drawn as "not measured" (an outlined stub), never as zero; one
+// on a shared belt (treadmill: a belt under the foot carried the other foot too, so its load is
+// not attributable) as a grey cross-hatched stub, taller, marked "shared belt", never a value.
 import type { Step } from "../data/gait-cycles.js";
 import { h, setText } from "../shared/dom.js";
 import { SIDE_COLOURS } from "./cycle-plot.js";
@@ -21,8 +23,8 @@ export class StepBars {
   private readonly top: HTMLElement;
   private readonly bottom: HTMLElement;
   readonly summary: HTMLElement;
-  /** What is drawn: bars, of which measured (for the e2e check). */
-  shown = { bars: 0, measured: 0, notMeasured: 0 };
+  /** What is drawn: bars, of which measured, not measured, on a shared belt (for the e2e check). */
+  shown = { bars: 0, measured: 0, notMeasured: 0, sharedBelt: 0 };
 
   constructor() {
     this.top = h("span.step-scale-top");
@@ -42,6 +44,11 @@ export class StepBars {
     const cols = steps.map((s) => {
       const side = SIDE_NAMES[s.side] ?? "?";
       const when = `${side} step, foot off at ${s.footOff.toFixed(2)} s`;
+      if (s.notAttributable) {
+        return h("div.step", { "data-side": s.side },
+          h("div.step-bar.shared-belt", { style: `bottom:${zero.toFixed(1)}%; border-top-color:${SIDE_COLOURS[s.side] ?? "#888"}`,
+            title: `${when}: shared belt — both feet on one belt: loads not attributable`, "aria-label": "shared belt" }));
+      }
       if (!s.measured) {
         return h("div.step", { "data-side": s.side },
           h("div.step-bar.not-measured", { style: `bottom:${zero.toFixed(1)}%; border-color:${SIDE_COLOURS[s.side] ?? "#888"}`,
@@ -56,13 +63,15 @@ export class StepBars {
     });
     this.track.replaceChildren(h("div.step-zero", { style: `bottom:${zero.toFixed(1)}%` }), ...cols);
     const measured = steps.filter((s) => s.measured).length;
-    this.shown = { bars: steps.length, measured, notMeasured: steps.length - measured };
+    const shared = steps.filter((s) => s.notAttributable).length;
+    this.shown = { bars: steps.length, measured, notMeasured: steps.length - measured - shared, sharedBelt: shared };
     const last = (side: number) => {
       const s = [...steps].reverse().find((x) => x.side === side);
-      return s ? `${SIDE_NAMES[side][0]} ${s.measured ? `${s.kamFirst.toFixed(2)}` : "not measured"}` : "";
+      return s ? `${SIDE_NAMES[side][0]} ${s.notAttributable ? "shared belt" : s.measured ? `${s.kamFirst.toFixed(2)}` : "not measured"}` : "";
     };
     setText(this.summary, steps.length
-      ? `last: ${[last(0), last(1)].filter((x) => x).join(" · ")} · ${measured} of ${steps.length} steps measured`
+      ? `last: ${[last(0), last(1)].filter((x) => x).join(" · ")} · ${measured} of ${steps.length} steps measured` +
+        (shared ? ` · ${shared} on a shared belt (loads not attributable)` : "")
       : "no steps yet");
   }
 }

@@ -4,6 +4,7 @@ import type { Session } from "../shared/session.js";
 import { PALETTE } from "../viewer/palette.js";
 import type { CameraPreset } from "../viewer/viewer.js";
 import type { WorkbenchUi } from "../workbench/workbench-ui.js";
+import { parseStepsCsv } from "../data/gait-steps.js";
 import { SIDE_COLOURS } from "../plots/cycle-plot.js";
 import type { TrialGait } from "./trial-gait.js";
 import type { TrialPlayer } from "./trial-player.js";
@@ -44,6 +45,8 @@ export function exposeReviewHook({ session, ui: { bench, follow }, player, gait,
         reference: p.reference ? p.reference.source : null, kept: [0, 1].map((side) => p.tracker?.counts(side).kept ?? 0) };
     },
     selectCycle: (variable: string, side = 0) => gait.panel.select(variable, side),
+    /** The steps export's strides, parsed as the page would (the e2e checks the download against the table). */
+    parseStepsCsv: (text: string) => parseStepsCsv(text),
     get clinical() { return bench.channels?.clinical.map((c) => c.id) ?? []; },
     /** Minimum and maximum of a plotted variable over the last `seconds` of history, in its display unit. */
     range: (id: string, seconds = 10) => bench.range(id, seconds),

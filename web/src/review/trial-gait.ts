@@ -89,7 +89,8 @@ export class TrialGait {
     this.table.update(rows, start);
     const plausible = rows.filter((r) => !r.implausible).length;
     const counts = [0, 1].map((s) => this.panel.tracker?.counts(s).kept ?? 0);
-    const found = rows.length ? `${rows.length} strides (${plausible} plausible) · cycles kept: right ${counts[0]}, left ${counts[1]}` : "";
+    const shared = rows.filter((r) => r.notAttributable).length;
+    const found = rows.length ? `${rows.length} strides (${plausible} plausible${shared ? `, ${shared} on a shared belt` : ""}) · cycles kept: right ${counts[0]}, left ${counts[1]}` : "";
     if (this.state === "reading") {
       this.table.setStatus(`reading the trial's gait cycles… ${(this.readUntil - start).toFixed(0)} of ${(end - start).toFixed(0)} s${found ? ` · ${found}` : ""}`);
     } else if (this.state === "failed") {
