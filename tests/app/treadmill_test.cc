@@ -121,7 +121,7 @@ Figures RunTreadmill(const vlab::SynthOptions& o) {
   for (const v1::GaitStride& g : out.strides) {
     const TrueStance* truth = nullptr;
     for (const TrueStance& s : stances)
-      if (s.side == g.side() && std::abs(s.strike - g.strike()) < 0.05) truth = &s;
+      if (s.side == static_cast<int>(g.side()) && std::abs(s.strike - g.strike()) < 0.05) truth = &s;
     if (!truth || std::isnan(truth->off)) continue;
     ++r.strides;
     r.shared += truth->shared, r.flagged += g.not_attributable();

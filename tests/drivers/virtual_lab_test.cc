@@ -266,7 +266,9 @@ TEST(VirtualLab, TreadmillWalksInPlaceOnTheBeltsWithCrossSteps) {
     const double t = take.time[f];
     const auto& feet = take.feet[f];
     for (int s = 0; s < 2; ++s) {
-      if (feet[s].force.z() > 1) EXPECT_GE(feet[s].plate, 0) << "t = " << t << " side " << s << ": off the belts";
+      if (feet[s].force.z() > 1) {
+        EXPECT_GE(feet[s].plate, 0) << "t = " << t << " side " << s << ": off the belts";
+      }
     }
     const bool shared = feet[0].force.z() > 1 && feet[1].force.z() > 1 && feet[0].plate == feet[1].plate;
     shared_frames += shared;
