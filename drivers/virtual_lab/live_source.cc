@@ -6,6 +6,16 @@ namespace myolive::vlab {
 
 DemoMotions DefaultDemoMotions() { return {{"gait", 28.0}, {"squat", 10.0}, {"jump", 10.0}, {"treadmill", 20.0}}; }
 
+pipeline::SourceFrame SourceFrameOf(const Take& take, int f) {
+  pipeline::SourceFrame sf;
+  sf.time = take.time[f];
+  sf.points.resize(3, take.markers.num_markers());
+  for (int c = 0; c < sf.points.cols(); ++c) sf.points.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
+  sf.plates = PlateSamples(take.plates, f);
+  sf.ground_velocity = take.ground_velocity.row(f).transpose();
+  return sf;
+}
+
 LiveSource::LiveSource(const biomech::Model& reference, uint64_t seed, const DemoMotions& motions) {
   double t0 = 0;
   name_ = "virtual lab (";
@@ -21,14 +31,8 @@ LiveSource::LiveSource(const biomech::Model& reference, uint64_t seed, const Dem
     const Take take = GenerateTake(reference, o);
     rate_ = o.rate;
     for (int f = 0; f < take.num_frames(); ++f) {
-      pipeline::SourceFrame sf;
-      sf.time = t0 + take.time[f];
-      sf.points.resize(3, take.markers.num_markers());
-      for (int c = 0; c < sf.points.cols(); ++c)
-        sf.points.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
-      sf.plates = PlateSamples(take.plates, f);
-      sf.ground_velocity = take.ground_velocity.row(f).transpose();
-      frames_.push_back(std::move(sf));
+      frames_.push_back(SourceFrameOf(take, f));
+      frames_.back().time += t0;
     }
     t0 = frames_.back().time + 1.0 / rate_;
   }

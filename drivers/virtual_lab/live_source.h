@@ -20,6 +20,10 @@ using DemoMotions = std::vector<std::pair<std::string, double>>;
 // the squat and the jump stand on them.
 DemoMotions DefaultDemoMotions();
 
+// Frame f of a take as a source streams it: the cameras' points (the take's marker columns),
+// the plates' samples and the ground's velocity, at the take's time.
+pipeline::SourceFrame SourceFrameOf(const Take& take, int f);
+
 class LiveSource : public pipeline::FrameSource {
  public:
   // Generates the takes now (a few hundred milliseconds).

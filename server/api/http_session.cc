@@ -72,8 +72,10 @@ class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
     const bool posted = state_->workers->TryPost([self = this->shared_from_this(), req](storage::Database* db) {
       if (websocket::is_upgrade(*req)) {
         auto refusal = std::make_shared<Response>();
-        auto user = self->state_->runtime ? AdmitUpgrade(*req, db, refusal.get()) : std::nullopt;
-        if (!self->state_->runtime)
+        std::optional<storage::User> user;
+        if (self->state_->runtime)
+          user = AdmitUpgrade(*req, db, refusal.get());
+        else
           *refusal = Problem(*req, http::status::not_found, "a review server has no live stream");
         net::post(self->stream_.get_executor(), [self, req, user = std::move(user), refusal]() mutable {
           if (!user) return self->Send(Reply{std::move(*refusal), nullptr}, true);

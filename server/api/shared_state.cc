@@ -40,7 +40,7 @@ v1::Status SharedState::Status() {
   if (runtime) {
     s = runtime->status();
   } else {
-    s.set_server_version("myolive 0.1.0");
+    s.set_server_version(pipeline::kServerVersion);
     s.set_review(true);
     s.set_source("none: a review server");
   }

@@ -2,6 +2,7 @@
 // virtual-lab take (gait, unlabeled, 10 % occlusion, 5 ghosts, seed 1).
 #include <iostream>
 
+#include "drivers/virtual_lab/live_source.h"
 #include "drivers/virtual_lab/virtual_lab.h"
 #include "server/app/cli.h"
 #include "server/app/offline.h"
@@ -21,13 +22,8 @@ int RunBench(const std::vector<std::string>& argv) {
   o.unlabeled = true;
   const biomech::Model reference = models::BuildModel(models::DefaultModelSpec());
   const vlab::Take take = vlab::GenerateTake(reference, o);
-  std::vector<InputFrame> frames(take.num_frames());
-  for (int f = 0; f < take.num_frames(); ++f) {
-    frames[f].time = take.time[f];
-    frames[f].points = Eigen::Map<const Eigen::Matrix<double, 3, Eigen::Dynamic>>(
-        Eigen::VectorXd(take.markers.xyz.row(f).transpose()).data(), 3, take.markers.num_markers());
-    frames[f].plates = vlab::PlateSamples(take.plates, f);
-  }
+  std::vector<InputFrame> frames;
+  for (int f = 0; f < take.num_frames(); ++f) frames.push_back(vlab::SourceFrameOf(take, f));
   const OfflineOutput out = RunOffline(reference, pipeline::TrackerOptions(), frames, false);
   if (a.has("--json")) {
     // {"label":{"median_us":…,"p99_us":…,"samples":…},"ekf_k":…,"id":…,"muscles":…,

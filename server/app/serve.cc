@@ -128,9 +128,10 @@ int RunServe(const std::vector<std::string>& argv) {
   std::unique_ptr<storage::Database> db;
   std::unique_ptr<storage::Recorder> recorder;
   std::unique_ptr<storage::Archiver> archiver;
-  if (!cfg.archive().postgres().empty() && !review && cfg.database().empty())
+  const bool pushes = !review && !cfg.archive().postgres().empty();  // a lab server with an archive
+  if (pushes && cfg.database().empty())
     throw UsageError("archive: a lab server pushes its recorded trials from its database: give --db / database too");
-  if (!cfg.archive().postgres().empty() && !review && !storage::Database::IsPostgres(cfg.archive().postgres()))
+  if (pushes && !storage::Database::IsPostgres(cfg.archive().postgres()))
     throw UsageError("archive.postgres: not a PostgreSQL connection string (postgresql://… or host=… dbname=…)");
   if (!cfg.database().empty()) {
     db = std::make_unique<storage::Database>(cfg.database());
@@ -143,7 +144,7 @@ int RunServe(const std::vector<std::string>& argv) {
       recorder = std::make_unique<storage::Recorder>(cfg.database());
       so.recorder = recorder.get();
     }
-    if (!review && !cfg.archive().postgres().empty()) {  // before the source: pushes start at once
+    if (pushes) {  // before the source: pushes start at once
       archiver = std::make_unique<storage::Archiver>(cfg.database(), cfg.archive().postgres());
       so.archiver = archiver.get();
       std::cerr << "serve: completed trials are pushed to the archive " << storage::Database::Redact(cfg.archive().postgres()) << "\n";

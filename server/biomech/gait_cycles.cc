@@ -207,7 +207,7 @@ int GaitCycles::Step(const CycleFrame& in, const GaitEvent* events, int num_even
     }
     sd.t[sd.n] = in.time;
     sd.load[sd.n] = in.vertical_load[s];
-    if (sd.in_stance && in.load_shared[s]) sd.load_shared = true;
+    if (sd.in_stance && in.load_shared) sd.load_shared = true;
     sd.velocity[sd.n] = in.velocity.head<2>();
     for (int r = 0; r < kClinicalPerSide; ++r)
       sd.values(sd.n, r) = in.clinical ? (*in.clinical)[s * kClinicalPerSide + r] : NAN;

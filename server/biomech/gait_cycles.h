@@ -59,7 +59,7 @@ struct GaitStride {
          knee_flexion_swing = NAN;
   // nullptr: plausible; else why not: "duration", "stance", "unlike the others".
   const char* implausible = nullptr;
-  // A plate under the foot carried the other foot too during the stance (CycleFrame::load_shared).
+  // A plate carried both feet during the stance (CycleFrame::load_shared).
   bool not_attributable = false;
 };
 
@@ -79,7 +79,7 @@ struct CycleFrame {
   std::array<Eigen::Vector3d, 2> heel{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // the pelvis's (the direction of travel)
   std::array<double, 2> vertical_load{NAN, NAN};       // N on each foot from the plates
-  std::array<bool, 2> load_shared{};                    // a plate under the foot carries both
+  bool load_shared = false;                             // a loaded plate carries both feet
   double body_weight = NAN;                             // N
 };
 

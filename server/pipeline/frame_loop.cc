@@ -207,12 +207,10 @@ void FrameLoop::GaitEvents(double time) {
                                       heel - kin.p_WB[foot], toe - kin.p_WB[foot]};
     sole_points[s] = {kin.p_WB[foot] + levers[0], kin.p_WB[foot] + levers[1]};
     sole_heel[s] = sole_points[s][0] - ground_travel_;
-    double slowest = INFINITY;
-    for (const Eigen::Vector3d& r : levers)
-      slowest = std::min(slowest, (kin.v_WBo[foot] + kin.w_WB[foot].cross(r) - vg).norm());
-    g.foot_speed[s] = slowest;
-    sole_speed[s] = std::min((kin.v_WBo[foot] + kin.w_WB[foot].cross(levers[0]) - vg).norm(),
-                             (kin.v_WBo[foot] + kin.w_WB[foot].cross(levers[1]) - vg).norm());
+    double speed[4];
+    for (int i = 0; i < 4; ++i) speed[i] = (kin.v_WBo[foot] + kin.w_WB[foot].cross(levers[i]) - vg).norm();
+    sole_speed[s] = std::min(speed[0], speed[1]);
+    g.foot_speed[s] = std::min({sole_speed[s], speed[2], speed[3]});
     if (!m.force_plates.empty()) g.plate_load[s] = tracker_->dynamics().external[foot].f_W.z();
   }
   // A loaded plate under both feet (a treadmill's cross-step): its load is not attributable. The
@@ -233,7 +231,7 @@ void FrameLoop::GaitEvents(double time) {
   c.heel = sole_heel;
   c.velocity = g.velocity;
   c.vertical_load = g.plate_load;
-  c.load_shared = {shared, shared};
+  c.load_shared = shared;
   c.body_weight = biomech::TotalMass(m) * m.gravity.norm();
   result_.num_strides = cycles_.Step(c, result_.events.data(), result_.num_events);
   result_.strides = cycles_.strides();

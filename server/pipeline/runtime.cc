@@ -114,7 +114,7 @@ Runtime::Runtime(const biomech::Model& reference, const TrackerOptions& options,
 std::shared_ptr<const std::string> Runtime::MakeHello(const biomech::Model& m) const {
   v1::ServerMessage msg;
   v1::Hello* h = msg.mutable_hello();
-  h->set_server_version("myolive 0.1.0");
+  h->set_server_version(kServerVersion);
   *h->mutable_model() = MakeDrawing(m);
   h->set_camera_rate(source_->rate());
   h->set_demo(demo_);
@@ -220,7 +220,7 @@ void Runtime::PipelineLoop() {
 
 v1::Status Runtime::status() const {
   v1::Status s;
-  s.set_server_version("myolive 0.1.0");
+  s.set_server_version(kServerVersion);
   s.set_state(static_cast<v1::PipelineState>(state_.load()));
   s.set_frames(frames_);
   s.set_frames_dropped(queue_.dropped());

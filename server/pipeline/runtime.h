@@ -112,6 +112,9 @@ class Runtime {
   bool demo_;
 };
 
+// The server's version, in the Hello and the status.
+inline constexpr const char* kServerVersion = "myolive 0.1.0";
+
 // The scaled model as the client draws it.
 v1::ModelDrawing MakeDrawing(const biomech::Model& model);
 // The model has the pelvis, thighs, shanks and feet the clinical library needs (its variables

@@ -176,14 +176,8 @@ TEST(FramePaths, TheSquatsClinicalKneeFlexionLiveEqualsProcessAndTheTruth) {
   vlab::SynthOptions so;
   so.motion = "squat", so.duration = 8, so.seed = 4, so.unlabeled = true, so.ghosts = 2, so.occlusion = 0.02;
   const vlab::Take take = vlab::GenerateTake(model, so);
-  std::vector<pipeline::SourceFrame> taken(take.num_frames());
-  for (int f = 0; f < take.num_frames(); ++f) {
-    taken[f].time = take.time[f];
-    taken[f].points.resize(3, take.markers.num_markers());
-    for (int c = 0; c < take.markers.num_markers(); ++c)
-      taken[f].points.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
-    taken[f].plates = vlab::PlateSamples(take.plates, f);
-  }
+  std::vector<pipeline::SourceFrame> taken;
+  for (int f = 0; f < take.num_frames(); ++f) taken.push_back(vlab::SourceFrameOf(take, f));
   const std::vector<pipeline::SourceFrame> frames = AsRecorded(taken);
   pipeline::TrackerOptions o;
   o.subject_mass = take.mass;

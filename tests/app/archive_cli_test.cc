@@ -116,10 +116,16 @@ TEST(ArchiveKill, TwentySigkillsInTheMiddleOfPushesLeaveEveryTrialExactlyOnce) {
   MYOLIVE_NEED_POSTGRES(pg);
   const std::string archive_at = pg->NewDatabase();
   const std::string lab = testing::TempDb("archive-kill-lab.db");
-  constexpr int kTrials = 14;
   std::vector<int64_t> trials;
-  for (int i = 0; i < kTrials; ++i)
-    trials.push_back(testing::RecordSyntheticTrial(lab, "walk " + std::to_string(i), 4000 + 100 * i));
+  int64_t expected = 0;  // frames
+  auto record = [&](int count) {  // more completed trials, while no server runs
+    for (int i = 0; i < count; ++i) {
+      const int frames = 4000 + 100 * static_cast<int>(trials.size() % 14);
+      trials.push_back(testing::RecordSyntheticTrial(lab, "walk " + std::to_string(trials.size()), frames));
+      expected += frames;
+    }
+  };
+  record(14);
   const std::string config = testing::TempDb("archive-kill.json");
   std::ofstream(config) << "{\"demo\": true, \"database\": \"" << lab << "\", \"archive\": {\"postgres\": \"" << archive_at
                         << "\"}}";
@@ -141,6 +147,11 @@ TEST(ArchiveKill, TwentySigkillsInTheMiddleOfPushesLeaveEveryTrialExactlyOnce) {
   std::uniform_real_distribution<double> into(0.05, 0.9);
   int mid_push = 0;
   for (int run = 0; run < 20; ++run) {
+    {  // every run has two pushes to make (a fast machine may have finished them all)
+      storage::Database l(lab);
+      const int pending = static_cast<int>(storage::PendingPushes(l).size());
+      if (pending < 3) record(3 - pending);
+    }
     Serve s(args);
     // The n-th push of this run, then a kill part-way into it.
     const int n = nth(rng);
@@ -164,7 +175,7 @@ TEST(ArchiveKill, TwentySigkillsInTheMiddleOfPushesLeaveEveryTrialExactlyOnce) {
   EXPECT_GE(mid_push, 18);
   {
     storage::Database l(lab);
-    std::cout << storage::PendingPushes(l).size() << " of " << kTrials << " trials still pending after the kills\n";
+    std::cout << storage::PendingPushes(l).size() << " of " << trials.size() << " trials still pending after the kills\n";
   }
   // Left to finish: every trial pushed, then a clean stop.
   {
@@ -179,8 +190,8 @@ TEST(ArchiveKill, TwentySigkillsInTheMiddleOfPushesLeaveEveryTrialExactlyOnce) {
   const std::string origin = storage::StoreOrigin(l);
   storage::Statement count = a.Prepare("SELECT count(*), count(DISTINCT origin) FROM trials");
   ASSERT_TRUE(count.Step());
-  EXPECT_EQ(count.Int(0), kTrials);
-  EXPECT_EQ(count.Int(1), kTrials);
+  EXPECT_EQ(count.Int(0), static_cast<int64_t>(trials.size()));
+  EXPECT_EQ(count.Int(1), static_cast<int64_t>(trials.size()));
   for (int64_t t : trials) {
     storage::Statement s = a.Prepare("SELECT id FROM trials WHERE origin = ?");
     s.Bind(1, origin + "/t" + std::to_string(t));
@@ -200,8 +211,6 @@ TEST(ArchiveKill, TwentySigkillsInTheMiddleOfPushesLeaveEveryTrialExactlyOnce) {
   }
   storage::Statement frames = a.Prepare("SELECT count(*) FROM raw_frames");
   frames.Step();
-  int64_t expected = 0;
-  for (int i = 0; i < kTrials; ++i) expected += 4000 + 100 * i;
   EXPECT_EQ(frames.Int(0), expected);
 }
 

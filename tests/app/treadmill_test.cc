@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "drivers/virtual_lab/live_source.h"
 #include "drivers/virtual_lab/motions.h"
 #include "drivers/virtual_lab/virtual_lab.h"
 #include "server/biomech/clinical.h"
@@ -71,15 +72,8 @@ Figures RunTreadmill(const vlab::SynthOptions& o) {
     }
   }
   // The pipeline on what the live source streams.
-  std::vector<pipeline::SourceFrame> frames(n);
-  for (int f = 0; f < n; ++f) {
-    pipeline::SourceFrame& in = frames[f];
-    in.time = take.time[f];
-    in.points.resize(3, take.markers.num_markers());
-    for (int c = 0; c < in.points.cols(); ++c) in.points.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
-    in.plates = vlab::PlateSamples(take.plates, f);
-    in.ground_velocity = take.ground_velocity.row(f).transpose();
-  }
+  std::vector<pipeline::SourceFrame> frames;
+  for (int f = 0; f < n; ++f) frames.push_back(vlab::SourceFrameOf(take, f));
   pipeline::TrackerOptions opt;
   opt.subject_mass = take.mass;
   const pipeline::OfflineOutput out = pipeline::RunOffline(testing::DefaultModel(), opt, frames, true, &m);
