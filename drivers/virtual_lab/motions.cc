@@ -1,5 +1,6 @@
 #include "drivers/virtual_lab/motions.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -153,7 +154,7 @@ class MotionBase : public Motion {
 
   void Pose(double t, VectorXd* z) const final {
     if (t >= kBlendEnd) {
-      Build(PostureAt(t), z);
+      Place(t, z);
       return;
     }
     // Before the motion starts: the reference pose standing where its first posture stands
@@ -174,6 +175,17 @@ class MotionBase : public Motion {
 
  protected:
   virtual Posture PostureAt(double t) const = 0;
+  // The pose once the motion has begun: its posture's, unless the motion also moves it rigidly.
+  virtual void Place(double t, VectorXd* z) const { Build(PostureAt(t), z); }
+
+  // The whole body turned by θ about the vertical through `pivot`, then moved by `shift`: the
+  // pelvis's position, and the yaw (Rz, the last Euler angle) of every absolute orientation.
+  void Turn(double theta, const Eigen::Vector2d& pivot, const Eigen::Vector2d& shift, VectorXd* z) const {
+    const int o = m_.bodies[g_.pelvis].first_dof;
+    z->segment<2>(o) = Eigen::Rotation2Dd(theta) * (z->segment<2>(o) - pivot) + pivot + shift;
+    for (const Body& b : m_.bodies)
+      if (biomech::HasAbsoluteOrientation(b.joint)) (*z)[b.first_dof + (b.joint == biomech::JointType::kFree ? 5 : 2)] += theta;
+  }
 
   // Reference pose: standing, every angle zero, soles on the floor.
   void Reference(VectorXd* z) const {
@@ -330,11 +342,15 @@ class Jump : public MotionBase {
 };
 
 // Walking across the plates and back: a pause standing, a pass of kPassSteps steps (right foot
-// first; step 3 lands on plate 1 and step 4 on plate 2), then pause and pass played backwards
-// in time (walking backwards over the same footprints). Each stance rolls the foot: heel strike
-// with the toes up, rotating about the heel to flat; flat; the heel rising about the
-// metatarsophalangeal joint (the toes stay on the floor) until toe-off. Swing feet on C2 arcs
-// between those poses. The centre of mass moves, in x and y, as an inverted pendulum over a
+// first; step 3 lands on plate 1 and step 4 on plate 2), a turn on the spot (both feet on the
+// ground, kTurn), then the pause and the same pass turned by π about the plates' centre (step 3
+// on plate 2, step 4 on plate 1) and the turn back. Each stance rolls the foot: heel strike
+// with the toes up — the heel landing at kStrikeSpeed × the walking speed and sliding to rest
+// over kHeelSlide (a heel strike the kinematics can see, as a person's) — rotating about the
+// heel to flat; flat; the heel rising about the metatarsophalangeal joint (the toes on the
+// floor), in its last kToeRoll the toes rolling onto their tips, until toe-off (the forefoot
+// leaving at the foot's pitch rate: visible, as a person's). Swing feet on C2 arcs between
+// those poses. The centre of mass moves, in x and y, as an inverted pendulum over a
 // heel-to-toe centre of pressure on the support foot, corrected for the limbs' momentum so
 // that the whole body's centre of pressure follows it. The pelvis as high as the legs allow
 // (hip–ankle at most kReach of the leg's length), smoothed (so mostly lower: the stance knee
@@ -381,6 +397,8 @@ class Gait : public MotionBase {
       belt_offset_ = sum / n - kTreadmillCenter;
     }
     solving_ = false;
+    travel_ = FootprintAfter(0, steps_) - x0_;
+    end_pelvis_ = PostureAtTau(Pass()).pelvis_pos.head<2>();
   }
 
   Eigen::Vector3d GroundVelocity(double t) const override {
@@ -394,6 +412,7 @@ class Gait : public MotionBase {
     Contact c;
     for (int s = 0; s < 2; ++s) c.on_ground[s] = ph.swing[s] < 0;
     c.weight = {ph.w_right, 1 - ph.w_right};
+    c.turning = !treadmill_ && WhereAt(t).turn > 0 && WhereAt(t).turn < 1;
     return c;
   }
 
@@ -406,15 +425,18 @@ class Gait : public MotionBase {
   static constexpr double kPlateFootprint = -0.26;  // ankle x of step 3 (on plate 1)
   static constexpr double kT = 0.55;                // s per step
   static constexpr double kDS = 0.2;                // double support, fraction of a step
-  static constexpr double kPause = 1.0;             // s standing between passes
+  static constexpr double kPause = 1.0;             // s standing before a pass
+  static constexpr double kTurn = 4.0;              // s turning on the spot after it
   double Pass() const { return pass_; }
   double Cycle() const { return kCycleSteps * kT; }
   static constexpr double kReach = 0.99;         // hip–ankle distance / leg length, at most
   static constexpr double kStrikePitch = -0.5;   // rad, toes up at heel strike
+  static constexpr double kStrikeSpeed = 0.4;    // the heel's forward speed as it lands / walking speed
   static constexpr double kLoading = 0.12;       // s from heel strike to foot flat
   static constexpr double kToeOffPitch = 0.8;    // rad, heel up at toe-off
   static constexpr double kToeOffRate = 8.0;     // rad/s, still rising at toe-off
   static constexpr double kHeelRise = 0.25;       // s from heel rise to toe-off
+  static constexpr double kToeRoll = 0.06;        // s from the toes' roll onto their tips to toe-off
   // The heel rise (a quintic from flat at rest) must not first dip below flat: its cubic
   // coefficient 10·pitch − 4·rate·time stays ≥ 0.
   static_assert(4 * kToeOffRate * kHeelRise <= 10 * kToeOffPitch, "heel rise dips below flat");
@@ -426,7 +448,9 @@ class Gait : public MotionBase {
     double tau = 0;                       // time in the (forward-running) pass
     std::array<double, 2> swing{-1, -1};  // swing progress 0…1, −1 in stance
     std::array<double, 2> pitch{};        // stance: foot pitch of the roll (< 0 heel, > 0 toe)
+    std::array<double, 2> toe{};          // stance: the toes' pitch, rolling onto their tips
     std::array<double, 2> lift{}, strike{};  // swing: its times
+    std::array<double, 2> landed{-1e9, -1e9};  // stance: its strike's time
     std::array<double, 2> from{}, to{};   // swing footprints, x
     std::array<double, 2> from_y{}, to_y{};  // and y
     double w_right = 0.5;
@@ -461,10 +485,43 @@ class Gait : public MotionBase {
       if (cycles) *cycles = c;
       return tau - c * Cycle();
     }
-    const double cycle = 2 * (Pass() + kPause);
-    const double tc = std::fmod(std::max(0.0, t - kBlendEnd), cycle);
-    // Forward: pause then the pass; backward: the same played in reverse.
-    return tc < Pass() + kPause ? tc - kPause : Pass() - (tc - Pass() - kPause);
+    return WhereAt(t).tau;
+  }
+
+  // Overground: the half-cycle (0 out along +x, 1 back), the time in its pass (the pause before
+  // it from −kPause; its end held while turning), and the turn's progress after it (0…1).
+  struct Where {
+    int half;
+    double tau, turn;
+  };
+  Where WhereAt(double t) const {
+    const double half = kPause + Pass() + kTurn;
+    const double tc = std::fmod(std::max(0.0, t - kBlendEnd), 2 * half);
+    const int h = tc < half ? 0 : 1;
+    const double local = tc - h * half - kPause;
+    return {h, std::min(local, Pass()), std::max(0.0, local - Pass()) / kTurn};
+  }
+
+  // Overground: the pass out, then turning on the spot (both feet on the ground) while the
+  // standing posture at the pass's end blends into the start's moved there; then the same pass
+  // turned by π about the plates' centre (the lab's origin: its footprints on the plates as
+  // going out), and the turn back the other way.
+  void Place(double t, VectorXd* z) const override {
+    if (treadmill_) return MotionBase::Place(t, z);
+    const Where w = WhereAt(t);
+    Build(PostureAtTau(w.tau), z);
+    if (w.turn > 0) {
+      // Standing at the end E; the start S moved by the pass's travel Δ; turned by π about the
+      // pelvis while moving by Δ − 2e (e the pelvis at E): E turned fully is the pass back's start.
+      VectorXd start;
+      Build(PostureAtTau(-kPause), &start);
+      start[m_.bodies[g_.pelvis].first_dof] += travel_;
+      const double b = SmoothStep(w.turn);
+      *z = (1 - b) * *z + b * start;
+      const Eigen::Vector2d shift = Eigen::Vector2d(travel_, 0) - 2 * end_pelvis_;
+      Turn((w.half == 0 ? 1 : -1) * M_PI * b, end_pelvis_, b * shift, z);
+    }
+    if (w.half == 1) Turn(M_PI, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero(), z);
   }
 
   // The treadmill's belts' displacement (m, lab x, backwards positive) by time t.
@@ -487,12 +544,14 @@ class Gait : public MotionBase {
         const double strike = k * kT, lift = strike - (1 - kDS) * kT;
         if (tau >= strike) {
           ++done;
+          ph.landed[s] = strike;
           if (tau < strike + kLoading) ph.pitch[s] = kStrikePitch * (1 - SmoothStep((tau - strike) / kLoading));
         } else if (tau > lift) {
           ph.swing[s] = (tau - lift) / (strike - lift);
           ph.lift[s] = lift, ph.strike[s] = strike;
         } else if (tau > lift - kHeelRise) {
           ph.pitch[s] = HeelRise(lift)(tau);
+          if (tau > lift - kToeRoll) ph.toe[s] = ToeRoll(lift)(tau);
         }
       }
       ph.from[s] = FootprintAfter(s, done);
@@ -511,6 +570,33 @@ class Gait : public MotionBase {
     ramp(steps_ * kT, 3 * kDS * kT, (steps_ - 1) % 2 ? 1.0 : 0.0, 0.5);  // the feet side by side
     ph.w_right = w;
     return ph;
+  }
+
+  // The heel lands moving forwards at StrikeSpeed() and slides to rest over kHeelSlide, its
+  // speed falling as v(1 − s)² (s the fraction of kHeelSlide): how far it is behind the
+  // footprint `since` s after the strike (C2: the swing ends in the slide's initial state).
+  double StrikeSpeed() const { return kStrikeSpeed * step_ / kT; }
+  double HeelSlide(double since) const {
+    if (since >= kHeelSlide) return 0;
+    const double r = 1 - std::max(0.0, since) / kHeelSlide;
+    return StrikeSpeed() * kHeelSlide / 3 * r * r * r;
+  }
+
+  // The toes' pitch in the last kToeRoll before toe-off, rolling about their tips from flat at
+  // rest to the foot's own rate at toe-off (kToeOffRate; the toes' joint then stops extending),
+  // monotonic: γ = ω T (s⁴ − 0.6 s⁵), s the fraction of kToeRoll.
+  static Quintic ToeRoll(double lift) {
+    return Quintic(lift - kToeRoll, 0, 0, 0, lift, 0.4 * kToeOffRate * kToeRoll, kToeOffRate, 0);
+  }
+  // How far foot s's toes' roll by γ (rate, acceleration) moves the toes' joint: it turns about the
+  // toe tips, kToeLength ahead of it on the floor; with its velocity and acceleration added to
+  // *v and *a.
+  Vector3d ToeLift(int s, double gamma, double rate, double accel, Vector3d* v = nullptr, Vector3d* a = nullptr) const {
+    const double d = kToeLength * biomech::BodyScale(m_.bodies[g_.foot[s]], m_.k).x();
+    const double c = std::cos(gamma), sn = std::sin(gamma);
+    if (v) *v += rate * d * Vector3d(sn, 0, c);
+    if (a) *a += accel * d * Vector3d(sn, 0, c) + rate * rate * d * Vector3d(c, 0, -sn);
+    return d * Vector3d(1 - c, 0, sn);
   }
 
   // Foot pitch rising from flat at rest to kToeOffPitch at kToeOffRate by toe-off.
@@ -546,24 +632,28 @@ class Gait : public MotionBase {
                     0.08 * active * std::cos(phase)};
     for (int s = 0; s < 2; ++s) {
       if (ph.swing[s] < 0) {
-        p.ankle[s] = RolledAnkle(s, ph.from[s], ph.from_y[s], ph.pitch[s]);
+        p.ankle[s] = RolledAnkle(s, ph.from[s] - HeelSlide(ph.tau - ph.landed[s]), ph.from_y[s], ph.pitch[s]) +
+                     ToeLift(s, ph.toe[s], 0, 0);
         p.foot_pitch[s] = ph.pitch[s];
-        p.toe_flexion[s] = -std::max(0.0, ph.pitch[s]);  // the toes flat on the floor
+        p.toe_flexion[s] = ph.toe[s] - std::max(0.0, ph.pitch[s]);  // the toes on the floor
       } else {
         // From the toe-off state (position, velocity, acceleration of the roll) to heel strike
         // at rest, each coordinate a quintic; the toes flatten back onto the foot.
         const double t0 = ph.lift[s], t1 = ph.strike[s], u = ph.swing[s];
         Vector3d v0, a0;
-        const Vector3d p0 = RolledAnkle(s, ph.from[s], ph.from_y[s], kToeOffPitch, kToeOffRate, 0, &v0, &a0),
-                       p1 = RolledAnkle(s, ph.to[s], ph.to_y[s], kStrikePitch);
+        const double toe0 = ToeRoll(t0)(t0);
+        Vector3d p0 = RolledAnkle(s, ph.from[s], ph.from_y[s], kToeOffPitch, kToeOffRate, 0, &v0, &a0);
+        p0 += ToeLift(s, toe0, kToeOffRate, 0, &v0, &a0);  // (after: it adds to v0 and a0)
+        const Vector3d p1 = RolledAnkle(s, ph.to[s] - HeelSlide(0), ph.to_y[s], kStrikePitch);
+        const double v1[3] = {StrikeSpeed(), 0, 0}, a1[3] = {-2 * StrikeSpeed() / kHeelSlide, 0, 0};
         for (int k : {0, 2})
-          p.ankle[s][k] = Quintic(t0, p0[k], v0[k], a0[k], t1, p1[k], 0, 0)(ph.tau);
+          p.ankle[s][k] = Quintic(t0, p0[k], v0[k], a0[k], t1, p1[k], v1[k], a1[k])(ph.tau);
         // y: at rest at both ends (the roll is in the sagittal plane); a cross-step's moves.
         p.ankle[s].y() = p0.y() == p1.y() ? p0.y() : Quintic(t0, p0.y(), 0, 0, t1, p1.y(), 0, 0)(ph.tau);
         const double w = u * (1 - u) * (1 - u);  // u³(1 − u)⁵ / its peak: a C2 lift, early
         p.ankle[s].z() += kClearance * u * w * w * (1 - u) / 0.0050291419;
         p.foot_pitch[s] = Quintic(t0, kToeOffPitch, kToeOffRate, 0, t1, kStrikePitch, 0, 0)(ph.tau);
-        p.toe_flexion[s] = Quintic(t0, -kToeOffPitch, -kToeOffRate, 0, t1, 0, 0, 0)(ph.tau);
+        p.toe_flexion[s] = Quintic(t0, toe0 - kToeOffPitch, 0, 0, t1, 0, 0, 0)(ph.tau);
       }
       const double sgn = s == 0 ? 1 : -1;  // each arm swings with the opposite leg
       p.arm_pitch[s] = -0.05 + 0.3 * active * sgn * std::cos(phase);
@@ -602,15 +692,18 @@ class Gait : public MotionBase {
 
   Posture PostureAt(double t) const override {
     int cycles = 0;
-    const Phase ph = PhaseAtTau(TauOf(t, &cycles));
-    Posture p = Shape(ph);
-    p.pelvis_pos.z() = Smoothed(height_, ph.tau, kHeightSmoothing);
-    PlacePelvis(ph.tau, &p);
+    Posture p = PostureAtTau(TauOf(t, &cycles));
     if (treadmill_ && !solving_) {  // from the belts' frame to the lab's
       const double shift = cycles * kCycleSteps * step_ - BeltDisplacement(t);
       p.pelvis_pos.x() += shift;
       for (Vector3d& a : p.ankle) a.x() += shift;
     }
+    return p;
+  }
+  Posture PostureAtTau(double tau) const {
+    Posture p = Shape(PhaseAtTau(tau));
+    p.pelvis_pos.z() = Smoothed(height_, tau, kHeightSmoothing);
+    PlacePelvis(tau, &p);
     return p;
   }
 
@@ -783,6 +876,8 @@ class Gait : public MotionBase {
   bool solving_ = true;    // in the constructor: the belts' frame, no repeats
   double belt_offset_ = 0;  // m: centres the treadmill's subject
   double step_, x0_, foot_scale_, t_min_ = 0;
+  double travel_ = 0;                   // m, the pass's: the standing pelvis's x from start to end
+  Eigen::Vector2d end_pelvis_{0, 0};    // the pelvis standing at the pass's end
   Vector3d mtp_[2], heel_[2];  // foot frame
   std::vector<double> com_x_, com_y_, height_;
   std::vector<Eigen::Vector2d> cop_shift_;

@@ -20,6 +20,7 @@ MotionKind ParseMotion(const std::string& name);  // throws std::invalid_argumen
 struct Contact {
   std::array<bool, 2> on_ground{};
   std::array<double, 2> weight{};
+  bool turning = false;  // the gait's turn on the spot: both feet loaded and turning with the body
 };
 
 class Motion {
@@ -37,6 +38,9 @@ std::unique_ptr<Motion> MakeMotion(MotionKind kind, const biomech::Model& model)
 using biomech::FootContact;
 using biomech::FootContactPoints;
 using biomech::kSoleDepth;
+// The gait's heel strike: the heel lands moving and slides to rest over kHeelSlide s; its toe-off:
+// the toes roll about their tips, kToeLength (× the foot's x scale) ahead of their joint.
+constexpr double kHeelSlide = 0.05, kToeLength = 0.05;
 // The reference pose is held for this long, then blended into the motion by this time.
 constexpr double kHoldEnd = 0.5, kBlendEnd = 1.5;
 

@@ -69,7 +69,7 @@ FrameLoop::FrameLoop(const biomech::Model& reference, const TrackerOptions& opti
       tracker_(std::make_unique<Tracker>(reference, options, calibrated)), muscles_(reference, options.muscles),
       kin_(reference), mus_(reference), body_ss_(reference.num_bodies()), body_n_(reference.num_bodies()) {
   MakeClinicalModel();
-  // Zeni's heel and toe markers where the protocol has them on the feet.
+  // The heel and toe markers where the protocol has them on the feet (points of the feet's speed).
   auto is = [](const std::string& name, const char* a, const char* b) {
     return name.find(a) != std::string::npos || name.find(b) != std::string::npos;
   };
@@ -186,9 +186,7 @@ void FrameLoop::GaitEvents(double time) {
   const Eigen::Vector3d& vg = ground_velocity_;
   biomech::GaitFrame g;
   g.time = time;
-  g.pelvis = kin.p_WB[0] - ground_travel_;
   g.velocity = kin.v_WBo[0] - vg;
-  g.facing = kin.R_WB[0].col(0);
   std::array<Eigen::Vector3d, 2> sole_heel;
   std::array<std::array<Eigen::Vector3d, 2>, 2> sole_points;  // per side: heel, ball (lab)
   std::array<double, 2> sole_speed{};                         // their slowest, ground frame
@@ -198,8 +196,6 @@ void FrameLoop::GaitEvents(double time) {
       return i < 0 ? kin.p_WB[foot] : Eigen::Vector3d(kin.p_WB[foot] + kin.R_WB[foot] * m.markers[i].p_BM);
     };
     const Eigen::Vector3d heel = marker(heel_marker_[s]), toe = marker(toe_marker_[s]);
-    g.heel[s] = heel - ground_travel_;
-    g.toe[s] = toe - ground_travel_;
     // The slowest of the foot's points on the ground, from the tracker's velocity state; the
     // sole's heel (at rest in early stance) is also where the strides are measured.
     const biomech::FootContact sole = biomech::FootContactPoints(m, foot);
@@ -208,9 +204,19 @@ void FrameLoop::GaitEvents(double time) {
     sole_points[s] = {kin.p_WB[foot] + levers[0], kin.p_WB[foot] + levers[1]};
     sole_heel[s] = sole_points[s][0] - ground_travel_;
     double speed[4];
-    for (int i = 0; i < 4; ++i) speed[i] = (kin.v_WBo[foot] + kin.w_WB[foot].cross(levers[i]) - vg).norm();
-    sole_speed[s] = std::min(speed[0], speed[1]);
-    g.foot_speed[s] = std::min({sole_speed[s], speed[2], speed[3]});
+    Eigen::Vector3d velocity[4];
+    for (int i = 0; i < 4; ++i) {
+      velocity[i] = kin.v_WBo[foot] + kin.w_WB[foot].cross(levers[i]) - vg;
+      speed[i] = velocity[i].norm();
+    }
+    // The slowest point of the sole's line from heel to ball: the velocity is linear along it.
+    // (A foot in stance turns about a point of its sole — its heel, flat, its ball — and so does
+    // the estimate whose turning rate errs: its slowest point moves along the sole.)
+    const Eigen::Vector3d along = velocity[1] - velocity[0];
+    const double u = along.squaredNorm() > 0 ? std::clamp(-velocity[0].dot(along) / along.squaredNorm(), 0.0, 1.0) : 0;
+    sole_speed[s] = (velocity[0] + u * along).norm();
+    g.foot_speed[s] = std::min({sole_speed[s], heel_marker_[s] < 0 ? INFINITY : speed[2],
+                                toe_marker_[s] < 0 ? INFINITY : speed[3]});
     if (!m.force_plates.empty()) g.plate_load[s] = tracker_->dynamics().external[foot].f_W.z();
   }
   // A loaded plate under both feet (a treadmill's cross-step): its load is not attributable. The

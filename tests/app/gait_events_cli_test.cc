@@ -111,13 +111,11 @@ std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path)
   return rows;
 }
 
-// A minute of the virtual lab's gait with the 2025 paper's noise against the motion's exact
-// contact instants: the plate events within 20 ms. The kinematic ones are reported and held to
-// what they reach: the virtual swing lands softly (zero velocity and acceleration at the strike,
-// the foot within a millimetre of the floor for tens of ms before), so a forward strike found
-// where the foot has stopped comes 35–55 ms early and a backward foot off (that landing played
-// backwards) 70–95 ms late; the passes' first and last events (slower than min_speed) are
-// missed. The gait-cycle issue's acceptance wants 40 ms and none missed.
+// A minute of the virtual lab's gait with the 2025 paper's noise (passes out and back with
+// turns between) against the motion's exact contact instants — the acceptance of the
+// gait-cycle issue: plate events within 20 ms, kinematic ones within 40 ms, none missed (also
+// each pass's first foot off from standing and its last strike), none extra (none while
+// turning on the spot).
 TEST(GaitEventsCli, VirtualGaitPlateEventsAgreeWithTheTruthsContacts) {
   const std::string dir = (fs::temp_directory_path() / "myolive_gait_events").string();
   fs::remove_all(dir);
@@ -137,12 +135,12 @@ TEST(GaitEventsCli, VirtualGaitPlateEventsAgreeWithTheTruthsContacts) {
               truth.size(), m.matched, m.plate, 1e3 * m.worst_plate, m.kinematic, 1e3 * m.worst_kinematic,
               m.missed.size(), m.extra.size());
   std::printf("missed:%s\nextra:%s\n", List(m.missed).c_str(), List(m.extra).c_str());
-  EXPECT_GT(m.plate, 30);
+  EXPECT_GE(m.plate, 20);  // 24: two plates, 6 passes
   EXPECT_LE(m.worst_plate, 0.020);
-  EXPECT_GT(m.kinematic, 75);
-  EXPECT_LE(m.worst_kinematic, 0.1);
-  EXPECT_LE(m.missed.size(), 28u);  // 27: two per pass (its first off, its last strike) and a few more
-  EXPECT_LE(m.extra.size(), 4u);    // 4: a backward pass's last off, found 0.27 s late
+  EXPECT_GE(m.kinematic, 70);  // 72
+  EXPECT_LE(m.worst_kinematic, 0.040);
+  EXPECT_TRUE(m.missed.empty());
+  EXPECT_TRUE(m.extra.empty());
   // Walking speed per plausible stride against the truth's: the pelvis's displacement over the
   // true stride (its strike to the side's next true strike) over its duration.
   const files::TimeSeries truth_sto = files::ReadStorageFile(dir + "/truth.sto");

@@ -47,188 +47,142 @@ TEST(GaitEvents, PlateEventsAtTheThresholdCrossingWithHysteresis) {
   EXPECT_EQ(ev[1].side, 0);
 }
 
-// The kinematic events at the extremes of the foot's distance ahead of the pelvis: a sinusoid's
-// maxima (strikes, the heel) and minima (offs, the toe), refined between frames by a parabola.
-TEST(GaitEvents, KinematicEventsAtTheExtremesAheadOfThePelvis) {
+// A walk whose feet rest through the stance and swing with the speed profile
+// (D/T)(1 − cos 2πτ/T) over a swing of T s (D the stride length): the speed c is reached at
+// τ = T/2π · acos(1 − cT/D) after the swing begins and before it ends. The foot off where the
+// speed rises through rest_off × the walking speed, the strike where it falls through
+// rest_strike × it; each foot, right and left half a stride apart, alternating.
+struct SwingWalk {
+  double v = 1.2, stride = 1.1, swing = 0.44, D = v * stride;  // m/s, s, s, m
+  double begin(int s) const { return 0.3 + 0.5 * stride * s; }  // the foot's first swing
+  double Speed(double t, int s) const {
+    const double tau = std::fmod(t - begin(s) + 10 * stride, stride);
+    return t >= begin(s) && tau < swing ? D / swing * (1 - std::cos(2 * M_PI * tau / swing)) : 0.0;
+  }
+  double At(double c) const { return swing / (2 * M_PI) * std::acos(1 - c * swing / D); }
+};
+
+// A plate event supersedes the kinematic one of the same stance (within confirm_s); none
+// kinematic while a plate carries the foot.
+TEST(GaitEvents, PlateEventsSupersedeKinematicOnes) {
   GaitEventDetector d;
-  const double w = 2 * M_PI / 1.1, phase = 0.37;
-  const auto ev = Detect(&d, 0, 6, 100, [&](GaitFrame* f) {
-    const double x = 1.2 * f->time;
-    f->pelvis = Eigen::Vector3d(x, 0, 0.9);
-    for (int s = 0; s < 2; ++s) {
-      const double dx = 0.3 * std::sin(w * f->time + phase + M_PI * s);
-      f->heel[s] = Eigen::Vector3d(x + dx, 0.1, 0.05);
-      f->toe[s] = Eigen::Vector3d(x + dx + 0.2, 0.1, 0.05);
-    }
+  const SwingWalk w;  // the right foot swings 0.3–0.74 s, then stands until 1.4 s
+  const auto ev = Detect(&d, 0, 1.6, 100, [&](GaitFrame* f) {
+    const double t = f->time;
+    f->foot_speed = {w.Speed(t, 0) + 1e-3, w.Speed(t, 1) + 1e-3};
+    f->plate_load = {t > 0.755 && t < 1.385 ? 600.0 : 0.0, 0.0};  // on a plate for that stance
   });
+  std::vector<GaitEvent> right;
+  for (const GaitEvent& e : ev)
+    if (e.side == 0) right.push_back(e);
+  ASSERT_EQ(right.size(), 3u);
+  EXPECT_EQ(right[0].source, GaitEventSource::kKinematic);
+  EXPECT_EQ(right[0].kind, GaitEventKind::kFootOff);
+  EXPECT_EQ(right[1].source, GaitEventSource::kPlate);
+  EXPECT_EQ(right[1].kind, GaitEventKind::kFootStrike);
+  EXPECT_NEAR(right[1].time, 0.755, 0.006);
+  EXPECT_EQ(right[2].source, GaitEventSource::kPlate);
+  EXPECT_EQ(right[2].kind, GaitEventKind::kFootOff);
+  EXPECT_NEAR(right[2].time, 1.385, 0.006);
+}
+
+TEST(GaitEvents, KinematicEventsWhereTheFootsSpeedCrossesItsLevels) {
+  GaitEventDetector d;
+  const SwingWalk w;
+  const GaitEventOptions o;
+  const auto ev = Detect(&d, 0, 8, 100, [&](GaitFrame* f) {
+    f->velocity = Eigen::Vector3d(w.v, 0, 0);
+    for (int s = 0; s < 2; ++s) f->foot_speed[s] = w.Speed(f->time, s) + 1e-3;  // (known: > 0)
+  });
+  const double off = w.At(o.rest_off * w.v), strike = w.swing - w.At(o.rest_strike * w.v);
   int strikes = 0, offs = 0;
   for (const GaitEvent& e : ev) {
     EXPECT_EQ(e.source, GaitEventSource::kKinematic);
-    // sin(w t + phase + π s) = ±1 at the extremes.
-    const double arg = w * e.time + phase + M_PI * e.side;
-    const double want = e.kind == GaitEventKind::kFootStrike ? M_PI / 2 : -M_PI / 2;
-    EXPECT_NEAR(std::remainder(arg - want, 2 * M_PI) / w, 0, 2e-4) << e.time;
-    (e.kind == GaitEventKind::kFootStrike ? strikes : offs)++;
+    const double tau = std::fmod(e.time - w.begin(e.side) + 10 * w.stride, w.stride);  // in the stride
+    const bool is_off = e.kind == GaitEventKind::kFootOff;
+    // The crossings between frames, linearly: within a millisecond of the profile's.
+    EXPECT_NEAR(tau, is_off ? off : strike, 1e-3) << e.time << (is_off ? " off" : " strike");
+    (is_off ? offs : strikes)++;
   }
-  // 6 s of 1.1-s cycles: 5 or 6 of each per side, alternating.
-  EXPECT_GE(strikes, 10);
-  EXPECT_GE(offs, 10);
+  EXPECT_GE(strikes, 12);
+  EXPECT_GE(offs, 12);
   for (int s = 0; s < 2; ++s) {
-    GaitEventKind last = GaitEventKind::kFootOff;
     bool first = true;
+    GaitEventKind last = GaitEventKind::kFootStrike;
     for (const GaitEvent& e : ev)
       if (e.side == s) {
         if (!first) {
-          EXPECT_NE(e.kind, last);
+          EXPECT_NE(e.kind, last) << e.time;
         }
         last = e.kind, first = false;
       }
   }
 }
 
-// A plate event supersedes the kinematic one of the same stance; none kinematic while a plate
-// carries the foot.
-TEST(GaitEvents, PlateEventsSupersedeKinematicOnes) {
-  GaitEventDetector d;
-  const double w = 2 * M_PI / 1.1;
-  auto dx = [&](double t) { return 0.3 * std::sin(w * t); };  // maximum at 0.275 s, minimum at 0.825 s
-  const auto ev = Detect(&d, 0, 1.05, 100, [&](GaitFrame* f) {
-    const double t = f->time, x = 1.2 * t;
-    f->pelvis = Eigen::Vector3d(x, 0, 0.9);
-    f->heel[0] = f->toe[0] = Eigen::Vector3d(x + dx(t), 0.1, 0.05);
-    f->heel[1] = f->toe[1] = Eigen::Vector3d(x - dx(t), -0.1, 0.05);
-    f->plate_load = {t > 0.285 && t < 0.815 ? 600.0 : 0.0, 0.0};  // the right foot on a plate
-  });
-  std::vector<GaitEvent> right;
-  for (const GaitEvent& e : ev)
-    if (e.side == 0) right.push_back(e);
-  ASSERT_EQ(right.size(), 2u);
-  EXPECT_EQ(right[0].source, GaitEventSource::kPlate);
-  EXPECT_EQ(right[0].kind, GaitEventKind::kFootStrike);
-  EXPECT_NEAR(right[0].time, 0.285, 0.006);
-  EXPECT_EQ(right[1].source, GaitEventSource::kPlate);
-  EXPECT_EQ(right[1].kind, GaitEventKind::kFootOff);
-  EXPECT_NEAR(right[1].time, 0.815, 0.006);
-}
-
-// Zeni's extremes come where the foot moves as fast as the pelvis; a strike is where the
-// foot's speed falls below its fraction of the walking speed. A foot that rests through the
-// stance and swings with the velocity profile (D/T)(1 − cos 2πτ/T) over its swing of T s: its
-// speed is c at τ = T/2π · acos(1 − cT/D) before the swing ends (the strike); the foot off is
-// Zeni's, where the foot moves as fast as the pelvis (c = v) after the swing starts. Walking
-// backwards (the pelvis facing away from the travel) the strikes are Zeni's too.
-TEST(GaitEvents, KinematicStrikesWhereTheFootsSpeedFallsBelowItsThreshold) {
-  for (const bool backwards : {false, true}) {
-  GaitEventOptions o;
-  o.rest_strike = 0.2;
-  GaitEventDetector d(o);
-  const double v = 1.2, stride = 1.1, swing = 0.44, D = v * stride;  // m/s, s, s, m
-  auto foot = [&](double t, int s, double* x, double* xd) {  // foot s's position and velocity
-    const double begin = 0.3 + 0.5 * stride * s;               // its first swing's start
-    const double k = std::floor((t - begin) / stride), tau = t - begin - k * stride;
-    *x = D * k, *xd = 0;
-    if (tau < swing) {
-      *x += D / swing * (tau - swing / (2 * M_PI) * std::sin(2 * M_PI * tau / swing));
-      *xd = D / swing * (1 - std::cos(2 * M_PI * tau / swing));
-    } else {
-      *x += D;
-    }
-  };
-  const auto ev = Detect(&d, 0, 8, 100, [&](GaitFrame* f) {
-    f->velocity = Eigen::Vector3d(v, 0, 0);
-    f->facing = Eigen::Vector3d(backwards ? -1 : 1, 0, 0);
-    f->pelvis = Eigen::Vector3d(v * f->time, 0, 0.9);
-    for (int s = 0; s < 2; ++s) {
-      double x, xd;
-      foot(f->time, s, &x, &xd);
-      f->heel[s] = Eigen::Vector3d(x, 0.1 - 0.2 * s, 0.05), f->toe[s] = f->heel[s] + Eigen::Vector3d(0.2, 0, 0);
-      f->foot_speed[s] = std::abs(xd);
-    }
-  });
-  const double at = swing / (2 * M_PI) * std::acos(1 - 0.2 * v * swing / D);      // 28 ms
-  const double zeni = swing / (2 * M_PI) * std::acos(1 - v * swing / D);          // 65 ms
-  ASSERT_GT(zeni - at, 0.03);
-  int strikes = 0, offs = 0;
-  for (const GaitEvent& e : ev) {
-    EXPECT_EQ(e.source, GaitEventSource::kKinematic);
-    const double begin = 0.3 + 0.5 * stride * e.side;
-    const double tau = std::fmod(e.time - begin + 10 * stride, stride);  // in the stride
-    const double want = e.kind == GaitEventKind::kFootOff ? zeni : swing - (backwards ? zeni : at);
-    EXPECT_NEAR(tau, want, 1.5e-3) << e.time << (e.kind == GaitEventKind::kFootOff ? " off" : " strike")
-                                   << (backwards ? " backwards" : "");
-    (e.kind == GaitEventKind::kFootStrike ? strikes : offs)++;
-  }
-  EXPECT_GE(strikes, 12);
-  EXPECT_GE(offs, 12);
+// From standing (walking speed zero: the floors hold) the first swing's off and strike; a slow
+// swing whose speed dips below the strike level early (within min_swing_s) or briefly (less than
+// rest_hold_s below 1.25 × it) makes no strike.
+TEST(GaitEvents, FromStandingAndThroughASlowSwingsDips) {
+  const GaitEventOptions o;
+  for (const int dip : {0, 1, 2}) {
+    GaitEventDetector d;
+    auto speed = [&](double t) {  // a swing from 1.0 to 1.5 s peaking at 1 m/s
+      if (t < 1.0 || t > 1.5) return 0.01;
+      double v = 0.5 * (1 - std::cos(2 * M_PI * (t - 1.0) / 0.5)) + 0.01;
+      if (dip == 1 && t > 1.17 && t < 1.21) v = 0.05;  // early: 80–120 ms after the off
+      if (dip == 2 && t > 1.25 && t < 1.27) v = 0.05;  // late, 20 ms
+      return v;
+    };
+    const auto ev = Detect(&d, 0, 2, 100, [&](GaitFrame* f) {
+      f->velocity.setZero();
+      f->foot_speed = {speed(f->time), 0.01};
+    });
+    ASSERT_EQ(ev.size(), 2u) << "dip " << dip;
+    EXPECT_EQ(ev[0].kind, GaitEventKind::kFootOff);
+    EXPECT_EQ(ev[1].kind, GaitEventKind::kFootStrike);
+    // 0.5(1 − cos 4π τ) + 0.01 = c at τ = acos(1 − 2(c − 0.01))/4π.
+    auto at = [](double c) { return std::acos(1 - 2 * (c - 0.01)) / (4 * M_PI); };
+    EXPECT_NEAR(ev[0].time, 1.0 + at(o.off_floor), 2e-3);
+    EXPECT_NEAR(ev[1].time, 1.5 - at(o.strike_floor), 2e-3);
   }
 }
 
-TEST(GaitEvents, NoKinematicEventsStandingStill) {
+// A foot turning on the spot slides slower than swing_speed: no events.
+TEST(GaitEvents, NoKinematicEventsStandingOrTurning) {
   GaitEventDetector d;
-  const auto ev = Detect(&d, 0, 3, 100, [&](GaitFrame* f) {
+  const auto ev = Detect(&d, 0, 4, 100, [&](GaitFrame* f) {
     f->velocity = Eigen::Vector3d(0.05, 0, 0);
-    f->heel[0] = Eigen::Vector3d(0.1 * std::sin(5 * f->time), 0, 0);
+    f->foot_speed = {0.3 * std::abs(std::sin(1.5 * f->time)), 0.02};
   });
   EXPECT_TRUE(ev.empty());
 }
 
-// Walking slowly (0.3 m/s) with a velocity whose direction turns with noise (±0.15 m/s across
-// it, frame to frame) and the feet still beside the pelvis: along the raw direction
-// (travel_tau_s 0) d(t) swings by the feet's offsets and extremes are found; along the averaged
-// direction of travel none.
-TEST(GaitEvents, ANoisyDirectionOfTravelMakesNoEvents) {
-  for (const double tau : {0.0, GaitEventOptions().travel_tau_s}) {
-    GaitEventOptions o;
-    o.travel_tau_s = tau;
-    GaitEventDetector d(o);
-    unsigned state = 12345;
-    auto noise = [&] {  // uniform in [−1, 1], deterministic
-      state = state * 1103515245u + 12345u;
-      return ((state >> 8) & 0xffff) / 32767.5 - 1;
-    };
-    const auto ev = Detect(&d, 0, 10, 100, [&](GaitFrame* f) {
-      f->velocity = Eigen::Vector3d(0.3, 0.15 * noise(), 0);
-      f->pelvis = Eigen::Vector3d(0.3 * f->time, 0, 0.9);
-      for (int s = 0; s < 2; ++s) {  // 10 cm to either side of the pelvis, the toes 20 cm ahead
-        f->heel[s] = f->pelvis + Eigen::Vector3d(0, s == 0 ? -0.1 : 0.1, -0.85);
-        f->toe[s] = f->heel[s] + Eigen::Vector3d(0.2, 0, 0);
-      }
-    });
-    if (tau == 0) {
-      EXPECT_GT(ev.size(), 10u) << "the raw direction";
-    } else {
-      EXPECT_TRUE(ev.empty()) << ev.size() << " events";
-    }
-  }
-}
-
-// A take that ends four frames after the toe's minimum (d has risen 8 mm, too little for the
-// hysteresis): Flush gives that foot off, at the minimum; a strike still waiting for its
-// confirmation window too.
+// A take that ends 30 ms into a swing (faster than swing_speed, not yet for swing_hold_s):
+// Flush gives its foot off; a strike still waiting for its confirmation window too.
 TEST(GaitEvents, FlushGivesTheEventsATakeEndedTooSoonToConfirm) {
-  GaitEventDetector d;
-  const double w = 2 * M_PI / 1.1;
-  auto dx = [&](double t) { return 0.3 * std::sin(w * t); };  // maxima at 0.275 + k·1.1, minima at 0.825 + k·1.1
+  const SwingWalk w;
+  const GaitEventOptions o;
   auto fill = [&](GaitFrame* f) {
-    const double x = 1.2 * f->time;
-    f->pelvis = Eigen::Vector3d(x, 0, 0.9);
-    f->heel[0] = f->toe[0] = Eigen::Vector3d(x + dx(f->time), 0.1, 0.05);
-    f->heel[1] = f->toe[1] = Eigen::Vector3d(x + 1.0, -0.1, 0.05);  // the left foot: no extremes
+    f->velocity = Eigen::Vector3d(w.v, 0, 0);
+    f->foot_speed = {w.Speed(f->time, 0) + 1e-3, 0.01};
   };
-  std::vector<GaitEvent> ev = Detect(&d, 0, 1.965, 100, fill);  // the minimum at 1.925 s
-  for (const GaitEvent& e : ev) EXPECT_LT(e.time, 1.9);
-  const int n = d.Flush();
-  ASSERT_EQ(n, 1);
+  // The right foot's second swing begins at 1.4 s; its speed passes swing_speed 57 ms later.
+  const double off = 1.4 + w.At(o.rest_off * w.v), fast = 1.4 + w.At(o.swing_speed);
+  GaitEventDetector d;
+  std::vector<GaitEvent> ev = Detect(&d, 0, fast + 0.03, 100, fill);
+  for (const GaitEvent& e : ev) EXPECT_LT(e.time, 1.3);
+  ASSERT_EQ(d.Flush(), 1);
   EXPECT_EQ(d.events()[0].kind, GaitEventKind::kFootOff);
   EXPECT_EQ(d.events()[0].side, 0);
-  EXPECT_NEAR(d.events()[0].time, 1.925, 0.003);
+  EXPECT_NEAR(d.events()[0].time, off, 1e-3);
   // A strike 70 ms before the end: found, still in its 80-ms confirmation window; Flush gives it.
+  const double strike = 0.3 + w.swing - w.At(o.rest_strike * w.v);
   GaitEventDetector d2;
-  ev = Detect(&d2, 0, 1.445, 100, fill);  // the maximum at 1.375 s, confirmed by d at 1.44 s
-  for (const GaitEvent& e : ev) EXPECT_LT(e.time, 1.3);
+  ev = Detect(&d2, 0, strike + 0.07, 100, fill);
+  for (const GaitEvent& e : ev) EXPECT_LT(e.time, strike - 0.1);
   ASSERT_EQ(d2.Flush(), 1);
   EXPECT_EQ(d2.events()[0].kind, GaitEventKind::kFootStrike);
-  EXPECT_NEAR(d2.events()[0].time, 1.375, 0.003);
+  EXPECT_NEAR(d2.events()[0].time, strike, 1e-3);
 }
 
 }  // namespace

@@ -32,15 +32,20 @@ double MaxResidual(const Take& take) {
 class EveryMotion : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(EveryMotion, TruthIsConsistent) {
-  const double duration = std::string(GetParam()) == "gait" ? 16 : 7;
+  const std::string name = GetParam();
+  const double duration = name == "gait" ? 16 : 7;
   const Take take = GenerateTake(testing::DefaultModel(), Clean(GetParam(), duration));
   const biomech::Model& m = take.model;
+  const auto motion = MakeMotion(ParseMotion(name), m);
   EXPECT_LT(MaxResidual(take), 1e-6);
   // Starts in the reference pose: every angle zero, soles on the floor.
   EXPECT_EQ(take.z.row(0).tail(m.num_dofs - 3).cwiseAbs().maxCoeff(), 0.0);
   biomech::KinematicsWorkspace kin(m);
-  int stance = 0;
-  double worst_sliding = 0, lowest_sole = 1;
+  int stance = 0, turning = 0;
+  double worst_sliding = 0, worst_slide = 0, lowest_sole = 1;
+  std::vector<double> strikes[2];
+  for (const ContactEvent& e : take.events)
+    if (e.strike) strikes[e.side].push_back(e.time);
   for (int f = 0; f < take.num_frames(); ++f) {
     biomech::CalcBodyPoses(m, take.z.row(f).transpose(), &kin);
     biomech::CalcBodyVelocities(m, take.zd.row(f).transpose(), &kin);
@@ -54,24 +59,44 @@ TEST_P(EveryMotion, TruthIsConsistent) {
       const int b = m.feet[s];
       lowest_sole = std::min(lowest_sole, kin.p_WB[b].z());
       // A foot that carries load after the blend into the motion does not slide: flat, or
-      // rolling about its heel (toes up) or its toes' joint (heel up), that point stands still.
+      // rolling about its heel (toes up), its toes' joint or its toes' tips (heel up), that
+      // point stands still — but for the heel's slide to rest after it lands (kHeelSlide, at
+      // most the walking speed) and the gait's turns on the spot (both feet turning).
       if (take.time[f] > kBlendEnd && take.feet[f][s].force.z() > 1) {
+        const double t = take.time[f];
+        if (motion->ContactAt(t).turning) {
+          ++turning;
+          continue;
+        }
         ++stance;
         const double tilt = kin.R_WB[b](2, 0);  // > 0: toes up
         const FootContact fc = FootContactPoints(m, b);
-        Vector3d pivot = Vector3d::Zero();
-        if (tilt > 1e-9) pivot = fc.heel;
-        if (tilt < -1e-9) pivot = fc.ball;
-        const Vector3d v = kin.v_WBo[b] + kin.w_WB[b].cross(kin.R_WB[b] * pivot);
-        worst_sliding = std::max(worst_sliding, v.norm());
+        auto speed = [&](int body, const Vector3d& p) {
+          return (kin.v_WBo[body] + kin.w_WB[body].cross(kin.R_WB[body] * p)).norm();
+        };
+        double v = speed(b, Vector3d::Zero());
+        if (tilt > 1e-9) v = speed(b, fc.heel);
+        if (tilt < -1e-9) {
+          int toes = -1;
+          for (int c = 0; c < m.num_bodies(); ++c) toes = m.bodies[c].parent == b ? c : toes;
+          const double tip = kToeLength * biomech::BodyScale(m.bodies[b], m.k).x();
+          v = std::min(speed(b, fc.ball), toes < 0 ? INFINITY : speed(toes, Vector3d(tip, 0, 0)));
+        }
+        bool sliding = false;
+        for (const double strike : strikes[s]) sliding |= t >= strike && t < strike + kHeelSlide;
+        (sliding ? worst_slide : worst_sliding) = std::max(sliding ? worst_slide : worst_sliding, v);
       }
     }
   }
   EXPECT_GT(stance, 0);
-  const std::string motion = GetParam();
   // Loaded feet stand still (the jump's feet peel off and land over 0.12 s while loaded).
-  if (motion != "jump") {
+  if (name != "jump") {
     EXPECT_LT(worst_sliding, 1e-5);
+  }
+  if (name == "gait") {
+    EXPECT_GT(turning, 100);      // the 16 s hold a turn
+    EXPECT_GT(worst_slide, 0.1);  // a landing heel slides: 0.4 × the walking speed
+    EXPECT_LT(worst_slide, 0.4);
   }
   EXPECT_GT(lowest_sole, 0.03);  // the ankle never goes through the floor
 }
@@ -94,9 +119,10 @@ TEST(VirtualLab, JumpHasFreeFlightWithZeroGroundReaction) {
 
 // Gait: every loaded foot's centre of pressure lies under that foot, heel to toes and within
 // its width; the vertical ground reaction has walking's two humps (1.1–1.3 BW); each plate
-// carries one stance of one foot per pass (plate 1 the right, plate 2 the left).
+// carries one stance of one foot per pass (going out plate 1 the right, plate 2 the left;
+// coming back, turned about the plates' centre, the other way round).
 TEST(VirtualLab, GaitCentresOfPressureLieUnderTheFeet) {
-  const Take take = GenerateTake(testing::DefaultModel(), Clean("gait", 12));
+  const Take take = GenerateTake(testing::DefaultModel(), Clean("gait", 20));
   const biomech::Model& m = take.model;
   biomech::KinematicsWorkspace kin(m);
   Eigen::Vector2d lo(1, 1), hi(-1, -1);
@@ -109,7 +135,8 @@ TEST(VirtualLab, GaitCentresOfPressureLieUnderTheFeet) {
       const FootTruth& foot = take.feet[f][s];
       total += foot.force;
       if (foot.plate >= 0) {
-        EXPECT_EQ(foot.plate, s) << "t=" << take.time[f];
+        const bool back = take.time[f] > 10;  // (the pass out ends at 8 s, the turn at 12 s)
+        EXPECT_EQ(foot.plate, back ? 1 - s : s) << "t=" << take.time[f];
         if (f == 0 || take.feet[f - 1][s].plate != foot.plate) ++stances[foot.plate];
       }
       if (foot.force.z() < 50) continue;
@@ -129,7 +156,7 @@ TEST(VirtualLab, GaitCentresOfPressureLieUnderTheFeet) {
   EXPECT_LT(hi.y(), 0.03);
   EXPECT_GT(heaviest, 1.05);
   EXPECT_LT(heaviest, 1.4);
-  const int passes = 2;  // 12 s: forward, and most of the way back
+  const int passes = 2;  // 20 s: out, the turn, and most of the way back
   EXPECT_EQ(stances[0], passes);
   EXPECT_EQ(stances[1], passes);
 }
@@ -220,12 +247,14 @@ TEST(VirtualLab, PowerBalance) {
       return testing::MechanicalEnergy(model, kin);
     };
     // (The treadmill also where its middle cycle repeats, from 15.7 s, and across the seam.)
-    for (double t = 1.7; t < (treadmill ? 24 : 6); t += 0.37) {
+    // (The gait through its first turn, 8–12 s.)
+    for (double t = 1.7; t < (treadmill ? 24 : std::string(name) == "gait" ? 13 : 6); t += 0.37) {
       // Not within the pose stencil's reach of a strike or a lift (where z⃛ jumps: the stencil's
       // O(h·Δz⃛), which the feet's reaction absorbs, would be in P).
-      // Nor at the end of a heel strike's loading (0.12 s after it).
+      // Nor at the end of a heel strike's slide and loading (kHeelSlide and 0.12 s after it) or
+      // the start of the toes' roll (0.06 s before the lift).
       bool knot = false;
-      for (double back : {0.0, 0.12}) {
+      for (double back : {0.0, kHeelSlide, 0.12, -0.06}) {
         const Contact c = motion->ContactAt(t - back);
         for (double d : {-0.005, 0.005})
           for (int s = 0; s < 2; ++s) knot |= motion->ContactAt(t - back + d).on_ground[s] != c.on_ground[s];
