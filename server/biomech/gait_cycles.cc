@@ -160,7 +160,6 @@ void GaitCycles::StrideDone(int s, const CycleFrame& in, double next_strike, boo
     c.valid = true;
   }
   // The next stride.
-  const bool was_in_stride = sd.in_stride;
   sd.in_stride = sd.in_stance = true;
   sd.last_strike = sd.strike = next_strike;
   sd.strike_on_plate = on_plate;
@@ -169,7 +168,7 @@ void GaitCycles::StrideDone(int s, const CycleFrame& in, double next_strike, boo
   sd.heel_at_strike = in.heel[s];
   // The samples from the last one before the strike on start the new stride.
   const int keep_from = std::max(0, end - 1);
-  const int kept = was_in_stride ? sd.n - keep_from : 0;
+  const int kept = sd.n - keep_from;  // (buffered also before a first stride: its strike comes late)
   for (int i = 0; i < kept; ++i) {
     sd.t[i] = sd.t[keep_from + i], sd.load[i] = sd.load[keep_from + i], sd.velocity[i] = sd.velocity[keep_from + i];
     sd.values.row(i) = sd.values.row(keep_from + i);
@@ -197,13 +196,18 @@ int GaitCycles::Step(const CycleFrame& in, const GaitEvent* events, int num_even
       StanceDone(s, in, e.time, plate);
     }
   }
-  // This frame's values into each running stride.
+  // This frame's values into each side's buffer: a running stride's, else the frames a first
+  // stride may begin in (a kinematic strike is reported after its time).
   for (int s = 0; s < 2; ++s) {
     Side& sd = side_[s];
-    if (!sd.in_stride) continue;
-    if (sd.n == kMaxStrideFrames) {  // too long: not a stride
+    if (sd.n == kMaxStrideFrames) {  // too long for a stride: the last half kept
       sd.in_stride = false;
-      continue;
+      const int half = kMaxStrideFrames / 2;
+      std::copy(sd.t.begin() + half, sd.t.end(), sd.t.begin());
+      std::copy(sd.load.begin() + half, sd.load.end(), sd.load.begin());
+      std::copy(sd.velocity.begin() + half, sd.velocity.end(), sd.velocity.begin());
+      sd.values.topRows(half) = sd.values.bottomRows(half);  // (apart: no aliasing)
+      sd.n = half;
     }
     sd.t[sd.n] = in.time;
     sd.load[sd.n] = in.vertical_load[s];

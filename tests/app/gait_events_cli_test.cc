@@ -14,9 +14,13 @@
 #include <string>
 #include <vector>
 
+#include "drivers/virtual_lab/motions.h"
+#include "drivers/virtual_lab/virtual_lab.h"
 #include "formats/c3d.h"
 #include "formats/opensim_files.h"
+#include "server/biomech/kinematics.h"
 #include "tests/app/run_cli.h"
+#include "tests/biomech/test_util.h"
 #include "tests/shared_data.h"
 
 namespace myolive {
@@ -111,66 +115,140 @@ std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path)
   return rows;
 }
 
-// A minute of the virtual lab's gait with the 2025 paper's noise (passes out and back with
-// turns between) against the motion's exact contact instants — the acceptance of the
-// gait-cycle issue: plate events within 20 ms, kinematic ones within 40 ms, none missed (also
-// each pass's first foot off from standing and its last strike), none extra (none while
-// turning on the spot).
-TEST(GaitEventsCli, VirtualGaitPlateEventsAgreeWithTheTruthsContacts) {
-  const std::string dir = (fs::temp_directory_path() / "myolive_gait_events").string();
+// The virtual lab's truth for a stride: its side, true strike and next strike, the pelvis's
+// displacement over it (m), the heel's rest positions' distance along it (the stride length).
+struct TrueStride {
+  int side;
+  double strike, next, pelvis, length;
+};
+
+// From the take that `synth` writes for these options (the same generator, in process): each
+// side's strides between its true strikes, the heel (FootContactPoints) where it rests after
+// each strike (kHeelSlide after the contact), lengths along the stride's pelvis travel.
+std::vector<TrueStride> TrueStrides(const vlab::SynthOptions& o) {
+  const vlab::Take take = vlab::GenerateTake(testing::DefaultModel(), o);
+  const biomech::Model& m = take.model;
+  biomech::KinematicsWorkspace kin(m);
+  auto at = [&](double t) {  // frame index
+    return std::clamp<int>(static_cast<int>(std::lround(t * o.rate)), 0, take.num_frames() - 1);
+  };
+  auto heel = [&](int s, double t) {
+    biomech::CalcBodyPoses(m, take.z.row(at(t)).transpose(), &kin);
+    const int b = m.feet[s];
+    return Eigen::Vector3d(kin.p_WB[b] + kin.R_WB[b] * biomech::FootContactPoints(m, b).heel);
+  };
+  auto pelvis = [&](double t) { return Eigen::Vector2d(take.z.row(at(t)).head<2>().transpose()); };
+  std::vector<double> strikes[2];
+  for (const vlab::ContactEvent& e : take.events)
+    if (e.strike) strikes[e.side].push_back(e.time);
+  std::vector<TrueStride> out;
+  for (int s = 0; s < 2; ++s)
+    for (size_t i = 0; i + 1 < strikes[s].size(); ++i) {
+      const double a = strikes[s][i], b = strikes[s][i + 1];
+      const Eigen::Vector2d travel = pelvis(b) - pelvis(a);
+      const Eigen::Vector2d d = (heel(s, b + vlab::kHeelSlide) - heel(s, a + vlab::kHeelSlide)).head<2>();
+      out.push_back({s, a, b, travel.norm(), d.dot(travel.normalized())});
+    }
+  return out;
+}
+
+struct StrideErrors {
+  std::vector<double> speed, length;  // |ours / truth − 1|, sorted
+};
+
+// steps.csv's plausible strides against the truth's (each matched by its strikes within 0.2 s).
+StrideErrors CompareStrides(const std::string& steps_csv, const std::vector<TrueStride>& truth) {
+  StrideErrors e;
+  for (const auto& row : ReadCsv(steps_csv)) {
+    if (!row.at("implausible").empty()) continue;
+    const int side = row.at("side") == "Right" ? 0 : 1;
+    const double a = std::stod(row.at("strike")), b = std::stod(row.at("next_strike"));
+    for (const TrueStride& t : truth)
+      if (t.side == side && std::abs(t.strike - a) < 0.2 && std::abs(t.next - b) < 0.2) {
+        e.speed.push_back(std::abs(std::stod(row.at("speed")) / (t.pelvis / (t.next - t.strike)) - 1));
+        e.length.push_back(std::abs(std::stod(row.at("stride_length")) / t.length - 1));
+      }
+  }
+  std::sort(e.speed.begin(), e.speed.end());
+  std::sort(e.length.begin(), e.length.end());
+  return e;
+}
+
+struct VirtualGait {
+  Match events;
+  StrideErrors strides;
+};
+
+// A minute of the virtual lab's gait (seed 11; passes out and back with turns on the spot
+// between) through `synth` and `process`: our events against the motion's exact contact
+// instants, our strides against the truth's.
+VirtualGait RunVirtualGait(const std::string& name, const std::string& noise, const vlab::SynthOptions& o) {
+  const std::string dir = (fs::temp_directory_path() / name).string();
   fs::remove_all(dir);
   std::string log;
-  ASSERT_EQ(RunCli("synth --motion gait --duration 60 --seed 11 --out " + dir, &log), 0) << log;
-  ASSERT_EQ(RunCli("process --markers " + dir + "/markers.trc --forces " + dir + "/forces.mot --subject " + dir +
+  VirtualGait g;
+  EXPECT_EQ(RunCli("synth --motion gait --duration 60 --seed 11 " + noise + " --out " + dir, &log), 0) << log;
+  EXPECT_EQ(RunCli("process --markers " + dir + "/markers.trc --forces " + dir + "/forces.mot --subject " + dir +
                        "/subject.json --out " + dir,
                    &log),
             0)
       << log;
   const std::vector<Event> truth = ReadEvents(dir + "/truth_events.csv");
-  const std::vector<Event> ours = ReadEvents(dir + "/events.csv");
-  ASSERT_GT(truth.size(), 60u);
-  const Match m = MatchEvents(truth, ours, 0.2);
-  std::printf("virtual gait: %zu true events, %d matched (%d plate, worst %.1f ms; %d kinematic, worst %.1f ms), "
-              "%zu missed, %zu extra\n",
-              truth.size(), m.matched, m.plate, 1e3 * m.worst_plate, m.kinematic, 1e3 * m.worst_kinematic,
-              m.missed.size(), m.extra.size());
+  EXPECT_GT(truth.size(), 60u);
+  g.events = MatchEvents(truth, ReadEvents(dir + "/events.csv"), 0.2);
+  const Match& m = g.events;
+  std::printf("%s: %zu true events, %d matched (%d plate, worst %.1f ms; %d kinematic, worst %.1f ms), %zu missed, "
+              "%zu extra\n",
+              name.c_str(), truth.size(), m.matched, m.plate, 1e3 * m.worst_plate, m.kinematic,
+              1e3 * m.worst_kinematic, m.missed.size(), m.extra.size());
   std::printf("missed:%s\nextra:%s\n", List(m.missed).c_str(), List(m.extra).c_str());
-  EXPECT_GE(m.plate, 20);  // 24: two plates, 6 passes
+  g.strides = CompareStrides(dir + "/steps.csv", TrueStrides(o));
+  for (const auto* e : {&g.strides.speed, &g.strides.length})
+    if (!e->empty()) {
+      const size_t within = std::lower_bound(e->begin(), e->end(), 0.02) - e->begin();
+      std::printf("  %s per stride: %zu strides, median error %.1f %%, %zu within 2 %%, worst %.1f %%\n",
+                  e == &g.strides.speed ? "speed" : "stride length", e->size(), 100 * (*e)[e->size() / 2], within,
+                  100 * e->back());
+    }
+  return g;
+}
+
+// The gait-cycle issue's acceptance on a minute with the 2025 paper's noise: plate events within
+// 20 ms, kinematic ones within 40 ms, none missed (also each pass's first foot off from standing
+// and its last strike), none extra (none while turning on the spot). Speed and stride length per
+// stride against the truth's: within 2 % at the median; the skin artefact (10 mm, on the pelvis's
+// and the feet's markers) moves single strides by up to 4 %.
+TEST(GaitEventsCli, VirtualGaitEventsAndStridesAgreeWithTheTruth) {
+  vlab::SynthOptions o;
+  o.motion = "gait", o.duration = 60, o.seed = 11;
+  const VirtualGait g = RunVirtualGait("myolive_gait_events", "", o);
+  const Match& m = g.events;
+  EXPECT_GE(m.plate, 20);  // 24: two plates, six passes
   EXPECT_LE(m.worst_plate, 0.020);
   EXPECT_GE(m.kinematic, 70);  // 72
   EXPECT_LE(m.worst_kinematic, 0.040);
   EXPECT_TRUE(m.missed.empty());
   EXPECT_TRUE(m.extra.empty());
-  // Walking speed per plausible stride against the truth's: the pelvis's displacement over the
-  // true stride (its strike to the side's next true strike) over its duration.
-  const files::TimeSeries truth_sto = files::ReadStorageFile(dir + "/truth.sto");
-  const int px = truth_sto.Column("pelvis_tx");
-  auto pelvis_x = [&](double t) {
-    const auto it = std::lower_bound(truth_sto.time.begin(), truth_sto.time.end(), t);
-    const size_t i = std::clamp<size_t>(it - truth_sto.time.begin(), 1, truth_sto.time.size() - 1);
-    const double u = (t - truth_sto.time[i - 1]) / (truth_sto.time[i] - truth_sto.time[i - 1]);
-    return truth_sto.data(i - 1, px) + u * (truth_sto.data(i, px) - truth_sto.data(i - 1, px));
-  };
-  std::vector<double> errors;
-  for (const auto& row : ReadCsv(dir + "/steps.csv")) {
-    if (!row.at("implausible").empty()) continue;
-    const double a = std::stod(row.at("strike")), b = std::stod(row.at("next_strike"));
-    std::vector<double> strikes;
-    for (const Event& e : truth)
-      if (e.side == row.at("side") && e.kind == "Foot Strike") strikes.push_back(e.time);
-    for (size_t i = 0; i + 1 < strikes.size(); ++i)
-      if (std::abs(strikes[i] - a) < 0.2 && std::abs(strikes[i + 1] - b) < 0.2) {
-        const double v = std::abs(pelvis_x(strikes[i + 1]) - pelvis_x(strikes[i])) / (strikes[i + 1] - strikes[i]);
-        errors.push_back(std::abs(std::stod(row.at("speed")) / v - 1));
-      }
+  for (const auto* e : {&g.strides.speed, &g.strides.length}) {
+    ASSERT_GE(e->size(), 30u);
+    EXPECT_LT((*e)[e->size() / 2], 0.02);
+    EXPECT_LT(e->back(), 0.05);
   }
-  ASSERT_GE(errors.size(), 30u);
-  std::sort(errors.begin(), errors.end());
-  const size_t within = std::lower_bound(errors.begin(), errors.end(), 0.02) - errors.begin();
-  std::printf("speed per stride: %zu strides, median error %.1f %%, %zu within 2 %%, worst %.1f %%\n", errors.size(),
-              100 * errors[errors.size() / 2], within, 100 * errors.back());
-  EXPECT_LT(errors[errors.size() / 2], 0.02);
-  EXPECT_LT(errors.back(), 0.05);
+}
+
+// Without the skin artefact (the cameras' 0.5 mm noise only): every stride's speed and length
+// within 2 % of the truth's.
+TEST(GaitEventsCli, VirtualGaitStridesWithinTwoPercentWithoutSkinArtefact) {
+  vlab::SynthOptions o;
+  o.motion = "gait", o.duration = 60, o.seed = 11, o.skin_noise = 0;
+  const VirtualGait g = RunVirtualGait("myolive_gait_events_clean", "--skin-noise 0", o);
+  EXPECT_TRUE(g.events.missed.empty());
+  EXPECT_TRUE(g.events.extra.empty());
+  EXPECT_LE(g.events.worst_kinematic, 0.040);
+  for (const auto* e : {&g.strides.speed, &g.strides.length}) {
+    ASSERT_GE(e->size(), 30u);
+    EXPECT_LT(e->back(), 0.02);
+  }
 }
 
 // The BTK Plug-in Gait walk with its static through `process` into the fresh folder `dir`.
