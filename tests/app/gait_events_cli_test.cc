@@ -291,6 +291,8 @@ TEST(GaitEventsCli, PlugInGaitTrialPlateEventsAgreeWithTheFilesOwn) {
     for (const Event& o : ours)
       if (o.side == r.side && o.kind == r.kind && std::abs(o.time - r.time) < 0.2) {
         const double frames = o.source == "kinematic" ? 2 : r.kind == "Foot Off" ? 3 : 1;
+        std::printf("  %.3f %s %s: %s %+.1f ms\n", r.time, r.side.c_str(), r.kind.c_str(), o.source.c_str(),
+                    1e3 * (o.time - r.time));
         EXPECT_LE(std::abs(o.time - r.time), frames * frame + 1e-9) << r.time << " " << r.side << " " << r.kind;
       }
 }
