@@ -116,10 +116,11 @@ std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path)
 }
 
 // The virtual lab's truth for a stride: its side, true strike and next strike, the pelvis's
-// displacement over it (m), the heel's rest positions' distance along it (the stride length).
+// displacement over it (m), the heel's rest positions' distance along it (the stride length),
+// and from the other heel's rest in between to this one's at the next strike (the step length).
 struct TrueStride {
   int side;
-  double strike, next, pelvis, length;
+  double strike, next, pelvis, length, step;
 };
 
 // From the take that `synth` writes for these options (the same generator, in process): each
@@ -146,14 +147,18 @@ std::vector<TrueStride> TrueStrides(const vlab::SynthOptions& o) {
     for (size_t i = 0; i + 1 < strikes[s].size(); ++i) {
       const double a = strikes[s][i], b = strikes[s][i + 1];
       const Eigen::Vector2d travel = pelvis(b) - pelvis(a);
-      const Eigen::Vector2d d = (heel(s, b + vlab::kHeelSlide) - heel(s, a + vlab::kHeelSlide)).head<2>();
-      out.push_back({s, a, b, travel.norm(), d.dot(travel.normalized())});
+      const Eigen::Vector2d u = travel.normalized(), end = heel(s, b + vlab::kHeelSlide).head<2>();
+      const Eigen::Vector2d d = end - heel(s, a + vlab::kHeelSlide).head<2>();
+      double step = NAN;
+      for (const double c : strikes[1 - s])
+        if (c > a && c < b) step = (end - heel(1 - s, c + vlab::kHeelSlide).head<2>()).dot(u);
+      out.push_back({s, a, b, travel.norm(), d.dot(u), step});
     }
   return out;
 }
 
 struct StrideErrors {
-  std::vector<double> speed, length;  // |ours / truth − 1|, sorted
+  std::vector<double> speed, length, step;  // |ours / truth − 1|, sorted
 };
 
 // steps.csv's plausible strides against the truth's (each matched by its strikes within 0.2 s).
@@ -167,10 +172,13 @@ StrideErrors CompareStrides(const std::string& steps_csv, const std::vector<True
       if (t.side == side && std::abs(t.strike - a) < 0.2 && std::abs(t.next - b) < 0.2) {
         e.speed.push_back(std::abs(std::stod(row.at("speed")) / (t.pelvis / (t.next - t.strike)) - 1));
         e.length.push_back(std::abs(std::stod(row.at("stride_length")) / t.length - 1));
+        const std::string& step = row.at("step_length");
+        const double ours = step.empty() ? NAN : std::stod(step);
+        // (Not a pass's last step, which brings the foot beside the other: a length near 0.)
+        if (t.step > 0.1 && std::isfinite(ours)) e.step.push_back(std::abs(ours / t.step - 1));
       }
   }
-  std::sort(e.speed.begin(), e.speed.end());
-  std::sort(e.length.begin(), e.length.end());
+  for (auto* v : {&e.speed, &e.length, &e.step}) std::sort(v->begin(), v->end());
   return e;
 }
 
@@ -203,12 +211,14 @@ VirtualGait RunVirtualGait(const std::string& name, const std::string& noise, co
               1e3 * m.worst_kinematic, m.missed.size(), m.extra.size());
   std::printf("missed:%s\nextra:%s\n", List(m.missed).c_str(), List(m.extra).c_str());
   g.strides = CompareStrides(dir + "/steps.csv", TrueStrides(o));
-  for (const auto* e : {&g.strides.speed, &g.strides.length})
-    if (!e->empty()) {
-      const size_t within = std::lower_bound(e->begin(), e->end(), 0.02) - e->begin();
-      std::printf("  %s per stride: %zu strides, median error %.1f %%, %zu within 2 %%, worst %.1f %%\n",
-                  e == &g.strides.speed ? "speed" : "stride length", e->size(), 100 * (*e)[e->size() / 2], within,
-                  100 * e->back());
+  const char* names[3] = {"speed", "stride length", "step length"};
+  const std::vector<double>* all[3] = {&g.strides.speed, &g.strides.length, &g.strides.step};
+  for (int i = 0; i < 3; ++i)
+    if (!all[i]->empty()) {
+      const std::vector<double>& e = *all[i];
+      const size_t within = std::lower_bound(e.begin(), e.end(), 0.02) - e.begin();
+      std::printf("  %s per stride: %zu strides, median error %.1f %%, %zu within 2 %%, worst %.1f %%\n", names[i],
+                  e.size(), 100 * e[e.size() / 2], within, 100 * e.back());
     }
   return g;
 }
@@ -216,8 +226,8 @@ VirtualGait RunVirtualGait(const std::string& name, const std::string& noise, co
 // The gait-cycle issue's acceptance on a minute with the 2025 paper's noise: plate events within
 // 20 ms, kinematic ones within 40 ms, none missed (also each pass's first foot off from standing
 // and its last strike), none extra (none while turning on the spot). Speed and stride length per
-// stride against the truth's: within 2 % at the median; the skin artefact (10 mm, on the pelvis's
-// and the feet's markers) moves single strides by up to 4 %.
+// stride against the truth's: within 2 % at the median; the skin artefact (10 mm, on the
+// pelvis's and the feet's markers) moves single strides by up to 4 %, steps (two feet) more.
 TEST(GaitEventsCli, VirtualGaitEventsAndStridesAgreeWithTheTruth) {
   vlab::SynthOptions o;
   o.motion = "gait", o.duration = 60, o.seed = 11;
@@ -234,10 +244,15 @@ TEST(GaitEventsCli, VirtualGaitEventsAndStridesAgreeWithTheTruth) {
     EXPECT_LT((*e)[e->size() / 2], 0.02);
     EXPECT_LT(e->back(), 0.05);
   }
+  // A step spans both feet, whose heels' artefacts do not cancel as one heel's do over a stride.
+  const std::vector<double>& step = g.strides.step;
+  ASSERT_GE(step.size(), 25u);
+  EXPECT_LT(step[step.size() / 2], 0.05);
+  EXPECT_LT(step.back(), 0.10);
 }
 
-// Without the skin artefact (the cameras' 0.5 mm noise only): every stride's speed and length
-// within 2 % of the truth's.
+// Without the skin artefact (the cameras' noise only): every stride's speed, stride length and
+// step length within 2 % of the truth's.
 TEST(GaitEventsCli, VirtualGaitStridesWithinTwoPercentWithoutSkinArtefact) {
   vlab::SynthOptions o;
   o.motion = "gait", o.duration = 60, o.seed = 11, o.skin_noise = 0;
@@ -245,8 +260,8 @@ TEST(GaitEventsCli, VirtualGaitStridesWithinTwoPercentWithoutSkinArtefact) {
   EXPECT_TRUE(g.events.missed.empty());
   EXPECT_TRUE(g.events.extra.empty());
   EXPECT_LE(g.events.worst_kinematic, 0.040);
-  for (const auto* e : {&g.strides.speed, &g.strides.length}) {
-    ASSERT_GE(e->size(), 30u);
+  for (const auto* e : {&g.strides.speed, &g.strides.length, &g.strides.step}) {
+    ASSERT_GE(e->size(), 25u);
     EXPECT_LT(e->back(), 0.02);
   }
 }
