@@ -127,7 +127,7 @@ void GaitCycles::StrideDone(int s, const CycleFrame& in, double next_strike, boo
     }
     // Along the stride's mean direction of travel: the heel's rest positions (this stride's
     // first and the next), the other heel's rest position in its stance between; the speed the
-    // pelvis's mean over the stride (no event timing in it).
+    // centre of mass's mean over the stride (no event timing in it).
     Eigen::Vector2d v = Eigen::Vector2d::Zero();
     int nv = 0;
     for (int i = 0; i < end; ++i)

@@ -8,11 +8,11 @@
 // at FS′ the whole stride. Definitions (per side s, o the other side):
 //   stride time FS′ − FS; step time FS′ − the last strike of o; cadence 60 / step time (steps/min);
 //   stance % (FO − FS) / stride, swing % the rest; double support % the time both feet are down
-//   within the stride; along the stride's mean direction of travel (the pelvis's mean velocity
-//   over it), stride length the distance s's heel travelled from its rest at FS to its rest at
+//   within the stride; along the stride's mean direction of travel (the centre of mass's mean
+//   velocity over it), stride length the distance s's heel travelled from its rest at FS to its rest at
 //   FS′ (`heel`: a point at rest in early stance, sampled when the strike is reported), step
 //   length s's heel at FS′ ahead of o's at o's last strike, step width their distance across it;
-//   speed the pelvis's mean horizontal speed over the stride.
+//   speed the centre of mass's mean horizontal speed over the stride.
 //   Stance peaks over its samples (N·m/kg, W/kg, deg; the clinical variables, moments in the
 //   distal segment's axes): the external knee adduction moment's (KneeMoment_Y) maxima in the
 //   first and the second half of the stance, the knee's internal extensor moment (KneeMoment_X:
@@ -77,7 +77,7 @@ struct CycleFrame {
   const Eigen::VectorXd* clinical = nullptr;  // kClinicalCount values (NaN: none)
   // Per side a foot point at rest in early stance (the sole's heel), the same frame as velocity.
   std::array<Eigen::Vector3d, 2> heel{Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
-  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // the pelvis's (the direction of travel)
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // the centre of mass's (the travel)
   std::array<double, 2> vertical_load{NAN, NAN};       // N on each foot from the plates
   bool load_shared = false;                             // a loaded plate carries both feet
   double body_weight = NAN;                             // N

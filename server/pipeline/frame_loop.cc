@@ -235,7 +235,16 @@ void FrameLoop::GaitEvents(double time) {
   c.time = time;
   c.clinical = clinical_model_ ? &clinical_ : nullptr;
   c.heel = sole_heel;
-  c.velocity = g.velocity;
+  // The whole body's centre of mass for the strides' speed and direction: it averages the
+  // markers' artefacts over every segment (the pelvis alone carries its four markers').
+  Eigen::Vector3d momentum = Eigen::Vector3d::Zero();
+  double mass = 0;
+  for (int b = 0; b < m.num_bodies(); ++b) {
+    const biomech::Body& B = m.bodies[b];
+    momentum += B.mass * (kin.v_WBo[b] + kin.w_WB[b].cross(kin.R_WB[b] * B.p_BG));
+    mass += B.mass;
+  }
+  c.velocity = momentum / mass - vg;
   c.vertical_load = g.plate_load;
   c.load_shared = shared;
   c.body_weight = biomech::TotalMass(m) * m.gravity.norm();

@@ -18,6 +18,8 @@
 #include "drivers/virtual_lab/virtual_lab.h"
 #include "formats/c3d.h"
 #include "formats/opensim_files.h"
+#include "server/biomech/body_parameters.h"
+#include "server/biomech/force_plates.h"
 #include "server/biomech/kinematics.h"
 #include "tests/app/run_cli.h"
 #include "tests/biomech/test_util.h"
@@ -115,12 +117,12 @@ std::vector<std::map<std::string, std::string>> ReadCsv(const std::string& path)
   return rows;
 }
 
-// The virtual lab's truth for a stride: its side, true strike and next strike, the pelvis's
-// displacement over it (m), the heel's rest positions' distance along it (the stride length),
+// The virtual lab's truth for a stride: its side, true strike and next strike, the whole body's
+// centre of mass's displacement over it (m), the heel's rest positions' distance along it (the stride length),
 // and from the other heel's rest in between to this one's at the next strike (the step length).
 struct TrueStride {
   int side;
-  double strike, next, pelvis, length, step;
+  double strike, next, travel, length, step;
 };
 
 // From the take that `synth` writes for these options (the same generator, in process): each
@@ -138,7 +140,12 @@ std::vector<TrueStride> TrueStrides(const vlab::SynthOptions& o) {
     const int b = m.feet[s];
     return Eigen::Vector3d(kin.p_WB[b] + kin.R_WB[b] * biomech::FootContactPoints(m, b).heel);
   };
-  auto pelvis = [&](double t) { return Eigen::Vector2d(take.z.row(at(t)).head<2>().transpose()); };
+  auto com = [&](double t) {
+    biomech::CalcBodyPoses(m, take.z.row(at(t)).transpose(), &kin);
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int b = 0; b < m.num_bodies(); ++b) c += m.bodies[b].mass * biomech::CenterOfGravity(m, kin, b);
+    return Eigen::Vector2d(c.head<2>() / biomech::TotalMass(m));
+  };
   std::vector<double> strikes[2];
   for (const vlab::ContactEvent& e : take.events)
     if (e.strike) strikes[e.side].push_back(e.time);
@@ -146,7 +153,7 @@ std::vector<TrueStride> TrueStrides(const vlab::SynthOptions& o) {
   for (int s = 0; s < 2; ++s)
     for (size_t i = 0; i + 1 < strikes[s].size(); ++i) {
       const double a = strikes[s][i], b = strikes[s][i + 1];
-      const Eigen::Vector2d travel = pelvis(b) - pelvis(a);
+      const Eigen::Vector2d travel = com(b) - com(a);
       const Eigen::Vector2d u = travel.normalized(), end = heel(s, b + vlab::kHeelSlide).head<2>();
       const Eigen::Vector2d d = end - heel(s, a + vlab::kHeelSlide).head<2>();
       double step = NAN;
@@ -170,7 +177,7 @@ StrideErrors CompareStrides(const std::string& steps_csv, const std::vector<True
     const double a = std::stod(row.at("strike")), b = std::stod(row.at("next_strike"));
     for (const TrueStride& t : truth)
       if (t.side == side && std::abs(t.strike - a) < 0.2 && std::abs(t.next - b) < 0.2) {
-        e.speed.push_back(std::abs(std::stod(row.at("speed")) / (t.pelvis / (t.next - t.strike)) - 1));
+        e.speed.push_back(std::abs(std::stod(row.at("speed")) / (t.travel / (t.next - t.strike)) - 1));
         e.length.push_back(std::abs(std::stod(row.at("stride_length")) / t.length - 1));
         const std::string& step = row.at("step_length");
         const double ours = step.empty() ? NAN : std::stod(step);
@@ -225,9 +232,9 @@ VirtualGait RunVirtualGait(const std::string& name, const std::string& noise, co
 
 // The gait-cycle issue's acceptance on a minute with the 2025 paper's noise: plate events within
 // 20 ms, kinematic ones within 40 ms, none missed (also each pass's first foot off from standing
-// and its last strike), none extra (none while turning on the spot). Speed and stride length per
-// stride against the truth's: within 2 % at the median; the skin artefact (10 mm, on the
-// pelvis's and the feet's markers) moves single strides by up to 4 %, steps (two feet) more.
+// and its last strike), none extra (none while turning on the spot); every stride's speed within
+// 2 % of the truth's. Stride length within 2 % at the median: the skin artefact (10 mm, on the
+// feet's markers) moves single strides' heels by up to 3 %, steps (two feet) more.
 TEST(GaitEventsCli, VirtualGaitEventsAndStridesAgreeWithTheTruth) {
   vlab::SynthOptions o;
   o.motion = "gait", o.duration = 60, o.seed = 11;
@@ -239,11 +246,12 @@ TEST(GaitEventsCli, VirtualGaitEventsAndStridesAgreeWithTheTruth) {
   EXPECT_LE(m.worst_kinematic, 0.040);
   EXPECT_TRUE(m.missed.empty());
   EXPECT_TRUE(m.extra.empty());
-  for (const auto* e : {&g.strides.speed, &g.strides.length}) {
-    ASSERT_GE(e->size(), 30u);
-    EXPECT_LT((*e)[e->size() / 2], 0.02);
-    EXPECT_LT(e->back(), 0.05);
-  }
+  ASSERT_GE(g.strides.speed.size(), 30u);
+  EXPECT_LT(g.strides.speed.back(), 0.02);
+  const std::vector<double>& length = g.strides.length;
+  ASSERT_GE(length.size(), 30u);
+  EXPECT_LT(length[length.size() / 2], 0.02);
+  EXPECT_LT(length.back(), 0.05);
   // A step spans both feet, whose heels' artefacts do not cancel as one heel's do over a stride.
   const std::vector<double>& step = g.strides.step;
   ASSERT_GE(step.size(), 25u);
