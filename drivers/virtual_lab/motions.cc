@@ -184,7 +184,8 @@ class MotionBase : public Motion {
     const int o = m_.bodies[g_.pelvis].first_dof;
     z->segment<2>(o) = Eigen::Rotation2Dd(theta) * (z->segment<2>(o) - pivot) + pivot + shift;
     for (const Body& b : m_.bodies)
-      if (biomech::HasAbsoluteOrientation(b.joint)) (*z)[b.first_dof + (b.joint == biomech::JointType::kFree ? 5 : 2)] += theta;
+      if (biomech::HasAbsoluteOrientation(b.joint))
+        (*z)[b.first_dof + (b.joint == biomech::JointType::kFree ? 5 : 2)] += theta;
   }
 
   // Reference pose: standing, every angle zero, soles on the floor.
@@ -412,7 +413,8 @@ class Gait : public MotionBase {
     Contact c;
     for (int s = 0; s < 2; ++s) c.on_ground[s] = ph.swing[s] < 0;
     c.weight = {ph.w_right, 1 - ph.w_right};
-    c.turning = !treadmill_ && WhereAt(t).turn > 0 && WhereAt(t).turn < 1;
+    const double turn = treadmill_ ? 0 : WhereAt(t).turn;
+    c.turning = turn > 0 && turn < 1;
     return c;
   }
 
@@ -585,13 +587,13 @@ class Gait : public MotionBase {
   // The toes' pitch in the last kToeRoll before toe-off, rolling about their tips from flat at
   // rest to the foot's own rate at toe-off (kToeOffRate; the toes' joint then stops extending),
   // monotonic: γ = ω T (s⁴ − 0.6 s⁵), s the fraction of kToeRoll.
-  static Quintic ToeRoll(double lift) {
-    return Quintic(lift - kToeRoll, 0, 0, 0, lift, 0.4 * kToeOffRate * kToeRoll, kToeOffRate, 0);
-  }
-  // How far foot s's toes' roll by γ (rate, acceleration) moves the toes' joint: it turns about the
-  // toe tips, kToeLength ahead of it on the floor; with its velocity and acceleration added to
-  // *v and *a.
-  Vector3d ToeLift(int s, double gamma, double rate, double accel, Vector3d* v = nullptr, Vector3d* a = nullptr) const {
+  static constexpr double kToeOffToes = 0.4 * kToeOffRate * kToeRoll;  // rad, the toes' at toe-off
+  static Quintic ToeRoll(double lift) { return Quintic(lift - kToeRoll, 0, 0, 0, lift, kToeOffToes, kToeOffRate, 0); }
+  // How far foot s's toes' roll by γ (rate, acceleration) moves the toes' joint: it turns about
+  // the toe tips, kToeLength ahead of it on the floor; with its velocity and acceleration added
+  // to *v and *a.
+  Vector3d ToeLift(int s, double gamma, double rate, double accel, Vector3d* v = nullptr,
+                   Vector3d* a = nullptr) const {
     const double d = kToeLength * biomech::BodyScale(m_.bodies[g_.foot[s]], m_.k).x();
     const double c = std::cos(gamma), sn = std::sin(gamma);
     if (v) *v += rate * d * Vector3d(sn, 0, c);
@@ -632,18 +634,18 @@ class Gait : public MotionBase {
                     0.08 * active * std::cos(phase)};
     for (int s = 0; s < 2; ++s) {
       if (ph.swing[s] < 0) {
-        p.ankle[s] = RolledAnkle(s, ph.from[s] - HeelSlide(ph.tau - ph.landed[s]), ph.from_y[s], ph.pitch[s]) +
-                     ToeLift(s, ph.toe[s], 0, 0);
+        const double x = ph.from[s] - HeelSlide(ph.tau - ph.landed[s]);
+        p.ankle[s] = RolledAnkle(s, x, ph.from_y[s], ph.pitch[s]) + ToeLift(s, ph.toe[s], 0, 0);
         p.foot_pitch[s] = ph.pitch[s];
         p.toe_flexion[s] = ph.toe[s] - std::max(0.0, ph.pitch[s]);  // the toes on the floor
       } else {
-        // From the toe-off state (position, velocity, acceleration of the roll) to heel strike
-        // at rest, each coordinate a quintic; the toes flatten back onto the foot.
+        // From the toe-off state (position, velocity, acceleration of the rolls) to the heel
+        // strike's (landing: the slide's start), each coordinate a quintic; the toes flatten
+        // back onto the foot.
         const double t0 = ph.lift[s], t1 = ph.strike[s], u = ph.swing[s];
         Vector3d v0, a0;
-        const double toe0 = ToeRoll(t0)(t0);
         Vector3d p0 = RolledAnkle(s, ph.from[s], ph.from_y[s], kToeOffPitch, kToeOffRate, 0, &v0, &a0);
-        p0 += ToeLift(s, toe0, kToeOffRate, 0, &v0, &a0);  // (after: it adds to v0 and a0)
+        p0 += ToeLift(s, kToeOffToes, kToeOffRate, 0, &v0, &a0);  // (after: it adds to v0 and a0)
         const Vector3d p1 = RolledAnkle(s, ph.to[s] - HeelSlide(0), ph.to_y[s], kStrikePitch);
         const double v1[3] = {StrikeSpeed(), 0, 0}, a1[3] = {-2 * StrikeSpeed() / kHeelSlide, 0, 0};
         for (int k : {0, 2})
@@ -653,7 +655,7 @@ class Gait : public MotionBase {
         const double w = u * (1 - u) * (1 - u);  // u³(1 − u)⁵ / its peak: a C2 lift, early
         p.ankle[s].z() += kClearance * u * w * w * (1 - u) / 0.0050291419;
         p.foot_pitch[s] = Quintic(t0, kToeOffPitch, kToeOffRate, 0, t1, kStrikePitch, 0, 0)(ph.tau);
-        p.toe_flexion[s] = Quintic(t0, toe0 - kToeOffPitch, 0, 0, t1, 0, 0, 0)(ph.tau);
+        p.toe_flexion[s] = Quintic(t0, kToeOffToes - kToeOffPitch, 0, 0, t1, 0, 0, 0)(ph.tau);
       }
       const double sgn = s == 0 ? 1 : -1;  // each arm swings with the opposite leg
       p.arm_pitch[s] = -0.05 + 0.3 * active * sgn * std::cos(phase);
