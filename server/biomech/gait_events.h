@@ -21,10 +21,10 @@
 // foot off and last strike (slower than any walking speed threshold) and erred by 64–75 ms as a
 // pass sped up, while the foot's own speed needs no direction of travel and holds from standing,
 // in turns, walking backwards and on a treadmill. Why these levels: Bruening & Ridge's toe
-// threshold is 0.66 × the walking speed; 0.5 here (the Plug-in Gait walk's offs within 1.7
-// frames either way, the virtual lab's within 25 ms later); the floors are above the tracker's
-// velocity error as a foot starts to turn from standing (0.2–0.3 m/s with the 2025 paper's
-// noise). A kinematic event waits `confirm_s` after its time: a plate event of the same kind and
+// threshold is 0.66 × the walking speed; at 0.5 the Plug-in Gait walk's offs are within 1.7
+// frames and the virtual lab's within 25 ms (at 0.66: 35–55 ms late); the floors are above the
+// tracker's velocity error as a foot starts to turn from standing (0.2–0.3 m/s with the 2025
+// paper's noise). A kinematic event waits `confirm_s` after its time: a plate event of the same kind and
 // side within that window supersedes it, and none is emitted while a plate carries the foot.
 //
 // Events alternate per side (strike, off, strike, …); one out of turn is dropped. Does not
