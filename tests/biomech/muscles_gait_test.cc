@@ -163,7 +163,7 @@ TEST(MusclesOnTheVirtualLab, GaitActivationsAndReactionsAreInTheRangeOfWalking) 
   // Walking: hip 2.5–5 BW, knee 2–4 BW (instrumented implants 2.2–3 BW; static-optimization
   // models with generic geometry up to about 5 and 4 BW).
   // The virtual lab's gait (stance knee 16–44°, heel strike and heel rise, the centre of
-  // pressure on the support foot) peaks at 4.3 BW hip, in terminal stance, and 4.4 BW knee in
+  // pressure on the support foot) peaks at 4.3 BW hip, in terminal stance, and 4.3 BW knee in
   // the leading leg's loading response as the trailing foot's toes roll off (3.9 BW before the
   // toes rolled: their push's inertia goes mostly to the leading foot, whose share of the load
   // the virtual lab sets by the centre of pressure).
