@@ -398,8 +398,14 @@ class Gait : public MotionBase {
       belt_offset_ = sum / n - kTreadmillCenter;
     }
     solving_ = false;
-    travel_ = FootprintAfter(0, steps_) - x0_;
-    end_pelvis_ = PostureAtTau(Pass()).pelvis_pos.head<2>();
+    if (!treadmill_) {  // the turn's standing poses: the pass's end, and its start moved there
+      Build(PostureAtTau(Pass()), &end_z_);
+      Build(PostureAtTau(-kPause), &start_z_);
+      const int o = m_.bodies[g_.pelvis].first_dof;
+      travel_ = FootprintAfter(0, steps_) - x0_;
+      start_z_[o] += travel_;
+      end_pelvis_ = end_z_.segment<2>(o);
+    }
   }
 
   Eigen::Vector3d GroundVelocity(double t) const override {
@@ -511,17 +517,15 @@ class Gait : public MotionBase {
   void Place(double t, VectorXd* z) const override {
     if (treadmill_) return MotionBase::Place(t, z);
     const Where w = WhereAt(t);
-    Build(PostureAtTau(w.tau), z);
-    if (w.turn > 0) {
+    if (w.turn > 0 && !solving_) {  // (solving: only the pass, its end stencils barely in the turn)
       // Standing at the end E; the start S moved by the pass's travel Δ; turned by π about the
       // pelvis while moving by Δ − 2e (e the pelvis at E): E turned fully is the pass back's start.
-      VectorXd start;
-      Build(PostureAtTau(-kPause), &start);
-      start[m_.bodies[g_.pelvis].first_dof] += travel_;
       const double b = SmoothStep(w.turn);
-      *z = (1 - b) * *z + b * start;
+      *z = (1 - b) * end_z_ + b * start_z_;
       const Eigen::Vector2d shift = Eigen::Vector2d(travel_, 0) - 2 * end_pelvis_;
       Turn((w.half == 0 ? 1 : -1) * M_PI * b, end_pelvis_, b * shift, z);
+    } else {
+      Build(PostureAtTau(w.tau), z);
     }
     if (w.half == 1) Turn(M_PI, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero(), z);
   }
@@ -879,6 +883,7 @@ class Gait : public MotionBase {
   double belt_offset_ = 0;  // m: centres the treadmill's subject
   double step_, x0_, foot_scale_, t_min_ = 0;
   double travel_ = 0;                   // m, the pass's: the standing pelvis's x from start to end
+  VectorXd end_z_, start_z_;            // overground: the pass's end, its start moved by travel_
   Eigen::Vector2d end_pelvis_{0, 0};    // the pelvis standing at the pass's end
   Vector3d mtp_[2], heel_[2];  // foot frame
   std::vector<double> com_x_, com_y_, height_;

@@ -90,4 +90,22 @@ inline Eigen::Vector3d CenterOfGravity(const Model& model, const KinematicsWorks
   return kin.p_WB[b] + kin.R_WB[b] * model.bodies[b].p_BG;
 }
 
+// The whole body's centre of mass (kin holds the poses) and its velocity (and the velocities).
+inline Eigen::Vector3d CenterOfMass(const Model& model, const KinematicsWorkspace& kin) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  double mass = 0;
+  for (int b = 0; b < model.num_bodies(); ++b)
+    sum += model.bodies[b].mass * CenterOfGravity(model, kin, b), mass += model.bodies[b].mass;
+  return sum / mass;
+}
+inline Eigen::Vector3d CenterOfMassVelocity(const Model& model, const KinematicsWorkspace& kin) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  double mass = 0;
+  for (int b = 0; b < model.num_bodies(); ++b) {
+    const Body& B = model.bodies[b];
+    sum += B.mass * (kin.v_WBo[b] + kin.w_WB[b].cross(kin.R_WB[b] * B.p_BG)), mass += B.mass;
+  }
+  return sum / mass;
+}
+
 }  // namespace myolive::biomech

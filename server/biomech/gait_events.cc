@@ -74,8 +74,7 @@ void GaitEventDetector::SpeedEvents(int s, double now) {
   Side& sd = side_[s];
   const int n = sd.hist_n;
   const int last = (sd.hist_end - 1 + Side::kHistory) % Side::kHistory;
-  const double v = sd.hist_v[last];
-  const double level = std::max(opt_.strike_floor, opt_.rest_strike * sd.hist_walk[last]);
+  const double v = sd.hist_v[last], level = StrikeLevel(sd.hist_walk[last]);
   if (!(v > opt_.swing_speed)) sd.fast_since = NAN;
   else if (!std::isfinite(sd.fast_since)) sd.fast_since = now;
   const bool swinging = now - sd.fast_since >= opt_.swing_hold_s - 1e-9;
@@ -86,8 +85,7 @@ void GaitEventDetector::SpeedEvents(int s, double now) {
   } else if (sd.moving == 1 && n > 1) {
     if (v < level && !std::isfinite(sd.slow_since) && !(now - sd.off_time < opt_.min_swing_s)) {
       const int prev = (last - 1 + Side::kHistory) % Side::kHistory;
-      const double prev_level = std::max(opt_.strike_floor, opt_.rest_strike * sd.hist_walk[prev]);
-      sd.slow_since = Crossing(sd.hist_t[prev], sd.hist_v[prev] - prev_level, now, v - level, 0);
+      sd.slow_since = Crossing(sd.hist_t[prev], sd.hist_v[prev] - StrikeLevel(sd.hist_walk[prev]), now, v - level, 0);
     }
     if (v > 1.25 * level) sd.slow_since = NAN;  // a slow swing, still moving
     if (now - sd.slow_since >= opt_.rest_hold_s - 1e-9) {
@@ -107,9 +105,7 @@ void GaitEventDetector::SwingBegins(int s) {
   sd.off_time = sd.fast_since;
   const int n = sd.hist_n;
   auto at = [&](int k) { return (sd.hist_end - n + k + Side::kHistory) % Side::kHistory; };  // k-th oldest
-  auto below = [&](int k) {  // the speed less the off level at sample k
-    return sd.hist_v[at(k)] - std::max(opt_.off_floor, opt_.rest_off * sd.hist_walk[at(k)]);
-  };
+  auto below = [&](int k) { return sd.hist_v[at(k)] - OffLevel(sd.hist_walk[at(k)]); };  // at sample k
   for (int k = n - 1; k > 0; --k)
     if (below(k - 1) < 0) {
       sd.off_time = Crossing(sd.hist_t[at(k - 1)], below(k - 1), sd.hist_t[at(k)], below(k), 0);

@@ -32,6 +32,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -107,6 +108,9 @@ class GaitEventDetector {
   void Emit(const GaitEvent& e);
   void PlateEvents(int s, const GaitFrame& in);
   void SpeedEvents(int s, double now);
+  // The levels the foot's speed is held to at a walking speed.
+  double StrikeLevel(double walk) const { return std::max(opt_.strike_floor, opt_.rest_strike * walk); }
+  double OffLevel(double walk) const { return std::max(opt_.off_floor, opt_.rest_off * walk); }
   void SwingBegins(int s);
   void Candidate(int s, GaitEventKind kind, double t);
   void Confirm(int s, double now);

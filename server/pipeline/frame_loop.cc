@@ -192,31 +192,25 @@ void FrameLoop::GaitEvents(double time) {
   std::array<double, 2> sole_speed{};                         // their slowest, ground frame
   for (int s = 0; s < 2; ++s) {
     const int foot = m.feet[s];
-    auto marker = [&](int i) -> Eigen::Vector3d {
-      return i < 0 ? kin.p_WB[foot] : Eigen::Vector3d(kin.p_WB[foot] + kin.R_WB[foot] * m.markers[i].p_BM);
+    // A point's velocity over the ground, from the tracker's velocity state (lever from the foot).
+    auto velocity = [&](const Eigen::Vector3d& lever) -> Eigen::Vector3d {
+      return kin.v_WBo[foot] + kin.w_WB[foot].cross(lever) - vg;
     };
-    const Eigen::Vector3d heel = marker(heel_marker_[s]), toe = marker(toe_marker_[s]);
-    // The slowest of the foot's points on the ground, from the tracker's velocity state; the
-    // sole's heel (at rest in early stance) is also where the strides are measured.
+    // The sole's heel (at rest in early stance: also where the strides are measured) and ball.
     const biomech::FootContact sole = biomech::FootContactPoints(m, foot);
-    const Eigen::Vector3d levers[] = {kin.R_WB[foot] * sole.heel, kin.R_WB[foot] * sole.ball,
-                                      heel - kin.p_WB[foot], toe - kin.p_WB[foot]};
-    sole_points[s] = {kin.p_WB[foot] + levers[0], kin.p_WB[foot] + levers[1]};
+    const Eigen::Vector3d heel = kin.R_WB[foot] * sole.heel, ball = kin.R_WB[foot] * sole.ball;
+    sole_points[s] = {kin.p_WB[foot] + heel, kin.p_WB[foot] + ball};
     sole_heel[s] = sole_points[s][0] - ground_travel_;
-    double speed[4];
-    Eigen::Vector3d velocity[4];
-    for (int i = 0; i < 4; ++i) {
-      velocity[i] = kin.v_WBo[foot] + kin.w_WB[foot].cross(levers[i]) - vg;
-      speed[i] = velocity[i].norm();
-    }
     // The slowest point of the sole's line from heel to ball: the velocity is linear along it.
     // (A foot in stance turns about a point of its sole — its heel, flat, its ball — and so does
     // the estimate whose turning rate errs: its slowest point moves along the sole.)
-    const Eigen::Vector3d along = velocity[1] - velocity[0];
-    const double u = along.squaredNorm() > 0 ? std::clamp(-velocity[0].dot(along) / along.squaredNorm(), 0.0, 1.0) : 0;
-    sole_speed[s] = (velocity[0] + u * along).norm();
-    g.foot_speed[s] = std::min({sole_speed[s], heel_marker_[s] < 0 ? INFINITY : speed[2],
-                                toe_marker_[s] < 0 ? INFINITY : speed[3]});
+    const Eigen::Vector3d v_heel = velocity(heel), along = velocity(ball) - v_heel;
+    const double u = along.squaredNorm() > 0 ? std::clamp(-v_heel.dot(along) / along.squaredNorm(), 0.0, 1.0) : 0;
+    sole_speed[s] = (v_heel + u * along).norm();
+    // The foot's slowest point on the ground: that, or the heel or toe marker.
+    g.foot_speed[s] = sole_speed[s];
+    for (const int i : {heel_marker_[s], toe_marker_[s]})
+      if (i >= 0) g.foot_speed[s] = std::min(g.foot_speed[s], velocity(kin.R_WB[foot] * m.markers[i].p_BM).norm());
     if (!m.force_plates.empty()) g.plate_load[s] = tracker_->dynamics().external[foot].f_W.z();
   }
   // A loaded plate under both feet (a treadmill's cross-step): its load is not attributable. The
@@ -237,14 +231,7 @@ void FrameLoop::GaitEvents(double time) {
   c.heel = sole_heel;
   // The whole body's centre of mass for the strides' speed and direction: it averages the
   // markers' artefacts over every segment (the pelvis alone carries its four markers').
-  Eigen::Vector3d momentum = Eigen::Vector3d::Zero();
-  double mass = 0;
-  for (int b = 0; b < m.num_bodies(); ++b) {
-    const biomech::Body& B = m.bodies[b];
-    momentum += B.mass * (kin.v_WBo[b] + kin.w_WB[b].cross(kin.R_WB[b] * B.p_BG));
-    mass += B.mass;
-  }
-  c.velocity = momentum / mass - vg;
+  c.velocity = biomech::CenterOfMassVelocity(m, kin) - vg;
   c.vertical_load = g.plate_load;
   c.load_shared = shared;
   c.body_weight = biomech::TotalMass(m) * m.gravity.norm();

@@ -104,7 +104,7 @@ class FrameLoop {
   Eigen::VectorXd clinical_ = Eigen::VectorXd::Constant(biomech::kClinicalCount, NAN);
   biomech::GaitEventDetector gait_;
   biomech::GaitCycles cycles_;
-  // Per side the heel and toe markers the kinematic events follow (-1: the ankle).
+  // Per side the heel and toe markers the feet's speed also takes (-1: none).
   std::array<int, 2> heel_marker_{-1, -1}, toe_marker_{-1, -1};
   FrameResult result_;
   // The ground under the feet: its velocity at the last frame and its travel since the start.

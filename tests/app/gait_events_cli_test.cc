@@ -18,7 +18,6 @@
 #include "drivers/virtual_lab/virtual_lab.h"
 #include "formats/c3d.h"
 #include "formats/opensim_files.h"
-#include "server/biomech/body_parameters.h"
 #include "server/biomech/force_plates.h"
 #include "server/biomech/kinematics.h"
 #include "tests/app/run_cli.h"
@@ -142,9 +141,7 @@ std::vector<TrueStride> TrueStrides(const vlab::SynthOptions& o) {
   };
   auto com = [&](double t) {
     biomech::CalcBodyPoses(m, take.z.row(at(t)).transpose(), &kin);
-    Eigen::Vector3d c = Eigen::Vector3d::Zero();
-    for (int b = 0; b < m.num_bodies(); ++b) c += m.bodies[b].mass * biomech::CenterOfGravity(m, kin, b);
-    return Eigen::Vector2d(c.head<2>() / biomech::TotalMass(m));
+    return Eigen::Vector2d(biomech::CenterOfMass(m, kin).head<2>());
   };
   std::vector<double> strikes[2];
   for (const vlab::ContactEvent& e : take.events)
