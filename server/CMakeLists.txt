@@ -9,6 +9,7 @@ add_library(myolive_biomech STATIC
   biomech/equations_of_motion.cc
   biomech/inverse_dynamics.cc
   biomech/inverse_dynamics_derivatives.cc
+  biomech/fixed_lag_smoother.cc
   biomech/force_plates.cc
   biomech/butterworth.cc
   biomech/ekf_k.cc
@@ -27,6 +28,7 @@ add_library(myolive_biomech STATIC
   biomech/muscle_analysis.cc
   biomech/clinical.cc
   biomech/gait_events.cc
+  biomech/ground_support.cc
   biomech/gait_cycles.cc
   biomech/joint_centres.cc)
 target_include_directories(myolive_biomech PUBLIC ${PROJECT_SOURCE_DIR})

@@ -2,8 +2,11 @@
 
 #include <chrono>
 #include <cmath>
+#include <memory>
 
+#include "server/biomech/fixed_lag_smoother.h"
 #include "server/biomech/full_body_plant.h"
+#include "server/biomech/ground_support.h"
 #include "server/biomech/kinematics.h"
 #include "server/pipeline/tracker.h"
 
@@ -34,10 +37,13 @@ void FootWrench(const Take& take, int f, int s, bool plate, Vector3d* F, Vector3
 
 }  // namespace
 
-FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o) {
+FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o,
+                                 const FullBodyEstimate* kinematics) {
   const biomech::Model& m = take.model;
   biomech::FullBodyPriors priors = o.priors;
   priors.sigma_marker = o.ekf.sigma_marker;
+  const bool contact = o.ground_contact && !o.all_feet && kinematics;
+  if (!contact) priors.sigma_contact = 0;
   const biomech::FullBodyPlant plant(m, priors);
   biomech::EkfDOptions eo = o.ekf;
   const biomech::EkfDOptions table4 = biomech::FullBodyEkfDOptions(m, take.markers.rate);
@@ -48,6 +54,13 @@ FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o
   const int nz = m.num_dofs, nj = nz - 6, nf = static_cast<int>(m.feet.size()), nT = plant.num_efforts();
   FullBodyEstimate e;
   e.T = Eigen::MatrixXd::Constant(take.num_frames(), nj, NAN);
+  e.reactions = Eigen::MatrixXd::Constant(take.num_frames(), 6 * nf, NAN);
+  std::unique_ptr<biomech::GroundSupport> ground;
+  if (contact) ground = std::make_unique<biomech::GroundSupport>(m, plant);
+  biomech::EffortRows rows(biomech::GroundSupport::kMaxRows, 6 * nf);
+  std::unique_ptr<biomech::FixedLagSmoother> smoother;
+  if (o.smoother_lag > 0) smoother = std::make_unique<biomech::FixedLagSmoother>(2 * nz + nT, o.smoother_lag, eo);
+  std::vector<biomech::GroundSupport::Foot> feet(nf);
   int f0 = 0;
   while (f0 + 1 < take.num_frames() && take.time[f0] < o.start) ++f0;
   // The truth's efforts at the start: joints, then the feet's wrenches about their centres.
@@ -63,18 +76,24 @@ FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o
   VectorXd p0(2 * nz + nT);
   p0 << VectorXd::Constant(nz, 1e-6), VectorXd::Constant(nz, 1e-4), VectorXd::Constant(nT, 1e-6);
   ekf.Initialize(z0, take.zd.row(f0).transpose(), T0, p0);
+  if (smoother) smoother->Corrected(ekf.x(), ekf.P());
   e.T.row(f0) = T0.head(nj).transpose();
+  e.reactions.row(f0) = T0.tail(6 * nf).transpose();
   VectorXd r(6 * nf), y = VectorXd::Zero(plant.num_marker_coordinates());  // the priors' rows: 0
   const auto t0 = std::chrono::steady_clock::now();
   for (int f = f0 + 1; f < take.num_frames(); ++f) {
     y.head(take.markers.xyz.cols()) = take.markers.xyz.row(f).transpose();
+    if (ground) ground->Observe(kinematics->z.row(f).transpose(), kinematics->zd.row(f).transpose(), ekf.z(), y);
     ekf.Predict(y);
+    if (smoother) smoother->Predicted(ekf.x(), ekf.P(), ekf.F());
     const VectorXd z = ekf.z();
     for (int s = 0; s < nf; ++s) {
       const FootTruth& ft = take.feet[f][s];
       const bool on_plate = ft.plate >= 0, loaded = ft.force.z() > 0;
-      if (!on_plate && loaded && !o.all_feet) {
+      feet[s] = biomech::GroundSupport::Foot::kMeasured;
+      if (!on_plate && !o.all_feet && (ground ? ground->Unmeasured(s) == biomech::GroundSupport::Foot::kFree : loaded)) {
         r.segment<6>(6 * s).setConstant(NAN);
+        feet[s] = biomech::GroundSupport::Foot::kFree;
         continue;
       }
       Vector3d F, n_O;
@@ -82,7 +101,9 @@ FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o
       r.segment<3>(6 * s) = F;
       r.segment<3>(6 * s + 3) = plant.ReactionMoment(z, s, F, n_O);
     }
-    const bool ok = ekf.Correct(r);
+    rows.rows = 0;
+    if (ground) ground->SplitRows(z, ekf.T(), feet.data(), &rows);
+    const bool ok = ekf.Correct(r, rows);
     ++e.frames;
     // Lost: the coordinates' RMS error (rad or m) above the tolerance, or a runaway state.
     Eigen::Index worst = 0;
@@ -95,6 +116,12 @@ FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o
       break;
     }
     e.T.row(f) = ekf.T().head(nj).transpose();
+    e.reactions.row(f) = ekf.T().tail(6 * nf).transpose();
+    if (smoother && smoother->Corrected(ekf.x(), ekf.P()) && smoother->ready()) {  // frame f − lag, smoothed
+      const auto Ts = smoother->smoothed().tail(nT);
+      e.T.row(f - o.smoother_lag) = Ts.head(nj).transpose();
+      e.reactions.row(f - o.smoother_lag) = Ts.tail(6 * nf).transpose();
+    }
   }
   e.cpu_seconds = Seconds(t0);
   return e;
@@ -109,16 +136,36 @@ FullBodyEstimate RunFullBodyEkfK(const Take& take) {
   const int nj = m.num_dofs - 6;
   FullBodyEstimate e;
   e.T = Eigen::MatrixXd::Constant(take.num_frames(), nj, NAN);
+  e.z = e.zd = Eigen::MatrixXd::Constant(take.num_frames(), m.num_dofs, NAN);
   Eigen::Matrix3Xd pts(3, take.markers.num_markers());
   const auto t0 = std::chrono::steady_clock::now();
   for (int f = 0; f < take.num_frames(); ++f) {
     for (int c = 0; c < pts.cols(); ++c) pts.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
     const auto& res = tracker.Step(take.time[f], pts, true, PlateSamples(take.plates, f));
     ++e.frames;
-    if (res.tracked) e.T.row(f) = tracker.efforts().tail(nj).transpose();
+    if (!res.tracked) continue;
+    e.T.row(f) = tracker.efforts().tail(nj).transpose();
+    e.z.row(f) = tracker.z().transpose();
+    e.zd.row(f) = tracker.zd().transpose();
   }
   e.cpu_seconds = Seconds(t0);
   return e;
+}
+
+double UnmeasuredVerticalForceRms(const Take& take, const FullBodyEstimate& e, double from, int* frames) {
+  double sum = 0;
+  int n = 0;
+  for (int f = 0; f < take.num_frames(); ++f) {
+    if (take.time[f] < from || !e.reactions.row(f).allFinite()) continue;
+    for (int s = 0; s < 2; ++s) {
+      const FootTruth& ft = take.feet[f][s];
+      if (ft.plate >= 0 || !(ft.force.z() > 0)) continue;
+      const double d = e.reactions(f, 6 * s + 2) - ft.force.z();
+      sum += d * d, ++n;
+    }
+  }
+  if (frames) *frames = n;
+  return n ? 100 * std::sqrt(sum / n) / (take.mass * take.model.gravity.norm()) : NAN;
 }
 
 double SagittalEffortRms(const Take& take, const FullBodyEstimate& e, double from,

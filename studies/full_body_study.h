@@ -7,7 +7,10 @@
 // for a foot in the air; for a loaded foot on the floor unmeasured (NaN) unless `all_feet`
 // (an instrumented floor: the truth's reaction, which is what the 2025 paper's jump has — both
 // feet on plates throughout). It starts from the truth at `start` (z, ż, efforts; variances
-// 1e-6, 1e-4 and 1e-6 in SI units).
+// 1e-6, 1e-4 and 1e-6 in SI units). With `ground_contact` (plates only) a foot beside the
+// plates is GroundSupport's: its contact points held, the split of an unmeasured double support
+// modelled, the air told from the EKF-K's kinematics (the tracker on the same markers: the run
+// given as `kinematics`) instead of the truth.
 #pragma once
 
 #include <Eigen/Core>
@@ -26,25 +29,35 @@ struct FullBodyStudyOptions {
   biomech::EkfDOptions ekf = biomech::FullBodyEkfDChoices();
   biomech::FullBodyPriors priors = biomech::FullBodyPriors::Recommended();  // σ_marker from ekf
   bool all_feet = false;
+  int smoother_lag = 0;  // > 0: efforts and reactions from a fixed-lag smoother over that many frames
+  bool ground_contact = true;  // plates only, given the EKF-K's run: GroundSupport (else the truth tells the air)
   double start = 0;          // s
   double lost_tolerance = 0.5;  // RMS over the coordinates off the truth (rad or m): lost track
 };
 
 struct FullBodyEstimate {
   Eigen::MatrixXd T;       // frames × 46 joint efforts (NaN before start or after losing track)
+  Eigen::MatrixXd z, zd;   // frames × n_z (NaN where untracked)
+  Eigen::MatrixXd reactions;  // EKF-D: frames × 6 per foot (force, moment about the ankle)
   double lost_at = -1;     // s, −1 if it kept track
   std::string lost_coordinate;  // the one furthest off then
   double cpu_seconds = 0;  // the filter alone
   int frames = 0;          // filtered
 };
 
-FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o);
+FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o,
+                                 const FullBodyEstimate* kinematics = nullptr);
 // The tracker (EKF-K, Table 4: σ_a = 100, σ_s = 10 mm) with inverse dynamics and the plates.
 FullBodyEstimate RunFullBodyEkfK(const Take& take);
 
 // RMS over frames from `from` s where e has values (and `same_frames_as`, if given) of the
 // sagittal efforts of hips, knees and ankles (the *_beta coordinates of thighs, shanks, feet),
 // N·m per kg.
+// The vertical ground force of the feet on the floor beside the plates (the truth loaded, no
+// plate) against the truth's: RMS over those frames from `from` s in % of body weight, and
+// how many frames.
+double UnmeasuredVerticalForceRms(const Take& take, const FullBodyEstimate& e, double from, int* frames = nullptr);
+
 double SagittalEffortRms(const Take& take, const FullBodyEstimate& e, double from,
                          const FullBodyEstimate* same_frames_as = nullptr);
 

@@ -2,10 +2,12 @@
 
 #include <Eigen/Cholesky>
 #include <chrono>
+#include <memory>
 #include <cmath>
 #include <random>
 
 #include "drivers/virtual_lab/virtual_lab.h"
+#include "server/biomech/fixed_lag_smoother.h"
 #include "server/biomech/pendulum_plant.h"
 
 namespace myolive::vlab {
@@ -56,9 +58,11 @@ biomech::EkfDOptions PaperEkfDOptions(double rate) {
   return o;
 }
 
-PendulumEstimate RunPendulumEkfD(const PendulumSensors& s, const biomech::EkfDOptions& o) {
+PendulumEstimate RunPendulumEkfD(const PendulumSensors& s, const biomech::EkfDOptions& o, int lag) {
   const biomech::PendulumPlant plant = PlantOf(s.params);
   biomech::PendulumEkfD f(plant, o);
+  std::unique_ptr<biomech::FixedLagSmoother> smoother;
+  if (lag > 0) smoother = std::make_unique<biomech::FixedLagSmoother>(12, lag, f.options());
   const PendulumState s0 = PendulumAt(s.params, 0);
   VectorXd T0(4), p0(12);
   T0 << 0, s.plates.col(0);
@@ -69,13 +73,18 @@ PendulumEstimate RunPendulumEkfD(const PendulumSensors& s, const biomech::EkfDOp
   const auto start = std::chrono::steady_clock::now();
   f.Initialize(s0.z, s0.zd, T0, p0);
   for (int k = 0; k < n; ++k) {
-    if (k > 0) f.Predict();
+    if (k > 0) {
+      f.Predict();
+      if (smoother) smoother->Predicted(f.x(), f.P(), f.F());
+    }
     if (!f.Correct(s.markers.col(k), s.plates.col(k)) || Runaway(f.x())) {
       e.diverged = true;
       break;
     }
     e.tau1.push_back(f.T()[0]);
     e.z.push_back(f.x().head<4>());
+    // Smoothed: frame k − lag's torque (the last `lag` frames keep the filter's).
+    if (smoother && smoother->Corrected(f.x(), f.P()) && smoother->ready()) e.tau1[k - lag] = smoother->smoothed()[8];
   }
   e.cpu_seconds = Seconds(start);
   return e;
@@ -158,7 +167,7 @@ bool LostTrack(const PendulumSensors& s, const PendulumEstimate& e, double toler
 
 double TorqueDelay(const PendulumSensors& s, const PendulumEstimate& e, double from) {
   if (!std::isfinite(TorqueRmsPercent(s, e, 0, from))) return NAN;  // diverged
-  double a = 0, b = 0.1;
+  double a = -0.05, b = 0.1;
   const double r = 0.5 * (std::sqrt(5.0) - 1);
   double c = b - r * (b - a), d = a + r * (b - a);
   double fc = TorqueRmsPercent(s, e, c, from), fd = TorqueRmsPercent(s, e, d, from);

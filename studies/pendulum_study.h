@@ -42,7 +42,9 @@ struct PendulumEstimate {
   double cpu_seconds = 0;    // the filter alone
 };
 
-PendulumEstimate RunPendulumEkfD(const PendulumSensors& s, const biomech::EkfDOptions& o);
+// `lag` > 0: τ1 from a fixed-lag smoother over that many frames (biomech::FixedLagSmoother; the
+// last `lag` frames keep the filter's), the estimate a live stream would give `lag` frames late.
+PendulumEstimate RunPendulumEkfD(const PendulumSensors& s, const biomech::EkfDOptions& o, int lag = 0);
 // EKF-K (third order, σ_a per step, markers σ_s) then τ1 by inverse dynamics of the lower
 // segment with the measured plate (the θ2 row of M z̈ − Q₀ = Bᵀ T).
 PendulumEstimate RunPendulumEkfK(const PendulumSensors& s, double sigma_a, double sigma_s);
@@ -54,7 +56,7 @@ double TorqueRmsPercent(const PendulumSensors& s, const PendulumEstimate& e, dou
 // after `from`: it lost track.
 bool LostTrack(const PendulumSensors& s, const PendulumEstimate& e, double tolerance = 0.5,
                double from = 0.5);
-// The delay that minimises that RMS, in [0, 0.1] s (golden-section search to 0.01 ms); NaN
+// The delay that minimises that RMS, in [−0.05, 0.1] s (golden-section search to 0.01 ms); NaN
 // for a run that diverged.
 double TorqueDelay(const PendulumSensors& s, const PendulumEstimate& e, double from = 0.5);
 

@@ -34,6 +34,7 @@ add_executable(biomech_tests
   biomech/full_body_plant_test.cc
   biomech/small_dense_test.cc
   biomech/fork_join_test.cc
+  biomech/fixed_lag_smoother_test.cc
   alloc_counter.cc)
 target_link_libraries(biomech_tests PRIVATE myolive_models simbody_tree GTest::gtest_main
                       myolive_warnings)
@@ -47,7 +48,7 @@ target_link_libraries(biomech_vlab_tests PRIVATE myolive_drivers myolive_models 
 gtest_discover_tests(biomech_vlab_tests DISCOVERY_TIMEOUT 60)
 
 # The papers' studies: the pendulum's and the full body's EKF-D.
-add_executable(studies_tests studies/ekf_d_test.cc studies/full_body_ekfd_test.cc)
+add_executable(studies_tests studies/ekf_d_test.cc studies/full_body_ekfd_test.cc studies/ground_support_test.cc)
 target_link_libraries(studies_tests PRIVATE myolive_studies myolive_models GTest::gtest_main myolive_warnings)
 gtest_discover_tests(studies_tests DISCOVERY_TIMEOUT 60)
 

@@ -2,13 +2,17 @@
 // [--all-feet] [--fk full|simplified] [--density per-step|eq22]
 // [--integrator euler|heun|trapezoidal] [--phi 1|2|exp] [--start S]
 // [--effort-noise accelerations|per-effort] [--sigma-a A] [--sigma-t-scale K]
-// [--sigma-marker MM] [--axial-prior S2] [--foot-roll-prior S2] [--no-priors] [--threads 1|2]`: the full-body
+// [--sigma-marker MM] [--axial-prior S2] [--foot-roll-prior S2] [--no-priors] [--no-contact] [--sigma-contact MM]
+// [--threads 1|2]`: the full-body
 // EKF-D on virtual-lab takes against the truth and against the EKF-K with inverse dynamics
 // (studies/full_body_study.h). Defaults: full F, Heun, 2nd-order Φ, Table 4's
 // σ_s = 20 mm, the efforts' noise shaped by the accelerations (σ_a 100) with Table 4's σ_t in
 // the null space, the EKF-K's plausibility priors with the axial one at σ² 0.005 and the feet's
 // roll on the shanks at 0.01; `--effort-noise per-effort --fk simplified --no-priors` is the
-// paper's Table 4 as written.
+// paper's Table 4 as written. Plates only, a foot beside them is GroundSupport's (its contact from
+// the EKF-K's kinematics, the unmeasured double support's split modelled; `--sigma-contact`: its
+// points on the ground also as zero-velocity pseudo-markers) unless `--no-contact` (the truth
+// tells the air, nothing else).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -21,8 +25,8 @@ namespace myolive::app {
 
 int RunBenchBody(const std::vector<std::string>& argv) {
   const Args a(argv, {"--motion", "--duration", "--seed", "--fk", "--density", "--integrator", "--phi", "--start",
-                              "--effort-noise", "--sigma-a", "--sigma-t-scale", "--axial-prior", "--foot-roll-prior", "--runs", "--sigma-marker", "--threads"},
-               {"--exact", "--all-feet", "--no-priors"});
+                              "--effort-noise", "--sigma-a", "--sigma-t-scale", "--axial-prior", "--foot-roll-prior", "--runs", "--sigma-marker", "--threads", "--sigma-contact", "--lag"},
+               {"--exact", "--all-feet", "--no-priors", "--no-contact"});
   vlab::SynthOptions so;
   so.motion = a.get("--motion", "jump");
   if (so.motion != "jump" && so.motion != "gait") throw UsageError("--motion is jump or gait");
@@ -31,6 +35,8 @@ int RunBenchBody(const std::vector<std::string>& argv) {
   so.noise = !a.has("--exact");
   vlab::FullBodyStudyOptions o;
   o.all_feet = a.has("--all-feet");
+  o.ground_contact = !a.has("--no-contact");
+  o.smoother_lag = static_cast<int>(a.integer("--lag", 0, 0, 100));
   o.start = a.number("--start", 0, 0);
   o.ekf.linearization = biomech::ParseEkfDLinearization(a.get("--fk", "full"));
   o.ekf.integrator = biomech::ParseEkfDIntegrator(a.get("--integrator", "heun"));
@@ -45,6 +51,7 @@ int RunBenchBody(const std::vector<std::string>& argv) {
   if (a.has("--no-priors")) o.priors = biomech::FullBodyPriors();
   o.priors.sigma2_axial = a.number("--axial-prior", o.priors.sigma2_axial, 0);
   o.priors.sigma2_foot_roll = a.number("--foot-roll-prior", o.priors.sigma2_foot_roll, 0);
+  o.priors.sigma_contact = 1e-3 * a.number("--sigma-contact", 0, 0, 1e4);  // mm; 0: no contact pseudo-markers
   const std::string density = a.get("--density", "per-step");
   if (density != "per-step" && density != "eq22") throw UsageError("--density is per-step or eq22");
   o.ekf.density = density == "eq22" ? biomech::EkfDNoiseDensity::kVarianceTimesStep
@@ -62,19 +69,23 @@ int RunBenchBody(const std::vector<std::string>& argv) {
               biomech::ToString(o.ekf.transition).c_str(), 1e3 * o.ekf.sigma_marker, density.c_str(), sigma_t_scale,
               noise.c_str(), o.ekf.sigma_a);
   std::printf("sagittal hip/knee/ankle efforts, RMS vs truth from %.1f s (N·m/kg), over the frames the EKF-D tracked\n", from);
-  std::vector<double> rms_d, rms_k, ms;
+  std::vector<double> rms_d, rms_k, ms, fz_rms;
   int kept = 0;
   for (int r = 0; r < runs; ++r) {
     so.seed = static_cast<uint64_t>(a.integer("--seed", 1, 0)) + r;
     const vlab::Take take = vlab::GenerateTake(reference, so);
     o.ekf.sigma_t = sigma_t_scale * biomech::FullBodyEkfDOptions(take.model, so.rate).sigma_t;
-    const vlab::FullBodyEstimate d = vlab::RunFullBodyEkfD(take, o), k = vlab::RunFullBodyEkfK(take);
+    const vlab::FullBodyEstimate k = vlab::RunFullBodyEkfK(take), d = vlab::RunFullBodyEkfD(take, o, &k);
     const double ed = vlab::SagittalEffortRms(take, d, from), ek = vlab::SagittalEffortRms(take, k, from, &d);
+    int unmeasured = 0;
+    const double fz = vlab::UnmeasuredVerticalForceRms(take, d, from, &unmeasured);
+    if (unmeasured) fz_rms.push_back(fz);
     ms.push_back(1e3 * d.cpu_seconds / std::max(1, d.frames));
     kept += d.lost_at < 0;
     if (d.lost_at < 0) rms_d.push_back(ed), rms_k.push_back(ek);
     std::printf("  seed %llu: EKF-D %.3f, EKF-K + ID %.3f; %.2f ms per frame; ", static_cast<unsigned long long>(so.seed),
                 ed, ek, ms.back());
+    if (unmeasured) std::printf("feet beside the plates: vertical force %.1f %% BW RMS (%d foot-frames); ", fz, unmeasured);
     if (d.lost_at < 0)
       std::printf("kept track\n");
     else
@@ -82,6 +93,11 @@ int RunBenchBody(const std::vector<std::string>& argv) {
   }
   std::sort(ms.begin(), ms.end());
   const SampleStats d = MeanSd(rms_d), k = MeanSd(rms_k);
+  if (!fz_rms.empty()) {
+    const SampleStats fz = MeanSd(fz_rms);
+    std::printf("feet beside the plates: vertical force RMS %.1f ± %.1f %% of body weight (worst %.1f)\n", fz.mean, fz.sd,
+                *std::max_element(fz_rms.begin(), fz_rms.end()));
+  }
   std::printf("kept track %d/%d; over those: EKF-D %.3f ± %.3f, EKF-K + ID %.3f ± %.3f N·m/kg; EKF-D %.2f ms per frame "
               "(median; %.0f× real time)\n",
               kept, runs, d.mean, d.sd, k.mean, k.sd, ms[ms.size() / 2], 1e3 / so.rate / ms[ms.size() / 2]);

@@ -74,7 +74,8 @@ SampleStats MeanSd(const std::vector<double>& x) {
 }
 
 int RunBenchPendulum(const std::vector<std::string>& argv) {
-  const Args a(argv, {"--runs", "--seed", "--density", "--skin"}, {"--json", "--speeds"});
+  const Args a(argv, {"--runs", "--seed", "--density", "--skin", "--lag"}, {"--json", "--speeds"});
+  const int lag = static_cast<int>(a.integer("--lag", 2, 1, 100));
   const int runs = static_cast<int>(a.integer("--runs", 100, 1, 1000000));
   if (runs < 1 || runs > 10000) throw UsageError("--runs must be in [1, 10000]");
   const uint64_t seed = static_cast<uint64_t>(a.integer("--seed", 1, 0));
@@ -98,12 +99,13 @@ int RunBenchPendulum(const std::vector<std::string>& argv) {
   if (a.has("--speeds")) {
     // Fig. 5: the recommended EKF-D (raw, and shifted by the paper's 14 ms) against the EKF-K.
     if (!a.has("--json"))
-      std::cout << "omega/pi  EKF-K (% wt)     EKF-D raw        EKF-D −14 ms     EKF-D delay (noise-free)\n";
+      std::cout << "omega/pi  EKF-K (% wt)     EKF-D raw        EKF-D −14 ms     EKF-D delay (noise-free)   smoothed ("
+                << lag << " frames)   its delay\n";
     for (double k : {0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0}) {
       vlab::PendulumParams p;
       p.omega = k * M_PI;
       const auto data = sensors_for(p);
-      std::vector<double> ekfk, raw, shifted;
+      std::vector<double> ekfk, raw, shifted, smoothed;
       for (const auto& s : data) {
         const vlab::PendulumEstimate ek = vlab::RunPendulumEkfK(s, 300, 0.01);
         ekfk.push_back(vlab::LostTrack(s, ek) ? NAN : vlab::TorqueRmsPercent(s, ek, 0));
@@ -111,20 +113,27 @@ int RunBenchPendulum(const std::vector<std::string>& argv) {
         const bool lost = vlab::LostTrack(s, e);
         raw.push_back(lost ? NAN : vlab::TorqueRmsPercent(s, e, 0));
         shifted.push_back(lost ? NAN : vlab::TorqueRmsPercent(s, e, 0.014));
+        const vlab::PendulumEstimate es = vlab::RunPendulumEkfD(s, base, lag);
+        smoothed.push_back(vlab::LostTrack(s, es) ? NAN : vlab::TorqueRmsPercent(s, es, 0));
       }
       const auto exact = vlab::MakePendulumSensors(p, rate, duration, false, noise, 0);
       const vlab::PendulumEstimate ef = vlab::RunPendulumEkfD(exact, base);
       const double delay = vlab::LostTrack(exact, ef) ? NAN : vlab::TorqueDelay(exact, ef);
-      const SampleStats K = MeanSd(ekfk), D = MeanSd(raw), Ds = MeanSd(shifted);
+      const vlab::PendulumEstimate efs = vlab::RunPendulumEkfD(exact, base, lag);
+      const double delay_s = vlab::LostTrack(exact, efs) ? NAN : vlab::TorqueDelay(exact, efs);
+      const SampleStats K = MeanSd(ekfk), D = MeanSd(raw), Ds = MeanSd(shifted), S = MeanSd(smoothed);
       if (a.has("--json")) {
         json << (k == 0.5 ? "" : ",") << "{\"omega_over_pi\":" << k << ",\"ekf_k_mean\":" << Num(K.mean, 4)
              << ",\"ekf_k_sd\":" << Num(K.sd, 4) << ",\"ekf_d_mean\":" << Num(D.mean, 4)
              << ",\"ekf_d_sd\":" << Num(D.sd, 4) << ",\"ekf_d_shifted_mean\":" << Num(Ds.mean, 4)
              << ",\"ekf_d_shifted_sd\":" << Num(Ds.sd, 4) << ",\"delay_ms\":" << Num(1e3 * delay, 2)
+             << ",\"smoothed_lag_frames\":" << lag << ",\"ekf_d_smoothed_mean\":" << Num(S.mean, 4)
+             << ",\"ekf_d_smoothed_sd\":" << Num(S.sd, 4) << ",\"smoothed_delay_ms\":" << Num(1e3 * delay_s, 2)
              << ",\"diverged\":" << runs - D.n << "}";
       } else {
-        std::printf("%5.2f     %.2f ± %.2f      %.2f ± %.2f      %.2f ± %.2f      %.1f ms%s\n", k, K.mean, K.sd,
-                    D.mean, D.sd, Ds.mean, Ds.sd, 1e3 * delay,
+        std::printf("%5.2f     %.2f ± %.2f      %.2f ± %.2f      %.2f ± %.2f      %.1f ms                    %.2f ± %.2f"
+                    "          %.1f ms%s\n", k, K.mean, K.sd, D.mean, D.sd, Ds.mean, Ds.sd, 1e3 * delay, S.mean, S.sd,
+                    1e3 * delay_s,
                     D.n < runs ? (" (" + std::to_string(runs - D.n) + " diverged)").c_str() : "");
       }
     }

@@ -125,7 +125,7 @@ commands:
   bench body [--motion jump|gait] [--duration S] [--seed S] [--runs N] [--exact] [--all-feet]
              [--fk full|simplified] [--effort-noise accelerations|per-effort] [--sigma-a A]
              [--sigma-marker MM] [--no-priors] [--axial-prior S2] [--foot-roll-prior S2]
-             [--integrator I] [--phi P] [--density D]
+             [--no-contact] [--sigma-contact MM] [--integrator I] [--phi P] [--density D]
                                              the full-body EKF-D against the truth and the
                                              EKF-K + inverse dynamics on virtual-lab takes
 )";

@@ -26,6 +26,17 @@ namespace myolive::biomech {
 // Sizes known at compile time (the pendulum: EkfDT<4, 4, 3, 8>) make the small filter's
 // products fixed-size; EkfD is the dynamic one. Unseen markers (NaN) are given no weight
 // (their innovation zeroed, their variance 1e20 m²), so the sizes never change.
+// Linear pseudo-measurements of the measured efforts T_r (T's last n_r): rows H T_r = y with
+// variances var, the first `rows` of them used. A correction given them applies them first, one
+// at a time at the predicted state (exact for independent rows), then the markers and plates.
+struct EffortRows {
+  EffortRows(int max_rows, int n_r)
+      : H(Eigen::MatrixXd::Zero(max_rows, n_r)), y(Eigen::VectorXd::Zero(max_rows)), var(Eigen::VectorXd::Ones(max_rows)) {}
+  Eigen::MatrixXd H;
+  Eigen::VectorXd y, var;
+  int rows = 0;
+};
+
 template <int NZ, int NT, int NR, int NM>
 class EkfDT {
  public:
@@ -54,6 +65,8 @@ class EkfDT {
   // threads). Correct(r) must follow Predict(y) (std::logic_error otherwise).
   void Predict(const Eigen::Ref<const Eigen::VectorXd>& y);
   bool Correct(const Eigen::Ref<const Eigen::VectorXd>& r);
+  // The same with pseudo-measurements of the measured efforts applied first (EffortRows).
+  bool Correct(const Eigen::Ref<const Eigen::VectorXd>& r, const EffortRows& rows);
 
   auto z() const { return x_.head(nz_); }
   auto zd() const { return x_.segment(nz_, nz_); }
@@ -79,6 +92,9 @@ class EkfDT {
   // their information G_z's factor and b's z part.
   void PrepareMarkers(const Eigen::Ref<const Eigen::VectorXd>& y);
   bool Update(const Eigen::Ref<const Eigen::VectorXd>& r);  // the correction after PrepareMarkers
+  // EffortRows one at a time, then the markers' innovations (and information vector) moved to
+  // the updated z; false if a row's variance is not positive.
+  bool ApplyEffortRows(const EffortRows& rows);
   bool CorrectInInformationForm();  // the dynamic filter's update; false: G not positive definite
 
   const DynamicPlant& plant_;
@@ -102,6 +118,8 @@ class EkfDT {
   Eigen::Matrix<double, K, 1> nu_, R_;
   Eigen::LLT<Eigen::Matrix<double, K, K>> llt_;
   VecN x_prior_;  // the small filter's sequential update
+  VecN ph_;       // P hᵀ of an effort row
+  Eigen::Matrix<double, NZ, 1> dz_;
   MatN P_prior_;
   // The dynamic filter's information-form update (CorrectInInformationForm).
   Eigen::MatrixXd Gz_, Lo_, Poo_, Mo_, Ro_, Vo_, Jw_;  // Gz_, Mo_: factored in place

@@ -37,6 +37,7 @@ EkfDT<NZ, NT, NR, NM>::EkfDT(const DynamicPlant& plant, const EkfDOptions& optio
   m_.setZero(nm_), J_.setZero(nm_, nz_);
   G_.setZero(nz_, n_), X_.setZero(2 * nz_, n_), H_.setZero(nz_, nz_), K_.setZero(2 * nz_, nz_);
   XE_.setZero(2 * nz_, nz_), XEd_.setZero(nz_, nz_);
+  ph_.setZero(n_), dz_.setZero(nz_);
   PHt_.setZero(n_, k_), Kt_.setZero(k_, n_), S_k_.setZero(k_, k_), nu_.setZero(k_), R_.setZero(k_);
   llt_ = Eigen::LLT<Eigen::Matrix<double, K, K>>(k_);
   if constexpr (K == Eigen::Dynamic) {
@@ -231,6 +232,41 @@ bool EkfDT<NZ, NT, NR, NM>::Correct(const Eigen::Ref<const Eigen::VectorXd>& r) 
   if (!prepared_) throw std::logic_error("EKF-D: Correct(r) must follow Predict(y)");
   if (r.size() != nr_) throw std::invalid_argument("EKF-D: measurement of the wrong size");
   return Update(r);
+}
+
+template <int NZ, int NT, int NR, int NM>
+bool EkfDT<NZ, NT, NR, NM>::Correct(const Eigen::Ref<const Eigen::VectorXd>& r, const EffortRows& rows) {
+  if (!prepared_) throw std::logic_error("EKF-D: Correct(r) must follow Predict(y)");
+  if (r.size() != nr_ || rows.H.cols() != nr_ || rows.rows > rows.H.rows())
+    throw std::invalid_argument("EKF-D: measurement of the wrong size");
+  if (!ApplyEffortRows(rows)) return prepared_ = false;
+  return Update(r);
+}
+
+template <int NZ, int NT, int NR, int NM>
+bool EkfDT<NZ, NT, NR, NM>::ApplyEffortRows(const EffortRows& rows) {
+  if (rows.rows == 0) return true;
+  dz_ = x_.template head<NZ>(nz_);
+  const int t0 = n_ - nr_;
+  for (int i = 0; i < rows.rows; ++i) {
+    const auto h = rows.H.row(i);
+    ph_.noalias() = P_.template rightCols<NR>(nr_) * h.transpose();
+    const double s = h.dot(ph_.tail(nr_)) + rows.var[i];
+    if (!(rows.var[i] > 0) || !(s > 0)) return false;
+    x_ += ph_ * ((rows.y[i] - h.dot(x_.segment(t0, nr_))) / s);
+    P_.template selfadjointView<Eigen::Lower>().rankUpdate(ph_, -1 / s);
+    ekf_d_detail::CopyLowerToUpper(&P_);
+  }
+  // The markers' innovations at the updated z (their model stays linearized at the prediction).
+  dz_ = x_.template head<NZ>(nz_) - dz_;
+  nu_.template head<NM>(nm_).noalias() -= J_ * dz_;
+  for (int i = 0; i < nm_; ++i)
+    if (!(R_[i] < 1e20)) nu_[i] = 0;
+  if constexpr (K == Eigen::Dynamic) {
+    wnu_.head(nm_) = wo_.head(nm_).cwiseProduct(nu_.head(nm_));
+    bo_.head(nz_).noalias() = J_.transpose() * wnu_.head(nm_);
+  }
+  return true;
 }
 
 template <int NZ, int NT, int NR, int NM>

@@ -48,7 +48,8 @@ FullBodyPlant::FullBodyPlant(const Model& model, const FullBodyPriors& p)
       dTz_(model.num_dofs, model.num_dofs),
       dTzd_(model.num_dofs, model.num_dofs),
       MBt_(model.num_dofs, model.num_dofs),
-      Mj_(model.num_dofs, model.num_dofs) {
+      Mj_(model.num_dofs, model.num_dofs),
+      Jp_(3, model.num_dofs) {
   if (model.bodies.empty() || model.bodies[0].joint != JointType::kFree)
     throw std::invalid_argument("EKF-D full body: the root must be a free joint");
   auto weight = [&](double s2) { return p.sigma_marker / std::sqrt(s2); };
@@ -70,6 +71,12 @@ FullBodyPlant::FullBodyPlant(const Model& model, const FullBodyPriors& p)
       if (F.joint == JointType::kSpherical && F.parent >= 0 && model.bodies[F.parent].joint == JointType::kSpherical)
         priors_.push_back({F.first_dof, model.bodies[F.parent].first_dof, weight(p.sigma2_foot_roll)});
     }
+  if (p.sigma_contact > 0) contact_weight_ = p.sigma_marker / p.sigma_contact;
+}
+
+Eigen::Vector3d FullBodyPlant::ContactPoint(int foot, int point) const {
+  const FootContact c = FootContactPoints(model_, model_.feet[foot]);
+  return point == 0 ? c.heel : c.ball;
 }
 
 void FullBodyPlant::Evaluate(In z, In zd, In T) const {
@@ -180,13 +187,20 @@ void FullBodyPlant::Markers(In z, Eigen::Ref<Eigen::VectorXd> m, Eigen::Ref<Eige
   const int nm = static_cast<int>(obs_.m.size());
   m.head(nm) = obs_.m;
   J.topRows(nm) = obs_.H;
-  J.bottomRows(priors_.size()).setZero();
+  J.middleRows(nm, priors_.size()).setZero();
   for (size_t k = 0; k < priors_.size(); ++k) {
     const PriorRow& r = priors_[k];
     m[nm + k] = r.w * (z[r.a] - (r.b >= 0 ? z[r.b] : 0.0));
     J(nm + k, r.a) = r.w;
     if (r.b >= 0) J(nm + k, r.b) = -r.w;
   }
+  if (contact_weight_ > 0)
+    for (int f = 0; f < nf_; ++f)
+      for (int c = 0; c < kContactPoints; ++c) {
+        const int row = contact_row(f, c);
+        m.segment<3>(row) = contact_weight_ * CalcPointJacobian(model_, obs_, model_.feet[f], ContactPoint(f, c), Jp_);
+        J.middleRows<3>(row) = contact_weight_ * Jp_;
+      }
 }
 
 EkfDOptions FullBodyEkfDChoices() {

@@ -39,9 +39,18 @@ struct FullBodyPriors {
   double sigma2_axial = 0;       // γ_child − γ_parent of spherical joints
   double sigma2_foot_roll = 0;   // α_foot − α_shank: the foot's roll on the shank (ankle
                                  // inversion–eversion), model.feet under spherical joints
+  // The feet's contact points (heel and ball, FootContactPoints) as pseudo-markers, σ in m: a
+  // point on the ground is measured where the last estimate had it (GroundSupport). 0: none.
+  double sigma_contact = 0;
   // What the full body needs with the paper's skin artefact (README, EKF-D): the EKF-K's
   // priors, the axial one tighter (0.005 rad², was 0.15), the feet's roll at 0.01.
   static FullBodyPriors Recommended() { return {0.02, 10, 0.25, 0.005, 0.01}; }
+  // Those and the feet's contact points at 1 mm per frame (for GroundSupport).
+  static FullBodyPriors WithGroundContact() {
+    FullBodyPriors p = Recommended();
+    p.sigma_contact = 0.001;
+    return p;
+  }
 };
 
 // The options the full body needs to stay on track, with Table 4's σ_s = 20 mm: the full F and
@@ -58,8 +67,20 @@ class FullBodyPlant : public DynamicPlant {
   int num_coordinates() const override { return nz_; }
   int num_efforts() const override { return nj_ + 6 * nf_; }
   int num_measured_efforts() const override { return 6 * nf_; }
-  int num_marker_coordinates() const override { return 3 * model_.num_markers() + num_prior_rows(); }
-  int num_prior_rows() const { return static_cast<int>(priors_.size()); }  // last in m(z)
+  int num_marker_coordinates() const override {
+    return 3 * model_.num_markers() + num_prior_rows() + num_contact_rows();
+  }
+  int num_prior_rows() const { return static_cast<int>(priors_.size()); }  // after the markers
+  // m(z)'s last rows: per foot (model.feet order) its heel's and its ball's position, times
+  // contact_weight() (= σ_marker / σ_contact); none without sigma_contact.
+  static constexpr int kContactPoints = 2;  // heel, ball
+  int num_contact_rows() const { return contact_weight_ > 0 ? 3 * kContactPoints * nf_ : 0; }
+  int contact_row(int foot, int point) const {
+    return 3 * model_.num_markers() + num_prior_rows() + 3 * (kContactPoints * foot + point);
+  }
+  double contact_weight() const { return contact_weight_; }
+  // A contact point in its foot's frame (point 0 the heel, 1 the ball: FootContactPoints).
+  Eigen::Vector3d ContactPoint(int foot, int point) const;
   void Accelerations(In z, In zd, In T, Eigen::Ref<Eigen::VectorXd> zdd) const override;
   void Jacobians(In z, In zd, In T, bool full, Eigen::Ref<Eigen::VectorXd> zdd,
                  Eigen::Ref<Eigen::MatrixXd> dz, Eigen::Ref<Eigen::MatrixXd> dzd,
@@ -90,6 +111,7 @@ class FullBodyPlant : public DynamicPlant {
   };
   const Model& model_;
   std::vector<PriorRow> priors_;
+  double contact_weight_ = 0;
   int nz_, nj_, nf_;
   mutable KinematicsWorkspace kin_, obs_;
   mutable EquationsOfMotion eom_;
@@ -106,6 +128,7 @@ class FullBodyPlant : public DynamicPlant {
   mutable Eigen::VectorXd T_id_;
   mutable Eigen::MatrixXd dTz_, dTzd_, MBt_;  // MBt_: M⁻¹Bᵀ
   mutable Eigen::MatrixXd Mj_;  // M at the last Jacobians' state
+  mutable Eigen::MatrixXd Jp_;  // a contact point's Jacobian
 };
 
 }  // namespace myolive::biomech

@@ -115,6 +115,22 @@ void CalcMarkerJacobian(const Model& /*model*/, KinematicsWorkspace* ws) {
   }
 }
 
+Eigen::Vector3d CalcPointJacobian(const Model& model, const KinematicsWorkspace& ws, int body,
+                                  const Eigen::Vector3d& p_B, Eigen::Ref<Eigen::MatrixXd> J) {
+  assert(J.rows() == 3 && J.cols() == model.num_dofs);
+  const Eigen::Vector3d p = ws.p_WB[body] + ws.R_WB[body] * p_B;
+  J.setZero();
+  int lever = -1;  // walking up: the nearest body below with an absolute orientation
+  for (int a = body; a >= 0; a = model.bodies[a].parent) {
+    const Body& A = model.bodies[a];
+    if (A.joint == JointType::kFree) J.middleCols<3>(A.first_dof).setIdentity();
+    const Eigen::Vector3d arm = (lever < 0 ? p : ws.p_WB[lever]) - ws.p_WB[a];
+    for (int j = FirstRotDof(A); j < FirstRotDof(A) + NumRotDofs(A); ++j) J.col(j) = ws.e_W.col(j).cross(arm);
+    if (HasAbsoluteOrientation(A.joint)) lever = a;
+  }
+  return p;
+}
+
 void CalcObservation(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& z,
                      KinematicsWorkspace* ws) {
   CalcBodyPoses(model, z, ws);

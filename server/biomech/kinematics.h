@@ -44,6 +44,12 @@ void CalcMarkerJacobian(const Model& model, KinematicsWorkspace* ws);
 void CalcObservation(const Model& model, const Eigen::Ref<const Eigen::VectorXd>& z,
                      KinematicsWorkspace* ws);
 
+// The position of a point fixed in `body` (p_B in its frame) and its Jacobian ∂p/∂z (3 × n_z),
+// from the poses in ws; the markers' rule (a body whose orientation is absolute only translates
+// with its parents' rotations). Does not allocate.
+Eigen::Vector3d CalcPointJacobian(const Model& model, const KinematicsWorkspace& ws, int body,
+                                  const Eigen::Vector3d& p_B, Eigen::Ref<Eigen::MatrixXd> J);
+
 // ∂m/∂k (3·n_m × n_k) for the scaled observation h_s(z, k) of Eq. (6), evaluated at the poses
 // in ws and the reference (unscaled) joint and marker locations of the model.
 void CalcMarkerScaleJacobian(const Model& model, const KinematicsWorkspace& ws,

@@ -67,6 +67,36 @@ TEST(Kinematics, JacobianMatchesCentralDifferencesAt200RandomPoses) {
   std::printf("worst relative error: %s\n", buf);
 }
 
+// A point fixed in a body: its Jacobian against central differences of its position, at every
+// body (the feet's soles, the hands, the head: absolute and relative orientations alike).
+TEST(Kinematics, PointJacobianMatchesCentralDifferences) {
+  const Model& model = DefaultModel();
+  KinematicsWorkspace ws(model), wp(model);
+  std::mt19937 rng(20261225);
+  Eigen::MatrixXd J(3, model.num_dofs), fd(3, model.num_dofs);
+  double worst = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::VectorXd z = RandomPose(model, rng);
+    CalcBodyPoses(model, z, &ws);
+    for (int b = 0; b < model.num_bodies(); ++b) {
+      const Eigen::Vector3d p_B(0.03 * b - 0.2, 0.05, -0.04);
+      const Eigen::Vector3d p = CalcPointJacobian(model, ws, b, p_B, J);
+      ASSERT_LT((p - (ws.p_WB[b] + ws.R_WB[b] * p_B)).norm(), 1e-15);
+      for (int j = 0; j < model.num_dofs; ++j) {
+        Eigen::VectorXd zp = z, zm = z;
+        zp[j] += 1e-6, zm[j] -= 1e-6;
+        CalcBodyPoses(model, zp, &wp);
+        const Eigen::Vector3d a = wp.p_WB[b] + wp.R_WB[b] * p_B;
+        CalcBodyPoses(model, zm, &wp);
+        fd.col(j) = (a - (wp.p_WB[b] + wp.R_WB[b] * p_B)) / 2e-6;
+      }
+      worst = std::max(worst, RelativeError(J, fd));
+    }
+  }
+  EXPECT_LT(worst, 1e-6);
+  std::printf("worst relative error: %.3e\n", worst);
+}
+
 // Near β = ±π/2 the sequence Rz Ry Rx is singular: the axes of α and γ become parallel, so the
 // columns of ∂m/∂z for α and γ of that body become dependent. The Jacobian stays exact (it still
 // matches finite differences); what degrades is the conditioning, which the test measures.

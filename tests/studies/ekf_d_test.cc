@@ -306,5 +306,32 @@ TEST(EkfD, RecoversTheKneeTorqueFromExactSensorsWithItsDelay) {
   EXPECT_LT(rms(best), 0.3);
 }
 
+// The delay removed (Fig. 5's fast end, ω = 2π): the fixed-lag smoother over 2 frames gives the
+// knee torque without the filter's delay, from exact sensors (|delay| ≤ 3 ms, the raw filter's
+// 12 ms), and with the paper's noise far closer to the truth than the raw filter, near the
+// filter shifted by the paper's 14 ms (which needs the truth to know the shift).
+TEST(EkfD, FixedLagSmootherRemovesTheTorquesDelay) {
+  vlab::PendulumParams p;
+  p.omega = 2 * M_PI;
+  const EkfDOptions o = vlab::PaperEkfDOptions(100);
+  const auto exact = vlab::MakePendulumSensors(p, 100, 4, false, {}, 0);
+  const double raw_delay = vlab::TorqueDelay(exact, vlab::RunPendulumEkfD(exact, o));
+  const double delay = vlab::TorqueDelay(exact, vlab::RunPendulumEkfD(exact, o, 2));
+  double raw = 0, shifted = 0, smoothed = 0;
+  const int runs = 10;
+  for (int r = 0; r < runs; ++r) {
+    const auto s = vlab::MakePendulumSensors(p, 100, 4, true, {}, 1 + r);
+    const vlab::PendulumEstimate e = vlab::RunPendulumEkfD(s, o), es = vlab::RunPendulumEkfD(s, o, 2);
+    raw += vlab::TorqueRmsPercent(s, e, 0) / runs, shifted += vlab::TorqueRmsPercent(s, e, 0.014) / runs;
+    smoothed += vlab::TorqueRmsPercent(s, es, 0) / runs;
+  }
+  std::printf("ω = 2π: delay %.1f ms raw, %.1f ms smoothed (2 frames); RMS %% of weight: raw %.2f, shifted 14 ms "
+              "%.2f, smoothed %.2f\n", 1e3 * raw_delay, 1e3 * delay, raw, shifted, smoothed);
+  EXPECT_GT(raw_delay, 0.010);
+  EXPECT_LT(std::abs(delay), 0.003);
+  EXPECT_LT(smoothed, 0.5 * raw);
+  EXPECT_LT(smoothed, 1.1 * shifted);
+}
+
 }  // namespace
 }  // namespace myolive::biomech
