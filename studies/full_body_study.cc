@@ -103,6 +103,9 @@ FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o
     }
     rows.rows = 0;
     if (ground) ground->SplitRows(z, ekf.T(), feet.data(), &rows);
+    if (ground && o.residual_rows)
+      ground->ResidualRows(z, kinematics->z.row(f).head<3>().transpose(), kinematics->residual.row(f).transpose(),
+                           feet.data(), &rows);
     const bool ok = ekf.Correct(r, rows);
     ++e.frames;
     // Lost: the coordinates' RMS error (rad or m) above the tolerance, or a runaway state.
@@ -137,6 +140,7 @@ FullBodyEstimate RunFullBodyEkfK(const Take& take) {
   FullBodyEstimate e;
   e.T = Eigen::MatrixXd::Constant(take.num_frames(), nj, NAN);
   e.z = e.zd = Eigen::MatrixXd::Constant(take.num_frames(), m.num_dofs, NAN);
+  e.residual = Eigen::MatrixXd::Constant(take.num_frames(), 6, NAN);
   Eigen::Matrix3Xd pts(3, take.markers.num_markers());
   const auto t0 = std::chrono::steady_clock::now();
   for (int f = 0; f < take.num_frames(); ++f) {
@@ -147,6 +151,7 @@ FullBodyEstimate RunFullBodyEkfK(const Take& take) {
     e.T.row(f) = tracker.efforts().tail(nj).transpose();
     e.z.row(f) = tracker.z().transpose();
     e.zd.row(f) = tracker.zd().transpose();
+    e.residual.row(f) = tracker.efforts().head(6).transpose();
   }
   e.cpu_seconds = Seconds(t0);
   return e;

@@ -30,7 +30,8 @@ struct FullBodyStudyOptions {
   biomech::FullBodyPriors priors = biomech::FullBodyPriors::Recommended();  // σ_marker from ekf
   bool all_feet = false;
   int smoother_lag = 0;  // > 0: efforts and reactions from a fixed-lag smoother over that many frames
-  bool ground_contact = true;  // plates only, given the EKF-K's run: GroundSupport (else the truth tells the air)
+  bool ground_contact = true;
+  bool residual_rows = true;  // with ground_contact: the free feet's wrenches measured as the EKF-K's residual  // plates only, given the EKF-K's run: GroundSupport (else the truth tells the air)
   double start = 0;          // s
   double lost_tolerance = 0.5;  // RMS over the coordinates off the truth (rad or m): lost track
 };
@@ -38,6 +39,7 @@ struct FullBodyStudyOptions {
 struct FullBodyEstimate {
   Eigen::MatrixXd T;       // frames × 46 joint efforts (NaN before start or after losing track)
   Eigen::MatrixXd z, zd;   // frames × n_z (NaN where untracked)
+  Eigen::MatrixXd residual;  // EKF-K: frames × 6, the inverse dynamics' root residual (force, moment about the pelvis origin)
   Eigen::MatrixXd reactions;  // EKF-D: frames × 6 per foot (force, moment about the ankle)
   double lost_at = -1;     // s, −1 if it kept track
   std::string lost_coordinate;  // the one furthest off then

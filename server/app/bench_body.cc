@@ -26,7 +26,7 @@ namespace myolive::app {
 int RunBenchBody(const std::vector<std::string>& argv) {
   const Args a(argv, {"--motion", "--duration", "--seed", "--fk", "--density", "--integrator", "--phi", "--start",
                               "--effort-noise", "--sigma-a", "--sigma-t-scale", "--axial-prior", "--foot-roll-prior", "--runs", "--sigma-marker", "--threads", "--sigma-contact", "--lag"},
-               {"--exact", "--all-feet", "--no-priors", "--no-contact"});
+               {"--exact", "--all-feet", "--no-priors", "--no-contact", "--no-residual"});
   vlab::SynthOptions so;
   so.motion = a.get("--motion", "jump");
   if (so.motion != "jump" && so.motion != "gait") throw UsageError("--motion is jump or gait");
@@ -36,6 +36,7 @@ int RunBenchBody(const std::vector<std::string>& argv) {
   vlab::FullBodyStudyOptions o;
   o.all_feet = a.has("--all-feet");
   o.ground_contact = !a.has("--no-contact");
+  o.residual_rows = !a.has("--no-residual");
   o.smoother_lag = static_cast<int>(a.integer("--lag", 0, 0, 100));
   o.start = a.number("--start", 0, 0);
   o.ekf.linearization = biomech::ParseEkfDLinearization(a.get("--fk", "full"));

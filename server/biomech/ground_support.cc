@@ -119,4 +119,29 @@ void GroundSupport::SplitRows(const Eigen::Ref<const Eigen::VectorXd>& z, const 
   }
 }
 
+void GroundSupport::ResidualRows(const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Vector3d& P,
+                                 const Eigen::Ref<const Eigen::VectorXd>& residual, const Foot* feet, EffortRows* rows) {
+  bool any = false;
+  for (int s = 0; s < nf_; ++s) any |= feet[s] == Foot::kFree;
+  if (!any || !residual.allFinite()) return;
+  CalcBodyPoses(model_, z, &kin_);
+  const int r0 = rows->rows;
+  for (int i = 0; i < 6; ++i) {
+    rows->H.row(r0 + i).setZero();
+    rows->y[r0 + i] = residual[i];
+    rows->var[r0 + i] = i < 3 ? kSigmaResidualForce * kSigmaResidualForce : kSigmaResidualMoment * kSigmaResidualMoment;
+  }
+  // Σ F_s = F_res; Σ n_a,s + (a_s − P) × F_s = n_res.
+  for (int s = 0; s < nf_; ++s) {
+    if (feet[s] != Foot::kFree) continue;
+    const Vector3d r = kin_.p_WB[model_.feet[s]] - P;
+    Eigen::Matrix3d rx;
+    rx << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
+    rows->H.block<3, 3>(r0, 6 * s).setIdentity();
+    rows->H.block<3, 3>(r0 + 3, 6 * s + 3).setIdentity();
+    rows->H.block<3, 3>(r0 + 3, 6 * s) = rx;
+  }
+  rows->rows += 6;
+}
+
 }  // namespace myolive::biomech

@@ -41,7 +41,9 @@ class GroundSupport {
   static constexpr double kSigmaCop = 0.02;   // m
   static constexpr double kSigmaFreeMoment = 5;  // N·m
   static constexpr double kSigmaShear = 20;   // N
-  static constexpr int kMaxRows = 8;          // EffortRows: 3 per foot, 2 shared
+  static constexpr double kSigmaResidualForce = 100;  // N
+  static constexpr double kSigmaResidualMoment = 30;  // N·m
+  static constexpr int kMaxRows = 14;         // EffortRows: the split's 8, the residual's 6
 
   // Both held by reference; the model needs two feet.
   GroundSupport(const Model& model, const FullBodyPlant& plant);
@@ -60,6 +62,11 @@ class GroundSupport {
   // on the ground; none otherwise.
   void SplitRows(const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Ref<const Eigen::VectorXd>& T,
                  const Foot* feet, EffortRows* rows);
+  // Appends: the free feet's wrenches together are the inverse dynamics' root residual (the
+  // independent estimate's: force, and moment about its pelvis origin P, world axes), at the
+  // predicted pose z; none without a free foot.
+  void ResidualRows(const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Vector3d& P,
+                    const Eigen::Ref<const Eigen::VectorXd>& residual, const Foot* feet, EffortRows* rows);
 
  private:
   const Model& model_;

@@ -26,13 +26,17 @@ EkfDStage::EkfDStage(const Model& model, double rate, double delay, int threads)
       delay_(delay),
       kin_(model),
       plates_on_(model.num_bodies()),
-      lowest_(model.feet.size(), INFINITY),
+      ground_(model, plant_),
+      rows_(biomech::GroundSupport::kMaxRows, plant_.num_measured_efforts()),
+      feet_(model.feet.size(), biomech::GroundSupport::Foot::kMeasured),
       y_(Eigen::VectorXd::Zero(plant_.num_marker_coordinates())),
       r_(plant_.num_measured_efforts()),
       T_(plant_.num_efforts()),
       zdd_(model.num_dofs),
       p0_(2 * model.num_dofs + plant_.num_efforts()),
-      m_k_(3 * model.num_markers()) {
+      m_k_(3 * model.num_markers()),
+      id_(model),
+      rest_(Eigen::VectorXd::Zero(model.num_dofs)) {
   const int nz = model.num_dofs;
   p0_ << Eigen::VectorXd::Constant(nz, 1e-4), Eigen::VectorXd::Constant(nz, 1e-2),
       Eigen::VectorXd::Constant(plant_.num_efforts(), 1e-2);
@@ -55,9 +59,9 @@ bool EkfDStage::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& z, const
   const int nm = model_.num_markers();
   if (!have_time_ || std::abs(t - t_prev_ - dt_) > 0.5 * dt_) running_ = false, stretch_ = t;
   have_time_ = true, t_prev_ = t;
-  biomech::CalcBodyPoses(model_, z, &kin_);  // the EKF-K's ankles set the floor
-  for (int s = 0; s < nf; ++s) lowest_[s] = std::min(lowest_[s], kin_.p_WB[model_.feet[s]].z());
+  ground_.Observe(z, zd, z, y_);  // the EKF-K's kinematics tell the feet on the ground (no contact rows)
   if (!running_ && t < stretch_ + delay_) return false;
+  biomech::CalcBodyPoses(model_, z, &kin_);
   if (running_) {
     biomech::CalcMarkerPositions(model_, &kin_);  // the EKF-K's, for NearTheEkfK
     m_k_ = kin_.m;
@@ -69,34 +73,60 @@ bool EkfDStage::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& z, const
   auto lever = [&](int s) {
     return Eigen::Vector3d(biomech::CenterOfGravity(model_, kin_, model_.feet[s]) - kin_.p_WB[model_.feet[s]]);
   };
-  // The feet's reactions: the plates' at this pose, zero in the air; a foot on the ground beside
-  // the plates stops the EKF-D (unmeasured, its reaction state runs away within a few frames).
+  // The feet's reactions: the plates' at this pose, zero in the air, unmeasured (free) on the
+  // ground beside the plates.
   biomech::AssignPlatesToFeet(model_, kin_, plates.data(), static_cast<int>(plates.size()), 1.0, &assignment_,
                               &plates_on_);
   for (int s = 0; s < nf; ++s) {
     bool loaded = false;
     for (int p = 0; p < assignment_.num_plates; ++p) loaded |= assignment_.foot[p] == s && assignment_.reading[p].loaded;
     const biomech::BodyWrench& w = plates_on_[model_.feet[s]];
-    if (loaded) {
+    feet_[s] = loaded ? biomech::GroundSupport::Foot::kMeasured : ground_.Unmeasured(s);
+    if (loaded)
       r_.segment<6>(6 * s) << w.f_W, w.n_WG + lever(s).cross(w.f_W);
-    } else if (kin_.p_WB[model_.feet[s]].z() > lowest_[s] + kAirborne) {
+    else if (feet_[s] == biomech::GroundSupport::Foot::kAir)
       r_.segment<6>(6 * s).setZero();
-    } else {
-      running_ = false;
-      return false;
-    }
+    else
+      r_.segment<6>(6 * s).setConstant(NAN);
   }
   if (!running_) {
-    T_.head(nj) = T.tail(nj);
+    // From the inverse dynamics: the measured feet's wrenches; a foot beside the plates carries
+    // its share of the root's residual (the wrench no plate measured), and the joint efforts are
+    // made consistent with it (they carried none of its load: started so, the toes spun 20 cm in
+    // the first frame). The efforts are linear in the external wrenches: their change is the
+    // inverse dynamics' with those wrenches alone (at rest, z̈ = 0) less its without.
+    int free = 0;
+    for (int s = 0; s < nf; ++s) free += feet_[s] == biomech::GroundSupport::Foot::kFree;
+    const Eigen::Vector3d F_res = T.head<3>(), n_res = T.segment<3>(3), P = z.head<3>();
+    for (auto& w : id_.external) w = biomech::BodyWrench();
     for (int s = 0; s < nf; ++s) {
-      const biomech::BodyWrench& w = external[model_.feet[s]];
-      T_.segment<3>(nj + 6 * s) = w.f_W;
-      T_.segment<3>(nj + 6 * s + 3) = w.n_WG + lever(s).cross(w.f_W);
+      const int b = model_.feet[s];
+      auto Ts = T_.segment<6>(nj + 6 * s);
+      if (feet_[s] == biomech::GroundSupport::Foot::kFree) {
+        const Eigen::Vector3d F = F_res / free, n_a = (n_res + (P - kin_.p_WB[b]).cross(F_res)) / free;
+        Ts << F, n_a;
+        id_.external[b].f_W = F;
+        id_.external[b].n_WG = n_a - lever(s).cross(F);
+      } else {
+        const biomech::BodyWrench& w = external[b];
+        Ts << w.f_W, w.n_WG + lever(s).cross(w.f_W);
+      }
+    }
+    T_.head(nj) = T.tail(nj);
+    if (free > 0) {
+      biomech::CalcBodyVelocities(model_, rest_, &kin_);
+      biomech::SolveInverseDynamics(model_, kin_, rest_, rest_, &id_);
+      T_.head(nj) += id_.T.tail(nj);
+      for (auto& w : id_.external) w = biomech::BodyWrench();
+      biomech::SolveInverseDynamics(model_, kin_, rest_, rest_, &id_);
+      T_.head(nj) -= id_.T.tail(nj);
     }
     ekf_.Initialize(z, zd, T_, p0_);
     running_ = true, ++starts_;
   } else {
-    if (!ekf_.Correct(r_) || !ekf_.x().allFinite() || !NearTheEkfK()) {
+    ground_.SplitRows(ekf_.z(), ekf_.T(), feet_.data(), &rows_);
+    ground_.ResidualRows(ekf_.z(), z.head<3>(), T.head<6>(), feet_.data(), &rows_);
+    if (!ekf_.Correct(r_, rows_) || !ekf_.x().allFinite() || !NearTheEkfK()) {
       running_ = false;
       return false;
     }

@@ -5,12 +5,12 @@
 // into each stretch of consecutive tracked frames (before that the EKF-K's results stand), and
 // whenever it stopped within a stretch it starts again at the next frame it can run. Its step is
 // fixed at 1/rate: a gap in the frames begins a stretch. Each frame the plates are assigned to
-// the feet at the predicted pose by the paper's rule; a foot on no loaded plate has no reaction
-// when its ankle is 5 cm above the lowest it has been (in the air: a measured zero). A foot on
-// the ground beside the plates has an unmeasured reaction, which the full F turns unstable
-// within a few frames (an inverted pendulum on an unknown force): the EKF-D stops for such
-// frames, as after a failed correction, and the EKF-K's estimate stands. So it does when its
-// markers lie 5 cm from the EKF-K's on average (a track lost without a failed correction).
+// the feet at the predicted pose by the paper's rule; a foot on no loaded plate is
+// biomech::GroundSupport's, from the EKF-K's kinematics: in the air (a measured zero) or on the
+// ground beside the plates, its reaction then estimated (a free state; with both feet so, their
+// split modelled by GroundSupport's rows) — `estimated(foot)` says which. The EKF-D stops after
+// a failed correction, and when its markers lie 5 cm from the EKF-K's on average (a track lost
+// without a failed correction); the EKF-K's estimate then stands.
 // One instance per pipeline thread; Step allocates nothing.
 #pragma once
 
@@ -20,6 +20,8 @@
 #include "server/biomech/ekf_d.h"
 #include "server/biomech/force_plates.h"
 #include "server/biomech/full_body_plant.h"
+#include "server/biomech/ground_support.h"
+#include "server/biomech/inverse_dynamics.h"
 
 namespace myolive::pipeline {
 
@@ -46,7 +48,8 @@ class EkfDStage {
   const Eigen::VectorXd& zdd() const { return zdd_; }
   const std::vector<biomech::BodyWrench>& external() const { return dynamics_.external(); }
   int starts() const { return starts_; }
-  static constexpr double kAirborne = 0.05;  // m above the foot's lowest: in the air
+  // After a true Step: the foot's reaction is the filter's estimate (on the ground, no plate).
+  bool estimated(int foot) const { return feet_[foot] == biomech::GroundSupport::Foot::kFree; }
   static constexpr double kMaxDeparture = 0.05;  // m, mean distance of its markers from the EKF-K's
 
  private:
@@ -61,8 +64,12 @@ class EkfDStage {
   biomech::KinematicsWorkspace kin_;
   biomech::PlateAssignment assignment_;
   std::vector<biomech::BodyWrench> plates_on_;
-  std::vector<double> lowest_;  // per foot: its ankle's lowest height so far
+  biomech::GroundSupport ground_;
+  biomech::EffortRows rows_;
+  std::vector<biomech::GroundSupport::Foot> feet_;
   Eigen::VectorXd y_, r_, T_, zdd_, p0_, m_k_;
+  biomech::DynamicsWorkspace id_;  // a start's efforts with the free feet's share of the residual
+  Eigen::VectorXd rest_;           // zeros
   bool running_ = false, have_time_ = false;
   double stretch_ = 0, t_prev_ = 0;
   int starts_ = 0;

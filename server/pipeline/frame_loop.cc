@@ -295,6 +295,7 @@ void FrameLoop::Encode(const SourceFrame& in, v1::Frame* f) {
       for (int p = 0; p < a.num_plates; ++p)
         if (a.foot[p] == static_cast<int>(s) && a.reading[p].loaded) plate = p;
       fr->set_plate(plate);
+      fr->set_estimated(tracker.foot_estimated(static_cast<int>(s)));
       if (plate >= 0)
         for (int i = 0; i < 3; ++i) fr->add_cop(static_cast<float>(a.reading[plate].cop_W[i]));
     }

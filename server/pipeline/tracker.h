@@ -102,6 +102,9 @@ class Tracker {
   Eigen::Ref<const Eigen::VectorXd> zd() const;
   Eigen::Ref<const Eigen::VectorXd> zdd() const;
   int ekf_d_starts() const { return ekf_d_ ? ekf_d_->starts() : 0; }
+  // The frame's reaction of model.feet[s] is the EKF-D's estimate (on the ground beside the plates),
+  // not a plate's or the air's zero.
+  bool foot_estimated(int s) const { return dynamic_ && ekf_d_->estimated(s); }
   const Eigen::VectorXd& efforts() const { return dyn_.T; }
   const biomech::PlateAssignment& plate_assignment() const { return assignment_; }
   const std::vector<biomech::BodyWrench>& foot_wrenches() const { return dyn_.external; }

@@ -146,13 +146,16 @@ TEST(Process, UnlabeledVirtualLabTakeEndToEnd) {
 // `process --filter ekf-d` on a virtual jump (labeled markers with the paper's noise, the
 // plates, the subject's model): the EKF-D's sagittal hip, knee and ankle torques are closer to
 // the truth than the EKF-K's with inverse dynamics on the same recording.
-TEST(Process, EkfDOnAVirtualJump) {
-  const fs::path dir = fs::temp_directory_path() / "myolive_process_ekfd";
+// `process` with the EKF-K and with the EKF-D on a synthesized take: the sagittal hip, knee and
+// ankle torques' RMS against the truth (N·m, from 0.5 s), and the EKF-D's summary.
+void ProcessBothFilters(const std::string& motion, double duration, int seed, double rms[2], std::string* summary) {
+  const fs::path dir = fs::temp_directory_path() / ("myolive_process_ekfd_" + motion);
   fs::remove_all(dir);
   const std::string d = dir.string();
-  ASSERT_EQ(RunCli("synth --motion jump --duration 4 --seed 3 --out " + d), "");
+  ASSERT_EQ(RunCli("synth --motion " + motion + " --duration " + std::to_string(duration) + " --seed " +
+                   std::to_string(seed) + " --out " + d),
+            "");
   const files::TimeSeries truth = files::ReadStorageFile(d + "/truth.sto");
-  double rms[2] = {0, 0};
   for (int k = 0; k < 2; ++k) {
     const std::string filter = k == 0 ? "ekf-k" : "ekf-d", out = d + "/" + filter;
     ASSERT_EQ(RunCli("process --markers " + d + "/markers.trc --forces " + d + "/forces.mot --subject " + d +
@@ -172,15 +175,33 @@ TEST(Process, EkfDOnAVirtualJump) {
     }
     ASSERT_GT(n, 6 * 300) << filter;
     rms[k] = std::sqrt(sum / n);
-    if (k == 1) {
-      const std::string summary = ReadAll(out + "/summary.json");
-      EXPECT_NE(summary.find("\"filter\": \"ekf-d\""), std::string::npos) << summary;
-      EXPECT_NE(summary.find("\"ekf_d_starts\": 1"), std::string::npos) << summary;
-    }
+    if (k == 1) *summary = ReadAll(out + "/summary.json");
   }
+}
+
+TEST(Process, EkfDOnAVirtualJump) {
+  double rms[2];
+  std::string summary;
+  ProcessBothFilters("jump", 4, 3, rms, &summary);
+  EXPECT_NE(summary.find("\"filter\": \"ekf-d\""), std::string::npos) << summary;
+  EXPECT_NE(summary.find("\"ekf_d_starts\": 1"), std::string::npos) << summary;
   std::printf("virtual jump, sagittal torques RMS vs truth: EKF-K + ID %.1f N·m, EKF-D %.1f N·m\n", rms[0], rms[1]);
   EXPECT_LT(rms[1], 0.7 * rms[0]);
+  const std::string d = (fs::temp_directory_path() / "myolive_process_ekfd_jump").string();
   EXPECT_NE(RunCli("process --markers " + d + "/markers.trc --filter ekf-d --out " + d + "/x"), "");  // no plates
+}
+
+// Through a whole walking take (standing, the pass over the two plates, the turn): most steps
+// land beside the plates, their reactions estimated (GroundSupport); the EKF-D starts once and
+// keeps the estimate to the end.
+TEST(Process, EkfDThroughAVirtualGait) {
+  double rms[2];
+  std::string summary;
+  ProcessBothFilters("gait", 12, 4, rms, &summary);
+  EXPECT_NE(summary.find("\"ekf_d_starts\": 1"), std::string::npos) << summary;
+  std::printf("virtual gait (plates only), sagittal torques RMS vs truth: EKF-K + ID %.1f N·m, EKF-D %.1f N·m\n", rms[0],
+              rms[1]);
+  EXPECT_LT(rms[1], 0.85 * rms[0]);
 }
 
 TEST(Bench, JsonHasEveryStage) {

@@ -201,9 +201,9 @@ namespace myolive::pipeline {
 namespace {
 
 // serve --filter ekf-d: the EKF-D stage after the EKF-K, on the demo's kind of data (unlabeled
-// points with ghosts and occlusions, noisy plates). It gives the estimate on the frames where
-// every foot is measured (on a plate or in the air), allocating nothing while tracking; on the jump
-// (both feet on the plates) nearly always.
+// points with ghosts and occlusions, noisy plates). It gives the estimate nearly always, on the
+// jump (both feet on the plates) and on the gait (most steps beside the plates: their reactions
+// estimated), allocating nothing while tracking.
 TEST(Tracker, EkfDStageEstimatesWhereTheFeetAreMeasuredWithoutAllocating) {
   // The jump also with the EKF-D on two threads (the fork–join helper allocates nothing either).
   for (const auto& [motion, threads] : {std::pair{"jump", 1}, std::pair{"gait", 1}, std::pair{"jump", 2}}) {
@@ -215,7 +215,7 @@ TEST(Tracker, EkfDStageEstimatesWhereTheFeetAreMeasuredWithoutAllocating) {
     Tracker tracker(testing::DefaultModel(), o);
     Eigen::Matrix3Xd pts(3, take.markers.num_markers());
     size_t worst = 0;
-    int tracked = 0, dynamic = 0;
+    int tracked = 0, dynamic = 0, estimated = 0;
     bool was_tracked = false;
     for (int f = 0; f < take.num_frames(); ++f) {
       for (int c = 0; c < pts.cols(); ++c) pts.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
@@ -227,16 +227,19 @@ TEST(Tracker, EkfDStageEstimatesWhereTheFeetAreMeasuredWithoutAllocating) {
       if (was_tracked && r.tracked && !r.initialized) worst = std::max(worst, count->count());
       count.reset();
       tracked += r.tracked, dynamic += r.dynamic;
+      estimated += tracker.foot_estimated(0) || tracker.foot_estimated(1);
       was_tracked = r.tracked;
       if (r.dynamic) {
         EXPECT_GT(r.times.ekf_d_us, 0);
       }
     }
-    std::printf("%s (%d thread%s): tracked %d of %d frames, the EKF-D's estimate on %d (started %d times)\n", motion,
-                threads, threads > 1 ? "s" : "", tracked, take.num_frames(), dynamic, tracker.ekf_d_starts());
+    std::printf("%s (%d thread%s): tracked %d of %d frames, the EKF-D's estimate on %d (started %d times), a foot's "
+                "reaction estimated on %d\n", motion, threads, threads > 1 ? "s" : "", tracked, take.num_frames(), dynamic,
+                tracker.ekf_d_starts(), estimated);
     EXPECT_EQ(worst, 0u) << motion;
-    if (std::string(motion) == "jump") {
-      EXPECT_GT(dynamic, 0.8 * tracked);
+    EXPECT_GT(dynamic, 0.8 * tracked) << motion;
+    if (std::string(motion) == "gait") {
+      EXPECT_GT(estimated, 0.5 * dynamic);
     }
   }
   TrackerOptions bad;
