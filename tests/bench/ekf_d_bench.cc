@@ -4,9 +4,16 @@
 // threads (targets ≤ 0.5 and ≤ 0.2 ms per frame: 20× and 50× real time at 100 Hz).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
+#include <random>
+
 #include "studies/pendulum_study.h"
 #include "drivers/virtual_lab/virtual_lab.h"
+#include "server/biomech/fixed_lag_smoother.h"
 #include "server/biomech/full_body_plant.h"
+#include "server/pipeline/ekf_d_stage.h"
+#include "server/pipeline/tracker.h"
 #include "server/biomech/pendulum_plant.h"
 #include "server/models/model_loader.h"
 #include "tests/bench/bench_util.h"
@@ -95,6 +102,72 @@ void BM_FullBodyEkfDFrame(benchmark::State& state) {
 }
 // {0: full F, 1: simplified; threads}.
 BENCHMARK(BM_FullBodyEkfDFrame)->Args({0, 1})->Args({0, 2})->Args({1, 1})->Args({1, 2})->Apply(bench::Configure);
+
+// The pipeline's EKF-D stage (full F, one thread) frame after frame through 10 s of the virtual
+// gait with the paper's noise and the plates only: most steps beside the plates, their feet
+// GroundSupport's (contact from the EKF-K, the split and residual rows). The EKF-K's states,
+// efforts and wrenches are computed beforehand by the tracker.
+void BM_EkfDStageGaitFrame(benchmark::State& state) {
+  vlab::SynthOptions so;
+  so.motion = "gait", so.duration = 10, so.seed = 1;
+  const vlab::Take take = vlab::GenerateTake(models::BuildModel(models::DefaultModelSpec()), so);
+  const biomech::Model& m = take.model;
+  pipeline::TrackerOptions to;
+  pipeline::Tracker tracker(m, to, &m);
+  const int n = take.num_frames();
+  std::vector<Eigen::VectorXd> z(n), zd(n), T(n), y(n);
+  std::vector<std::vector<biomech::BodyWrench>> ext(n);
+  std::vector<std::vector<biomech::PlateSample>> plates(n);
+  Eigen::Matrix3Xd pts(3, take.markers.num_markers());
+  for (int f = 0; f < n; ++f) {
+    for (int c = 0; c < pts.cols(); ++c) pts.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
+    plates[f] = vlab::PlateSamples(take.plates, f);
+    tracker.Step(take.time[f], pts, true, plates[f]);
+    z[f] = tracker.z(), zd[f] = tracker.zd(), T[f] = tracker.efforts(), ext[f] = tracker.foot_wrenches();
+    y[f] = take.markers.xyz.row(f).transpose();
+  }
+  pipeline::EkfDStage stage(m, so.rate);
+  int dynamic = 0, estimated = 0, frames = 0;
+  std::vector<double> us;  // the EKF-D's frames
+  us.reserve(4 * n);
+  for (auto _ : state) {  // one iteration: the whole take
+    stage.Reset();
+    for (int f = 0; f < n; ++f) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const bool d = stage.Step(take.time[f], z[f], zd[f], T[f], ext[f], y[f], plates[f]);
+      if (d) us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+      dynamic += d, estimated += d && (stage.estimated(0) || stage.estimated(1)), ++frames;
+    }
+    if (us.size() > 3u * n) us.resize(3u * n);
+  }
+  std::sort(us.begin(), us.end());
+  state.counters["ekf_d_share"] = static_cast<double>(dynamic) / frames;
+  state.counters["estimated_share"] = static_cast<double>(estimated) / frames;
+  state.counters["starts"] = stage.starts();
+  if (!us.empty()) state.counters["frame_median_us"] = us[us.size() / 2], state.counters["frame_p99_us"] = us[us.size() * 99 / 100];
+}
+BENCHMARK(BM_EkfDStageGaitFrame)->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(5);
+
+// The fixed-lag smoother's cost per frame on the full body's 162 states (lag 2): storing the
+// prediction (its covariance factored) and the correction, and the backward pass.
+void BM_FixedLagSmootherFullBody(benchmark::State& state) {
+  const int n = 162;
+  biomech::EkfDOptions o;
+  o.dt = 0.01;
+  biomech::FixedLagSmoother smoother(n, 2, o);
+  std::mt19937 rng(3);
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXd A(n, n);
+  for (int i = 0; i < A.size(); ++i) A.data()[i] = normal(rng);
+  const Eigen::MatrixXd P = A * A.transpose() / n + Eigen::MatrixXd::Identity(n, n), F = 0.1 * A;
+  const Eigen::VectorXd x = Eigen::VectorXd::Ones(n);
+  smoother.Corrected(x, P);
+  for (auto _ : state) {
+    smoother.Predicted(x, P, F);
+    benchmark::DoNotOptimize(smoother.Corrected(x, P));
+  }
+}
+BENCHMARK(BM_FixedLagSmootherFullBody)->Apply(bench::Configure);
 
 }  // namespace
 }  // namespace myolive
