@@ -8,9 +8,9 @@
 // (an instrumented floor: the truth's reaction, which is what the 2025 paper's jump has — both
 // feet on plates throughout). It starts from the truth at `start` (z, ż, efforts; variances
 // 1e-6, 1e-4 and 1e-6 in SI units). With `ground_contact` (plates only) a foot beside the
-// plates is GroundSupport's: its contact points held, the split of an unmeasured double support
-// modelled, the air told from the EKF-K's kinematics (the tracker on the same markers: the run
-// given as `kinematics`) instead of the truth.
+// plates is GroundSupport's, from the EKF-K's run on the same markers (given as `kinematics`):
+// the air told from its kinematics instead of the truth, the free feet measured as its inverse
+// dynamics' residual (`residual_rows`), the split of an unmeasured double support modelled.
 #pragma once
 
 #include <Eigen/Core>

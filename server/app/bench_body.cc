@@ -2,17 +2,18 @@
 // [--all-feet] [--fk full|simplified] [--density per-step|eq22]
 // [--integrator euler|heun|trapezoidal] [--phi 1|2|exp] [--start S]
 // [--effort-noise accelerations|per-effort] [--sigma-a A] [--sigma-t-scale K]
-// [--sigma-marker MM] [--axial-prior S2] [--foot-roll-prior S2] [--no-priors] [--no-contact] [--sigma-contact MM]
-// [--threads 1|2]`: the full-body
+// [--sigma-marker MM] [--axial-prior S2] [--foot-roll-prior S2] [--no-priors] [--no-contact] [--no-residual]
+// [--sigma-contact MM] [--lag N] [--threads 1|2]`: the full-body
 // EKF-D on virtual-lab takes against the truth and against the EKF-K with inverse dynamics
 // (studies/full_body_study.h). Defaults: full F, Heun, 2nd-order Φ, Table 4's
 // σ_s = 20 mm, the efforts' noise shaped by the accelerations (σ_a 100) with Table 4's σ_t in
 // the null space, the EKF-K's plausibility priors with the axial one at σ² 0.005 and the feet's
 // roll on the shanks at 0.01; `--effort-noise per-effort --fk simplified --no-priors` is the
 // paper's Table 4 as written. Plates only, a foot beside them is GroundSupport's (its contact from
-// the EKF-K's kinematics, the unmeasured double support's split modelled; `--sigma-contact`: its
-// points on the ground also as zero-velocity pseudo-markers) unless `--no-contact` (the truth
-// tells the air, nothing else).
+// the EKF-K's kinematics, the unmeasured double support's split modelled, the free feet measured
+// as the EKF-K's residual unless `--no-residual`; `--sigma-contact`: its points on the ground
+// also as zero-velocity pseudo-markers) unless `--no-contact` (the truth tells the air, nothing
+// else). `--lag N`: the efforts from the fixed-lag smoother over N frames.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>

@@ -1,8 +1,9 @@
 // `myolive bench pendulum [--json] [--runs N] [--seed S] [--density per-step|eq22]
-// [--skin zero-phase|causal] [--speeds]`:
+// [--skin zero-phase|causal] [--speeds] [--lag N]`:
 // the 2025 paper's Table 3 (every EKF-D implementation option on the double pendulum, 100
 // noise realisations each, the same realisations for every row) or, with --speeds, Fig. 5
-// (EKF-K and EKF-D at several movement speeds). See studies/pendulum_study.h.
+// (EKF-K and EKF-D at several movement speeds; the EKF-D also from the fixed-lag smoother over
+// `--lag` frames, default 2). See studies/pendulum_study.h.
 #include <chrono>
 #include <cmath>
 #include <cstdio>

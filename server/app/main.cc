@@ -119,13 +119,14 @@ commands:
   bench [--json] [--duration S]              per-stage timings (median, p99) on a standard
                                              virtual-lab take
   bench pendulum [--json] [--runs N] [--seed S] [--density per-step|eq22]
-                 [--skin zero-phase|causal] [--speeds]
+                 [--skin zero-phase|causal] [--speeds] [--lag N]
                                              the 2025 paper's Table 3 (EKF-D options on the
                                              double pendulum) or, --speeds, its Fig. 5
   bench body [--motion jump|gait] [--duration S] [--seed S] [--runs N] [--exact] [--all-feet]
              [--fk full|simplified] [--effort-noise accelerations|per-effort] [--sigma-a A]
              [--sigma-marker MM] [--no-priors] [--axial-prior S2] [--foot-roll-prior S2]
-             [--no-contact] [--sigma-contact MM] [--integrator I] [--phi P] [--density D]
+             [--no-contact] [--no-residual] [--sigma-contact MM] [--lag N]
+             [--integrator I] [--phi P] [--density D]
                                              the full-body EKF-D against the truth and the
                                              EKF-K + inverse dynamics on virtual-lab takes
 )";

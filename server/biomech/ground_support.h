@@ -7,6 +7,10 @@
 //    faster than kRise; a foot with no point on the ground is in the air (its reaction a measured
 //    zero) once its ankle is kAirborne above its lowest or its slowest point moves faster than
 //    kLanding; between (landing, lifting) its reaction is free;
+//  - the free feet's wrenches together are the inverse dynamics' root residual of the independent
+//    estimate (the wrench no plate measured; σ kSigmaResidualForce, kSigmaResidualMoment): the
+//    filter's own free reaction otherwise ran 150 N low through single support (its velocities
+//    absorbed the markers' innovations; docs/ekf-d.md);
 //  - with both feet free (the loads' split is statically indeterminate: no motion tells it) the
 //    split is a model's: each foot's centre of pressure at its contact points' centre (or its
 //    lower point while landing or lifting; the moment about it zero but for kSigmaCop × its
@@ -15,7 +19,8 @@
 //    Karatsidis et al. 2017) — linear rows in the reactions (EffortRows) at the predicted pose;
 //  - optionally (a plant with contact rows, FullBodyPriors::sigma_contact) each point on the
 //    ground as a pseudo-marker where the filter's last estimate had it: a zero-velocity
-//    measurement at the frame's step. Measured on the virtual gait it does not help (docs/ekf-d.md).
+//    measurement at the frame's step. Measured on the virtual gait it made the efforts worse
+//    (docs/ekf-d.md).
 // One per filter; allocates nothing after construction.
 #pragma once
 

@@ -127,7 +127,8 @@ TEST(GroundSupport, TellsTheFeetOnTheGroundFromTheKinematics) {
 }
 
 // Plates only on the virtual gait (the pass and half the turn): with the ground-contact model the
-// EKF-D keeps track where, told the air by the truth and nothing else, it loses it at the start.
+// EKF-D keeps track where, told the air by the truth and nothing else, it loses it at the start;
+// its efforts beat the EKF-K's and the feet beside the plates carry about their true load.
 TEST(FullBodyEkfD, GroundSupportKeepsTrackOnAPlatesOnlyGait) {
   SynthOptions so;
   so.motion = "gait", so.duration = 10, so.seed = 3;
@@ -145,7 +146,8 @@ TEST(FullBodyEkfD, GroundSupportKeepsTrackOnAPlatesOnlyGait) {
               d.lost_at < 0 ? "yes" : "no", ed, ek, fz, frames, bare.lost_at, bare.lost_coordinate.c_str());
   EXPECT_LT(d.lost_at, 0);
   EXPECT_GT(frames, 1000);
-  EXPECT_LT(ed, 1.1 * ek);
+  EXPECT_LT(ed, 0.8 * ek);
+  EXPECT_LT(fz, 12);
   EXPECT_GE(bare.lost_at, 0);
 }
 
