@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "server/biomech/small_dense.h"
+
 namespace myolive::biomech {
 
 FixedLagSmoother::FixedLagSmoother(int n, int lag, const EkfDOptions& o)
@@ -17,8 +19,7 @@ FixedLagSmoother::FixedLagSmoother(int n, int lag, const EkfDOptions& o)
       t_(n) {
   if (n < 1 || lag < 1 || lag > 100) throw std::invalid_argument("fixed-lag smoother: lag must be in [1, 100] frames");
   for (Slot& s : slots_) {
-    s.x_f.setZero(n), s.x_p.setZero(n), s.P_f.setZero(n, n), s.F.setZero(n, n);
-    s.P_p = Eigen::LLT<Eigen::MatrixXd>(n);
+    s.x_f.setZero(n), s.x_p.setZero(n), s.P_f.setZero(n, n), s.F.setZero(n, n), s.L_p.setZero(n, n);
   }
 }
 
@@ -27,8 +28,8 @@ void FixedLagSmoother::Predicted(const Eigen::Ref<const Eigen::VectorXd>& x, con
   Slot& s = At(frames_);  // the frame the prediction is into
   s.x_p = x;
   s.F = F_or_Phi;
-  s.P_p.compute(P);
-  s.factored = s.P_p.info() == Eigen::Success;
+  s.L_p.triangularView<Eigen::Lower>() = P;
+  s.factored = CholeskyInPlace(s.L_p);
   predicted_ = true;
 }
 
@@ -59,8 +60,9 @@ bool FixedLagSmoother::Corrected(const Eigen::Ref<const Eigen::VectorXd>& x, con
   for (long j = newest; j > newest - lag_; --j) {
     const Slot& cur = At(j);
     const Slot& prev = At(j - 1);
-    w_ = xs_ - cur.x_p;
-    cur.P_p.solveInPlace(w_);
+    w_ = xs_ - cur.x_p;  // P_p⁻¹ w = L⁻ᵀ L⁻¹ w
+    cur.L_p.triangularView<Eigen::Lower>().solveInPlace(w_);
+    cur.L_p.triangularView<Eigen::Lower>().transpose().solveInPlace(w_);
     PhiTransposeTimes(cur, w_, &v_);
     xs_ = prev.x_f;
     xs_.noalias() += prev.P_f * v_;

@@ -5,11 +5,11 @@
 //   x_s(j−1) = x_f(j−1) + P_f(j−1) Φ_jᵀ P_p(j)⁻¹ (x_s(j) − x_p(j)),  j = N … N − lag + 1,
 // with x_p(j), P_p(j) the prediction into frame j and Φ_j its transition (the series
 // I + FΔt (+ (FΔt)²/2) from F, or the exponential given as it is). Only the state is smoothed
-// (no covariances): one Cholesky factor of P_p per frame, then matrix–vector products.
+// (no covariances): one Cholesky factor of P_p per frame (small_dense.h), then matrix–vector
+// products.
 // Allocates nothing after construction.
 #pragma once
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <vector>
 
@@ -39,7 +39,7 @@ class FixedLagSmoother {
   struct Slot {
     Eigen::VectorXd x_f, x_p;
     Eigen::MatrixXd P_f, F;
-    Eigen::LLT<Eigen::MatrixXd> P_p;  // the prediction's covariance, factored
+    Eigen::MatrixXd L_p;  // the prediction's covariance's Cholesky factor (lower)
     bool factored = false;
   };
   Slot& At(long frame) { return slots_[static_cast<size_t>(frame % static_cast<long>(slots_.size()))]; }
