@@ -102,10 +102,10 @@ FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o
       r.segment<3>(6 * s + 3) = plant.ReactionMoment(z, s, F, n_O);
     }
     rows.rows = 0;
-    if (ground) ground->SplitRows(z, ekf.T(), feet.data(), &rows);
-    if (ground && o.residual_rows)
-      ground->ResidualRows(z, kinematics->z.row(f).head<3>().transpose(), kinematics->residual.row(f).transpose(),
-                           feet.data(), &rows);
+    if (ground)
+      ground->Rows(z, ekf.T(), kinematics->z.row(f).head<3>().transpose(),
+                   o.residual_rows ? VectorXd(kinematics->residual.row(f).transpose()) : VectorXd::Constant(6, NAN),
+                   feet.data(), &rows);
     const bool ok = ekf.Correct(r, rows);
     ++e.frames;
     // Lost: the coordinates' RMS error (rad or m) above the tolerance, or a runaway state.

@@ -8,6 +8,14 @@ namespace myolive::biomech {
 
 using Eigen::Vector3d;
 
+namespace {
+Eigen::Matrix3d Cross(const Vector3d& r) {  // [r]×: [r]× F = r × F
+  Eigen::Matrix3d m;
+  m << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
+  return m;
+}
+}  // namespace
+
 GroundSupport::GroundSupport(const Model& model, const FullBodyPlant& plant)
     : model_(model),
       plant_(plant),
@@ -92,9 +100,7 @@ void GroundSupport::SplitRows(const Eigen::Ref<const Eigen::VectorXd>& z, const 
       const Vector3d heel = kin_.R_WB[b] * plant_.ContactPoint(s, 0), ball = kin_.R_WB[b] * plant_.ContactPoint(s, 1);
       g = heel.z() < ball.z() ? heel : ball, n = 1;
     }
-    const Vector3d r = g / n;  // from the ankle
-    Eigen::Matrix3d rx;
-    rx << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
+    const Eigen::Matrix3d rx = Cross(g / n);  // g from the ankle
     const double sigma_n = kSigmaCop * std::max(Fz[s], 50.0);
     for (int k = 0; k < 3; ++k) {
       auto h = rows->H.row(rows->rows);
@@ -119,6 +125,13 @@ void GroundSupport::SplitRows(const Eigen::Ref<const Eigen::VectorXd>& z, const 
   }
 }
 
+void GroundSupport::Rows(const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Ref<const Eigen::VectorXd>& T,
+                         const Eigen::Vector3d& P, const Eigen::Ref<const Eigen::VectorXd>& residual, const Foot* feet,
+                         EffortRows* rows) {
+  SplitRows(z, T, feet, rows);
+  ResidualRows(z, P, residual, feet, rows);
+}
+
 void GroundSupport::ResidualRows(const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Vector3d& P,
                                  const Eigen::Ref<const Eigen::VectorXd>& residual, const Foot* feet, EffortRows* rows) {
   bool any = false;
@@ -134,12 +147,9 @@ void GroundSupport::ResidualRows(const Eigen::Ref<const Eigen::VectorXd>& z, con
   // Σ F_s = F_res; Σ n_a,s + (a_s − P) × F_s = n_res.
   for (int s = 0; s < nf_; ++s) {
     if (feet[s] != Foot::kFree) continue;
-    const Vector3d r = kin_.p_WB[model_.feet[s]] - P;
-    Eigen::Matrix3d rx;
-    rx << 0, -r.z(), r.y(), r.z(), 0, -r.x(), -r.y(), r.x(), 0;
     rows->H.block<3, 3>(r0, 6 * s).setIdentity();
     rows->H.block<3, 3>(r0 + 3, 6 * s + 3).setIdentity();
-    rows->H.block<3, 3>(r0 + 3, 6 * s) = rx;
+    rows->H.block<3, 3>(r0 + 3, 6 * s) = Cross(kin_.p_WB[model_.feet[s]] - P);
   }
   rows->rows += 6;
 }

@@ -69,9 +69,13 @@ class GroundSupport {
                  const Foot* feet, EffortRows* rows);
   // Appends: the free feet's wrenches together are the inverse dynamics' root residual (the
   // independent estimate's: force, and moment about its pelvis origin P, world axes), at the
-  // predicted pose z; none without a free foot.
+  // predicted pose z; none without a free foot or with a residual not finite.
   void ResidualRows(const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Vector3d& P,
                     const Eigen::Ref<const Eigen::VectorXd>& residual, const Foot* feet, EffortRows* rows);
+  // Both: the frame's rows.
+  void Rows(const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Ref<const Eigen::VectorXd>& T,
+            const Eigen::Vector3d& P, const Eigen::Ref<const Eigen::VectorXd>& residual, const Foot* feet,
+            EffortRows* rows);
 
  private:
   const Model& model_;

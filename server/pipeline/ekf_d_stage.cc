@@ -124,8 +124,7 @@ bool EkfDStage::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& z, const
     ekf_.Initialize(z, zd, T_, p0_);
     running_ = true, ++starts_;
   } else {
-    ground_.SplitRows(ekf_.z(), ekf_.T(), feet_.data(), &rows_);
-    ground_.ResidualRows(ekf_.z(), z.head<3>(), T.head<6>(), feet_.data(), &rows_);
+    ground_.Rows(ekf_.z(), ekf_.T(), z.head<3>(), T.head<6>(), feet_.data(), &rows_);
     if (!ekf_.Correct(r_, rows_) || !ekf_.x().allFinite() || !NearTheEkfK()) {
       running_ = false;
       return false;
