@@ -175,17 +175,19 @@ int RunCompare(const std::vector<std::string>& argv) {
   const std::string ref_path = a.get("--reference");
   const std::map<std::string, Series> ref =
       files::LowerExtension(ref_path) == ".c3d" ? FromC3d(ref_path) : FromOpenSim(ref_path, mass);
-  // Stance: the frames where our grf.sto has the side's foot loaded (> 20 N), for moments.
+  // Stance: the frames where our grf.sto has the side's foot loaded (> 20 N) by a measured
+  // reaction (not the EKF-D's estimate beside the plates: the reference has no plate there), for
+  // moments.
   std::vector<std::vector<bool>> stance;
   const bool use_stance = a.has("--stance");
   if (use_stance) {
     if (!fs::exists(dir / "grf.sto")) throw std::runtime_error((dir / "grf.sto").string() + ": needed by --stance");
     const files::TimeSeries g = files::ReadStorageFile((dir / "grf.sto").string());
-    for (const char* foot : {"foot_r_force_z", "foot_l_force_z"}) {
-      const int c = g.Column(foot);
-      if (c < 0) throw std::runtime_error((dir / "grf.sto").string() + ": no column " + foot);
+    for (const std::string foot : {"foot_r", "foot_l"}) {
+      const int c = g.Column(foot + "_force_z"), e = g.Column(foot + "_estimated");
+      if (c < 0) throw std::runtime_error((dir / "grf.sto").string() + ": no column " + foot + "_force_z");
       std::vector<bool> on(ours.num_rows(), false);
-      for (int r = 0; r < ours.num_rows() && r < g.num_rows(); ++r) on[r] = g.data(r, c) > 20;
+      for (int r = 0; r < ours.num_rows() && r < g.num_rows(); ++r) on[r] = g.data(r, c) > 20 && !(e >= 0 && g.data(r, e) > 0);
       stance.push_back(on);
     }
   }

@@ -20,6 +20,7 @@
 #include "server/biomech/inverse_dynamics.h"
 #include "server/biomech/force_plates.h"
 #include "server/biomech/muscle_analysis.h"
+#include "server/biomech/observability.h"
 #include "server/models/model_loader.h"
 
 namespace myolive::app {
@@ -273,6 +274,18 @@ int RunProcess(const std::vector<std::string>& argv) {
     opt.filter = pipeline::TrackerFilter::kEkfD;
     opt.rate = markers.rate;
     opt.ekf_d_threads = 2;  // offline: both cores
+    // The EKF-D models the whole body: a marker set that leaves segments beyond the toes
+    // unobserved (a lower-body protocol's trunk, arms, head) leaves their dynamics to the priors.
+    std::string unobserved;
+    int count = 0;
+    for (int j : biomech::FindUnobservedDofs(reference))
+      if (reference.dof_names[j].rfind("toes", 0) != 0)
+        unobserved += (count++ < 4 ? (unobserved.empty() ? "" : ", ") + reference.dof_names[j] : "");
+    if (count > 0)
+      std::cerr << "process: warning: protocol '" << reference.protocol << "' leaves " << count
+                << " coordinates unobserved (" << unobserved << (count > 4 ? ", …" : "")
+                << "): the EKF-D's whole-body dynamics there come from its priors, and its hip and knee "
+                   "moments follow inverse dynamics of the observed legs less closely (docs/ekf-d.md)\n";
   }
   if (filter == "reference") {
     opt.ekf.order = 2;
@@ -401,8 +414,12 @@ int RunProcess(const std::vector<std::string>& argv) {
     for (int s = 0; s < 2 && s < static_cast<int>(model.feet.size()); ++s)
       for (const char* c : {"_force_x", "_force_y", "_force_z", "_moment_x", "_moment_y", "_moment_z"})
         g.labels.push_back(model.bodies[model.feet[s]].name + c);
-    g.data = out.feet.leftCols(g.labels.size());
-    g.metadata = {{"units", "N; N*m about the foot's centre of gravity; z-up world axes"}};
+    const int nf = std::min(2, static_cast<int>(model.feet.size()));
+    for (int s = 0; s < nf; ++s) g.labels.push_back(model.bodies[model.feet[s]].name + "_estimated");
+    g.data.resize(out.feet.rows(), 7 * nf);
+    g.data << out.feet.leftCols(6 * nf), out.feet_estimated.leftCols(nf);
+    g.metadata = {{"units", "N; N*m about the foot's centre of gravity; z-up world axes; *_estimated: 1 where the "
+                            "reaction is the EKF-D's estimate (on the ground beside the plates), 0 measured or in the air"}};
     files::WriteStorageFile(dir + "/grf.sto", g);
     WriteMuscleFiles(model, out, dir);
   }

@@ -33,7 +33,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const TrackerOptions& 
   OfflineOutput out;
   v1::ProcessSummary& s = out.summary;
   const int nz = reference.num_dofs;
-  std::vector<Eigen::VectorXd> z, zd, zdd, T, feet;
+  std::vector<Eigen::VectorXd> z, zd, zdd, T, feet, estimated;
   std::vector<double> label_us, ekf_us, id_us, muscles_us, muscle_it, pipe_us, init_us, ekf_d_us;
   std::vector<Eigen::VectorXd> act, react, clinical;
   std::array<double, 4> axial_sum{};
@@ -104,6 +104,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const TrackerOptions& 
       w.segment<6>(6 * s2) << tracker.foot_wrenches()[model.feet[s2]].f_W,
           tracker.foot_wrenches()[model.feet[s2]].n_WG;
     feet.push_back(w);
+    estimated.push_back(Eigen::Vector2d(tracker.foot_estimated(0), tracker.foot_estimated(1)));
     for (int b = 0; b < reference.num_bodies(); ++b) {
       res2 += loop.body_residual_ss()[b], res_n += loop.body_residual_count()[b];
       body_res2[b] += loop.body_residual_ss()[b], body_res_n[b] += loop.body_residual_count()[b];
@@ -117,6 +118,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const TrackerOptions& 
   };
   out.z = stack(z, nz), out.zd = stack(zd, nz), out.zdd = stack(zdd, nz), out.T = stack(T, nz);
   out.feet = stack(feet, 12);
+  out.feet_estimated = stack(estimated, 2);
   out.activations = stack(act, reference.num_muscles());
   out.reactions = stack(react, 6 * static_cast<int>(biomech::ReactionBodies(reference).size()));
   if (!clinical.empty()) out.clinical = stack(clinical, biomech::kClinicalCount);

@@ -17,6 +17,7 @@ struct OfflineOutput {
   std::vector<double> time;  // tracked frames only
   Eigen::MatrixXd z, zd, zdd, T;
   Eigen::MatrixXd feet;  // per tracked frame, per foot: force (3), moment about its CoG (3)
+  Eigen::MatrixXd feet_estimated;  // per tracked frame, per foot: 1 where the EKF-D estimated it, else 0
   Eigen::MatrixXd activations;  // per tracked frame: F/F⁰ per muscle
   Eigen::MatrixXd reactions;    // per tracked frame: force (3), moment (3) per reaction joint
   Eigen::MatrixXd clinical;     // per tracked frame: biomech::ClinicalNames (empty: no segments)
