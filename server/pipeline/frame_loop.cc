@@ -296,8 +296,13 @@ void FrameLoop::Encode(const SourceFrame& in, v1::Frame* f) {
         if (a.foot[p] == static_cast<int>(s) && a.reading[p].loaded) plate = p;
       fr->set_plate(plate);
       fr->set_estimated(tracker.foot_estimated(static_cast<int>(s)));
-      if (plate >= 0)
+      if (plate >= 0) {
         for (int i = 0; i < 3; ++i) fr->add_cop(static_cast<float>(a.reading[plate].cop_W[i]));
+      } else if (fr->estimated() && w.f_W.z() > 10) {  // the estimate's centre of pressure on the floor (z = 0)
+        const Eigen::Vector3d G = biomech::CenterOfGravity(m, tracker.kinematics(), m.feet[s]);
+        const Eigen::Vector3d cop = biomech::CalcCenterOfPressure(w.f_W, w.n_WG, G, Eigen::Matrix3d::Identity(), -G.z()).point;
+        for (int i = 0; i < 3; ++i) fr->add_cop(static_cast<float>(cop[i]));
+      }
     }
     const biomech::MuscleAnalysis& mus = muscles_;
     for (int i = 0; i < mus.activations().size(); ++i)

@@ -295,3 +295,51 @@ TEST(Server, AWholeHourOfATrialsFramesStreamsInBoundedMemory) {
 
 }  // namespace
 }  // namespace myolive::api
+
+namespace myolive {
+namespace {
+
+// serve --filter ekf-d through walking (the demo's gait, unlabeled points with ghosts): the
+// frames carry, per foot beside the plates, its reaction marked estimated with the estimate's
+// centre of pressure on the floor, mostly under that foot (its spread is reported: the estimate's
+// moment wanders in some frames).
+TEST(FrameLoop, TheEkfDsEstimatedReactionsCarryTheirCentreOfPressure) {
+  const biomech::Model& model = testing::DefaultModel();
+  const vlab::LiveSource lab(model, 2, {{"gait", 8}});
+  pipeline::TrackerOptions o;
+  o.subject_mass = 70;
+  o.filter = pipeline::TrackerFilter::kEkfD;
+  o.rate = 100;
+  pipeline::FrameLoop loop(model, o);
+  v1::ServerMessage msg;
+  int estimated = 0, by_ekf_d = 0;
+  std::vector<double> distance;  // of each estimated centre of pressure from its ankle, horizontally
+  for (size_t i = 0; i < lab.frames().size(); ++i) {
+    loop.Step(i, lab.frames()[i], false, msg.mutable_frame());
+    const v1::Frame& f = msg.frame();
+    by_ekf_d += f.quality().ekf_d();
+    if (!f.quality().ekf_d()) continue;
+    const biomech::KinematicsWorkspace& kin = loop.tracker().kinematics();  // the scaled subject's, at the estimate
+    for (int s = 0; s < f.feet_size(); ++s) {
+      const v1::FootReaction& r = f.feet(s);
+      EXPECT_TRUE(!r.estimated() || f.quality().ekf_d());
+      if (!r.estimated() || r.force(2) <= 10) continue;
+      ++estimated;
+      ASSERT_EQ(r.cop_size(), 3);
+      EXPECT_EQ(r.plate(), -1);
+      EXPECT_NEAR(r.cop(2), 0, 1e-4);
+      const Eigen::Vector3d ankle = kin.p_WB[model.feet[s]];
+      distance.push_back(std::hypot(r.cop(0) - ankle.x(), r.cop(1) - ankle.y()));
+    }
+  }
+  ASSERT_GT(estimated, 300);
+  std::sort(distance.begin(), distance.end());
+  const double median = distance[distance.size() / 2], p90 = distance[distance.size() * 9 / 10];
+  std::printf("%zu frames, %d by the EKF-D, %d foot-frames estimated; their centres of pressure from the ankle "
+              "(horizontally): median %.3f m, 90th percentile %.3f m, worst %.2f m\n",
+              lab.frames().size(), by_ekf_d, estimated, median, p90, distance.back());
+  EXPECT_LT(median, 0.2);  // the sole's length from the ankle; the estimate wanders beyond it in some frames
+}
+
+}  // namespace
+}  // namespace myolive

@@ -41,6 +41,18 @@ describe("plot channels", () => {
     expect(at("q:latency") * ch.displayFactor(ch.indexOf("q:latency"), false, 0)).toBeCloseTo(0.25, 6);
   });
 
+  it("knows a ground-reaction channel the EKF-D estimated in a frame", () => {
+    const two = new ChannelSet(model({ feet: ["foot_r", "foot_l"] }));
+    const f = frame({ feet: [{ body: 2, force: [0, 0, 700], cop: [0, 0, 0], plate: 0 }, { body: 2, force: [0, 0, 300], cop: [0, 0, 0], plate: -1, estimated: true }] });
+    for (const a of ["fx", "fy", "fz", "norm"]) {
+      expect(two.isEstimated(two.indexOf(`grf:foot_l:${a}`), f)).toBe(true);
+      expect(two.isEstimated(two.indexOf(`grf:foot_r:${a}`), f)).toBe(false);
+    }
+    expect(two.isEstimated(two.indexOf("act:vas_int_r"), f)).toBe(false); // not a foot's channel
+    expect(two.isEstimated(two.indexOf("grf:foot_l:fz"), frame())).toBe(false); // a frame with one foot
+    expect(two.isEstimated(two.indexOf("grf:foot_l:fz"), null)).toBe(false);
+  });
+
   it("gives NaN for what a frame lacks (e.g. no muscles yet)", () => {
     ch.sample(frame({ muscleActivations: [], jointReactions: [], feet: [], efforts: [] }), row);
     expect(row[ch.indexOf("act:vas_int_r")]).toBeNaN();

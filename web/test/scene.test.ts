@@ -2,7 +2,7 @@
 import { describe, expect, it } from "vitest";
 import * as THREE from "three";
 import { decodeServerMessage } from "../src/app/connection.js";
-import { arrowLength } from "../src/viewer/arrows.js";
+import { arrowLength, ESTIMATED_OPACITY } from "../src/viewer/arrows.js";
 import { PALETTE } from "../src/viewer/palette.js";
 import { defaultCapsuleRadius, Skeleton, type PartKind } from "../src/viewer/skeleton.js";
 import { MuscleRibbons } from "../src/viewer/muscles.js";
@@ -210,5 +210,29 @@ describe("scene from a frame", () => {
     expect(g.visible).toBe(false);
     s.apply(decode(frame({ feet: [{ body: 2, force: [0, 0, 3], cop: [0, 0, 0], plate: 0 }] })));
     expect(g.visible).toBe(false);
+  });
+
+  it("draws a reaction the EKF-D estimated cyan and translucent, a measured one as before", () => {
+    const s = new ModelScene(model({ feet: ["foot_r", "foot_l"] }));
+    const mats = (k: number) => s.arrows.group.children[k].children.map((c) => (c as THREE.Mesh).material as THREE.MeshLambertMaterial);
+    const left = { body: 2, force: [0, 0, 400], cop: [1, 2.1, 0], plate: -1 };
+    s.apply(decode(frame({ feet: [{ body: 2, force: [30, 40, 700], cop: [1, 1.9, 0], plate: 0 }, { ...left, estimated: true }] })));
+    expect(s.arrows.shown).toBe(2);
+    for (const m of mats(0)) {
+      expect(m.color.getHex()).toBe(PALETTE.grf); // the plate's foot: opaque green, as before
+      expect(m.transparent).toBe(false);
+      expect(m.opacity).toBe(1);
+    }
+    for (const m of mats(1)) {
+      expect(m.color.getHex()).toBe(PALETTE.grfEstimated);
+      expect(m.transparent).toBe(true);
+      expect(m.opacity).toBe(ESTIMATED_OPACITY);
+    }
+    // The field absent (a server without it) or false: measured; the same arrow switches back.
+    s.apply(decode(frame({ feet: [{ body: 2, force: [30, 40, 700], cop: [1, 1.9, 0], plate: 0 }, left] })));
+    for (const m of [...mats(0), ...mats(1)]) expect(m).toBe(s.arrows.measured);
+    s.apply(decode(frame({ feet: [{ body: 2, force: [30, 40, 700], cop: [1, 1.9, 0], plate: 0, estimated: false }, { ...left, estimated: true }] })));
+    expect(mats(0)).toEqual([s.arrows.measured, s.arrows.measured]);
+    expect(mats(1)).toEqual([s.arrows.estimated, s.arrows.estimated]);
   });
 });

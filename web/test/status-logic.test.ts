@@ -76,6 +76,19 @@ describe("status at a glance", () => {
     expect(est({})).toBe("EKF-K");
   });
 
+  it("names the feet whose reaction the EKF-D estimated", () => {
+    const foot = (estimated?: boolean) => ({ body: 2, force: [0, 0, 500], cop: [0, 0, 0], plate: estimated ? -1 : 0, estimated });
+    const est = (ekfD: boolean, e: (boolean | undefined)[], feet: string[] = ["foot_r", "foot_l"]) =>
+      assessLive(base({ feet, frame: frame({ feet: e.map(foot), quality: { markersSeen: 30, ekfD } }) }))
+        .items.find((i) => i.key === "estimate")?.value;
+    expect(est(true, [false, true])).toBe("EKF-D, left foot estimated");
+    expect(est(true, [true, true])).toBe("EKF-D, right and left feet estimated");
+    expect(est(true, [undefined, false])).toBe("EKF-D");
+    expect(est(true, [true, false], ["calcn", "toes"])).toBe("EKF-D, calcn estimated");
+    expect(est(true, [true], [])).toBe("EKF-D, foot 1 estimated"); // no names from the model
+    expect(est(false, [true, false])).toBe("EKF-K"); // only the EKF-D's flag counts
+  });
+
   it("does not judge tracking figures while not tracking", () => {
     const r = assessLive(base({ frame: frame({ state: PipelineState.LABELING, quality: { markersLost: 30, innovation: 99 } }) }));
     expect(level(r, "lost")).toBe("idle");

@@ -44,6 +44,7 @@ export class LiveStatus {
       sinceRebootMs: now - stream.rebootAt,
       connectedForMs: now - stream.connectedAt,
       bodyLabels: model?.bodies.map((b) => b.name),
+      feet: model?.feet,
     });
     this.tiles.update([...a.items, stream.latency.statusItem(now)]);
     this.ui.muscles.update();

@@ -142,6 +142,12 @@ export class ChannelSet {
     return -1;
   }
 
+  /** Whether channel i is a foot's ground reaction that the EKF-D estimated in f (beside the plates, not measured). */
+  isEstimated(i: number, f: Frame | null): boolean {
+    const k = i - this.base.grf;
+    return k >= 0 && k < 4 * this.nFeet && !!f?.feet[k >> 2]?.estimated;
+  }
+
   /** Writes one value per channel (NaN when the frame lacks it) into out (length ≥ size). */
   sample(f: Frame, out: Float32Array): void {
     copyOrNaN(f.clinical, this.nClin, out, 0);

@@ -28,6 +28,7 @@ export class ReviewStatus {
     const a = assessLive({
       connection: "open", frame: f, frameRate: trial?.cameraRate ?? 0, cameraRate: trial?.cameraRate ?? 0, sinceLastFrameMs: 0,
       markerCount: m?.markerNames.length ?? 0, bodyMass: m?.bodyMass ?? 0, sinceRebootMs: Infinity, connectedForMs: Infinity,
+      feet: m?.feet,
     });
     this.tiles.update(a.items.filter((i) => !LIVE_ONLY.has(i.key)));
     this.ui.muscles.update();

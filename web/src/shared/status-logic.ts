@@ -1,6 +1,7 @@
 // What the operator must see at a glance: each figure with a level, and the problems in words.
 // Pure (no DOM), unit-tested; thresholds are named here, once. The live page assesses its
 // stream, the review page a recorded frame (without the connection's items).
+import { sideOfName } from "../data/channels.js";
 import { PipelineState, type Frame } from "../gen/myolive/v1/live_pb.js";
 
 /** The live WebSocket's state (app/connection.ts); a recording is judged as "open". */
@@ -69,6 +70,15 @@ export interface LiveInput {
   connectedForMs?: number;
   /** Body labels in the model's order (Quality.worst_segment indexes them). */
   bodyLabels?: string[];
+  /** The feet's body names (ModelDrawing.feet; Frame.feet follows them). */
+  feet?: readonly string[];
+}
+
+/** "left foot", "right and left feet" (or the feet's names) for the feet `idx` of `names`. */
+function feetInWords(idx: number[], names: readonly string[]): string {
+  const sides = idx.map((i) => sideOfName(names[i] ?? "").toLowerCase());
+  if (sides.every((s) => s)) return sides.length === 1 ? `${sides[0]} foot` : `${sides.join(" and ")} feet`;
+  return idx.map((i) => names[i] || `foot ${i + 1}`).join(", ");
 }
 
 const worst = (a: Level, b: Level): Level => {
@@ -154,9 +164,11 @@ export function assessLive(x: LiveInput): { items: StatusItem[]; problems: Probl
       add("plausibility", "Anatomy", text ? "implausible" : axial.length ? "plausible" : "—",
         text ? "warn" : axial.length ? "ok" : "idle", `Implausible pose: ${text} — check the markers and the calibration`);
     }
-    // Which filter's estimate the frame shows (serve --filter ekf-d: the EKF-D where every foot
-    // is measured, the EKF-K elsewhere).
-    add("estimate", "Estimate", !tracking ? "—" : q.ekfD ? "EKF-D" : "EKF-K", tracking ? "ok" : "idle");
+    // Which filter's estimate the frame shows (serve --filter ekf-d), and the feet whose reaction
+    // the EKF-D estimated (on the ground beside the plates: no plate measured it).
+    const estimated = q.ekfD ? f.feet.flatMap((r, i) => (r.estimated ? [i] : [])) : [];
+    add("estimate", "Estimate", !tracking ? "—" : !q.ekfD ? "EKF-K"
+      : estimated.length ? `EKF-D, ${feetInWords(estimated, x.feet ?? [])} estimated` : "EKF-D", tracking ? "ok" : "idle");
   }
   const tm = f.timings;
   if (tm && tm.pipelineUs > 0) {

@@ -10,5 +10,6 @@ export const PALETTE = {
   point: 0xffe14d, // measured, labeled points
   ghost: 0x9aa3ad, // measured points without a label (ghosts, unlabeled)
   marker: 0x2ad4ff, // estimated markers of the model
-  grf: 0x38d97a, // ground-reaction arrows
+  grf: 0x38d97a, // ground-reaction arrows (measured by a plate)
+  grfEstimated: 0x2ad4ff, // the EKF-D's estimated reactions (beside the plates): the estimate's cyan, translucent
 } as const;

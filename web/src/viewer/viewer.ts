@@ -84,6 +84,8 @@ export class ModelScene {
       if (Array.isArray(mat)) mat.forEach((x) => x.dispose());
       else mat?.dispose();
     });
+    this.arrows.measured.dispose(); // either arrow material may be on no mesh just now
+    this.arrows.estimated.dispose();
   }
 
   /** The pelvis (root body) position of the last frame, or null. */

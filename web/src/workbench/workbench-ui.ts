@@ -2,6 +2,7 @@
 // tooltip and most-active list, the plot card, the biofeedback card), built the same way for
 // the live and the review page.
 import { UNIT_MODES } from "../data/units.js";
+import { ESTIMATED_OPACITY } from "../viewer/arrows.js";
 import { ACTIVE_RGB, INACTIVE_RGB, UNKNOWN_RGB } from "../viewer/colormap.js";
 import { PALETTE } from "../viewer/palette.js";
 import type { CameraPreset } from "../viewer/viewer.js";
@@ -42,7 +43,9 @@ export function buildWorkbench(): WorkbenchUi {
   const bones = h("input#bones", { type: "checkbox", checked: true });
   const legend = h("div.legend", null, activationScale(),
     ...([["bone", "bones"], ["joint", "joints"], ["point", "measured"], ["ghost", "unlabeled"], ["marker", "estimated"], ["grf", "ground reaction"]] as const)
-      .map(([k, label]) => h("span", null, h("i", { style: `background:${hex(PALETTE[k])}` }), label)));
+      .map(([k, label]) => h("span", null, h("i", { style: `background:${hex(PALETTE[k])}` }), label)),
+    h("span", { title: "ground reaction estimated by the EKF-D, not measured: a foot on the ground beside the plates" },
+      h("i", { style: `background:${hex(PALETTE.grfEstimated)}; opacity:${ESTIMATED_OPACITY}` }), "estimated reaction"));
   const overlay = h("div.view-info");
 
   const plotSelect = h("select#plot-var", { "aria-label": "plot variable" });

@@ -265,7 +265,8 @@ export class Workbench {
     return applied;
   }
 
-  /** "Right knee flexion [deg, flexion +]: 23.40", with the value in the other unit for forces and moments. */
+  /** "Right knee flexion [deg, flexion +]: 23.40", with the value in the other unit for forces and moments; a foot's
+   * ground reaction the EKF-D estimated says so. */
   private plotTitle(ch: ChannelSet, unit: string, v: number, mode: UnitMode, mass: number): string {
     const c = ch.channels[this.plotChannel];
     const tags = [unit, c.sign].filter((x) => x).join(", ");
@@ -276,6 +277,7 @@ export class Workbench {
       const there = ch.scale(this.plotChannel, alt, mass);
       if (there.unit !== here.unit && here.factor !== 0) text += ` (${formatValue((v / here.factor) * there.factor)} ${there.unit})`;
     }
+    if (ch.isEstimated(this.plotChannel, this.latest)) text += " · estimated (no plate)";
     return text;
   }
 
