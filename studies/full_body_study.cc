@@ -120,6 +120,11 @@ FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o
     }
     e.T.row(f) = ekf.T().head(nj).transpose();
     e.reactions.row(f) = ekf.T().tail(6 * nf).transpose();
+    if (smoother && smoother->Corrected(ekf.x(), ekf.P()) && smoother->ready()) {  // frame f − lag, smoothed
+      const auto Ts = smoother->smoothed().tail(nT);
+      e.T.row(f - o.smoother_lag) = Ts.head(nj).transpose();
+      e.reactions.row(f - o.smoother_lag) = Ts.tail(6 * nf).transpose();
+    }
   }
   e.cpu_seconds = Seconds(t0);
   return e;
