@@ -136,14 +136,20 @@ TEST(FullBodyEkfD, GroundSupportKeepsTrackOnAPlatesOnlyGait) {
   const FullBodyEstimate k = RunFullBodyEkfK(take);
   FullBodyStudyOptions o;
   const FullBodyEstimate d = RunFullBodyEkfD(take, o, &k);
+  o.smoother_lag = 2;
+  const FullBodyEstimate smoothed = RunFullBodyEkfD(take, o, &k);
+  o.smoother_lag = 0;
   o.ground_contact = false;
   const FullBodyEstimate bare = RunFullBodyEkfD(take, o, &k);
   int frames = 0;
   const double fz = UnmeasuredVerticalForceRms(take, d, 0.5, &frames);
   const double ed = SagittalEffortRms(take, d, 0.5), ek = SagittalEffortRms(take, k, 0.5, &d);
-  std::printf("ground contact: kept track %s, sagittal efforts %.3f N·m/kg (EKF-K + ID %.3f), feet beside the "
-              "plates %.1f %% BW over %d foot-frames; without: lost at %.2f s (%s)\n",
-              d.lost_at < 0 ? "yes" : "no", ed, ek, fz, frames, bare.lost_at, bare.lost_coordinate.c_str());
+  const double es = SagittalEffortRms(take, smoothed, 0.5);
+  std::printf("ground contact: kept track %s, sagittal efforts %.3f N·m/kg (smoothed over 2 frames %.3f; EKF-K + ID "
+              "%.3f), feet beside the plates %.1f %% BW over %d foot-frames; without: lost at %.2f s (%s)\n",
+              d.lost_at < 0 ? "yes" : "no", ed, es, ek, fz, frames, bare.lost_at, bare.lost_coordinate.c_str());
+  EXPECT_LT(smoothed.lost_at, 0);
+  EXPECT_LT(es, 0.95 * ed);
   EXPECT_LT(d.lost_at, 0);
   EXPECT_GT(frames, 1000);
   EXPECT_LT(ed, 0.8 * ek);
