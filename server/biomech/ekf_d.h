@@ -65,7 +65,8 @@ class EkfDT {
   // threads). Correct(r) must follow Predict(y) (std::logic_error otherwise).
   void Predict(const Eigen::Ref<const Eigen::VectorXd>& y);
   bool Correct(const Eigen::Ref<const Eigen::VectorXd>& r);
-  // The same with pseudo-measurements of the measured efforts applied first (EffortRows).
+  // The same with pseudo-measurements of the measured efforts applied first (EffortRows); false
+  // (state untouched) also for a row without a positive variance.
   bool Correct(const Eigen::Ref<const Eigen::VectorXd>& r, const EffortRows& rows);
 
   auto z() const { return x_.head(nz_); }
@@ -93,7 +94,7 @@ class EkfDT {
   void PrepareMarkers(const Eigen::Ref<const Eigen::VectorXd>& y);
   bool Update(const Eigen::Ref<const Eigen::VectorXd>& r);  // the correction after PrepareMarkers
   // EffortRows one at a time, then the markers' innovations (and information vector) moved to
-  // the updated z; false if a row's variance is not positive.
+  // the updated z; false (nothing applied) if a row's variance is not positive.
   bool ApplyEffortRows(const EffortRows& rows);
   bool CorrectInInformationForm();  // the dynamic filter's update; false: G not positive definite
 

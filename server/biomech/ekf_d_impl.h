@@ -246,13 +246,14 @@ bool EkfDT<NZ, NT, NR, NM>::Correct(const Eigen::Ref<const Eigen::VectorXd>& r, 
 template <int NZ, int NT, int NR, int NM>
 bool EkfDT<NZ, NT, NR, NM>::ApplyEffortRows(const EffortRows& rows) {
   if (rows.rows == 0) return true;
+  for (int i = 0; i < rows.rows; ++i)
+    if (!(rows.var[i] > 0)) return false;  // before any update: the state stays untouched
   dz_ = x_.template head<NZ>(nz_);
   const int t0 = n_ - nr_;
   for (int i = 0; i < rows.rows; ++i) {
     const auto h = rows.H.row(i);
     ph_.noalias() = P_.template rightCols<NR>(nr_) * h.transpose();
-    const double s = h.dot(ph_.tail(nr_)) + rows.var[i];
-    if (!(rows.var[i] > 0) || !(s > 0)) return false;
+    const double s = h.dot(ph_.tail(nr_)) + rows.var[i];  // > 0: P is positive semi-definite
     x_ += ph_ * ((rows.y[i] - h.dot(x_.segment(t0, nr_))) / s);
     P_.template selfadjointView<Eigen::Lower>().rankUpdate(ph_, -1 / s);
     ekf_d_detail::CopyLowerToUpper(&P_);

@@ -4,6 +4,8 @@
 // measurements; the smoother is fed the plain filter's predictions and corrections.
 #include "server/biomech/fixed_lag_smoother.h"
 
+#include "tests/alloc_counter.h"
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -74,6 +76,12 @@ TEST(FixedLagSmoother, EqualsTheAugmentedStateKalmanFilterOnALinearSystem) {
   }
   std::printf("%d frames: smoothed state against the augmented filter's, worst %.2e relative\n", compared, worst);
   EXPECT_LT(worst, 1e-9);
+  {  // a frame allocates nothing
+    testing::CountAllocations count;
+    smoother.Predicted(x, P, F);
+    smoother.Corrected(x, P);
+    EXPECT_EQ(count.count(), 0u);
+  }
   // A frame without a prediction into it begins a new stretch.
   ASSERT_TRUE(smoother.Corrected(x, P));
   EXPECT_FALSE(smoother.ready());

@@ -70,7 +70,9 @@ TEST(EkfDEffortRows, RowsMeasuringAFootsReactionEqualItsPlate) {
   biomech::EffortRows bad(1, 12);
   bad.rows = 1, bad.var[0] = 0;
   plate.Predict(y);
-  EXPECT_FALSE(plate.Correct(r, bad));  // a row without variance
+  const Eigen::VectorXd before = plate.x();
+  EXPECT_FALSE(plate.Correct(r, bad));  // a row without variance: nothing applied
+  EXPECT_EQ((plate.x() - before).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_THROW(plate.Correct(r, bad), std::logic_error);  // the prediction is spent
 }
 
