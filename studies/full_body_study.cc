@@ -61,6 +61,7 @@ FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o
   std::unique_ptr<biomech::FixedLagSmoother> smoother;
   if (o.smoother_lag > 0) smoother = std::make_unique<biomech::FixedLagSmoother>(2 * nz + nT, o.smoother_lag, eo);
   std::vector<biomech::GroundSupport::Foot> feet(nf);
+  biomech::KinematicsWorkspace kin(m);
   int f0 = 0;
   while (f0 + 1 < take.num_frames() && take.time[f0] < o.start) ++f0;
   // The truth's efforts at the start: joints, then the feet's wrenches about their centres.
@@ -83,7 +84,19 @@ FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o
   const auto t0 = std::chrono::steady_clock::now();
   for (int f = f0 + 1; f < take.num_frames(); ++f) {
     y.head(take.markers.xyz.cols()) = take.markers.xyz.row(f).transpose();
-    if (ground) ground->Observe(kinematics->z.row(f).transpose(), kinematics->zd.row(f).transpose(), ekf.z(), y);
+    if (ground) {  // the EKF-K's kinematics tell the feet on the ground; the contact rows at the filter's estimate
+      if (kinematics->z.row(f).allFinite()) {
+        biomech::CalcBodyPoses(m, kinematics->z.row(f).transpose(), &kin);
+        biomech::CalcBodyVelocities(m, kinematics->zd.row(f).transpose(), &kin);
+        ground->Observe(kin);
+      } else {
+        ground->Reset();
+      }
+      if (plant.num_contact_rows() > 0) {
+        biomech::CalcBodyPoses(m, ekf.z(), &kin);
+        ground->ContactRows(kin, y);
+      }
+    }
     ekf.Predict(y);
     if (smoother) smoother->Predicted(ekf.x(), ekf.P(), ekf.F());
     const VectorXd z = ekf.z();
@@ -102,10 +115,12 @@ FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o
       r.segment<3>(6 * s + 3) = plant.ReactionMoment(z, s, F, n_O);
     }
     rows.rows = 0;
-    if (ground)
-      ground->Rows(z, ekf.T(), kinematics->z.row(f).head<3>().transpose(),
+    if (ground) {  // at the predicted poses
+      biomech::CalcBodyPoses(m, z, &kin);
+      ground->Rows(kin, ekf.T(), kinematics->z.row(f).head<3>().transpose(),
                    o.residual_rows ? VectorXd(kinematics->residual.row(f).transpose()) : VectorXd::Constant(6, NAN),
                    feet.data(), &rows);
+    }
     const bool ok = ekf.Correct(r, rows);
     ++e.frames;
     // Lost: the coordinates' RMS error (rad or m) above the tolerance, or a runaway state.

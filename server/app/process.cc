@@ -276,16 +276,17 @@ int RunProcess(const std::vector<std::string>& argv) {
     opt.ekf_d_threads = 2;  // offline: both cores
     // The EKF-D models the whole body: a marker set that leaves segments beyond the toes
     // unobserved (a lower-body protocol's trunk, arms, head) leaves their dynamics to the priors.
-    std::string unobserved;
-    int count = 0;
+    std::vector<std::string> unobserved;
     for (int j : biomech::FindUnobservedDofs(reference))
-      if (reference.dof_names[j].rfind("toes", 0) != 0)
-        unobserved += (count++ < 4 ? (unobserved.empty() ? "" : ", ") + reference.dof_names[j] : "");
-    if (count > 0)
-      std::cerr << "process: warning: protocol '" << reference.protocol << "' leaves " << count
-                << " coordinates unobserved (" << unobserved << (count > 4 ? ", …" : "")
+      if (reference.dof_names[j].rfind("toes", 0) != 0) unobserved.push_back(reference.dof_names[j]);
+    if (!unobserved.empty()) {
+      std::string some;
+      for (size_t i = 0; i < std::min<size_t>(4, unobserved.size()); ++i) some += (i ? ", " : "") + unobserved[i];
+      std::cerr << "process: warning: protocol '" << reference.protocol << "' leaves " << unobserved.size()
+                << " coordinates unobserved (" << some << (unobserved.size() > 4 ? ", …" : "")
                 << "): the EKF-D's whole-body dynamics there come from its priors, and its hip and knee "
                    "moments follow inverse dynamics of the observed legs less closely (docs/ekf-d.md)\n";
+    }
   }
   if (filter == "reference") {
     opt.ekf.order = 2;

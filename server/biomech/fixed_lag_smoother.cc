@@ -7,8 +7,7 @@
 namespace myolive::biomech {
 
 FixedLagSmoother::FixedLagSmoother(int n, int lag, const EkfDOptions& o)
-    : n_(n),
-      lag_(lag),
+    : lag_(lag),
       dt_(o.dt),
       second_(o.transition == EkfDTransition::kSecondOrder),
       exponential_(o.transition == EkfDTransition::kExponential),

@@ -45,7 +45,7 @@ class FixedLagSmoother {
   Slot& At(long frame) { return slots_[static_cast<size_t>(frame % static_cast<long>(slots_.size()))]; }
   void PhiTransposeTimes(const Slot& s, const Eigen::VectorXd& w, Eigen::VectorXd* out);
 
-  int n_, lag_;
+  int lag_;
   double dt_;
   bool second_, exponential_;
   std::vector<Slot> slots_;

@@ -40,17 +40,12 @@ struct FullBodyPriors {
   double sigma2_foot_roll = 0;   // α_foot − α_shank: the foot's roll on the shank (ankle
                                  // inversion–eversion), model.feet under spherical joints
   // The feet's contact points (heel and ball, FootContactPoints) as pseudo-markers, σ in m: a
-  // point on the ground is measured where the last estimate had it (GroundSupport). 0: none.
+  // point on the ground is measured where the last estimate had it (GroundSupport::ContactRows).
+  // 0: none.
   double sigma_contact = 0;
   // What the full body needs with the paper's skin artefact (README, EKF-D): the EKF-K's
   // priors, the axial one tighter (0.005 rad², was 0.15), the feet's roll at 0.01.
   static FullBodyPriors Recommended() { return {0.02, 10, 0.25, 0.005, 0.01}; }
-  // Those and the feet's contact points at 1 mm per frame (for GroundSupport).
-  static FullBodyPriors WithGroundContact() {
-    FullBodyPriors p = Recommended();
-    p.sigma_contact = 0.001;
-    return p;
-  }
 };
 
 // The options the full body needs to stay on track, with Table 4's σ_s = 20 mm: the full F and

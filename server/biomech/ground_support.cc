@@ -19,7 +19,6 @@ Eigen::Matrix3d Cross(const Vector3d& r) {  // [r]×: [r]× F = r × F
 GroundSupport::GroundSupport(const Model& model, const FullBodyPlant& plant)
     : model_(model),
       plant_(plant),
-      kin_(model),
       nf_(static_cast<int>(model.feet.size())),
       lowest_(3 * model.feet.size(), INFINITY),
       contact_(2 * model.feet.size(), false),
@@ -32,60 +31,46 @@ void GroundSupport::Reset() {
   std::fill(air_.begin(), air_.end(), false);
 }
 
-void GroundSupport::Observe(const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Ref<const Eigen::VectorXd>& zd,
-                            const Eigen::Ref<const Eigen::VectorXd>& z_filter, Eigen::Ref<Eigen::VectorXd> y) {
-  const bool known = z.allFinite() && zd.allFinite();
-  if (known) {
-    CalcBodyPoses(model_, z, &kin_);
-    CalcBodyVelocities(model_, zd, &kin_);
-  }
+void GroundSupport::Observe(const KinematicsWorkspace& kin) {
   for (int s = 0; s < nf_; ++s) {
     const int b = model_.feet[s];
     double slowest = INFINITY;
     for (int c = 0; c < FullBodyPlant::kContactPoints; ++c) {
-      char& on = contact_[2 * s + c];
-      if (!known) {
-        on = false;
-        continue;
-      }
-      const Vector3d r = kin_.R_WB[b] * plant_.ContactPoint(s, c);
-      const double height = (kin_.p_WB[b] + r).z();
-      const Vector3d v = kin_.v_WBo[b] + kin_.w_WB[b].cross(r);
+      const Vector3d r = kin.R_WB[b] * plant_.ContactPoint(s, c);
+      const double height = (kin.p_WB[b] + r).z();
+      const Vector3d v = kin.v_WBo[b] + kin.w_WB[b].cross(r);
       const double speed = v.norm();
       double& low = lowest_[2 * s + c];
       low = std::min(low, height);
       slowest = std::min(slowest, speed);
+      char& on = contact_[2 * s + c];
       on = height < low + kHeight && v.z() < kRise && speed < (on ? kOffSpeed : kOnSpeed);
     }
-    if (known) {
-      double& low = lowest_[2 * nf_ + s];
-      low = std::min(low, kin_.p_WB[b].z());
-      air_[s] = !on_ground(s) && (kin_.p_WB[b].z() > low + kAirborne || slowest > kLanding);
-    } else {
-      air_[s] = false;
-    }
+    double& low = lowest_[2 * nf_ + s];
+    low = std::min(low, kin.p_WB[b].z());
+    air_[s] = !on_ground(s) && (kin.p_WB[b].z() > low + kAirborne || slowest > kLanding);
   }
-  // The points on the ground where the filter last had them.
+}
+
+void GroundSupport::ContactRows(const KinematicsWorkspace& kin, Eigen::Ref<Eigen::VectorXd> y) const {
   if (plant_.num_contact_rows() == 0) return;
-  CalcBodyPoses(model_, z_filter, &kin_);
   const double w = plant_.contact_weight();
   for (int s = 0; s < nf_; ++s)
     for (int c = 0; c < FullBodyPlant::kContactPoints; ++c) {
       auto row = y.segment<3>(plant_.contact_row(s, c));
       const int b = model_.feet[s];
       if (contact_[2 * s + c])
-        row = w * (kin_.p_WB[b] + kin_.R_WB[b] * plant_.ContactPoint(s, c));
+        row = w * (kin.p_WB[b] + kin.R_WB[b] * plant_.ContactPoint(s, c));
       else
         row.setConstant(NAN);
     }
 }
 
-void GroundSupport::SplitRows(const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Ref<const Eigen::VectorXd>& T,
-                              const Foot* feet, EffortRows* rows) {
+void GroundSupport::SplitRows(const KinematicsWorkspace& kin, const Eigen::Ref<const Eigen::VectorXd>& T,
+                              const Foot* feet, EffortRows* rows) const {
   rows->rows = 0;
   for (int s = 0; s < nf_; ++s)
     if (feet[s] != Foot::kFree) return;
-  CalcBodyPoses(model_, z, &kin_);
   const int nr = 6 * nf_, t0 = static_cast<int>(T.size()) - nr;
   double Fz[2];
   for (int s = 0; s < nf_; ++s) Fz[s] = std::max(T[t0 + 6 * s + 2], 0.0);
@@ -95,9 +80,9 @@ void GroundSupport::SplitRows(const Eigen::Ref<const Eigen::VectorXd>& z, const 
     Vector3d g = Vector3d::Zero();
     int n = 0;
     for (int c = 0; c < FullBodyPlant::kContactPoints; ++c)
-      if (in_contact(s, c)) g += kin_.R_WB[b] * plant_.ContactPoint(s, c), ++n;
+      if (in_contact(s, c)) g += kin.R_WB[b] * plant_.ContactPoint(s, c), ++n;
     if (n == 0) {  // landing or lifting: the lower point
-      const Vector3d heel = kin_.R_WB[b] * plant_.ContactPoint(s, 0), ball = kin_.R_WB[b] * plant_.ContactPoint(s, 1);
+      const Vector3d heel = kin.R_WB[b] * plant_.ContactPoint(s, 0), ball = kin.R_WB[b] * plant_.ContactPoint(s, 1);
       g = heel.z() < ball.z() ? heel : ball, n = 1;
     }
     const Eigen::Matrix3d rx = Cross(g / n);  // g from the ankle
@@ -125,19 +110,19 @@ void GroundSupport::SplitRows(const Eigen::Ref<const Eigen::VectorXd>& z, const 
   }
 }
 
-void GroundSupport::Rows(const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Ref<const Eigen::VectorXd>& T,
+void GroundSupport::Rows(const KinematicsWorkspace& kin, const Eigen::Ref<const Eigen::VectorXd>& T,
                          const Eigen::Vector3d& P, const Eigen::Ref<const Eigen::VectorXd>& residual, const Foot* feet,
-                         EffortRows* rows) {
-  SplitRows(z, T, feet, rows);
-  ResidualRows(z, P, residual, feet, rows);
+                         EffortRows* rows) const {
+  SplitRows(kin, T, feet, rows);
+  ResidualRows(kin, P, residual, feet, rows);
 }
 
-void GroundSupport::ResidualRows(const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Vector3d& P,
-                                 const Eigen::Ref<const Eigen::VectorXd>& residual, const Foot* feet, EffortRows* rows) {
+void GroundSupport::ResidualRows(const KinematicsWorkspace& kin, const Eigen::Vector3d& P,
+                                 const Eigen::Ref<const Eigen::VectorXd>& residual, const Foot* feet,
+                                 EffortRows* rows) const {
   bool any = false;
   for (int s = 0; s < nf_; ++s) any |= feet[s] == Foot::kFree;
   if (!any || !residual.allFinite()) return;
-  CalcBodyPoses(model_, z, &kin_);
   const int r0 = rows->rows;
   for (int i = 0; i < 6; ++i) {
     rows->H.row(r0 + i).setZero();
@@ -149,7 +134,7 @@ void GroundSupport::ResidualRows(const Eigen::Ref<const Eigen::VectorXd>& z, con
     if (feet[s] != Foot::kFree) continue;
     rows->H.block<3, 3>(r0, 6 * s).setIdentity();
     rows->H.block<3, 3>(r0 + 3, 6 * s + 3).setIdentity();
-    rows->H.block<3, 3>(r0 + 3, 6 * s) = Cross(kin_.p_WB[model_.feet[s]] - P);
+    rows->H.block<3, 3>(r0 + 3, 6 * s) = Cross(kin.p_WB[model_.feet[s]] - P);
   }
   rows->rows += 6;
 }

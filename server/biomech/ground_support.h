@@ -21,7 +21,7 @@
 //    ground as a pseudo-marker where the filter's last estimate had it: a zero-velocity
 //    measurement at the frame's step. Measured on the virtual gait it made the efforts worse
 //    (docs/ekf-d.md).
-// One per filter; allocates nothing after construction.
+// One per filter; allocates nothing after construction; the caller computes the poses.
 #pragma once
 
 #include <Eigen/Core>
@@ -54,33 +54,32 @@ class GroundSupport {
   GroundSupport(const Model& model, const FullBodyPlant& plant);
   void Reset();  // forgets the contacts (the floor's height is kept)
 
-  // Before the prediction: the points on the ground from the independent estimate (z, ż; NaN:
-  // none) and, if the plant has contact rows, theirs in y (the filter's measurements) at the
-  // filter's last estimate z_filter, NaN for the points off the ground.
-  void Observe(const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Ref<const Eigen::VectorXd>& zd,
-               const Eigen::Ref<const Eigen::VectorXd>& z_filter, Eigen::Ref<Eigen::VectorXd> y);
+  // Before the prediction: the points on the ground from the independent estimate — its poses
+  // and velocities in `kin` (a frame without one: Reset).
+  void Observe(const KinematicsWorkspace& kin);
+  // The plant's contact rows of y (the filter's measurements), if it has them: the points on the
+  // ground where the filter's last estimate has them (its poses in `kin`), NaN for the others.
+  void ContactRows(const KinematicsWorkspace& kin, Eigen::Ref<Eigen::VectorXd> y) const;
   // A foot no plate measures: in the air or free (after Observe).
   Foot Unmeasured(int foot) const { return air_[foot] ? Foot::kAir : Foot::kFree; }
   bool on_ground(int foot) const { return contact_[2 * foot] || contact_[2 * foot + 1]; }
   bool in_contact(int foot, int point) const { return contact_[2 * foot + point]; }
-  // After the prediction (z, T the predicted state): the split's rows when both feet are free and
-  // on the ground; none otherwise.
-  void SplitRows(const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Ref<const Eigen::VectorXd>& T,
-                 const Foot* feet, EffortRows* rows);
+  // After the prediction (`kin`: its poses; T: its efforts): the split's rows when both feet are
+  // free and on the ground; none otherwise.
+  void SplitRows(const KinematicsWorkspace& kin, const Eigen::Ref<const Eigen::VectorXd>& T, const Foot* feet,
+                 EffortRows* rows) const;
   // Appends: the free feet's wrenches together are the inverse dynamics' root residual (the
   // independent estimate's: force, and moment about its pelvis origin P, world axes), at the
-  // predicted pose z; none without a free foot or with a residual not finite.
-  void ResidualRows(const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Vector3d& P,
-                    const Eigen::Ref<const Eigen::VectorXd>& residual, const Foot* feet, EffortRows* rows);
+  // predicted poses `kin`; none without a free foot or with a residual not finite.
+  void ResidualRows(const KinematicsWorkspace& kin, const Eigen::Vector3d& P,
+                    const Eigen::Ref<const Eigen::VectorXd>& residual, const Foot* feet, EffortRows* rows) const;
   // Both: the frame's rows.
-  void Rows(const Eigen::Ref<const Eigen::VectorXd>& z, const Eigen::Ref<const Eigen::VectorXd>& T,
-            const Eigen::Vector3d& P, const Eigen::Ref<const Eigen::VectorXd>& residual, const Foot* feet,
-            EffortRows* rows);
+  void Rows(const KinematicsWorkspace& kin, const Eigen::Ref<const Eigen::VectorXd>& T, const Eigen::Vector3d& P,
+            const Eigen::Ref<const Eigen::VectorXd>& residual, const Foot* feet, EffortRows* rows) const;
 
  private:
   const Model& model_;
   const FullBodyPlant& plant_;
-  KinematicsWorkspace kin_;
   int nf_;
   std::vector<double> lowest_;  // per point, then per foot's ankle
   std::vector<char> contact_, air_;  // bools

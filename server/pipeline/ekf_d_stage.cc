@@ -59,9 +59,10 @@ bool EkfDStage::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& z, const
   const int nm = model_.num_markers();
   if (!have_time_ || std::abs(t - t_prev_ - dt_) > 0.5 * dt_) running_ = false, stretch_ = t;
   have_time_ = true, t_prev_ = t;
-  ground_.Observe(z, zd, z, y_);  // the EKF-K's kinematics tell the feet on the ground (no contact rows)
-  if (!running_ && t < stretch_ + delay_) return false;
   biomech::CalcBodyPoses(model_, z, &kin_);
+  biomech::CalcBodyVelocities(model_, zd, &kin_);
+  ground_.Observe(kin_);  // the EKF-K's kinematics tell the feet on the ground
+  if (!running_ && t < stretch_ + delay_) return false;
   if (running_) {
     biomech::CalcMarkerPositions(model_, &kin_);  // the EKF-K's, for NearTheEkfK
     m_k_ = kin_.m;
@@ -124,7 +125,7 @@ bool EkfDStage::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& z, const
     ekf_.Initialize(z, zd, T_, p0_);
     running_ = true, ++starts_;
   } else {
-    ground_.Rows(ekf_.z(), ekf_.T(), z.head<3>(), T.head<6>(), feet_.data(), &rows_);
+    ground_.Rows(kin_, ekf_.T(), z.head<3>(), T.head<6>(), feet_.data(), &rows_);  // kin_: the prediction's poses
     if (!ekf_.Correct(r_, rows_) || !ekf_.x().allFinite() || !NearTheEkfK()) {
       running_ = false;
       return false;

@@ -90,12 +90,15 @@ TEST(GroundSupport, TellsTheFeetOnTheGroundFromTheKinematics) {
   GroundSupport ground(m, plant);
   biomech::EffortRows rows(GroundSupport::kMaxRows, 12);
   const GroundSupport::Foot both_free[2] = {GroundSupport::Foot::kFree, GroundSupport::Foot::kFree};
-  Eigen::VectorXd y = Eigen::VectorXd::Zero(plant.num_marker_coordinates()), T(plant.num_efforts());
+  Eigen::VectorXd T(plant.num_efforts());
+  biomech::KinematicsWorkspace kin(m);
   int loaded = 0, loaded_air = 0, swing = 0, swing_air = 0, double_support = 0;
   double worst_shear = 0;
   std::vector<double> cop;
   for (int f = 0; f < take.num_frames(); ++f) {
-    ground.Observe(k.z.row(f).transpose(), k.zd.row(f).transpose(), take.z.row(f).transpose(), y);
+    biomech::CalcBodyPoses(m, k.z.row(f).transpose(), &kin);
+    biomech::CalcBodyVelocities(m, k.zd.row(f).transpose(), &kin);
+    ground.Observe(kin);
     if (take.time[f] < 1) continue;
     for (int s = 0; s < 2; ++s) {
       const FootTruth& ft = take.feet[f][s];
@@ -108,7 +111,8 @@ TEST(GroundSupport, TellsTheFeetOnTheGroundFromTheKinematics) {
     ++double_support;
     T.setZero();
     T.tail(12) << Reaction(plant, take, f, 0), Reaction(plant, take, f, 1);
-    ground.SplitRows(take.z.row(f).transpose(), T, both_free, &rows);
+    biomech::CalcBodyPoses(m, take.z.row(f).transpose(), &kin);
+    ground.SplitRows(kin, T, both_free, &rows);
     ASSERT_EQ(rows.rows, 8);
     const Eigen::VectorXd res = rows.H.topRows(rows.rows) * T.tail(12) - rows.y.head(rows.rows);
     worst_shear = std::max(worst_shear, res.tail(2).cwiseAbs().maxCoeff());
