@@ -111,7 +111,7 @@ void Recorder::Push(const v1::RawFrame& raw, std::shared_ptr<const std::string> 
   const int64_t trial = trial_;
   if (!trial) return;
   std::string bytes = raw.SerializeAsString();
-  const size_t size = bytes.size() + result->size();
+  const size_t size = bytes.size() + (result ? result->size() : 0);
   std::lock_guard<std::mutex> lock(mu_);
   if (queued_bytes_ + size > budget_) {
     if (gap_count_++ == 0) gap_first_ = raw.number();
@@ -162,12 +162,13 @@ void Recorder::Write(std::vector<Item>* batch) {
           .BindBlob(4, it.raw.data(), it.raw.size());
       raw.Step();
       raw.Reset();
-      // Compact: what the model recomputes from z is left out.
-      if (!m.ParseFromString(*it.result) || !m.has_frame()) continue;
+      // Compact: what the model recomputes from z is left out. Under its own number: the
+      // EKF-D's smoother reports a frame a few frames after its raw one.
+      if (!it.result || !m.ParseFromString(*it.result) || !m.has_frame()) continue;
       v1::Frame* f = m.mutable_frame();
       CompactForStorage(f);
       f->SerializeToString(&compact);
-      res.Bind(1, it.trial).Bind(2, static_cast<int64_t>(it.number)).Bind(3, it.time)
+      res.Bind(1, it.trial).Bind(2, static_cast<int64_t>(f->number())).Bind(3, f->time())
           .BindBlob(4, compact.data(), compact.size());
       res.Step();
       res.Reset();

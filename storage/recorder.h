@@ -59,7 +59,8 @@ class Recorder {
   RecorderStats stats() const;
 
   // From the pipeline thread: queues a frame of the current trial (ignored when idle).
-  // `result` is a serialized ServerMessage with a Frame; it is stored compactly (without what
+  // `result` is a serialized ServerMessage with a Frame (null: none with this raw frame), stored
+  // under the frame's own number and time (the EKF-D's smoother reports frames late), compactly (without what
   // the model recomputes from the coordinates: poses, estimated markers, muscle paths).
   void Push(const v1::RawFrame& raw, std::shared_ptr<const std::string> result);
 

@@ -77,19 +77,23 @@ void Reprocessor::Run(int64_t source, int64_t target, ReprocessOptions o) {
     v1::Frame f;
     std::string bytes;
     constexpr int kChunk = 500;
+    // A reported result frame under its own number (the EKF-D's smoother reports frames late).
+    auto store = [&](const pipeline::FrameResult& fr) {
+      if (!fr.reported) return;
+      storage::CompactForStorage(&f);
+      f.SerializeToString(&bytes);
+      insert.Bind(1, target).Bind(2, static_cast<int64_t>(fr.number)).Bind(3, fr.time)
+          .BindBlob(4, bytes.data(), bytes.size());
+      insert.Step();
+      insert.Reset();
+    };
     while (true) {  // chunks of raw frames by number, one transaction each
       const std::vector<v1::RawFrame> raw = storage::ReadRawFrames(db, source, -1e300, 1e300, kChunk, last_number);
       if (raw.empty()) break;
       db.Transaction([&] {
         for (const v1::RawFrame& r : raw) {
           pipeline::DecodeRawFrame(r, &in);
-          loop.Step(r.number(), in, false, &f);
-          storage::CompactForStorage(&f);
-          f.SerializeToString(&bytes);
-          insert.Bind(1, target).Bind(2, static_cast<int64_t>(r.number())).Bind(3, r.time())
-              .BindBlob(4, bytes.data(), bytes.size());
-          insert.Step();
-          insert.Reset();
+          store(loop.Step(r.number(), in, false, &f));
           if (std::isnan(first_time)) first_time = r.time();
           last_time = r.time();
           last_number = static_cast<int64_t>(r.number());
@@ -99,6 +103,9 @@ void Reprocessor::Run(int64_t source, int64_t target, ReprocessOptions o) {
         progress.Reset();
       });
     }
+    db.Transaction([&] {  // the frames the smoother still holds
+      for (const pipeline::FrameResult* fr = &loop.Flush(&f); fr->reported; fr = &loop.Flush(&f)) store(*fr);
+    });
     storage::Statement end = db.Prepare("UPDATE trials SET state = 'done', started = ?, ended = ? WHERE id = ?");
     end.Bind(1, std::isnan(first_time) ? 0.0 : first_time).Bind(2, std::isnan(last_time) ? 0.0 : last_time)
         .Bind(3, target).Step();

@@ -100,7 +100,7 @@ commands:
                                              inverse dynamics: torques.sto
   process --markers FILE.trc|.c3d [--forces FILE [--external-loads FILE.xml]] [--static FILE]
           [--mass KG|plates] [--protocol NAME|FILE] [--filter ekf-k|reference|ekf-d] [--unlabeled]
-          [--subject FILE] [--moment-frame distal|proximal|global|jcs] [--up y|z]
+          [--ekf-d-lag FRAMES] [--subject FILE] [--moment-frame distal|proximal|global|jcs] [--up y|z]
           [--belt-velocity VX,VY[,VZ]] --out DIR
                                              the causal pipeline over a recording:
                                              kinematics.mot, torques.sto, grf.sto, clinical.sto,

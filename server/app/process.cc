@@ -1,6 +1,6 @@
 // `myolive process --markers FILE [--forces FILE] [--static FILE] [--mass KG]
-//   [--protocol NAME|FILE] [--filter ekf-k|reference|ekf-d] [--unlabeled] [--subject FILE]
-//   [--belt-velocity VX,VY[,VZ]] --out DIR
+//   [--protocol NAME|FILE] [--filter ekf-k|reference|ekf-d] [--ekf-d-lag FRAMES] [--unlabeled]
+//   [--subject FILE] [--belt-velocity VX,VY[,VZ]] --out DIR
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -212,7 +212,7 @@ int RunProcess(const std::vector<std::string>& argv) {
   const Args a(argv,
                {"--markers", "--forces", "--static", "--mass", "--protocol", "--filter", "--out",
                 "--subject", "--model", "--seed", "--up", "--forces-up", "--external-loads", "--moment-frame",
-                "--belt-velocity"},
+                "--belt-velocity", "--ekf-d-lag"},
                {"--unlabeled"});
   if (!a.positional.empty()) throw UsageError("unexpected argument '" + a.positional[0] + "'");
   if (!a.has("--markers") || !a.has("--out")) throw UsageError("process needs --markers and --out");
@@ -274,6 +274,7 @@ int RunProcess(const std::vector<std::string>& argv) {
     opt.filter = pipeline::TrackerFilter::kEkfD;
     opt.rate = markers.rate;
     opt.ekf_d_threads = 2;  // offline: both cores
+    opt.ekf_d_lag = static_cast<int>(a.integer("--ekf-d-lag", opt.ekf_d_lag, 0, 50));
     // The EKF-D models the whole body: a marker set that leaves segments beyond the toes
     // unobserved (a lower-body protocol's trunk, arms, head) leaves their dynamics to the priors.
     std::vector<std::string> unobserved;
@@ -316,6 +317,7 @@ int RunProcess(const std::vector<std::string>& argv) {
     // The static pose is known (standing, knees straight, feet forward): a strong prior on
     // the leg joints' rotations while scaling; wand markers are placed once the pose is settled.
     pipeline::TrackerOptions static_opt = opt;
+    static_opt.filter = pipeline::TrackerFilter::kEkfK;  // calibration only
     static_opt.scaling.joint_prior_sigma.setConstant(kStaticJointPrior);
     pipeline::Tracker tracker(reference, static_opt, calibrated ? &*calibrated : nullptr);
     bool ok = false;

@@ -1,4 +1,4 @@
-// `myolive serve --demo [--port N] [--bind ADDRESS] [--web-root DIR] [--db FILE] [--filter ekf-k|ekf-d]` and
+// `myolive serve --demo [--port N] [--bind ADDRESS] [--web-root DIR] [--db FILE] [--filter ekf-k|ekf-d] [--ekf-d-lag FRAMES]` and
 // `myolive serve --config FILE` (myolive.v1.ServerConfig JSON; deploy/myolive.example.json), and
 // `myolive serve --review --config FILE`: a review server on the archive (archive.postgres), no
 // capture source; several may serve one archive side by side (their sessions are in it).
@@ -78,7 +78,8 @@ std::vector<amti::PlateConfig> AmtiPlates(const v1::AmtiConfig& c) {
 }  // namespace
 
 int RunServe(const std::vector<std::string>& argv) {
-  const Args a(argv, {"--port", "--bind", "--config", "--db", "--web-root", "--filter"}, {"--demo", "--review"});
+  const Args a(argv, {"--port", "--bind", "--config", "--db", "--web-root", "--filter", "--ekf-d-lag"},
+               {"--demo", "--review"});
   if (!a.positional.empty()) throw UsageError("unexpected argument '" + a.positional[0] + "'");
   v1::ServerConfig cfg;
   if (a.has("--config")) cfg = LoadConfig(a.get("--config"));
@@ -207,6 +208,7 @@ int RunServe(const std::vector<std::string>& argv) {
   pipeline::TrackerOptions to;
   to.subject_mass = cfg.subject_mass() > 0 ? cfg.subject_mass() : 70;
   to.filter = filter;
+  to.ekf_d_lag = static_cast<int>(a.integer("--ekf-d-lag", to.ekf_d_lag, 0, 50));
   if (filter == pipeline::TrackerFilter::kEkfD && reference.force_plates.empty())
     throw UsageError("--filter ekf-d needs force plates (the model's, amti in --config, or the demo's)");
   pipeline::Runtime runtime(reference, to, std::move(source), cfg.demo());

@@ -17,7 +17,7 @@ biomech::EkfDOptions Options(const Model& model, double rate, int threads) {
 }
 }  // namespace
 
-EkfDStage::EkfDStage(const Model& model, double rate, double delay, int threads)
+EkfDStage::EkfDStage(const Model& model, double rate, double delay, int threads, int lag)
     : model_(model),
       plant_(model, biomech::FullBodyPriors::Recommended()),
       ekf_(plant_, Options(model, rate, threads)),
@@ -36,8 +36,11 @@ EkfDStage::EkfDStage(const Model& model, double rate, double delay, int threads)
       p0_(2 * model.num_dofs + plant_.num_efforts()),
       m_k_(3 * model.num_markers()),
       id_(model),
-      rest_(Eigen::VectorXd::Zero(model.num_dofs)) {
+      rest_(Eigen::VectorXd::Zero(model.num_dofs)),
+      zdd_s_(model.num_dofs),
+      external_s_(model.num_bodies()) {
   const int nz = model.num_dofs;
+  if (lag > 0) smoother_ = std::make_unique<biomech::FixedLagSmoother>(2 * nz + plant_.num_efforts(), lag, ekf_.options());
   p0_ << Eigen::VectorXd::Constant(nz, 1e-4), Eigen::VectorXd::Constant(nz, 1e-2),
       Eigen::VectorXd::Constant(plant_.num_efforts(), 1e-2);
 }
@@ -62,12 +65,14 @@ bool EkfDStage::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& z, const
   biomech::CalcBodyPoses(model_, z, &kin_);
   biomech::CalcBodyVelocities(model_, zd, &kin_);
   ground_.Observe(kin_);  // the EKF-K's kinematics tell the feet on the ground
+  smoothed_ = false;
   if (!running_ && t < stretch_ + delay_) return false;
   if (running_) {
     biomech::CalcMarkerPositions(model_, &kin_);  // the EKF-K's, for NearTheEkfK
     m_k_ = kin_.m;
     y_.head(3 * nm) = y;
     ekf_.Predict(y_);  // the markers' part of the correction formed during the prediction
+    if (smoother_) smoother_->Predicted(ekf_.x(), ekf_.P(), ekf_.F());
     biomech::CalcBodyPoses(model_, ekf_.z(), &kin_);
   }
   // A foot's wrench about its centre of gravity ↔ about its ankle (the plant's), at kin_'s poses.
@@ -124,11 +129,18 @@ bool EkfDStage::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& z, const
     }
     ekf_.Initialize(z, zd, T_, p0_);
     running_ = true, ++starts_;
+    if (smoother_) smoother_->Reset(), smoother_->Corrected(ekf_.x(), ekf_.P());
   } else {
     ground_.Rows(kin_, ekf_.T(), z.head<3>(), T.head<6>(), feet_.data(), &rows_);  // kin_: the prediction's poses
     if (!ekf_.Correct(r_, rows_) || !ekf_.x().allFinite() || !NearTheEkfK()) {
       running_ = false;
       return false;
+    }
+    if (smoother_ && smoother_->Corrected(ekf_.x(), ekf_.P()) && smoother_->ready()) {
+      const Eigen::VectorXd& xs = smoother_->smoothed();
+      dynamics_.Accelerations(xs.head(nz), xs.segment(nz, nz), xs.tail(plant_.num_efforts()), zdd_s_);
+      external_s_ = dynamics_.external();
+      smoothed_ = true;
     }
   }
   dynamics_.Accelerations(ekf_.z(), ekf_.zd(), ekf_.T(), zdd_);

@@ -69,6 +69,7 @@ FrameLoop::FrameLoop(const biomech::Model& reference, const TrackerOptions& opti
       tracker_(std::make_unique<Tracker>(reference, options, calibrated)), muscles_(reference, options.muscles),
       kin_(reference), mus_(reference), body_ss_(reference.num_bodies()), body_n_(reference.num_bodies()) {
   MakeClinicalModel();
+  ResetHeld();
   // The heel and toe markers where the protocol has them on the feet (points of the feet's speed).
   auto is = [](const std::string& name, const char* a, const char* b) {
     return name.find(a) != std::string::npos || name.find(b) != std::string::npos;
@@ -86,8 +87,15 @@ void FrameLoop::Reset(const TrackerOptions& options, const biomech::Model* calib
   options_ = options;
   tracker_ = std::make_unique<Tracker>(reference_, options, calibrated);
   MakeClinicalModel();
+  ResetHeld();
   gait_.Reset();
   cycles_.Reset();
+}
+
+void FrameLoop::ResetHeld() {
+  held_.assign(tracker_->lag() ? tracker_->lag() + 1 : 0, HeldInput());
+  for (HeldInput& h : held_) h.points.resize(3, kMaxInputColumns);
+  held_steps_ = held_next_ = 0;
 }
 
 // The anatomical frames from the calibrated model (none before the subject is scaled).
@@ -109,19 +117,55 @@ const FrameResult& FrameLoop::Step(uint64_t number, const SourceFrame& in, bool 
   last_time_ = in.time, ground_velocity_ = in.ground_velocity;
   const bool was_scaled = tracker_->scaled();
   static_cast<TrackResult&>(result_) = tracker_->Step(in.time, in.points, labeled, in.plates);
+  if (!was_scaled && tracker_->scaled()) MakeClinicalModel();  // the subject just scaled
+  if (held_.empty())
+    return Finish(number, in.time, in.arrival, in.points, ground_velocity_, ground_travel_, out);
+  HeldInput& h = held_[static_cast<size_t>(held_steps_++ % static_cast<long>(held_.size()))];
+  h.number = number, h.time = in.time, h.arrival = in.arrival;
+  if (h.points.cols() < in.points.cols()) h.points.resize(3, in.points.cols());  // beyond the usual capacity
+  h.columns = static_cast<int>(in.points.cols());
+  h.points.leftCols(h.columns) = in.points;
+  h.ground_velocity = ground_velocity_, h.ground_travel = ground_travel_;
+  return FinishHeld(out);
+}
+
+const FrameResult& FrameLoop::Flush(v1::Frame* out) {
+  if (held_.empty()) {
+    static_cast<TrackResult&>(result_) = TrackResult();
+    result_.reported = false;
+  } else {
+    static_cast<TrackResult&>(result_) = tracker_->Flush();
+  }
+  return FinishHeld(out);
+}
+
+const FrameResult& FrameLoop::FinishHeld(v1::Frame* out) {
+  if (!result_.reported) {
+    out->Clear();
+    result_.num_events = result_.num_strides = 0;
+    return result_;
+  }
+  const HeldInput& h = held_[static_cast<size_t>(held_next_++ % static_cast<long>(held_.size()))];
+  return Finish(h.number, h.time, h.arrival, h.points.leftCols(h.columns), h.ground_velocity, h.ground_travel, out);
+}
+
+const FrameResult& FrameLoop::Finish(uint64_t number, double time, std::chrono::steady_clock::time_point arrival,
+                                     const Eigen::Ref<const Eigen::Matrix3Xd>& points,
+                                     const Eigen::Vector3d& ground_velocity, const Eigen::Vector3d& ground_travel,
+                                     v1::Frame* out) {
+  result_.number = number, result_.time = time, result_.arrival = arrival;
   result_.muscle_status = biomech::StaticOptimizationStatus::kConverged;
   result_.muscle_iterations = 0;
   result_.implausible = nullptr, result_.implausible_value = 0, result_.axial = {};
   result_.num_events = result_.num_strides = 0;
-  if (!was_scaled && tracker_->scaled()) MakeClinicalModel();  // the subject just scaled
   if (result_.tracked) {
     Muscles();
     Clinical();
-    GaitEvents(in.time);
+    GaitEvents(time, ground_velocity, ground_travel);
   }
   out->Clear();
   out->set_number(number);
-  Encode(in, out);
+  Encode(time, points, out);
   return result_;
 }
 
@@ -177,13 +221,13 @@ void FrameLoop::Clinical() {
   CheckPlausibility(clinical_, &result_);
 }
 
-void FrameLoop::GaitEvents(double time) {
+void FrameLoop::GaitEvents(double time, const Eigen::Vector3d& ground_velocity, const Eigen::Vector3d& ground_travel) {
   const biomech::Model& m = tracker_->model();
   if (m.feet.size() < 2) return;
   const biomech::KinematicsWorkspace& kin = tracker_->kinematics();
   // In the ground's frame (a treadmill's belts: positions less their travel, velocities less
   // theirs); on the floor the lab's.
-  const Eigen::Vector3d& vg = ground_velocity_;
+  const Eigen::Vector3d& vg = ground_velocity;
   biomech::GaitFrame g;
   g.time = time;
   g.velocity = kin.v_WBo[0] - vg;
@@ -200,7 +244,7 @@ void FrameLoop::GaitEvents(double time) {
     const biomech::FootContact sole = biomech::FootContactPoints(m, foot);
     const Eigen::Vector3d heel = kin.R_WB[foot] * sole.heel, ball = kin.R_WB[foot] * sole.ball;
     sole_points[s] = {kin.p_WB[foot] + heel, kin.p_WB[foot] + ball};
-    sole_heel[s] = sole_points[s][0] - ground_travel_;
+    sole_heel[s] = sole_points[s][0] - ground_travel;
     // The slowest point of the sole's line from heel to ball: the velocity is linear along it.
     // (A foot in stance turns about a point of its sole — its heel, flat, its ball — and so does
     // the estimate whose turning rate errs: its slowest point moves along the sole.)
@@ -263,12 +307,11 @@ void FrameLoop::FlushGaitEvents(std::vector<biomech::GaitEvent>* out) {
   out->insert(out->end(), gait_.events().begin(), gait_.events().begin() + n);
 }
 
-void FrameLoop::Encode(const SourceFrame& in, v1::Frame* f) {
+void FrameLoop::Encode(double time, const Eigen::Ref<const Eigen::Matrix3Xd>& points, v1::Frame* f) {
   const FrameResult& r = result_;
   const Tracker& tracker = *tracker_;
   const biomech::Model& m = tracker.model();
-  const Eigen::Matrix3Xd& points = in.points;
-  f->set_time(in.time);
+  f->set_time(time);
   f->set_state(r.state == TrackState::kTracking ? v1::TRACKING
                : r.rebooted                      ? v1::REBOOTING
                : points.cols() > 0               ? v1::LABELING

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <array>
+#include <chrono>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -38,6 +39,11 @@ void DecodeRawFrame(const v1::RawFrame& raw, SourceFrame* in);
 // A frame's results beyond the tracker's: the muscle stage, the anatomical plausibility and the
 // gait events.
 struct FrameResult : TrackResult {
+  // The reported frame (reported: the tracker's lag may hold frames back): its number, time and
+  // arrival.
+  uint64_t number = 0;
+  double time = 0;
+  std::chrono::steady_clock::time_point arrival{};
   // The muscle stage (tracked frames of models with muscles).
   biomech::StaticOptimizationStatus muscle_status = biomech::StaticOptimizationStatus::kConverged;
   int muscle_iterations = 0;
@@ -66,7 +72,12 @@ class FrameLoop {
 
   // One input frame through the chain into *out (cleared first). `labeled` as in Tracker::Step.
   // Allocates nothing once *out has been through a few frames (its fields keep their capacity).
+  // With the tracker's lag (the EKF-D's smoother) *out is the frame that many frames back
+  // (result.number), none (reported = false) for the first of them.
   const FrameResult& Step(uint64_t number, const SourceFrame& in, bool labeled, v1::Frame* out);
+  // At the end of a take: the next frame the lag still holds into *out (reported = false: none
+  // left). Call until then, before FlushGaitEvents.
+  const FrameResult& Flush(v1::Frame* out);
 
   // At the end of a take: the gait events still waiting for confirmation, appended to *out.
   void FlushGaitEvents(std::vector<biomech::GaitEvent>* out);
@@ -87,7 +98,21 @@ class FrameLoop {
  private:
   void Muscles();
   void Clinical();
-  void GaitEvents(double time);
+  // The chain after the tracker, for the frame it reported (this input's, or one held back).
+  const FrameResult& Finish(uint64_t number, double time, std::chrono::steady_clock::time_point arrival,
+                            const Eigen::Ref<const Eigen::Matrix3Xd>& points, const Eigen::Vector3d& ground_velocity,
+                            const Eigen::Vector3d& ground_travel, v1::Frame* out);
+  // The frames' inputs the tracker's lag holds back.
+  struct HeldInput {
+    uint64_t number = 0;
+    double time = 0;
+    std::chrono::steady_clock::time_point arrival{};
+    Eigen::Matrix3Xd points;  // its first `columns`
+    int columns = 0;
+    Eigen::Vector3d ground_velocity = Eigen::Vector3d::Zero(), ground_travel = Eigen::Vector3d::Zero();
+  };
+  const FrameResult& FinishHeld(v1::Frame* out);  // the next held input's
+  void GaitEvents(double time, const Eigen::Vector3d& ground_velocity, const Eigen::Vector3d& ground_travel);
   // A loaded plate with both feet on it: each foot's sole heel or ball over it, within
   // kOnPlateHeight of its surface, the foot slower than kOnPlateSpeed over the ground.
   bool SharedPlate(const std::array<std::array<Eigen::Vector3d, 2>, 2>& sole,
@@ -95,7 +120,8 @@ class FrameLoop {
   static constexpr double kOnPlateHeight = 0.06;  // m
   static constexpr double kOnPlateSpeed = 0.5;    // m/s
   void MakeClinicalModel();
-  void Encode(const SourceFrame& in, v1::Frame* f);
+  void Encode(double time, const Eigen::Ref<const Eigen::Matrix3Xd>& points, v1::Frame* f);
+  void ResetHeld();
   const biomech::Model& reference_;
   TrackerOptions options_;
   std::unique_ptr<Tracker> tracker_;
@@ -110,6 +136,8 @@ class FrameLoop {
   // The ground under the feet: its velocity at the last frame and its travel since the start.
   Eigen::Vector3d ground_velocity_ = Eigen::Vector3d::Zero(), ground_travel_ = Eigen::Vector3d::Zero();
   double last_time_ = NAN;
+  std::vector<HeldInput> held_;  // tracker lag + 1
+  long held_steps_ = 0, held_next_ = 0;
   biomech::KinematicsWorkspace kin_;
   biomech::MuscleWorkspace mus_;
   std::vector<double> body_ss_;

@@ -44,12 +44,10 @@ OfflineOutput RunOffline(const biomech::Model& reference, const TrackerOptions& 
   long res_n = 0;
   s.set_frames(frames.size());
   s.set_first_tracked_time(-1);
-  for (size_t i = 0; i < frames.size(); ++i) {
-    const SourceFrame& f = frames[i];
-    const auto t0 = std::chrono::steady_clock::now();
-    const FrameResult& r = loop.Step(i, f, labeled, &frame);
+  // One reported frame (the EKF-D's smoother reports each a few frames late; Flush the last).
+  auto take = [&](const FrameResult& r) {
+    if (!r.reported) return;
     if (on_frame) on_frame(frame);
-    pipe_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
     out.events.insert(out.events.end(), r.events.begin(), r.events.begin() + r.num_events);
     for (int k = 0; k < r.num_strides; ++k)
       if (r.strides[k].complete) {
@@ -63,8 +61,8 @@ OfflineOutput RunOffline(const biomech::Model& reference, const TrackerOptions& 
     s.set_unassigned_points(s.unassigned_points() + r.unassigned_points);
     s.set_dropped_points(s.dropped_points() + r.dropped_points);
     if (r.initialized) init_us.push_back(r.times.init_us);
-    if (!r.tracked) continue;
-    if (s.first_tracked_time() < 0) s.set_first_tracked_time(f.time);
+    if (!r.tracked) return;
+    if (s.first_tracked_time() < 0) s.set_first_tracked_time(r.time);
     s.set_tracked_frames(s.tracked_frames() + 1);
     lost += r.lost;
     s.set_frames_with_lost_markers(s.frames_with_lost_markers() + (r.lost > 0));
@@ -95,7 +93,7 @@ OfflineOutput RunOffline(const biomech::Model& reference, const TrackerOptions& 
         (*s.mutable_implausible_reasons())[r.implausible]++;
       }
     }
-    out.time.push_back(f.time);
+    out.time.push_back(r.time);
     z.push_back(tracker.z()), zd.push_back(tracker.zd()), zdd.push_back(tracker.zdd());
     T.push_back(tracker.efforts());
     Eigen::VectorXd w(12);
@@ -109,6 +107,17 @@ OfflineOutput RunOffline(const biomech::Model& reference, const TrackerOptions& 
       res2 += loop.body_residual_ss()[b], res_n += loop.body_residual_count()[b];
       body_res2[b] += loop.body_residual_ss()[b], body_res_n[b] += loop.body_residual_count()[b];
     }
+  };
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const FrameResult& r = loop.Step(i, frames[i], labeled, &frame);
+    pipe_us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+    take(r);
+  }
+  for (;;) {
+    const FrameResult& r = loop.Flush(&frame);
+    if (!r.reported) break;
+    take(r);
   }
   loop.FlushGaitEvents(&out.events);  // the take ends: what waited for confirmation stands
   auto stack = [](const std::vector<Eigen::VectorXd>& v, int cols) {

@@ -180,7 +180,7 @@ void Runtime::PipelineLoop() {
     msg.Clear();
     v1::Frame* f = msg.mutable_frame();
     const uint64_t number = frames_++;
-    const TrackResult& r = loop_.Step(number, in, false, f);
+    const FrameResult& r = loop_.Step(number, in, false, f);
     std::shared_ptr<const std::string> new_hello;
     if (r.initialized) new_hello = MakeHello(tracker.model());  // the scaled model to draw
     if (r.initialized) {  // a new calibration: kept for the trials recorded with it
@@ -197,13 +197,21 @@ void Runtime::PipelineLoop() {
       settings_.set_model(reference_.name);
       settings_.set_protocol(reference_.protocol);
     }
+    if (!r.reported) {  // the EKF-D's smoother holds the first frames back: the raw one is recorded
+      if (record_) {
+        EncodeRawFrame(number, in, &raw_);
+        record_(raw_, nullptr);
+      }
+      continue;
+    }
     state_ = r.state == TrackState::kTracking ? v1::TRACKING : v1::LABELING;
     const auto t1 = Clock::now();
     f->mutable_timings()->set_pipeline_us(
         std::chrono::duration<float, std::micro>(t1 - t0).count());
-    f->set_latency_us(std::chrono::duration<float, std::micro>(t1 - in.arrival).count());
+    // From the reported frame's arrival (a held-back frame's is earlier than this input's).
+    f->set_latency_us(std::chrono::duration<float, std::micro>(t1 - r.arrival).count());
     f->set_arrival_steady_ns(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                 in.arrival.time_since_epoch()).count());
+                                 r.arrival.time_since_epoch()).count());
     auto bytes = std::make_shared<const std::string>(msg.SerializeAsString());
     {
       std::lock_guard<std::mutex> lock(latest_mu_);
@@ -214,7 +222,7 @@ void Runtime::PipelineLoop() {
       record_(raw_, bytes);
     }
     if (publish_ && new_hello) publish_(new_hello, {});
-    if (publish_) publish_(std::move(bytes), in.arrival);
+    if (publish_) publish_(std::move(bytes), r.arrival);
   }
 }
 

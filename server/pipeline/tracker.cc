@@ -27,14 +27,17 @@ TrackerFilter ParseTrackerFilter(const std::string& s) {
 const char* ToString(TrackerFilter f) { return f == TrackerFilter::kEkfD ? "ekf-d" : "ekf-k"; }
 
 Eigen::Ref<const Eigen::VectorXd> Tracker::z() const {
+  if (lag_) return Held().z;
   if (dynamic_) return ekf_d_->z();
   return ekf_->z();
 }
 Eigen::Ref<const Eigen::VectorXd> Tracker::zd() const {
+  if (lag_) return Held().zd;
   if (dynamic_) return ekf_d_->zd();
   return ekf_->zd();
 }
 Eigen::Ref<const Eigen::VectorXd> Tracker::zdd() const {
+  if (lag_) return Held().zdd;
   if (dynamic_) return ekf_d_->zdd();
   return ekf_->zdd();
 }
@@ -48,7 +51,65 @@ Tracker::Tracker(const Model& reference, const TrackerOptions& options, const Mo
   ekf_ = std::make_unique<biomech::EkfK>(model_, opt_.ekf);
   kin_ = std::make_unique<biomech::KinematicsWorkspace>(model_);
   labeler_ = std::make_unique<biomech::OnlineLabeler>(model_, opt_.online);
-  if (opt_.filter == TrackerFilter::kEkfD) ekf_d_ = std::make_unique<EkfDStage>(model_, opt_.rate, opt_.ekf_d_delay, opt_.ekf_d_threads);
+  if (opt_.filter == TrackerFilter::kEkfD) {
+    if (opt_.ekf_d_lag < 0) throw std::invalid_argument("the EKF-D's smoother lag must be 0 or more frames");
+    lag_ = opt_.ekf_d_lag;
+    ekf_d_ = std::make_unique<EkfDStage>(model_, opt_.rate, opt_.ekf_d_delay, opt_.ekf_d_threads, lag_);
+  }
+  if (lag_) {
+    held_.resize(lag_ + 1);
+    for (HeldFrame& h : held_) {
+      const int nz = model_.num_dofs;
+      h.z.setZero(nz), h.zd.setZero(nz), h.zdd.setZero(nz);
+      h.external.resize(model_.num_bodies());
+      h.marker_of_point.assign(kMaxInputColumns, -1);
+    }
+  }
+}
+
+void Tracker::Hold() {
+  HeldFrame& h = HeldAt(steps_);
+  h.r = result_;
+  h.marker_of_point = marker_of_point_;
+  h.estimated = {};
+  if (result_.tracked) {
+    if (dynamic_) {
+      h.z = ekf_d_->z(), h.zd = ekf_d_->zd(), h.zdd = ekf_d_->zdd();
+    } else {
+      h.z = ekf_->z(), h.zd = ekf_->zd(), h.zdd = ekf_->zdd();
+    }
+    h.external = dyn_.external;
+    h.assignment = assignment_;
+    for (size_t s = 0; s < 2 && s < model_.feet.size(); ++s) h.estimated[s] = dynamic_ && ekf_d_->estimated(static_cast<int>(s));
+  }
+  if (dynamic_ && ekf_d_->smoothed()) {  // frame k − lag, of this run of the EKF-D
+    HeldFrame& o = HeldAt(steps_ - lag_);
+    o.z = ekf_d_->smoothed_z(), o.zd = ekf_d_->smoothed_zd(), o.zdd = ekf_d_->smoothed_zdd();
+    o.external = ekf_d_->smoothed_external();
+    o.r.smoothed = true;
+  }
+  ++steps_;
+}
+
+void Tracker::Report(long step) {
+  const HeldFrame& h = HeldAt(step);
+  result_ = h.r;
+  result_.reported = true;
+  if (!h.r.tracked) return;
+  biomech::CalcBodyPoses(model_, h.z, kin_.get());
+  biomech::CalcBodyVelocities(model_, h.zd, kin_.get());
+  dyn_.external = h.external;
+  biomech::SolveInverseDynamics(model_, *kin_, h.zd, h.zdd, &dyn_);
+}
+
+const TrackResult& Tracker::Flush() {
+  if (next_ < steps_) {
+    Report(next_++);
+  } else {
+    result_ = TrackResult();
+    result_.reported = false;
+  }
+  return result_;
 }
 
 bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool labeled) {
@@ -283,6 +344,15 @@ const TrackResult& Tracker::Step(double t, const Eigen::Ref<const Eigen::Matrix3
   }
   r.state = state_;
   t_prev_ = t;
+  if (lag_) {
+    Hold();
+    if (steps_ - next_ > lag_) {
+      Report(next_++);
+    } else {
+      result_ = TrackResult();
+      result_.reported = false;
+    }
+  }
   return r;
 }
 

@@ -4,9 +4,14 @@
 // too large; then, on each tracked frame, the inverse dynamics with the plates' loads and, with
 // TrackerFilter::kEkfD, the EKF-D. The muscles and the clinical variables follow in the frame
 // loop (frame_loop.h). One instance per pipeline thread; Step() allocates nothing while tracking.
+// With the EKF-D and TrackerOptions::ekf_d_lag > 0 the tracker reports each frame that many
+// frames late, with the EKF-D's state smoothed by the frames since (its efforts without the
+// filter's delay): Step reports frame k − lag (TrackResult::reported; none for the first lag
+// frames), Flush the frames still held at the end.
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <memory>
@@ -42,6 +47,9 @@ struct TrackerOptions {
   // The EKF-D on 1 or 2 threads (EkfDOptions.threads): 2 for offline processing; the live
   // pipeline keeps 1 — its thread must not wait on a helper that the scheduler may preempt.
   int ekf_d_threads = 1;
+  // Frames the EKF-D's fixed-lag smoother looks ahead (0: its causal estimate, not delayed); the
+  // frames are reported this many frames late (20 ms at 100 Hz). With the EKF-K: none.
+  int ekf_d_lag = 2;
   biomech::OnlineLabelingOptions online;
   biomech::InitialLabelingOptions initial;
   biomech::ScalingOptions scaling;
@@ -75,6 +83,8 @@ struct TrackResult {
   bool initialized = false; // labeling and scaling (or a reboot) succeeded on this frame
   bool rebooted = false;    // tracking was lost on this frame
   bool dynamic = false;     // the estimate is the EKF-D's
+  bool reported = true;     // the step reports a frame (false: the first ekf_d_lag frames; Flush: none left)
+  bool smoothed = false;    // the EKF-D's estimate smoothed by the frames after it
   int markers_used = 0, lost = 0, unassigned_points = 0, dropped_points = 0;
   double nis = 0;
   StageTimes times;
@@ -93,27 +103,34 @@ class Tracker {
   // plates: one sample per model plate, or empty.
   const TrackResult& Step(double t, const Eigen::Ref<const Eigen::Matrix3Xd>& points, bool labeled,
                           const std::vector<biomech::PlateSample>& plates);
+  // At the end of a take: reports the next frame still held (reported = false: none left).
+  const TrackResult& Flush();
+  // Frames between the step and the frame it reports (0 but with the EKF-D's smoother).
+  int lag() const { return lag_; }
 
   bool scaled() const { return scaled_; }
   const biomech::Model& model() const { return model_; }
   const biomech::EkfK& filter() const { return *ekf_; }
-  // The last tracked frame's estimate (the EKF-D's when that frame was dynamic).
+  // The reported frame's estimate (the EKF-D's when that frame was dynamic); the getters below
+  // are the reported frame's too.
   Eigen::Ref<const Eigen::VectorXd> z() const;
   Eigen::Ref<const Eigen::VectorXd> zd() const;
   Eigen::Ref<const Eigen::VectorXd> zdd() const;
   int ekf_d_starts() const { return ekf_d_ ? ekf_d_->starts() : 0; }
   // The frame's reaction of model.feet[s] is the EKF-D's estimate (on the ground beside the plates),
   // not a plate's or the air's zero.
-  bool foot_estimated(int s) const { return dynamic_ && ekf_d_->estimated(s); }
+  bool foot_estimated(int s) const {
+    return lag_ ? Held().estimated[s] : dynamic_ && ekf_d_->estimated(s);
+  }
   const Eigen::VectorXd& efforts() const { return dyn_.T; }
-  const biomech::PlateAssignment& plate_assignment() const { return assignment_; }
+  const biomech::PlateAssignment& plate_assignment() const { return lag_ ? Held().assignment : assignment_; }
   const std::vector<biomech::BodyWrench>& foot_wrenches() const { return dyn_.external; }
   // The last tracked frame's poses and velocities, and its inverse dynamics (efforts, the
   // feet's wrenches): what the muscle and clinical stages read.
   const biomech::KinematicsWorkspace& kinematics() const { return *kin_; }
   const biomech::DynamicsWorkspace& dynamics() const { return dyn_; }
   // Marker of each input point in the last frame (−1: unlabeled / ghost).
-  const std::vector<int>& marker_of_point() const { return marker_of_point_; }
+  const std::vector<int>& marker_of_point() const { return lag_ ? Held().marker_of_point : marker_of_point_; }
   const biomech::ScalingResult& last_scaling() const { return scaling_; }
   // The markers the last labeling and scaling fitted (3·n_m, NaN: not fitted; wand markers of
   // a labeled calibration are left out), and why the last failed initialization failed ("" if
@@ -125,6 +142,21 @@ class Tracker {
  private:
   bool Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool labeled);
   void InverseDynamics(const std::vector<biomech::PlateSample>& plates);
+  // With a lag: what a frame reports, held until it is reported.
+  struct HeldFrame {
+    TrackResult r;
+    Eigen::VectorXd z, zd, zdd;
+    std::vector<biomech::BodyWrench> external;
+    biomech::PlateAssignment assignment;
+    std::vector<int> marker_of_point;
+    std::array<bool, 2> estimated{};
+  };
+  HeldFrame& HeldAt(long step) { return held_[static_cast<size_t>(step % static_cast<long>(held_.size()))]; }
+  const HeldFrame& Held() const {  // the reported frame's
+    return held_[static_cast<size_t>(std::max(next_ - 1, 0L) % static_cast<long>(held_.size()))];
+  }
+  void Hold();            // this step's frame, and the smoothed one lag frames back
+  void Report(long step); // the held frame: result_, kin_ and dyn_ at its estimate
 
   const biomech::Model& reference_;
   TrackerOptions opt_;
@@ -147,6 +179,9 @@ class Tracker {
   std::string failure_;
   double t_prev_ = 0;
   int bad_frames_ = 0, reboots_ = 0;
+  int lag_ = 0;
+  std::vector<HeldFrame> held_;  // lag_ + 1 (with a lag)
+  long steps_ = 0, next_ = 0;    // frames stepped; the next to report
 };
 
 }  // namespace myolive::pipeline
