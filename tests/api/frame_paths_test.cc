@@ -26,16 +26,16 @@
 namespace myolive::api {
 namespace {
 
-// Hands out the frames one at a time, each once the frame before it has been published, so
-// that the live path's queue drops nothing.
+// Hands out the frames one at a time, each once the frame `lag` before it has been published
+// (the EKF-D's smoother reports frames that late), so that the live path's queue drops nothing.
 class LockstepSource : public pipeline::FrameSource {
  public:
-  explicit LockstepSource(std::vector<pipeline::SourceFrame> frames) : frames_(std::move(frames)) {}
+  LockstepSource(std::vector<pipeline::SourceFrame> frames, size_t lag) : frames_(std::move(frames)), lag_(lag) {}
   std::string name() const override { return "lockstep"; }
   double rate() const override { return 100; }
   bool Next(pipeline::SourceFrame* f) override {
     std::unique_lock<std::mutex> lock(mu_);
-    cv_.wait(lock, [&] { return stop_ || published_ >= next_; });
+    cv_.wait(lock, [&] { return stop_ || published_ + lag_ >= next_; });
     if (stop_ || next_ >= frames_.size()) return false;
     *f = frames_[next_++];
     return true;
@@ -55,6 +55,7 @@ class LockstepSource : public pipeline::FrameSource {
   std::vector<pipeline::SourceFrame> frames_;
   std::mutex mu_;
   std::condition_variable cv_;
+  const size_t lag_;
   size_t next_ = 0, published_ = 0;
   bool stop_ = false;
 };
@@ -82,10 +83,12 @@ void ExpectSameFrames(const std::vector<v1::Frame>& a, const std::vector<v1::Fra
   EXPECT_GT(tracked, static_cast<int>(a.size()) / 2) << what << ": the comparison must cover tracked frames";
 }
 
-// The frames as the live runtime publishes them (a recorder given: recorded too).
+// The frames as the live runtime publishes them (a recorder given: recorded too): all but the
+// last `lag` (the EKF-D's smoother still holds them when the source ends).
 std::vector<v1::Frame> LiveFrames(const std::vector<pipeline::SourceFrame>& frames, const pipeline::TrackerOptions& o,
                                   storage::Recorder* recorder = nullptr) {
-  auto source = std::make_unique<LockstepSource>(frames);
+  const size_t lag = o.filter == pipeline::TrackerFilter::kEkfD ? o.ekf_d_lag : 0;
+  auto source = std::make_unique<LockstepSource>(frames, lag);
   LockstepSource* lockstep = source.get();
   pipeline::Runtime runtime(testing::DefaultModel(), o, std::move(source), false);
   if (recorder)
@@ -106,7 +109,7 @@ std::vector<v1::Frame> LiveFrames(const std::vector<pipeline::SourceFrame>& fram
   });
   {
     std::unique_lock<std::mutex> lock(mu);
-    EXPECT_TRUE(cv.wait_for(lock, std::chrono::seconds(120), [&] { return live.size() == frames.size(); }));
+    EXPECT_TRUE(cv.wait_for(lock, std::chrono::seconds(120), [&] { return live.size() + lag == frames.size(); }));
   }
   runtime.Stop();
   return live;
@@ -124,38 +127,42 @@ std::vector<pipeline::SourceFrame> AsRecorded(const std::vector<pipeline::Source
   return frames;
 }
 
-TEST(FramePaths, LiveReprocessingAndOfflineGiveTheSameFramesBitForBit) {
+// The same frames from `process`, the live runtime (recorded) and reprocessing the recording.
+void ExpectTheSameFramesOnEveryPath(const pipeline::TrackerOptions& o, const ReprocessOptions& ro, const char* db,
+                                    std::vector<v1::Frame>* frames_out = nullptr) {
   const biomech::Model& model = testing::DefaultModel();
   // 4 s of the virtual lab's gait (unlabeled, ghosts, occlusions, plates), as recorded: float.
   const vlab::LiveSource lab(model, 7, {{"gait", 4}});
   const std::vector<pipeline::SourceFrame> frames = AsRecorded(lab.frames());
-  pipeline::TrackerOptions o;
-  o.subject_mass = 70;
 
   // Offline (`process`).
   std::vector<v1::Frame> offline;
   pipeline::RunOffline(model, o, frames, false, nullptr, [&](const v1::Frame& f) { offline.push_back(WithoutClocks(f)); });
+  ASSERT_EQ(offline.size(), frames.size());
+  for (size_t i = 0; i < offline.size(); ++i) ASSERT_EQ(offline[i].number(), i);
 
-  // Live, recorded as a trial.
-  const std::string path = testing::TempDb("frame_paths.db");
-  storage::Database db(path);
+  // Live, recorded as a trial (its last frames held by a lag are not published).
+  const std::string path = testing::TempDb(db);
+  storage::Database database(path);
   storage::Recorder recorder(path);
   storage::TrialSpec spec;
   spec.name = "walk";
   spec.camera_rate = 100;
+  spec.filter = ro.filter;
   spec.settings = "{\"subjectMass\":70}";
   const int64_t trial = recorder.Start(spec);
   const std::vector<v1::Frame> live = LiveFrames(frames, o, &recorder);
   recorder.Stop();
-  ExpectSameFrames(live, offline, "live vs offline");
+  ExpectSameFrames(live, std::vector<v1::Frame>(offline.begin(), offline.begin() + live.size()), "live vs offline");
 
-  // Reprocessing the recorded trial's raw frames.
+  // Reprocessing the recorded trial's raw frames (every one: the lag's last at the end).
   Reprocessor reprocessor(path, model);
-  const int64_t again = reprocessor.Start(trial, ReprocessOptions{}, "test");
-  myolive::testing::WaitUntil([&] { return storage::GetTrial(db, again)->state() != "processing"; },
+  const int64_t again = reprocessor.Start(trial, ro, "test");
+  myolive::testing::WaitUntil([&] { return storage::GetTrial(database, again)->state() != "processing"; },
                               std::chrono::seconds(120), std::chrono::milliseconds(20));
-  ASSERT_EQ(storage::GetTrial(db, again)->state(), "done");
-  std::vector<v1::Frame> reprocessed = storage::ReadResultFrames(db, again, -1e300, 1e300);
+  ASSERT_EQ(storage::GetTrial(database, again)->state(), "done");
+  std::vector<v1::Frame> reprocessed = storage::ReadResultFrames(database, again, -1e300, 1e300);
+  ASSERT_EQ(reprocessed.size(), frames.size());
   for (v1::Frame& f : reprocessed) f = WithoutClocks(f);
   // The stored form of the live frames (without what the model recomputes).
   std::vector<v1::Frame> stored_live;
@@ -165,7 +172,31 @@ TEST(FramePaths, LiveReprocessingAndOfflineGiveTheSameFramesBitForBit) {
     storage::ExpandFromStorage(&c);
     stored_live.push_back(c);
   }
+  reprocessed.resize(stored_live.size());
   ExpectSameFrames(reprocessed, stored_live, "reprocessed vs live");
+  if (frames_out) *frames_out = std::move(offline);
+}
+
+TEST(FramePaths, LiveReprocessingAndOfflineGiveTheSameFramesBitForBit) {
+  pipeline::TrackerOptions o;
+  o.subject_mass = 70;
+  ExpectTheSameFramesOnEveryPath(o, ReprocessOptions{}, "frame_paths.db");
+}
+
+// With the EKF-D and its smoother every path reports each frame two frames late, under its own
+// number: the same frames again.
+TEST(FramePaths, TheEkfDsSmoothedFramesAreTheSameOnEveryPath) {
+  pipeline::TrackerOptions o;
+  o.subject_mass = 70;
+  o.filter = pipeline::TrackerFilter::kEkfD, o.rate = 100;
+  ASSERT_EQ(o.ekf_d_lag, 2);
+  ReprocessOptions ro;
+  ro.filter = "ekf-d";
+  std::vector<v1::Frame> frames;
+  ExpectTheSameFramesOnEveryPath(o, ro, "frame_paths_ekf_d.db", &frames);
+  int dynamic = 0;
+  for (const v1::Frame& f : frames) dynamic += f.quality().ekf_d();
+  EXPECT_GT(dynamic, static_cast<int>(frames.size()) / 2);
 }
 
 // The virtual lab's squat (the paper's noise, unlabeled points with ghosts and occlusions):

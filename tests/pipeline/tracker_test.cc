@@ -247,6 +247,69 @@ TEST(Tracker, EkfDStageEstimatesWhereTheFeetAreMeasuredWithoutAllocating) {
   EXPECT_THROW(Tracker(testing::DefaultModel(), bad), std::invalid_argument);
 }
 
+// The live EKF-D without its delay: with ekf_d_lag = 2 the tracker reports every frame, in
+// order, two frames late (the last two at Flush); the EKF-K's frames as they were, the EKF-D's
+// smoothed by the two frames after them — their sagittal joint efforts closer to the truth than
+// the causal filter's (ekf_d_lag = 0) on the same frames.
+TEST(Tracker, EkfDSmootherReportsEachFrameLateAndCloserToTheTruth) {
+  const vlab::Take take = Synth("gait", 6, 0.02, 2);
+  const biomech::Model& m = testing::DefaultModel();
+  std::vector<int> sagittal;  // hips, knees, ankles: β, the flexion
+  for (const char* b : {"thigh_r", "thigh_l", "shank_r", "shank_l", "foot_r", "foot_l"})
+    sagittal.push_back(m.bodies[m.FindBody(b).value].first_dof + 1);
+  struct Frame {
+    bool tracked = false, dynamic = false, smoothed = false;
+    Eigen::VectorXd z, T;
+  };
+  auto run = [&](int lag) {
+    TrackerOptions o;
+    o.filter = TrackerFilter::kEkfD, o.rate = 100, o.ekf_d_lag = lag;
+    Tracker tracker(m, o);
+    EXPECT_EQ(tracker.lag(), lag);
+    std::vector<Frame> out;
+    auto keep = [&](const TrackResult& r) {
+      if (!r.reported) return false;
+      out.push_back({r.tracked, r.dynamic, r.smoothed, tracker.z(), tracker.efforts()});
+      return true;
+    };
+    Eigen::Matrix3Xd pts(3, take.markers.num_markers());
+    for (int f = 0; f < take.num_frames(); ++f) {
+      for (int c = 0; c < pts.cols(); ++c) pts.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
+      const bool reported = keep(tracker.Step(take.time[f], pts, false, vlab::PlateSamples(take.plates, f)));
+      EXPECT_EQ(reported, f >= lag) << "frame " << f;
+    }
+    int flushed = 0;
+    while (keep(tracker.Flush())) ++flushed;
+    EXPECT_EQ(flushed, lag);
+    EXPECT_EQ(out.size(), static_cast<size_t>(take.num_frames()));
+    return out;
+  };
+  const std::vector<Frame> causal = run(0), smoothed = run(2);
+  double se_c = 0, se_s = 0;
+  int same = 0, n_smoothed = 0, n = 0;
+  for (int f = 0; f < take.num_frames(); ++f) {
+    const Frame &c = causal[f], &s = smoothed[f];
+    ASSERT_EQ(c.tracked, s.tracked) << f;
+    if (!c.tracked) continue;
+    EXPECT_EQ(c.dynamic, s.dynamic) << f;
+    if (!s.smoothed) {  // the EKF-K's frames, a run's last two: as the causal tracker's
+      EXPECT_EQ((c.z - s.z).cwiseAbs().maxCoeff(), 0) << f;
+      ++same;
+      continue;
+    }
+    ++n_smoothed;
+    for (int j : sagittal) {
+      se_c += std::pow(c.T[j] - take.T(f, j), 2), se_s += std::pow(s.T[j] - take.T(f, j), 2);
+      ++n;
+    }
+  }
+  const double rms_c = std::sqrt(se_c / n) / take.mass, rms_s = std::sqrt(se_s / n) / take.mass;
+  std::printf("gait 6 s: %d frames smoothed, %d as the causal tracker's; sagittal efforts %.3f (causal) vs "
+              "%.3f (smoothed) N·m/kg\n", n_smoothed, same, rms_c, rms_s);
+  EXPECT_GT(n_smoothed, 0.8 * take.num_frames());
+  EXPECT_LT(rms_s, 0.9 * rms_c);
+}
+
 }  // namespace
 }  // namespace myolive::pipeline
 
