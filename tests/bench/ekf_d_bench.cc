@@ -106,7 +106,8 @@ BENCHMARK(BM_FullBodyEkfDFrame)->Args({0, 1})->Args({0, 2})->Args({1, 1})->Args(
 // The pipeline's EKF-D stage (full F, one thread) frame after frame through 10 s of the virtual
 // gait with the paper's noise and the plates only: most steps beside the plates, their feet
 // GroundSupport's (contact from the EKF-K, the split and residual rows). The EKF-K's states,
-// efforts and wrenches are computed beforehand by the tracker.
+// efforts and wrenches are computed beforehand by the tracker. Argument: the fixed-lag
+// smoother's lag (0: the causal filter; 2: the live default, its frames smoothed).
 void BM_EkfDStageGaitFrame(benchmark::State& state) {
   vlab::SynthOptions so;
   so.motion = "gait", so.duration = 10, so.seed = 1;
@@ -126,8 +127,8 @@ void BM_EkfDStageGaitFrame(benchmark::State& state) {
     z[f] = tracker.z(), zd[f] = tracker.zd(), T[f] = tracker.efforts(), ext[f] = tracker.foot_wrenches();
     y[f] = take.markers.xyz.row(f).transpose();
   }
-  pipeline::EkfDStage stage(m, so.rate);
-  int dynamic = 0, estimated = 0, frames = 0;
+  pipeline::EkfDStage stage(m, so.rate, 0.2, 1, static_cast<int>(state.range(0)));
+  int dynamic = 0, estimated = 0, frames = 0, smoothed = 0;
   std::vector<double> us;  // the EKF-D's frames
   us.reserve(4 * n);
   for (auto _ : state) {  // one iteration: the whole take
@@ -137,6 +138,7 @@ void BM_EkfDStageGaitFrame(benchmark::State& state) {
       const bool d = stage.Step(take.time[f], z[f], zd[f], T[f], ext[f], y[f], plates[f]);
       if (d) us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
       dynamic += d, estimated += d && (stage.estimated(0) || stage.estimated(1)), ++frames;
+      smoothed += d && stage.smoothed();
     }
     if (us.size() > 3u * n) us.resize(3u * n);
   }
@@ -144,9 +146,10 @@ void BM_EkfDStageGaitFrame(benchmark::State& state) {
   state.counters["ekf_d_share"] = static_cast<double>(dynamic) / frames;
   state.counters["estimated_share"] = static_cast<double>(estimated) / frames;
   state.counters["starts"] = stage.starts();
+  state.counters["smoothed_share"] = static_cast<double>(smoothed) / frames;
   if (!us.empty()) state.counters["frame_median_us"] = us[us.size() / 2], state.counters["frame_p99_us"] = us[us.size() * 99 / 100];
 }
-BENCHMARK(BM_EkfDStageGaitFrame)->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(5);
+BENCHMARK(BM_EkfDStageGaitFrame)->Arg(0)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(5);
 
 // The fixed-lag smoother's cost per frame on the full body's 162 states (lag 2): storing the
 // prediction (its covariance factored) and the correction, and the backward pass.

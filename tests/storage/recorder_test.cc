@@ -23,16 +23,21 @@ namespace {
 
 using testing::TempDb;
 
-// A frame as the pipeline hands it over: raw points and a result message.
-void PushFrame(Recorder* r, uint64_t n) {
+// A frame as the pipeline hands it over: raw points and a result message — of the frame `lag`
+// before (the EKF-D's smoother), none for the first `lag`.
+void PushFrame(Recorder* r, uint64_t n, uint64_t lag = 0) {
   v1::RawFrame raw;
   raw.set_number(n);
   raw.set_time(0.01 * n);
   for (int i = 0; i < 108; ++i) raw.add_points(0.001f * i + n);
+  if (n < lag) {
+    r->Push(raw, nullptr);
+    return;
+  }
   v1::ServerMessage m;
   v1::Frame* f = m.mutable_frame();
-  f->set_number(n);
-  f->set_time(0.01 * n);
+  f->set_number(n - lag);
+  f->set_time(0.01 * (n - lag));
   for (int i = 0; i < 52; ++i) f->add_coordinates(0.01f * i), f->add_efforts(i);
   for (int i = 0; i < 54; ++i) f->add_body_positions(1);  // left out when stored
   r->Push(raw, std::make_shared<const std::string>(m.SerializeAsString()));
@@ -73,6 +78,29 @@ TEST_P(RecorderOn, RecordsEveryFrameCompactlyAndClosesTheTrial) {
   EXPECT_EQ(frames.front().coordinates_size(), 52);
   EXPECT_EQ(frames.front().body_positions_size(), 0);  // recomputed from z on review
   EXPECT_EQ(ReadRawFrames(db, trial, 1.0, 1.0).at(0).points(5), 0.005f + 100);
+}
+
+// The EKF-D's smoother reports a frame two frames after its raw one: each result is stored under
+// its own number and time, the raw frames under theirs.
+TEST_P(RecorderOn, AResultFrameLaterThanItsRawOneIsStoredUnderItsOwnNumber) {
+  MYOLIVE_FRESH_STORE(f);
+  int64_t trial = 0;
+  {
+    Recorder r(f);
+    trial = r.Start({"walk 1", "", "olga", 100, "ekf-d", "{}", ""});
+    for (uint64_t n = 0; n < 50; ++n) PushFrame(&r, n, 2);
+    r.Stop();
+  }
+  Database db(f);
+  const auto results = ReadResultFrames(db, trial, -1e300, 1e300);
+  const auto raw = ReadRawFrames(db, trial, -1e300, 1e300);
+  ASSERT_EQ(results.size(), 48u);
+  ASSERT_EQ(raw.size(), 50u);
+  for (size_t i = 0; i < results.size(); ++i) {
+    EXPECT_EQ(results[i].number(), i);
+    EXPECT_DOUBLE_EQ(results[i].time(), 0.01 * i);
+  }
+  EXPECT_EQ(raw.back().number(), 49u);
 }
 
 TEST(Recorder, ActivationsArePackedToSixteenBitsAndReadBackWithin1e5) {
