@@ -70,7 +70,7 @@ namespace {
 constexpr const char* kUsage = R"(usage: myolive <command> [options]
 
 commands:
-  serve --demo [--port N] [--bind 127.0.0.1] [--web-root DIR]
+  serve --demo [--port N] [--bind 127.0.0.1] [--web-root DIR] [--filter ekf-k|ekf-d [--ekf-d-lag FRAMES]]
                                              the server on a virtual-lab subject (loopback,
                                              no login): WebSocket /ws/live, REST /api/v1
   serve --config FILE | --demo --db FILE [--port N] [--bind ADDRESS]
