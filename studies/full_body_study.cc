@@ -98,7 +98,7 @@ FullBodyEstimate RunFullBodyEkfD(const Take& take, const FullBodyStudyOptions& o
       }
     }
     ekf.Predict(y);
-    if (smoother) smoother->Predicted(ekf.x(), ekf.P(), ekf.F());
+    if (smoother) smoother->Predicted(ekf.x(), ekf.P(), ekf.SmootherTransition());
     const VectorXd z = ekf.z();
     for (int s = 0; s < nf; ++s) {
       const FootTruth& ft = take.feet[f][s];

@@ -75,7 +75,7 @@ PendulumEstimate RunPendulumEkfD(const PendulumSensors& s, const biomech::EkfDOp
   for (int k = 0; k < n; ++k) {
     if (k > 0) {
       f.Predict();
-      if (smoother) smoother->Predicted(f.x(), f.P(), f.F());
+      if (smoother) smoother->Predicted(f.x(), f.P(), f.SmootherTransition());
     }
     if (!f.Correct(s.markers.col(k), s.plates.col(k)) || Runaway(f.x())) {
       e.diverged = true;

@@ -3,7 +3,8 @@
 // the 2025 paper's Table 3 (every EKF-D implementation option on the double pendulum, 100
 // noise realisations each, the same realisations for every row) or, with --speeds, Fig. 5
 // (EKF-K and EKF-D at several movement speeds; the EKF-D also from the fixed-lag smoother over
-// `--lag` frames, default 2). See studies/pendulum_study.h.
+// `--lag` frames, default 2, and shifted and smoothed with the full F, the pipeline's). See
+// studies/pendulum_study.h.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -101,12 +102,15 @@ int RunBenchPendulum(const std::vector<std::string>& argv) {
     // Fig. 5: the recommended EKF-D (raw, and shifted by the paper's 14 ms) against the EKF-K.
     if (!a.has("--json"))
       std::cout << "omega/pi  EKF-K (% wt)     EKF-D raw        EKF-D −14 ms     EKF-D delay (noise-free)   smoothed ("
-                << lag << " frames)   its delay\n";
+                << lag << " frames)   its delay   | full F (as live): −14 ms   smoothed        its delay\n";
+    // The same with the full F (the pipeline's EKF-D stage linearizes so).
+    biomech::EkfDOptions full = base;
+    full.linearization = biomech::EkfDLinearization::kFull;
     for (double k : {0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0}) {
       vlab::PendulumParams p;
       p.omega = k * M_PI;
       const auto data = sensors_for(p);
-      std::vector<double> ekfk, raw, shifted, smoothed;
+      std::vector<double> ekfk, raw, shifted, smoothed, full_shifted, full_smoothed;
       for (const auto& s : data) {
         const vlab::PendulumEstimate ek = vlab::RunPendulumEkfK(s, 300, 0.01);
         ekfk.push_back(vlab::LostTrack(s, ek) ? NAN : vlab::TorqueRmsPercent(s, ek, 0));
@@ -116,13 +120,19 @@ int RunBenchPendulum(const std::vector<std::string>& argv) {
         shifted.push_back(lost ? NAN : vlab::TorqueRmsPercent(s, e, 0.014));
         const vlab::PendulumEstimate es = vlab::RunPendulumEkfD(s, base, lag);
         smoothed.push_back(vlab::LostTrack(s, es) ? NAN : vlab::TorqueRmsPercent(s, es, 0));
+        const vlab::PendulumEstimate ff = vlab::RunPendulumEkfD(s, full), ffs = vlab::RunPendulumEkfD(s, full, lag);
+        full_shifted.push_back(vlab::LostTrack(s, ff) ? NAN : vlab::TorqueRmsPercent(s, ff, 0.014));
+        full_smoothed.push_back(vlab::LostTrack(s, ffs) ? NAN : vlab::TorqueRmsPercent(s, ffs, 0));
       }
       const auto exact = vlab::MakePendulumSensors(p, rate, duration, false, noise, 0);
       const vlab::PendulumEstimate ef = vlab::RunPendulumEkfD(exact, base);
       const double delay = vlab::LostTrack(exact, ef) ? NAN : vlab::TorqueDelay(exact, ef);
       const vlab::PendulumEstimate efs = vlab::RunPendulumEkfD(exact, base, lag);
       const double delay_s = vlab::LostTrack(exact, efs) ? NAN : vlab::TorqueDelay(exact, efs);
+      const vlab::PendulumEstimate effs = vlab::RunPendulumEkfD(exact, full, lag);
+      const double delay_fs = vlab::LostTrack(exact, effs) ? NAN : vlab::TorqueDelay(exact, effs);
       const SampleStats K = MeanSd(ekfk), D = MeanSd(raw), Ds = MeanSd(shifted), S = MeanSd(smoothed);
+      const SampleStats Fd = MeanSd(full_shifted), Fs = MeanSd(full_smoothed);
       if (a.has("--json")) {
         json << (k == 0.5 ? "" : ",") << "{\"omega_over_pi\":" << k << ",\"ekf_k_mean\":" << Num(K.mean, 4)
              << ",\"ekf_k_sd\":" << Num(K.sd, 4) << ",\"ekf_d_mean\":" << Num(D.mean, 4)
@@ -130,11 +140,15 @@ int RunBenchPendulum(const std::vector<std::string>& argv) {
              << ",\"ekf_d_shifted_sd\":" << Num(Ds.sd, 4) << ",\"delay_ms\":" << Num(1e3 * delay, 2)
              << ",\"smoothed_lag_frames\":" << lag << ",\"ekf_d_smoothed_mean\":" << Num(S.mean, 4)
              << ",\"ekf_d_smoothed_sd\":" << Num(S.sd, 4) << ",\"smoothed_delay_ms\":" << Num(1e3 * delay_s, 2)
+             << ",\"full_f_shifted_mean\":" << Num(Fd.mean, 4) << ",\"full_f_shifted_sd\":" << Num(Fd.sd, 4)
+             << ",\"full_f_smoothed_mean\":" << Num(Fs.mean, 4) << ",\"full_f_smoothed_sd\":" << Num(Fs.sd, 4)
+             << ",\"full_f_smoothed_delay_ms\":" << Num(1e3 * delay_fs, 2)
              << ",\"diverged\":" << runs - D.n << "}";
       } else {
         std::printf("%5.2f     %.2f ± %.2f      %.2f ± %.2f      %.2f ± %.2f      %.1f ms                    %.2f ± %.2f"
-                    "          %.1f ms%s\n", k, K.mean, K.sd, D.mean, D.sd, Ds.mean, Ds.sd, 1e3 * delay, S.mean, S.sd,
-                    1e3 * delay_s,
+                    "          %.1f ms      |                   %.2f ± %.2f     %.2f ± %.2f     %.1f ms%s\n", k, K.mean,
+                    K.sd, D.mean, D.sd, Ds.mean, Ds.sd, 1e3 * delay, S.mean, S.sd, 1e3 * delay_s, Fd.mean, Fd.sd, Fs.mean,
+                    Fs.sd, 1e3 * delay_fs,
                     D.n < runs ? (" (" + std::to_string(runs - D.n) + " diverged)").c_str() : "");
       }
     }

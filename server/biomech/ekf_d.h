@@ -75,6 +75,11 @@ class EkfDT {
   const VecN& x() const { return x_; }
   const MatN& P() const { return P_; }
   const MatN& F() const { return model_.F(); }  // of the last prediction (two threads: until a correction)
+  // What FixedLagSmoother::Predicted takes after a prediction: F, or Φ itself with the
+  // exponential transition.
+  const MatN& SmootherTransition() const {
+    return opt_.transition == EkfDTransition::kExponential ? model_.ExponentialPhi() : model_.F();
+  }
   // Φ of the last prediction: for the series (Eq. 17) formed from F — the prediction itself
   // propagates P through F's blocks (PropagateCovariance) without forming Φ.
   MatN Phi() const { return model_.Phi(); }

@@ -72,7 +72,7 @@ bool EkfDStage::Step(double t, const Eigen::Ref<const Eigen::VectorXd>& z, const
     m_k_ = kin_.m;
     y_.head(3 * nm) = y;
     ekf_.Predict(y_);  // the markers' part of the correction formed during the prediction
-    if (smoother_) smoother_->Predicted(ekf_.x(), ekf_.P(), ekf_.F());
+    if (smoother_) smoother_->Predicted(ekf_.x(), ekf_.P(), ekf_.SmootherTransition());
     biomech::CalcBodyPoses(model_, ekf_.z(), &kin_);
   }
   // A foot's wrench about its centre of gravity ↔ about its ankle (the plant's), at kin_'s poses.

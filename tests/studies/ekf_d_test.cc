@@ -331,6 +331,25 @@ TEST(EkfD, FixedLagSmootherRemovesTheTorquesDelay) {
   EXPECT_LT(std::abs(delay), 0.003);
   EXPECT_LT(smoothed, 0.5 * raw);
   EXPECT_LT(smoothed, 1.1 * shifted);
+  // With the full F (the pipeline's linearization) the smoothed torque beats the paper's
+  // recommended filter shifted; with the exponential Φ (the smoother given Φ itself) it is the
+  // series Φ's to a few per cent.
+  EkfDOptions full = o;
+  full.linearization = EkfDLinearization::kFull;
+  EkfDOptions expo = full;
+  expo.transition = EkfDTransition::kExponential;
+  double full_smoothed = 0, expo_smoothed = 0;
+  for (int r = 0; r < runs; ++r) {
+    const auto s = vlab::MakePendulumSensors(p, 100, 4, true, {}, 1 + r);
+    full_smoothed += vlab::TorqueRmsPercent(s, vlab::RunPendulumEkfD(s, full, 2), 0) / runs;
+    expo_smoothed += vlab::TorqueRmsPercent(s, vlab::RunPendulumEkfD(s, expo, 2), 0) / runs;
+  }
+  const double full_delay = vlab::TorqueDelay(exact, vlab::RunPendulumEkfD(exact, full, 2));
+  std::printf("full F: smoothed %.2f (delay %.1f ms), exponential Φ %.2f\n", full_smoothed, 1e3 * full_delay,
+              expo_smoothed);
+  EXPECT_LT(full_smoothed, shifted);
+  EXPECT_LT(std::abs(full_delay), 0.001);
+  EXPECT_NEAR(expo_smoothed, full_smoothed, 0.1 * full_smoothed);
 }
 
 }  // namespace
