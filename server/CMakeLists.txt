@@ -22,6 +22,7 @@ add_library(myolive_biomech STATIC
   biomech/fork_join.cc
   biomech/assignment.cc
   biomech/labeling.cc
+  biomech/any_pose_labeling.cc
   biomech/scaling.cc
   biomech/muscles.cc
   biomech/static_optimization.cc

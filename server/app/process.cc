@@ -2,6 +2,7 @@
 //   [--protocol NAME|FILE] [--filter ekf-k|reference|ekf-d] [--ekf-d-lag FRAMES] [--unlabeled]
 //   [--subject FILE] [--belt-velocity VX,VY[,VZ]] --out DIR
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iostream>
 #include <random>
@@ -55,8 +56,10 @@ Eigen::Vector3d BeltVelocity(const std::string& text) {
   return v;
 }
 
+// `truth` (unlabeled): per frame, each point's marker by the file's column names (−1: none).
 std::vector<InputFrame> FramesFromTrc(const files::MarkerTable& t, const biomech::Model& model,
-                                      bool unlabeled, uint64_t seed, const std::string& source) {
+                                      bool unlabeled, uint64_t seed, const std::string& source,
+                                      std::vector<std::vector<int>>* truth = nullptr) {
   std::vector<InputFrame> frames(t.num_frames());
   std::vector<int> column(model.num_markers(), -1);
   int matched = 0;
@@ -70,7 +73,10 @@ std::vector<InputFrame> FramesFromTrc(const files::MarkerTable& t, const biomech
     std::cerr << "process: " << source << ": " << model.num_markers() - matched << " of "
               << model.num_markers() << " protocol markers have no column (treated as lost)\n";
   std::mt19937_64 rng(seed);
-  std::vector<int> order(t.num_markers());
+  std::vector<int> order(t.num_markers()), marker_of_column(t.num_markers(), -1);
+  for (int i = 0; i < model.num_markers(); ++i)
+    if (column[i] >= 0) marker_of_column[column[i]] = i;
+  if (truth) truth->assign(t.num_frames(), {});
   for (int f = 0; f < t.num_frames(); ++f) {
     InputFrame& in = frames[f];
     in.time = t.time[f];
@@ -80,6 +86,8 @@ std::vector<InputFrame> FramesFromTrc(const files::MarkerTable& t, const biomech
       in.points.resize(3, t.num_markers());
       for (int c = 0; c < t.num_markers(); ++c)
         in.points.col(c) = t.xyz.row(f).segment<3>(3 * order[c]).transpose();
+      if (truth)
+        for (int c = 0; c < t.num_markers(); ++c) (*truth)[f].push_back(marker_of_column[order[c]]);
     } else {
       in.points.setConstant(3, model.num_markers(), NAN);
       for (int i = 0; i < model.num_markers(); ++i)
@@ -347,7 +355,28 @@ int RunProcess(const std::vector<std::string>& argv) {
     opt.scaling.joint_prior_sigma << kWalkJointPrior, 0, kWalkJointPrior;
     opt.measurements.wand_plane = true;
   }
-  std::vector<InputFrame> frames = FramesFromTrc(markers, reference, unlabeled, seed, a.get("--markers"));
+  std::vector<std::vector<int>> truth;  // --unlabeled: the file's labels, to check ours against
+  std::vector<InputFrame> frames = FramesFromTrc(markers, reference, unlabeled, seed, a.get("--markers"), &truth);
+  v1::LabelCheck check;
+  bool checked_a_frame = false;
+  // Our labels of each tracked frame's points (the frame lists its finite points in column order)
+  // against the file's names.
+  auto check_labels = [&](const v1::Frame& fr) {
+    if (fr.state() != v1::TRACKING || fr.number() >= truth.size()) return;
+    if (!checked_a_frame) check.set_first_tracked_time(fr.time()), checked_a_frame = true;
+    const Eigen::Matrix3Xd& pts = frames[fr.number()].points;
+    for (int c = 0, k = 0; c < pts.cols() && k < fr.point_labels_size(); ++c) {
+      if (!pts.col(c).allFinite()) continue;
+      const int ours = fr.point_labels(k++), file = truth[fr.number()][c];
+      if (file >= 0) check.set_marker_frames(check.marker_frames() + 1);
+      if (file >= 0 && ours == file) check.set_agreeing(check.agreeing() + 1);
+      else if (ours >= 0) check.set_wrong(check.wrong() + 1);
+      else if (file >= 0) check.set_unlabeled(check.unlabeled() + 1);
+    }
+  };
+  const std::function<void(const v1::Frame&)> on_frame = [&](const v1::Frame& fr) {
+    if (unlabeled) check_labels(fr);
+  };
   if (c3d_plates)
     for (size_t f = 0; f < frames.size(); ++f) frames[f].plates = c3d.samples[f];
   if (forces)
@@ -356,7 +385,7 @@ int RunProcess(const std::vector<std::string>& argv) {
     const Eigen::Vector3d v = BeltVelocity(a.get("--belt-velocity"));
     for (InputFrame& f : frames) f.ground_velocity = v;
   }
-  OfflineOutput out = RunOffline(reference, opt, frames, !unlabeled, calibrated ? &*calibrated : nullptr);
+  OfflineOutput out = RunOffline(reference, opt, frames, !unlabeled, calibrated ? &*calibrated : nullptr, on_frame);
   if (mass_source.empty() && (forces || c3d_plates) && out.summary.tracked_frames() > 0) {
     // No mass given or stored: estimated from the plates, then the take run again with it.
     biomech::Model scaled = calibrated ? *calibrated : reference;
@@ -373,13 +402,21 @@ int RunProcess(const std::vector<std::string>& argv) {
       opt.subject_mass = m;
       mass_source = "force plates (" + std::to_string(n) + " frames of single support on a plate)";
       if (calibrated) biomech::ScaleBodySegmentParameters(m, &*calibrated);
-      out = RunOffline(reference, opt, frames, !unlabeled, calibrated ? &*calibrated : nullptr);
+      check.Clear(), checked_a_frame = false;
+      out = RunOffline(reference, opt, frames, !unlabeled, calibrated ? &*calibrated : nullptr, on_frame);
     } else {
       std::cerr << "process: no body mass given, and the plates do not tell it (" << n
                 << " frames of single support on a plate): the model's is used; --mass sets it\n";
     }
   }
   for (const auto& c : calibration) *out.summary.add_calibration() = c;
+  if (unlabeled && check.marker_frames() > 0) {
+    *out.summary.mutable_label_check() = check;
+    std::cerr << "process: labels against the file's: " << check.agreeing() << " of " << check.marker_frames()
+              << " marker-frames agree (" << 100.0 * check.agreeing() / check.marker_frames() << " %), "
+              << check.wrong() << " wrong, " << check.unlabeled() << " unlabeled; tracked from "
+              << check.first_tracked_time() << " s\n";
+  }
   out.summary.set_body_mass(opt.subject_mass > 0 ? opt.subject_mass : biomech::TotalMass(reference));
   out.summary.set_body_mass_source(mass_source.empty() ? "model (no --mass, subject or C3D body mass)" : mass_source);
   // The scaled model the run ended with, for the outputs' names and the reference's dynamics.

@@ -15,6 +15,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
+#include <string>
 #include <vector>
 
 #include "server/biomech/assignment.h"
@@ -89,6 +91,7 @@ struct InitialLabeling {
   double rms = 0, scale = 1, yaw = 0;
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();
   int matched = 0;
+  Eigen::VectorXd z;  // LabelFromAnyPose: the pose its segments' fits give (empty otherwise)
 };
 
 // `model`: the model whose reference pose is the template (the reference model for a first
@@ -96,6 +99,37 @@ struct InitialLabeling {
 InitialLabeling LabelFromReferencePose(const Model& model,
                                        const Eigen::Ref<const Eigen::Matrix3Xd>& points,
                                        const InitialLabelingOptions& options = {});
+
+struct AnyPoseLabelingOptions {
+  double tolerance = 0.04;   // m: a distance within a segment's rigid cluster may be off by this
+  double wand_tolerance = 0.08;  // m: the same for a wand marker (Marker::placement_free)
+  double max_rms = 0.025;    // m: the segments' rigid fits, over the matched markers
+  double min_matched = 0.8;  // fraction of the protocol's markers that must be found
+  int beam = 32;             // hypotheses kept from segment to segment
+  double max_tilt = 1.05;    // rad: the root's vertical axis from the lab's (nobody stands on their head)
+  double max_twist = 1.2;    // rad: a segment's turn about its long axis from its parent costs a
+                             // missing marker at this angle (quadratic)
+  double max_turn = 3.0;     // rad: the same for any turn from its parent
+};
+
+// Labels from any pose, for a calibrated subject (its markers' places on its segments known):
+// each segment's markers with its joint centre are a rigid cluster, their distances
+// pose-invariant. The root's markers are matched to the points by their pairwise distances
+// (at least 3), then segment by segment down the tree each one's markers by their distances to
+// its joint centre (placed by its parent's fit) and to one another, or left missing; each
+// hypothesis fits the segment's pose (its joint centre and markers; with one marker, the
+// turn from its parent's orientation that brings it there) and the best `beam` go on. The best
+// complete hypothesis is accepted by the fits' residual and the share of markers found; z is
+// the pose its segments give (for the pose fit to start from). A protocol with twin markers
+// (TwinMarkers: two on a segment mirroring each other across the bone, e.g. the epicondyles, the
+// malleoli) is not labeled so: their cluster fits turned about the bone as well, and measured on the virtual
+// lab's full-body set the search then swapped legs and sides (ok = false, no labels).
+InitialLabeling LabelFromAnyPose(const Model& calibrated, const Eigen::Ref<const Eigen::Matrix3Xd>& points,
+                                 const AnyPoseLabelingOptions& options = {});
+
+// The first two markers of a segment (not the root) that mirror each other across its long axis
+// within `tolerance` ("A and B"), or "" if none.
+std::string TwinMarkers(const Model& model, double tolerance);
 
 // Similarity transform (s, R, t) minimising Σ |s R a_i + t − b_i|² (Umeyama; rotation about z
 // only when `yaw_only`), with s clamped to [s_min, s_max] before t is computed.

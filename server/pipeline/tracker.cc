@@ -117,6 +117,7 @@ bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool lab
   const int nm = templ.num_markers(), np = static_cast<int>(pts.cols());
   double s = 1, yaw = 0;
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+  Eigen::VectorXd z_found;  // labeled from any pose: the pose the segments gave
   y_.setConstant(NAN);
   if (labeled) {
     // Known correspondences: a similarity fit of the reference pose, yaw only.
@@ -134,9 +135,16 @@ bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool lab
     biomech::FitSimilarity(a, b, /*yaw_only=*/true, 0.6, 1.6, &s, &R, &translation);
     yaw = std::atan2(R(1, 0), R(0, 0));
   } else {
-    const biomech::InitialLabeling lab = biomech::LabelFromReferencePose(templ, pts, opt_.initial);
+    // A calibrated subject (its markers' places known) is labeled from its segments' clusters in
+    // any pose, where its protocol allows (LabelFromAnyPose), else from the reference pose.
+    biomech::InitialLabeling lab;
+    if (scaled_) lab = biomech::LabelFromAnyPose(model_, pts, opt_.any_pose), result_.any_pose = lab.ok;
+    if (!lab.ok) lab = biomech::LabelFromReferencePose(templ, pts, opt_.initial);
     if (!lab.ok) {
-      failure_ = "initial labeling found no match to the reference pose (the subject must stand near it)";
+      failure_ = scaled_ ? "initial labeling found the subject's segments neither near the reference pose nor in any "
+                           "pose (rms " + std::to_string(static_cast<int>(std::lround(lab.rms * 1e3))) + " mm, " +
+                               std::to_string(lab.matched) + " of " + std::to_string(nm) + " markers)"
+                         : "initial labeling found no match to the reference pose (the subject must stand near it)";
       return false;
     }
     for (int i = 0; i < nm; ++i)
@@ -144,16 +152,21 @@ bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool lab
         y_.segment<3>(3 * i) = pts.col(lab.point_of_marker[i]);
         marker_of_point_[lab.point_of_marker[i]] = i;
       }
-    s = lab.scale, yaw = lab.yaw, translation = lab.translation;
+    s = lab.scale, yaw = lab.yaw, translation = lab.translation, z_found = lab.z;
   }
-  // Starting pose: the reference pose turned by yaw and placed; every absolute body shares it.
+  // Starting pose: the reference pose turned by yaw and placed; every absolute body shares it
+  // (from any pose: the pose the segments' fits gave).
   Eigen::VectorXd z0 = Eigen::VectorXd::Zero(templ.num_dofs);
-  for (const biomech::Body& b : templ.bodies) {
-    if (b.joint == biomech::JointType::kFree) {
-      z0.segment<3>(b.first_dof) = translation;
-      z0[b.first_dof + 5] = yaw;
-    } else if (b.joint == biomech::JointType::kSpherical) {
-      z0[b.first_dof + 2] = yaw;
+  if (z_found.size() == templ.num_dofs) {
+    z0 = z_found;
+  } else {
+    for (const biomech::Body& b : templ.bodies) {
+      if (b.joint == biomech::JointType::kFree) {
+        z0.segment<3>(b.first_dof) = translation;
+        z0[b.first_dof + 5] = yaw;
+      } else if (b.joint == biomech::JointType::kSpherical) {
+        z0[b.first_dof + 2] = yaw;
+      }
     }
   }
   biomech::ScalingOptions so = opt_.scaling;

@@ -52,6 +52,7 @@ struct TrackerOptions {
   int ekf_d_lag = 2;
   biomech::OnlineLabelingOptions online;
   biomech::InitialLabelingOptions initial;
+  biomech::AnyPoseLabelingOptions any_pose;  // a calibrated subject away from the reference pose
   biomech::ScalingOptions scaling;
   biomech::StaticOptimizationOptions muscles;
   double subject_mass = 0;          // kg, for the body-segment parameters (0: reference)
@@ -81,6 +82,7 @@ struct TrackResult {
   TrackState state = TrackState::kWaiting;
   bool tracked = false;     // this frame produced an estimate
   bool initialized = false; // labeling and scaling (or a reboot) succeeded on this frame
+  bool any_pose = false;    // …labeled from any pose (LabelFromAnyPose), not near the reference pose
   bool rebooted = false;    // tracking was lost on this frame
   bool dynamic = false;     // the estimate is the EKF-D's
   bool reported = true;     // the step reports a frame (false: the first ekf_d_lag frames; Flush: none left)

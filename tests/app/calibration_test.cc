@@ -306,6 +306,35 @@ TEST(RealData, PlugInGaitTrialAgreesWithItsOwnPlugInGait) {
   }
 }
 
+// The same trial unlabeled (names dropped, points shuffled every frame): it starts mid-walk, so
+// only labeling from any pose, with the static's calibration, can begin it — from its first
+// frame, its labels the file's on ≥ 99.9 % of the marker-frames, none wrong; the moments as
+// labeled.
+TEST(RealData, PlugInGaitTrialUnlabeledIsLabeledFromAnyPose) {
+  MYOLIVE_REQUIRE_SHARED_DATA(dir, "c3d/btk");
+  const std::string out = (fs::temp_directory_path() / "myolive_pig_unlabeled").string();
+  fs::remove_all(out);
+  std::string log;
+  ASSERT_EQ(RunCli("process --markers " + dir + "/PiG_Motion3_FF.c3d --unlabeled --static " + dir +
+                    "/PiG_Calibration3_FF.c3d --protocol plug_in_gait_lower_body --out " + out,
+                &log),
+            0)
+      << log;
+  v1::ProcessSummary s;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(ReadAll(out + "/summary.json"), &s).ok());
+  const v1::LabelCheck& c = s.label_check();
+  std::printf("unlabeled: %u of %u frames tracked from %.2f s (first tracked %.2f s); labels %lu of %lu as the "
+              "file's, %lu wrong, %lu unlabeled\n", s.tracked_frames(), s.frames(), c.first_tracked_time(),
+              s.first_tracked_time(), c.agreeing(), c.marker_frames(), c.wrong(), c.unlabeled());
+  EXPECT_EQ(s.tracked_frames(), 293u);
+  EXPECT_GT(c.marker_frames(), 4000u);
+  EXPECT_GE(c.agreeing(), 0.999 * c.marker_frames());
+  EXPECT_EQ(c.wrong(), 0u);
+  auto rows = CompareRows("--stance --ours " + out + " --reference " + dir + "/PiG_Motion3_FF.c3d");
+  for (const char* side : {"R", "L"})
+    for (const char* j : {"Hip", "Knee", "Ankle"}) EXPECT_GE(rows[std::string(side) + j + "Moment_X"].at("r"), 0.95);
+}
+
 }  // namespace
 }  // namespace myolive
 

@@ -4,9 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <optional>
 #include <random>
 
+#include "server/models/model_loader.h"
 #include "tests/biomech/test_util.h"
 #include "tests/pipeline/tracking_eval.h"
 
@@ -351,6 +353,116 @@ TEST(EkfDStage, StartsStopsOnADepartureAndAfterAGap) {
   f += 5;  // a gap: a new stretch, 0.2 s before it starts
   EXPECT_FALSE(step(f, 0, take.time[f]));
   EXPECT_EQ(stage.starts(), 2);
+}
+
+}  // namespace
+}  // namespace myolive::pipeline
+
+namespace myolive::pipeline {
+namespace {
+
+// Labeling from any pose (tracking, second round): a calibrated subject (here the virtual lab's
+// own, its scale factors and marker places exact) with Plug-in Gait's lower-body markers is
+// labeled mid-motion — mid-stride, at a squat's bottom, in a jump's flight — from its segments'
+// rigid clusters, among 5 ghosts with 10 % of the markers occluded and the paper's 10-mm
+// artefact, without a wrong label; the reference pose's template finds most of these frames not
+// at all. The full-body set's twin markers (the epicondyles, the malleoli) are refused.
+biomech::Model PigLowerBody() {  // with RPSI and LPSI (a lab uses these or SACR)
+  biomech::Model m = models::BuildModelWithProtocolArg(models::DefaultModelSpec(), "plug_in_gait_lower_body");
+  m.markers.erase(m.markers.begin() + m.FindMarker("SACR").value);
+  return m;
+}
+
+TEST(AnyPoseLabeling, LabelsACalibratedSubjectMidMotionAmongGhosts) {
+  const biomech::Model pig = PigLowerBody();
+  EXPECT_EQ(biomech::TwinMarkers(pig, 0.04), "");
+  EXPECT_NE(biomech::TwinMarkers(testing::DefaultModel(), 0.04), "");
+  for (const char* motion : {"gait", "squat", "jump"}) {
+    vlab::SynthOptions so;
+    so.motion = motion, so.duration = 4, so.seed = 3, so.occlusion = 0.1, so.ghosts = 5, so.unlabeled = true;
+    const vlab::Take take = vlab::GenerateTake(pig, so);
+    const biomech::Model& m = take.model;
+    int frames = 0, ok = 0, reference_ok = 0, wrong = 0, wrong_accepted = 0, found = 0, visible = 0;
+    std::vector<double> us;
+    Eigen::Matrix3Xd pts(3, take.markers.num_markers());
+    for (int f = 50; f < take.num_frames(); f += 10) {
+      for (int c = 0; c < pts.cols(); ++c) pts.col(c) = take.markers.xyz.row(f).segment<3>(3 * c).transpose();
+      const auto t0 = std::chrono::steady_clock::now();
+      const biomech::InitialLabeling lab = biomech::LabelFromAnyPose(m, pts);
+      us.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+      ++frames, ok += lab.ok;
+      reference_ok += biomech::LabelFromReferencePose(m, pts).ok;
+      for (int c = 0; c < pts.cols(); ++c) visible += pts.col(c).allFinite() && take.labels[f][c] != "ghost";
+      for (int i = 0; i < m.num_markers(); ++i) {
+        const int c = lab.point_of_marker[i];
+        if (c < 0) continue;
+        ++found;
+        wrong += take.labels[f][c] != m.markers[i].name;
+        wrong_accepted += lab.ok && take.labels[f][c] != m.markers[i].name;
+      }
+    }
+    std::sort(us.begin(), us.end());
+    std::printf("%s: %d of %d frames labeled from any pose (the reference pose's template: %d), %d of %d visible "
+                "markers found, %d wrong (%d in accepted labelings); %.0f µs median\n", motion, ok, frames,
+                reference_ok, found, visible, wrong, wrong_accepted, us[us.size() / 2]);
+    EXPECT_GT(ok, 0.75 * frames) << motion;
+    EXPECT_LE(wrong_accepted, 0.01 * found) << motion;
+    EXPECT_GT(found, 0.9 * visible) << motion;
+  }
+  // The full-body set: refused, nothing labeled.
+  const vlab::Take take = Synth("gait", 1, 0, 0);
+  Eigen::Matrix3Xd pts(3, take.markers.num_markers());
+  for (int c = 0; c < pts.cols(); ++c) pts.col(c) = take.markers.xyz.row(50).segment<3>(3 * c).transpose();
+  const biomech::InitialLabeling lab = biomech::LabelFromAnyPose(take.model, pts);
+  EXPECT_FALSE(lab.ok);
+  EXPECT_EQ(lab.matched, 0);
+}
+
+// After a 1-s total occlusion the calibrated tracker (Plug-in Gait's lower body) labels again
+// from the pose the markers come back in (mid-stride, a squat's bottom, a jump's top) within
+// 0.5 s, and no label is swapped after it (a ghost point the on-the-fly labeling takes later is
+// counted apart: the second round's zero-swaps item).
+TEST(Tracker, ResumesFromAnyPoseAfterATotalOcclusion) {
+  const biomech::Model pig = PigLowerBody();
+  for (const char* motion : {"gait", "squat", "jump"}) {
+    vlab::SynthOptions o;
+    o.motion = motion, o.duration = 8, o.seed = 5, o.unlabeled = true, o.ghosts = 5, o.occlusion = 0.1;
+    const vlab::Take take = vlab::GenerateTake(pig, o);
+    const biomech::Model& m = take.model;
+    // The markers return at the squat's bottom, the jump's top (the pelvis lowest, highest) or
+    // mid-take for the gait.
+    const int pelvis_z = m.bodies[0].first_dof + 2;
+    int back = take.num_frames() / 2;
+    for (int f = 200; f < take.num_frames() - 100; ++f) {
+      const double zf = take.z(f, pelvis_z), zb = take.z(back, pelvis_z);
+      if (std::string(motion) == "squat" ? zf < zb : std::string(motion) == "jump" ? zf > zb : false) back = f;
+    }
+    const int gone = back - 100;  // 1 s at 100 Hz
+    Tracker tracker(m, TrackerOptions(), &m);
+    Eigen::Matrix3Xd pts(3, take.markers.num_markers());
+    double resumed = -1;
+    int swaps_after = 0, ghosts_after = 0, any_pose = 0;
+    for (int f = 0; f < take.num_frames(); ++f) {
+      for (int c = 0; c < pts.cols(); ++c)
+        pts.col(c) = f >= gone && f < back ? Eigen::Vector3d::Constant(NAN)
+                                           : Eigen::Vector3d(take.markers.xyz.row(f).segment<3>(3 * c).transpose());
+      const auto& r = tracker.Step(take.time[f], pts, false, {});
+      if (f >= back && r.initialized && resumed < 0) resumed = take.time[f] - take.time[back], any_pose = r.any_pose;
+      if (f < back || resumed < 0 || !r.tracked) continue;
+      for (int c = 0; c < pts.cols(); ++c) {
+        const int mk = tracker.marker_of_point()[c];
+        if (mk < 0 || take.labels[f][c] == m.markers[mk].name) continue;
+        (take.labels[f][c] == "ghost" ? ghosts_after : swaps_after)++;
+      }
+    }
+    std::printf("%s: markers back at %.2f s (pelvis %.2f m high); tracking again %.2f s later%s; after it %d "
+                "marker-frames swapped, %d ghost points taken\n", motion, take.time[back], take.z(back, pelvis_z), resumed,
+                any_pose ? " (labeled from any pose)" : "", swaps_after, ghosts_after);
+    EXPECT_GE(resumed, 0) << motion;
+    EXPECT_LE(resumed, 0.5) << motion;
+    EXPECT_TRUE(any_pose) << motion;
+    EXPECT_EQ(swaps_after, 0) << motion;
+  }
 }
 
 }  // namespace
