@@ -11,12 +11,14 @@ namespace myolive::biomech {
 
 namespace {
 
+constexpr size_t kMaxHypotheses = 4096;  // per segment, before the beam keeps its best
+
 struct Hypothesis {
   std::vector<int> point_of_marker;  // −1: missing
   std::vector<char> used;            // per point
   std::vector<Eigen::Matrix3d> R;    // per body, world
   std::vector<Eigen::Vector3d> p;    // per body origin (its joint centre), world
-  double cost = 0, sse = 0;
+  double cost = 0, sse = 0, worst_turn = 0;  // worst_turn: the largest turn cost (in tolerance² units)
   int matched = 0;
 };
 
@@ -157,6 +159,7 @@ InitialLabeling LabelFromAnyPose(const Model& m, const Eigen::Ref<const Eigen::M
       // Every assignment of the body's markers to unused points (or missing) whose distances to
       // the joint centre and to one another agree with the model's.
       std::function<void(size_t)> assign = [&](size_t k) {
+        if (next.size() >= kMaxHypotheses) return;  // a cloud of look-alikes: enough to choose from
         if (k == mk.size()) {
           int found = 0;
           for (int c : chosen) found += c >= 0;
@@ -193,7 +196,10 @@ InitialLabeling LabelFromAnyPose(const Model& m, const Eigen::Ref<const Eigen::M
                            .toRotationMatrix() * R_guess;
             }
           }
-          if (!root) c.cost += twist_cost(b, h.R[B.parent], c.R[b]);
+          if (!root) {
+            const double turn = twist_cost(b, h.R[B.parent], c.R[b]);
+            c.cost += turn, c.worst_turn = std::max(c.worst_turn, turn / miss);
+          }
           for (size_t i = 0; i < mk.size(); ++i) {
             if (chosen[i] < 0) {
               c.cost += miss;
@@ -239,7 +245,9 @@ InitialLabeling LabelFromAnyPose(const Model& m, const Eigen::Ref<const Eigen::M
   const Eigen::Matrix3d& R0 = best.R[0];
   out.yaw = std::atan2(R0(1, 0), R0(0, 0));
   out.translation = best.p[0];
-  out.ok = out.matched >= o.min_matched * nm && out.rms <= o.max_rms;
+  // And no segment turned beyond its prior's scale (a cloud of look-alikes assembles a body whose
+  // segments point anywhere).
+  out.ok = out.matched >= o.min_matched * nm && out.rms <= o.max_rms && best.worst_turn <= 1;
   return out;
 }
 

@@ -409,6 +409,16 @@ TEST(AnyPoseLabeling, LabelsACalibratedSubjectMidMotionAmongGhosts) {
     EXPECT_LE(wrong_accepted, 0.01 * found) << motion;
     EXPECT_GT(found, 0.9 * visible) << motion;
   }
+  // 60 random points in a cubic metre (ghosts far beyond a lab's): no body in them, in bounded
+  // work. (Some 130 would hold one: segments' look-alikes at every distance.)
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> u(0, 1);
+  const Eigen::Matrix3Xd cloud = Eigen::Matrix3Xd::NullaryExpr(3, 60, [&] { return u(rng); });
+  const auto t0 = std::chrono::steady_clock::now();
+  const biomech::InitialLabeling junk = biomech::LabelFromAnyPose(pig, cloud);
+  EXPECT_FALSE(junk.ok);
+  std::printf("60 random points: %d markers matched, refused in %.0f ms\n", junk.matched,
+              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
   // The full-body set: refused, nothing labeled.
   const vlab::Take take = Synth("gait", 1, 0, 0);
   Eigen::Matrix3Xd pts(3, take.markers.num_markers());
