@@ -120,7 +120,7 @@ InitialLabeling LabelFromAnyPose(const Model& m, const Eigen::Ref<const Eigen::M
   // A segment turned from its parent (the reference pose's relation): the cost grows with the
   // turn, faster about its long axis — a cluster of a joint centre and two markers as far from
   // it (a heel and a toe) fits as well turned 180°.
-  auto twist_cost = [&](int b, const Eigen::Matrix3d& R_P, const Eigen::Matrix3d& R_B) {
+  auto turn_cost = [&](int b, const Eigen::Matrix3d& R_P, const Eigen::Matrix3d& R_B) {
     if (axis[b].isZero()) return 0.0;
     const Eigen::Quaterniond q(R_P.transpose() * R_B);
     const double psi = 2 * std::atan2(q.vec().dot(axis[b]), q.w());
@@ -197,7 +197,7 @@ InitialLabeling LabelFromAnyPose(const Model& m, const Eigen::Ref<const Eigen::M
             }
           }
           if (!root) {
-            const double turn = twist_cost(b, h.R[B.parent], c.R[b]);
+            const double turn = turn_cost(b, h.R[B.parent], c.R[b]);
             c.cost += turn, c.worst_turn = std::max(c.worst_turn, turn / miss);
           }
           for (size_t i = 0; i < mk.size(); ++i) {
