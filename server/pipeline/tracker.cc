@@ -136,15 +136,18 @@ bool Tracker::Initialize(const Eigen::Ref<const Eigen::Matrix3Xd>& pts, bool lab
     yaw = std::atan2(R(1, 0), R(0, 0));
   } else {
     // A calibrated subject (its markers' places known) is labeled from its segments' clusters in
-    // any pose, where its protocol allows (LabelFromAnyPose), else from the reference pose.
+    // any pose, where its protocol allows (LabelFromAnyPose) — and then only so: the reference
+    // pose's template, looser, matched a calibrated subject mid-stride with swapped legs — else
+    // from the reference pose.
     biomech::InitialLabeling lab;
-    if (scaled_) lab = biomech::LabelFromAnyPose(model_, pts, opt_.any_pose), result_.any_pose = lab.ok;
-    if (!lab.ok) lab = biomech::LabelFromReferencePose(templ, pts, opt_.initial);
+    const bool any_pose = scaled_ && biomech::TwinMarkers(model_, opt_.any_pose.tolerance).empty();
+    if (any_pose) lab = biomech::LabelFromAnyPose(model_, pts, opt_.any_pose), result_.any_pose = lab.ok;
+    else lab = biomech::LabelFromReferencePose(templ, pts, opt_.initial);
     if (!lab.ok) {
-      failure_ = scaled_ ? "initial labeling found the subject's segments neither near the reference pose nor in any "
-                           "pose (rms " + std::to_string(static_cast<int>(std::lround(lab.rms * 1e3))) + " mm, " +
-                               std::to_string(lab.matched) + " of " + std::to_string(nm) + " markers)"
-                         : "initial labeling found no match to the reference pose (the subject must stand near it)";
+      failure_ = any_pose ? "labeling from any pose found the subject's segments in no pose (rms " +
+                                std::to_string(static_cast<int>(std::lround(lab.rms * 1e3))) + " mm, " +
+                                std::to_string(lab.matched) + " of " + std::to_string(nm) + " markers)"
+                          : "initial labeling found no match to the reference pose (the subject must stand near it)";
       return false;
     }
     for (int i = 0; i < nm; ++i)
