@@ -181,12 +181,15 @@ void Runtime::PipelineLoop() {
     v1::Frame* f = msg.mutable_frame();
     const uint64_t number = frames_++;
     const FrameResult& r = loop_.Step(number, in, false, f);
+    // The subject scaled at this input (with the EKF-D's smoother its frame is reported later):
+    // its calibration, kept for the trials recorded with it.
+    const bool just_scaled = !was_scaled && tracker.scaled();
     std::shared_ptr<const std::string> new_hello;
-    if (r.initialized) new_hello = MakeHello(tracker.model());  // the scaled model to draw
-    if (r.initialized) {  // a new calibration: kept for the trials recorded with it
+    if (r.initialized || just_scaled) {
+      new_hello = MakeHello(tracker.model());  // the scaled model to draw
       std::lock_guard<std::mutex> lock(latest_mu_);
       hello_ = new_hello;
-      if (!was_scaled && tracker.scaled()) {
+      if (just_scaled) {
         calibration_.generation++;
         calibration_.subject = subject_;
         calibration_.calibration = SubjectFromModel(tracker.model(), subject_, options_.subject_mass);
@@ -197,23 +200,17 @@ void Runtime::PipelineLoop() {
       settings_.set_model(reference_.name);
       settings_.set_protocol(reference_.protocol);
     }
-    if (!r.reported) {  // the EKF-D's smoother holds the first frames back: the raw one is recorded
-      if (record_) {
-        EncodeRawFrame(number, in, &raw_);
-        record_(raw_, nullptr);
-      }
-      continue;
-    }
-    state_ = r.state == TrackState::kTracking ? v1::TRACKING : v1::LABELING;
-    const auto t1 = Clock::now();
-    f->mutable_timings()->set_pipeline_us(
-        std::chrono::duration<float, std::micro>(t1 - t0).count());
-    // From the reported frame's arrival (a held-back frame's is earlier than this input's).
-    f->set_latency_us(std::chrono::duration<float, std::micro>(t1 - r.arrival).count());
-    f->set_arrival_steady_ns(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                 r.arrival.time_since_epoch()).count());
-    auto bytes = std::make_shared<const std::string>(msg.SerializeAsString());
-    {
+    // No frame reported (the EKF-D's smoother holds the first back): the raw one is recorded alone.
+    std::shared_ptr<const std::string> bytes;
+    if (r.reported) {
+      state_ = r.state == TrackState::kTracking ? v1::TRACKING : v1::LABELING;
+      const auto t1 = Clock::now();
+      f->mutable_timings()->set_pipeline_us(std::chrono::duration<float, std::micro>(t1 - t0).count());
+      // From the reported frame's arrival (a held-back frame's is earlier than this input's).
+      f->set_latency_us(std::chrono::duration<float, std::micro>(t1 - r.arrival).count());
+      f->set_arrival_steady_ns(
+          std::chrono::duration_cast<std::chrono::nanoseconds>(r.arrival.time_since_epoch()).count());
+      bytes = std::make_shared<const std::string>(msg.SerializeAsString());
       std::lock_guard<std::mutex> lock(latest_mu_);
       latest_.Swap(f);
     }
@@ -221,6 +218,7 @@ void Runtime::PipelineLoop() {
       EncodeRawFrame(number, in, &raw_);
       record_(raw_, bytes);
     }
+    if (!r.reported) continue;
     if (publish_ && new_hello) publish_(new_hello, {});
     if (publish_) publish_(std::move(bytes), r.arrival);
   }

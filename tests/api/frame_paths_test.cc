@@ -86,7 +86,7 @@ void ExpectSameFrames(const std::vector<v1::Frame>& a, const std::vector<v1::Fra
 // The frames as the live runtime publishes them (a recorder given: recorded too): all but the
 // last `lag` (the EKF-D's smoother still holds them when the source ends).
 std::vector<v1::Frame> LiveFrames(const std::vector<pipeline::SourceFrame>& frames, const pipeline::TrackerOptions& o,
-                                  storage::Recorder* recorder = nullptr) {
+                                  storage::Recorder* recorder = nullptr, int* calibrations = nullptr) {
   const size_t lag = o.filter == pipeline::TrackerFilter::kEkfD ? o.ekf_d_lag : 0;
   auto source = std::make_unique<LockstepSource>(frames, lag);
   LockstepSource* lockstep = source.get();
@@ -112,6 +112,7 @@ std::vector<v1::Frame> LiveFrames(const std::vector<pipeline::SourceFrame>& fram
     EXPECT_TRUE(cv.wait_for(lock, std::chrono::seconds(120), [&] { return live.size() + lag == frames.size(); }));
   }
   runtime.Stop();
+  if (calibrations) *calibrations = static_cast<int>(runtime.last_calibration().generation);
   return live;
 }
 
@@ -151,8 +152,10 @@ void ExpectTheSameFramesOnEveryPath(const pipeline::TrackerOptions& o, const Rep
   spec.filter = ro.filter;
   spec.settings = "{\"subjectMass\":70}";
   const int64_t trial = recorder.Start(spec);
-  const std::vector<v1::Frame> live = LiveFrames(frames, o, &recorder);
+  int calibrations = 0;
+  const std::vector<v1::Frame> live = LiveFrames(frames, o, &recorder, &calibrations);
   recorder.Stop();
+  EXPECT_EQ(calibrations, 1);  // the subject scaled once, its calibration kept (reported late or not)
   ExpectSameFrames(live, std::vector<v1::Frame>(offline.begin(), offline.begin() + live.size()), "live vs offline");
 
   // Reprocessing the recorded trial's raw frames (every one: the lag's last at the end).
