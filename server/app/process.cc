@@ -374,9 +374,8 @@ int RunProcess(const std::vector<std::string>& argv) {
       else if (file >= 0) check.set_unlabeled(check.unlabeled() + 1);
     }
   };
-  const std::function<void(const v1::Frame&)> on_frame = [&](const v1::Frame& fr) {
-    if (unlabeled) check_labels(fr);
-  };
+  std::function<void(const v1::Frame&)> on_frame;
+  if (unlabeled) on_frame = check_labels;
   if (c3d_plates)
     for (size_t f = 0; f < frames.size(); ++f) frames[f].plates = c3d.samples[f];
   if (forces)

@@ -5,6 +5,7 @@
 #include <functional>
 #include <string>
 
+#include "server/biomech/euler_zyx.h"
 #include "server/biomech/labeling.h"
 
 namespace myolive::biomech {
@@ -55,11 +56,6 @@ std::vector<Eigen::Vector3d> LongAxes(const Model& m) {
 // The coordinates that give the bodies' orientations R (world) and the root's position.
 Eigen::VectorXd PoseOf(const Model& m, const std::vector<Eigen::Matrix3d>& R, const Eigen::Vector3d& root) {
   Eigen::VectorXd z = Eigen::VectorXd::Zero(m.num_dofs);
-  auto euler = [](const Eigen::Matrix3d& r, double* q) {  // Rz(γ) Ry(β) Rx(α), q = [α, β, γ]
-    q[0] = std::atan2(r(2, 1), r(2, 2));
-    q[1] = std::asin(std::clamp(-r(2, 0), -1.0, 1.0));
-    q[2] = std::atan2(r(1, 0), r(0, 0));
-  };
   for (int b = 0; b < m.num_bodies(); ++b) {
     const Body& B = m.bodies[b];
     double* q = z.data() + B.first_dof;
@@ -67,10 +63,10 @@ Eigen::VectorXd PoseOf(const Model& m, const std::vector<Eigen::Matrix3d>& R, co
     switch (B.joint) {
       case JointType::kFree:
         z.segment<3>(B.first_dof) = root;
-        euler(R[b], q + 3);
+        z.segment<3>(B.first_dof + 3) = EulerZYXAngles(R[b]);
         break;
       case JointType::kSpherical:
-        euler(R[b], q);
+        z.segment<3>(B.first_dof) = EulerZYXAngles(R[b]);
         break;
       case JointType::kRevolute:
         q[0] = AngleAbout(B.axis[0], B.axis[0].unitOrthogonal(), R_PB * B.axis[0].unitOrthogonal());

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 
 namespace myolive::biomech {
@@ -24,6 +25,11 @@ void EulerZYXWithAxes(const S* q, Eigen::Matrix<S, 3, 3>* R, Axes* e, int col) {
     e->col(col + 1) << -sg, cg, S(0);
     e->col(col + 2) << S(0), S(0), S(1);
   }
+}
+
+// The inverse: q = [α, β, γ] with R = Rz(γ)Ry(β)Rx(α) (β in [−π/2, π/2]).
+inline Eigen::Vector3d EulerZYXAngles(const Eigen::Matrix3d& R) {
+  return {std::atan2(R(2, 1), R(2, 2)), std::asin(std::clamp(-R(2, 0), -1.0, 1.0)), std::atan2(R(1, 0), R(0, 0))};
 }
 
 }  // namespace myolive::biomech

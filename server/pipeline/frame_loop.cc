@@ -95,7 +95,6 @@ void FrameLoop::Reset(const TrackerOptions& options, const biomech::Model* calib
 void FrameLoop::ResetHeld() {
   held_.assign(tracker_->lag() ? tracker_->lag() + 1 : 0, HeldInput());
   for (HeldInput& h : held_) h.points.resize(3, kMaxInputColumns);
-  held_steps_ = held_next_ = 0;
 }
 
 // The anatomical frames from the calibrated model (none before the subject is scaled).
@@ -115,17 +114,19 @@ const FrameResult& FrameLoop::Step(uint64_t number, const SourceFrame& in, bool 
   const double dt = in.time - last_time_;
   if (dt > 0 && dt < 1) ground_travel_ += 0.5 * (ground_velocity_ + in.ground_velocity) * dt;
   last_time_ = in.time, ground_velocity_ = in.ground_velocity;
+  if (!held_.empty()) {  // this input, held as long as the tracker holds its frame
+    HeldInput& h = held_[static_cast<size_t>(tracker_->steps() % static_cast<long>(held_.size()))];
+    h.number = number, h.time = in.time, h.arrival = in.arrival;
+    if (h.points.cols() < in.points.cols()) h.points.resize(3, in.points.cols());  // beyond the usual capacity
+    h.columns = static_cast<int>(in.points.cols());
+    h.points.leftCols(h.columns) = in.points;
+    h.ground_velocity = ground_velocity_, h.ground_travel = ground_travel_;
+  }
   const bool was_scaled = tracker_->scaled();
   static_cast<TrackResult&>(result_) = tracker_->Step(in.time, in.points, labeled, in.plates);
   if (!was_scaled && tracker_->scaled()) MakeClinicalModel();  // the subject just scaled
   if (held_.empty())
     return Finish(number, in.time, in.arrival, in.points, ground_velocity_, ground_travel_, out);
-  HeldInput& h = held_[static_cast<size_t>(held_steps_++ % static_cast<long>(held_.size()))];
-  h.number = number, h.time = in.time, h.arrival = in.arrival;
-  if (h.points.cols() < in.points.cols()) h.points.resize(3, in.points.cols());  // beyond the usual capacity
-  h.columns = static_cast<int>(in.points.cols());
-  h.points.leftCols(h.columns) = in.points;
-  h.ground_velocity = ground_velocity_, h.ground_travel = ground_travel_;
   return FinishHeld(out);
 }
 
@@ -145,7 +146,7 @@ const FrameResult& FrameLoop::FinishHeld(v1::Frame* out) {
     result_.num_events = result_.num_strides = 0;
     return result_;
   }
-  const HeldInput& h = held_[static_cast<size_t>(held_next_++ % static_cast<long>(held_.size()))];
+  const HeldInput& h = held_[static_cast<size_t>(tracker_->reported_step() % static_cast<long>(held_.size()))];
   return Finish(h.number, h.time, h.arrival, h.points.leftCols(h.columns), h.ground_velocity, h.ground_travel, out);
 }
 

@@ -136,8 +136,7 @@ class FrameLoop {
   // The ground under the feet: its velocity at the last frame and its travel since the start.
   Eigen::Vector3d ground_velocity_ = Eigen::Vector3d::Zero(), ground_travel_ = Eigen::Vector3d::Zero();
   double last_time_ = NAN;
-  std::vector<HeldInput> held_;  // tracker lag + 1
-  long held_steps_ = 0, held_next_ = 0;
+  std::vector<HeldInput> held_;  // tracker lag + 1, by the tracker's step
   biomech::KinematicsWorkspace kin_;
   biomech::MuscleWorkspace mus_;
   std::vector<double> body_ss_;

@@ -107,8 +107,11 @@ class Tracker {
                           const std::vector<biomech::PlateSample>& plates);
   // At the end of a take: reports the next frame still held (reported = false: none left).
   const TrackResult& Flush();
-  // Frames between the step and the frame it reports (0 but with the EKF-D's smoother).
+  // Frames between the step and the frame it reports (0 but with the EKF-D's smoother); with a
+  // lag, the steps so far and the one the last report is of (0 …).
   int lag() const { return lag_; }
+  long steps() const { return steps_; }
+  long reported_step() const { return next_ - 1; }
 
   bool scaled() const { return scaled_; }
   const biomech::Model& model() const { return model_; }
